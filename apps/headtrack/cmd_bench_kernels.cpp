@@ -1,0 +1,91 @@
+// `headtrack bench-kernels`: runs the kernel microbenchmarks once and prints the table of ratios.
+#include <fmt/format.h>
+
+#include <fstream>
+#include <sstream>
+
+#include "cli.hpp"
+#include "headtrack/kernels/cpu.hpp"
+#include "kernel_benchmarks.hpp"
+#include "profiling/machine.hpp"
+#include "report.hpp"
+
+namespace headtrack::app {
+namespace {
+
+constexpr std::string_view kBegin = "<!-- bench-kernels:begin -->";
+constexpr std::string_view kEnd = "<!-- bench-kernels:end -->";
+
+// Replaces the bench-kernels section of a results file (or appends it), keeping everything else.
+void update_results(const std::filesystem::path& path, const std::string& section) {
+  std::string old;
+  if (std::filesystem::exists(path)) {
+    std::ifstream in(path, std::ios::binary);
+    if (!in) throw Error("cannot read " + path.string());
+    std::ostringstream ss;
+    ss << in.rdbuf();
+    old = ss.str();
+  }
+  const std::string block = std::string(kBegin) + "\n" + section + std::string(kEnd) + "\n";
+  const auto b = old.find(kBegin);
+  const auto e = old.find(kEnd);
+  std::string updated;
+  if (b != std::string::npos && e != std::string::npos && e > b) {
+    updated = old.substr(0, b) + block +
+              old.substr(e + kEnd.size() + (old.compare(e + kEnd.size(), 1, "\n") == 0 ? 1 : 0));
+  } else if (b != std::string::npos || e != std::string::npos) {
+    throw Error(path.string() + ": has only one of the markers " + std::string(kBegin) + " and " +
+                std::string(kEnd));
+  } else {
+    updated = old.empty() ? "# Benchmark results\n\n" + block : old + "\n" + block;
+  }
+  write_file_atomically(path, updated);
+}
+
+}  // namespace
+
+namespace {
+
+void add_bench_kernels_command(CLI::App& app) {
+  auto* cmd =
+      app.add_subcommand("bench-kernels",
+                         "Run the kernel microbenchmarks (every variant, OpenCV, the streaming ceiling) and "
+                         "print the table of ratios from one run");
+  auto opts = std::make_shared<bench::RunOptions>();
+  auto results = std::make_shared<std::string>();
+  cmd->add_option("--repetitions", opts->repetitions,
+                  "Repetitions of each benchmark; the table shows medians")
+      ->default_val(5)
+      ->check(CLI::Range(1, 100));
+  cmd->add_option("--min-time", opts->min_time_s, "Minimum seconds per repetition")
+      ->default_val(0.05)
+      ->check(CLI::Range(0.001, 10.0));
+  cmd->add_option("--filter", opts->filter,
+                  "Only benchmarks whose name matches this regex (e.g. 'bank|ceiling')");
+  cmd->add_option("--results", *results,
+                  "Also write the table into this Markdown file (e.g. bench/RESULTS.md), replacing its "
+                  "bench-kernels section");
+  cmd->callback([opts, results] {
+    bench::register_kernel_benchmarks();
+    const std::string machine = profiling::describe_machine();
+    fmt::print(stderr, "Running kernel benchmarks ({} repetitions each) on {}\n", opts->repetitions, machine);
+    const auto ms = bench::run_benchmarks(*opts);
+    if (ms.empty()) throw Error("--filter '" + opts->filter + "' matches no benchmark");
+    const std::string table = bench::ratio_table(ms);
+    const std::string head = fmt::format(
+        "## Kernels (`headtrack bench-kernels`)\n\nMachine: {}. Kernels at level {}. Medians of {} "
+        "repetitions "
+        "from one run.\n\n",
+        machine, kernels::level_name(kernels::active_level()), opts->repetitions);
+    fmt::print("\n{}{}", head, table);
+    if (!results->empty()) {
+      update_results(*results, head + table + "\n");
+      fmt::print("\nWrote the table into {}\n", *results);
+    }
+  });
+}
+
+const CommandRegistration kRegistration{110, add_bench_kernels_command};
+
+}  // namespace
+}  // namespace headtrack::app

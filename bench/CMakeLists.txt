@@ -1,0 +1,16 @@
+find_package(fmt REQUIRED)
+
+add_library(headtrack_bench
+  kernel_benchmarks.cpp
+  report.cpp
+  ceiling_avx2.cpp
+  ceiling_avx512.cpp)
+headtrack_isa_source(ceiling_avx2.cpp avx2)
+headtrack_isa_source(ceiling_avx512.cpp avx512)
+target_include_directories(headtrack_bench PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(headtrack_bench
+  PUBLIC benchmark::benchmark
+  PRIVATE headtrack::kernels opencv_core opencv_imgproc opencv_calib3d fmt::fmt headtrack_warnings)
+
+add_executable(bench_kernels bench_kernels.cpp)
+target_link_libraries(bench_kernels PRIVATE headtrack_bench)

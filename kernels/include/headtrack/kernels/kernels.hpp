@@ -1,0 +1,104 @@
+// The kernel family the tracker spends its time in: SAD of vectors, the SOM bank winner, block SAD,
+// the stereo disparity run, ellipse gathering, and shading correction. One scalar reference per kernel
+// (kernels/src/ref.cpp) states the contract; SSE2, AVX2 and AVX-512BW variants must give the same
+// results bit for bit. A Table holds one function pointer per kernel, chosen once for a level.
+//
+// Buffer contract, common to every kernel:
+// - no alignment is required of any pointer; strides are in bytes and may be any value >= the width;
+// - a kernel reads exactly the bytes its arguments describe and writes exactly its outputs, nothing
+//   around them (tests check this with canary bytes and exact-size allocations);
+// - SAD sums are uint32_t: inputs are limited to 16,843,009 byte pairs (2^32 / 255) per sum.
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+
+#include "headtrack/kernels/cpu.hpp"
+
+namespace headtrack::kernels {
+
+// Sum of |a[i] - b[i]| over n bytes.
+using SadFn = uint32_t (*)(const uint8_t* a, const uint8_t* b, size_t n);
+
+// A bank of `count` vectors of `len` bytes; vector i starts at data + i * stride (stride >= len).
+// `sums`, when not null, holds each vector's byte sum: |sum(query) - sum(v)| is a lower bound on
+// SAD(query, v) that lets the winner search skip vectors without reading them.
+struct BankView {
+  const uint8_t* data = nullptr;
+  size_t count = 0;
+  size_t len = 0;
+  size_t stride = 0;
+  const uint32_t* sums = nullptr;
+};
+
+struct Winner {
+  uint32_t index = UINT32_MAX;  // UINT32_MAX for an empty bank
+  uint32_t sad = UINT32_MAX;
+  friend bool operator==(const Winner&, const Winner&) = default;
+};
+
+// The vector of the bank closest to the query by SAD. Tie rule: the lowest index wins among equal
+// SADs. Exact: partial-distance elimination and the sum bound only skip vectors that cannot win.
+using BankWinnerFn = Winner (*)(const uint8_t* query, const BankView& bank);
+
+// Every SAD of the query against the bank, no pruning: out[i] = SAD(query, vector i).
+using BankSadsFn = void (*)(const uint8_t* query, const BankView& bank, uint32_t* out);
+
+// SAD of two w x h blocks with their own strides.
+using BlockSadFn = uint32_t (*)(const uint8_t* a, ptrdiff_t a_stride, const uint8_t* b, ptrdiff_t b_stride,
+                                int w, int h);
+
+// The disparity run: out[k] = block SAD of the w x h block at `ref` against the block at `tgt + k`, for
+// k in [0, n). Reads tgt rows over [tgt, tgt + w + n - 1).
+using SadRunFn = void (*)(const uint8_t* ref, ptrdiff_t ref_stride, const uint8_t* tgt, ptrdiff_t tgt_stride,
+                          int w, int h, int n, uint32_t* out);
+
+// A horizontal run of pixels of a window, relative to the window's top-left pixel.
+struct Span {
+  int32_t y = 0;
+  int32_t x = 0;
+  int32_t len = 0;
+};
+
+// Copies the pixels of the spans, in order, into out (which holds the sum of the span lengths).
+using GatherFn = void (*)(const uint8_t* window, ptrdiff_t stride, const Span* spans, size_t nspans,
+                          uint8_t* out);
+
+// Shading correction of one row, fixed point (DESIGN.md, thesis 4.2.3):
+// out[i] = min(255, (max(in[i] - black[i], 0) * 256 * gain[i]) >> 16), gain in Q8.8, that is
+// gain = round(256 * constant / (white - black)) computed by the calibration.
+using ShadeRowFn = void (*)(const uint8_t* in, const uint8_t* black, const uint16_t* gain, uint8_t* out,
+                            size_t n);
+
+struct Table {
+  SadFn sad = nullptr;
+  BankWinnerFn bank_winner = nullptr;
+  BankSadsFn bank_sads = nullptr;
+  BlockSadFn block_sad = nullptr;
+  SadRunFn sad_run = nullptr;
+  GatherFn gather = nullptr;
+  ShadeRowFn shade_row = nullptr;
+
+  // The variant chosen for each kernel ("scalar", "sse2", "avx2", "avx512"): a level keeps the variant
+  // of the level below for a kernel where its own does not beat it.
+  struct Names {
+    const char* sad = "";
+    const char* bank_winner = "";
+    const char* bank_sads = "";
+    const char* block_sad = "";
+    const char* sad_run = "";
+    const char* gather = "";
+    const char* shade_row = "";
+  } names;
+};
+
+// The table for one level (clamped to what the hardware supports). Tables are built once, immutable.
+const Table& table_for(CpuLevel level);
+
+// The table of active_level(): what the program uses.
+const Table& active();
+
+// Byte sum of a vector, for BankView::sums.
+uint32_t byte_sum(const uint8_t* v, size_t n);
+
+}  // namespace headtrack::kernels

@@ -1,0 +1,84 @@
+#include <algorithm>
+#include <array>
+
+#include "headtrack/kernels/variants.hpp"
+#include "isa.hpp"
+
+namespace headtrack::kernels {
+namespace {
+
+#define HEADTRACK_TABLE(ns, name)                                                                     \
+  Table {                                                                                             \
+    ns::sad, ns::bank_winner, ns::bank_sads, ns::block_sad, ns::sad_run, ns::gather, ns::shade_row, { \
+      name, name, name, name, name, name, name                                                        \
+    }                                                                                                 \
+  }
+
+Table make_variants(CpuLevel level) {
+  switch (level) {
+    case CpuLevel::kScalar:
+      return HEADTRACK_TABLE(ref, "scalar");
+    case CpuLevel::kSse2:
+      return HEADTRACK_TABLE(sse2, "sse2");
+    case CpuLevel::kAvx2:
+      return HEADTRACK_TABLE(avx2, "avx2");
+    case CpuLevel::kAvx512: {
+      Table t = HEADTRACK_TABLE(avx512, "avx512");
+      t.sad_run = nullptr;  // avx512::sad_run forwards to the AVX2 run
+      t.names.sad_run = "";
+      return t;
+    }
+  }
+  return {};
+}
+
+// Upgrades level by level, as dav1d does: each level starts from the one below and replaces the kernels
+// it has a faster variant of (bench/RESULTS.md has the measurements behind each choice).
+Table make_table(CpuLevel level) {
+  Table t = make_variants(CpuLevel::kScalar);
+  for (CpuLevel l : kAllLevels) {
+    if (l > level) break;
+    const Table v = make_variants(l);
+    auto take = [](auto& dst, const char*& dst_name, auto src, const char* src_name) {
+      if (src != nullptr) {
+        dst = src;
+        dst_name = src_name;
+      }
+    };
+    take(t.sad, t.names.sad, v.sad, v.names.sad);
+    take(t.bank_winner, t.names.bank_winner, v.bank_winner, v.names.bank_winner);
+    take(t.bank_sads, t.names.bank_sads, v.bank_sads, v.names.bank_sads);
+    take(t.block_sad, t.names.block_sad, v.block_sad, v.names.block_sad);
+    take(t.sad_run, t.names.sad_run, v.sad_run, v.names.sad_run);
+    take(t.gather, t.names.gather, v.gather, v.names.gather);
+    take(t.shade_row, t.names.shade_row, v.shade_row, v.names.shade_row);
+  }
+  return t;
+}
+
+}  // namespace
+
+const Table& variants_of(CpuLevel level) {
+  static const std::array<Table, 4> variants = {
+      make_variants(CpuLevel::kScalar), make_variants(CpuLevel::kSse2), make_variants(CpuLevel::kAvx2),
+      make_variants(CpuLevel::kAvx512)};
+  return variants[static_cast<size_t>(level)];
+}
+
+const Table& table_for(CpuLevel level) {
+  static const std::array<Table, 4> tables = {make_table(CpuLevel::kScalar), make_table(CpuLevel::kSse2),
+                                              make_table(CpuLevel::kAvx2), make_table(CpuLevel::kAvx512)};
+  return tables[static_cast<size_t>(std::min(level, hardware_level()))];
+}
+
+const Table& active() {
+  return table_for(active_level());
+}
+
+uint32_t byte_sum(const uint8_t* v, size_t n) {
+  uint32_t s = 0;
+  for (size_t i = 0; i < n; ++i) s += v[i];
+  return s;
+}
+
+}  // namespace headtrack::kernels

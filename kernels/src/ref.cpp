@@ -1,0 +1,80 @@
+// Scalar references: the contract of every kernel. Never trimmed once SIMD variants exist.
+#include <algorithm>
+#include <cassert>
+#include <cstdlib>
+#include <cstring>
+
+#include "isa.hpp"
+
+namespace headtrack::kernels::ref {
+
+uint32_t sad(const uint8_t* a, const uint8_t* b, size_t n) {
+  assert(n <= 16843009u);
+  uint32_t sum = 0;
+  for (size_t i = 0; i < n; ++i) sum += static_cast<uint32_t>(std::abs(int{a[i]} - int{b[i]}));
+  return sum;
+}
+
+Winner bank_winner(const uint8_t* query, const BankView& bank) {
+  assert(bank.stride >= bank.len || bank.count <= 1);
+  Winner best;
+  const uint32_t qsum = bank.sums != nullptr ? byte_sum(query, bank.len) : 0;
+  for (size_t i = 0; i < bank.count; ++i) {
+    if (bank.sums != nullptr) {
+      const uint32_t s = bank.sums[i];
+      const uint32_t bound = s > qsum ? s - qsum : qsum - s;
+      if (bound >= best.sad) continue;  // cannot beat (ties go to the lower index already held)
+    }
+    const uint8_t* v = bank.data + i * bank.stride;
+    uint32_t partial = 0;
+    size_t off = 0;
+    bool pruned = false;
+    while (off < bank.len) {
+      const size_t chunk = std::min(kPdeChunk, bank.len - off);
+      partial += sad(query + off, v + off, chunk);
+      off += chunk;
+      if (partial >= best.sad) {
+        pruned = true;
+        break;
+      }
+    }
+    if (!pruned) best = {static_cast<uint32_t>(i), partial};
+  }
+  return best;
+}
+
+void bank_sads(const uint8_t* query, const BankView& bank, uint32_t* out) {
+  for (size_t i = 0; i < bank.count; ++i) out[i] = sad(query, bank.data + i * bank.stride, bank.len);
+}
+
+uint32_t block_sad(const uint8_t* a, ptrdiff_t a_stride, const uint8_t* b, ptrdiff_t b_stride, int w, int h) {
+  assert(w >= 0 && h >= 0);
+  assert(static_cast<uint64_t>(w) * static_cast<uint64_t>(h) <= 16843009u);
+  uint32_t sum = 0;
+  for (int y = 0; y < h; ++y) sum += sad(a + y * a_stride, b + y * b_stride, static_cast<size_t>(w));
+  return sum;
+}
+
+void sad_run(const uint8_t* ref, ptrdiff_t ref_stride, const uint8_t* tgt, ptrdiff_t tgt_stride, int w, int h,
+             int n, uint32_t* out) {
+  assert(n >= 0);
+  for (int k = 0; k < n; ++k) out[k] = block_sad(ref, ref_stride, tgt + k, tgt_stride, w, h);
+}
+
+void gather(const uint8_t* window, ptrdiff_t stride, const Span* spans, size_t nspans, uint8_t* out) {
+  for (size_t i = 0; i < nspans; ++i) {
+    assert(spans[i].len >= 0);
+    const uint8_t* src = window + spans[i].y * stride + spans[i].x;
+    for (int32_t j = 0; j < spans[i].len; ++j) *out++ = src[j];
+  }
+}
+
+void shade_row(const uint8_t* in, const uint8_t* black, const uint16_t* gain, uint8_t* out, size_t n) {
+  for (size_t i = 0; i < n; ++i) {
+    const uint32_t d = in[i] > black[i] ? static_cast<uint32_t>(in[i] - black[i]) : 0u;
+    const uint32_t v = ((d << 8) * gain[i]) >> 16;
+    out[i] = static_cast<uint8_t>(v > 255 ? 255 : v);
+  }
+}
+
+}  // namespace headtrack::kernels::ref

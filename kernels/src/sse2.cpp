@@ -1,0 +1,174 @@
+// SSE2 variants (the x86-64 baseline: this file gets no extra flags).
+#include <emmintrin.h>
+
+#include <cstdlib>
+#include <cstring>
+
+#include "generic.hpp"
+
+namespace headtrack::kernels::sse2 {
+namespace {
+
+inline __m128i load16(const uint8_t* p) {
+  return _mm_loadu_si128(reinterpret_cast<const __m128i*>(p));
+}
+inline __m128i load8(const uint8_t* p) {
+  return _mm_loadl_epi64(reinterpret_cast<const __m128i*>(p));
+}
+inline void store16(uint8_t* p, __m128i v) {
+  _mm_storeu_si128(reinterpret_cast<__m128i*>(p), v);
+}
+inline void store8(uint8_t* p, __m128i v) {
+  _mm_storel_epi64(reinterpret_cast<__m128i*>(p), v);
+}
+
+inline uint64_t hsum64(__m128i v) {
+  return static_cast<uint64_t>(_mm_cvtsi128_si64(v)) +
+         static_cast<uint64_t>(_mm_cvtsi128_si64(_mm_unpackhi_epi64(v, v)));
+}
+
+inline uint32_t sad_impl(const uint8_t* a, const uint8_t* b, size_t n) {
+  __m128i acc0 = _mm_setzero_si128(), acc1 = _mm_setzero_si128();
+  __m128i acc2 = _mm_setzero_si128(), acc3 = _mm_setzero_si128();
+  size_t i = 0;
+  for (; i + 64 <= n; i += 64) {
+    acc0 = _mm_add_epi64(acc0, _mm_sad_epu8(load16(a + i), load16(b + i)));
+    acc1 = _mm_add_epi64(acc1, _mm_sad_epu8(load16(a + i + 16), load16(b + i + 16)));
+    acc2 = _mm_add_epi64(acc2, _mm_sad_epu8(load16(a + i + 32), load16(b + i + 32)));
+    acc3 = _mm_add_epi64(acc3, _mm_sad_epu8(load16(a + i + 48), load16(b + i + 48)));
+  }
+  for (; i + 16 <= n; i += 16) acc0 = _mm_add_epi64(acc0, _mm_sad_epu8(load16(a + i), load16(b + i)));
+  if (i + 8 <= n) {
+    acc1 = _mm_add_epi64(acc1, _mm_sad_epu8(load8(a + i), load8(b + i)));
+    i += 8;
+  }
+  uint64_t sum = hsum64(_mm_add_epi64(_mm_add_epi64(acc0, acc1), _mm_add_epi64(acc2, acc3)));
+  for (; i < n; ++i) sum += static_cast<uint64_t>(std::abs(int{a[i]} - int{b[i]}));
+  return static_cast<uint32_t>(sum);
+}
+
+inline uint32_t sum_impl(const uint8_t* a, size_t n) {
+  const __m128i zero = _mm_setzero_si128();
+  __m128i acc0 = zero, acc1 = zero;
+  size_t i = 0;
+  for (; i + 32 <= n; i += 32) {
+    acc0 = _mm_add_epi64(acc0, _mm_sad_epu8(load16(a + i), zero));
+    acc1 = _mm_add_epi64(acc1, _mm_sad_epu8(load16(a + i + 16), zero));
+  }
+  for (; i + 16 <= n; i += 16) acc0 = _mm_add_epi64(acc0, _mm_sad_epu8(load16(a + i), zero));
+  uint64_t sum = hsum64(_mm_add_epi64(acc0, acc1));
+  for (; i < n; ++i) sum += a[i];
+  return static_cast<uint32_t>(sum);
+}
+
+struct Ops {
+  static uint32_t sad(const uint8_t* a, const uint8_t* b, size_t n) { return sad_impl(a, b, n); }
+  static uint32_t sum(const uint8_t* a, size_t n) { return sum_impl(a, n); }
+};
+
+// Copies len bytes with 16- and 8-byte moves, the last one overlapping the one before it.
+inline void copy_span(const uint8_t* src, uint8_t* dst, size_t len) {
+  if (len >= 16) {
+    size_t j = 0;
+    for (; j + 16 <= len; j += 16) store16(dst + j, load16(src + j));
+    if (j < len) store16(dst + len - 16, load16(src + len - 16));
+  } else if (len >= 8) {
+    store8(dst, load8(src));
+    store8(dst + len - 8, load8(src + len - 8));
+  } else if (len >= 4) {
+    uint32_t x0, x1;
+    std::memcpy(&x0, src, 4);
+    std::memcpy(&x1, src + len - 4, 4);
+    std::memcpy(dst, &x0, 4);
+    std::memcpy(dst + len - 4, &x1, 4);
+  } else {
+    for (size_t j = 0; j < len; ++j) dst[j] = src[j];
+  }
+}
+
+}  // namespace
+
+uint32_t sad(const uint8_t* a, const uint8_t* b, size_t n) {
+  return sad_impl(a, b, n);
+}
+
+Winner bank_winner(const uint8_t* query, const BankView& bank) {
+  return generic::bank_winner<Ops>(query, bank);
+}
+
+void bank_sads(const uint8_t* query, const BankView& bank, uint32_t* out) {
+  generic::bank_sads<Ops>(query, bank, out);
+}
+
+uint32_t block_sad(const uint8_t* a, ptrdiff_t a_stride, const uint8_t* b, ptrdiff_t b_stride, int w, int h) {
+  return generic::block_sad<Ops>(a, a_stride, b, b_stride, w, h);
+}
+
+// Four offsets at a time: each 16-byte chunk of the reference row is loaded once and compared with the
+// target at four shifts.
+void sad_run(const uint8_t* ref, ptrdiff_t ref_stride, const uint8_t* tgt, ptrdiff_t tgt_stride, int w, int h,
+             int n, uint32_t* out) {
+  int k = 0;
+  for (; k + 4 <= n; k += 4) {
+    __m128i acc0 = _mm_setzero_si128(), acc1 = _mm_setzero_si128();
+    __m128i acc2 = _mm_setzero_si128(), acc3 = _mm_setzero_si128();
+    uint32_t tail[4] = {0, 0, 0, 0};
+    for (int y = 0; y < h; ++y) {
+      const uint8_t* r = ref + y * ref_stride;
+      const uint8_t* t = tgt + y * tgt_stride + k;
+      int x = 0;
+      for (; x + 16 <= w; x += 16) {
+        const __m128i rv = load16(r + x);
+        acc0 = _mm_add_epi64(acc0, _mm_sad_epu8(rv, load16(t + x)));
+        acc1 = _mm_add_epi64(acc1, _mm_sad_epu8(rv, load16(t + x + 1)));
+        acc2 = _mm_add_epi64(acc2, _mm_sad_epu8(rv, load16(t + x + 2)));
+        acc3 = _mm_add_epi64(acc3, _mm_sad_epu8(rv, load16(t + x + 3)));
+      }
+      if (x + 8 <= w) {
+        const __m128i rv = load8(r + x);
+        acc0 = _mm_add_epi64(acc0, _mm_sad_epu8(rv, load8(t + x)));
+        acc1 = _mm_add_epi64(acc1, _mm_sad_epu8(rv, load8(t + x + 1)));
+        acc2 = _mm_add_epi64(acc2, _mm_sad_epu8(rv, load8(t + x + 2)));
+        acc3 = _mm_add_epi64(acc3, _mm_sad_epu8(rv, load8(t + x + 3)));
+        x += 8;
+      }
+      for (; x < w; ++x) {
+        for (int j = 0; j < 4; ++j) tail[j] += static_cast<uint32_t>(std::abs(int{r[x]} - int{t[x + j]}));
+      }
+    }
+    out[k + 0] = static_cast<uint32_t>(hsum64(acc0)) + tail[0];
+    out[k + 1] = static_cast<uint32_t>(hsum64(acc1)) + tail[1];
+    out[k + 2] = static_cast<uint32_t>(hsum64(acc2)) + tail[2];
+    out[k + 3] = static_cast<uint32_t>(hsum64(acc3)) + tail[3];
+  }
+  for (; k < n; ++k) out[k] = block_sad(ref, ref_stride, tgt + k, tgt_stride, w, h);
+}
+
+void gather(const uint8_t* window, ptrdiff_t stride, const Span* spans, size_t nspans, uint8_t* out) {
+  for (size_t i = 0; i < nspans; ++i) {
+    const size_t len = static_cast<size_t>(spans[i].len);
+    copy_span(window + spans[i].y * stride + spans[i].x, out, len);
+    out += len;
+  }
+}
+
+void shade_row(const uint8_t* in, const uint8_t* black, const uint16_t* gain, uint8_t* out, size_t n) {
+  const __m128i zero = _mm_setzero_si128();
+  const __m128i bias = _mm_set1_epi16(static_cast<short>(0xff00));
+  size_t i = 0;
+  for (; i + 16 <= n; i += 16) {
+    const __m128i d = _mm_subs_epu8(load16(in + i), load16(black + i));
+    const __m128i g0 = _mm_loadu_si128(reinterpret_cast<const __m128i*>(gain + i));
+    const __m128i g1 = _mm_loadu_si128(reinterpret_cast<const __m128i*>(gain + i + 8));
+    // unpack(zero, d) puts d in the high byte: d * 256.
+    __m128i r0 = _mm_mulhi_epu16(_mm_unpacklo_epi8(zero, d), g0);
+    __m128i r1 = _mm_mulhi_epu16(_mm_unpackhi_epi8(zero, d), g1);
+    // Saturate to 255 without SSE4.1's min_epu16: (r + 0xff00, saturating) - 0xff00.
+    r0 = _mm_subs_epu16(_mm_adds_epu16(r0, bias), bias);
+    r1 = _mm_subs_epu16(_mm_adds_epu16(r1, bias), bias);
+    store16(out + i, _mm_packus_epi16(r0, r1));
+  }
+  if (i < n) ref::shade_row(in + i, black + i, gain + i, out + i, n - i);
+}
+
+}  // namespace headtrack::kernels::sse2

@@ -1,0 +1,367 @@
+// checkasm-style tests: every variant of every kernel against the scalar reference (and the reference
+// against brute force), on random data and on the worst cases: all-255 against all-0, checkerboards, the
+// lengths around every vector width, face sizes, every misalignment 0..63, odd strides, exact-size
+// buffers (reads past the end are caught under ASan) and canary bytes around outputs.
+// Levels: every level the CPU has, up to HEADTRACK_CPU when it is set. The seed is printed.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cstring>
+#include <random>
+#include <string>
+#include <vector>
+
+#include "headtrack/kernels/ellipse.hpp"
+#include "headtrack/kernels/variants.hpp"
+#include "support/test_support.hpp"
+
+namespace headtrack::kernels {
+namespace {
+
+// The levels to test: scalar always, then each level up to what the hardware and HEADTRACK_CPU allow.
+std::vector<CpuLevel> levels() {
+  std::vector<CpuLevel> out;
+  const CpuLevel top = level_from_environment().level;
+  for (CpuLevel l : kAllLevels) {
+    if (l <= top) out.push_back(l);
+  }
+  return out;
+}
+
+std::string name(CpuLevel l) {
+  return std::string(level_name(l));
+}
+
+enum class Fill { kRandom, kZero, kFull, kChecker, kInvChecker };
+
+void fill(uint8_t* p, size_t n, Fill f, std::mt19937_64& rng) {
+  for (size_t i = 0; i < n; ++i) {
+    switch (f) {
+      case Fill::kRandom:
+        p[i] = static_cast<uint8_t>(rng());
+        break;
+      case Fill::kZero:
+        p[i] = 0;
+        break;
+      case Fill::kFull:
+        p[i] = 255;
+        break;
+      case Fill::kChecker:
+        p[i] = (i & 1) ? 255 : 0;
+        break;
+      case Fill::kInvChecker:
+        p[i] = (i & 1) ? 0 : 255;
+        break;
+    }
+  }
+}
+
+uint32_t brute_sad(const uint8_t* a, const uint8_t* b, size_t n) {
+  uint64_t s = 0;
+  for (size_t i = 0; i < n; ++i) s += static_cast<uint64_t>(a[i] > b[i] ? a[i] - b[i] : b[i] - a[i]);
+  return static_cast<uint32_t>(s);
+}
+
+const size_t kLengths[] = {0,  1,  2,   3,   7,   8,   9,   15,  16,  17,  31,  32,   33,  63,
+                           64, 65, 127, 128, 129, 255, 256, 257, 511, 512, 513, 3016, 3840};
+
+class Kernels : public ::testing::Test {
+ protected:
+  std::mt19937_64 rng{headtrack::test::seed()};
+};
+
+TEST_F(Kernels, SadMatchesReferenceOnEveryLengthAndMisalignment) {
+  for (CpuLevel level : levels()) {
+    const SadFn fn = variants_of(level).sad;
+    ASSERT_NE(fn, nullptr) << name(level);
+    for (size_t n : kLengths) {
+      for (Fill fa : {Fill::kRandom, Fill::kFull, Fill::kChecker}) {
+        const Fill fb = fa == Fill::kRandom ? Fill::kRandom
+                        : fa == Fill::kFull ? Fill::kZero
+                                            : Fill::kInvChecker;
+        for (size_t mis = 0; mis < 64; mis += (n > 600 ? 7 : 1)) {
+          std::vector<uint8_t> va(n + mis), vb(n + (mis * 5) % 64);
+          uint8_t* a = va.data() + mis;
+          uint8_t* b = vb.data() + (mis * 5) % 64;
+          fill(a, n, fa, rng);
+          fill(b, n, fb, rng);
+          const uint32_t want = brute_sad(a, b, n);
+          ASSERT_EQ(fn(a, b, n), want) << name(level) << " n=" << n << " misalign=" << mis;
+        }
+      }
+    }
+  }
+}
+
+TEST_F(Kernels, SadWorstCaseIsExact) {
+  const size_t n = 1 << 16;  // 255 * 65536 needs 24 bits: any 16-bit accumulation would overflow
+  std::vector<uint8_t> a(n, 255), b(n, 0);
+  for (CpuLevel level : levels()) {
+    EXPECT_EQ(variants_of(level).sad(a.data(), b.data(), n), 255u * n) << name(level);
+    EXPECT_EQ(variants_of(level).sad(b.data(), a.data(), n), 255u * n) << name(level);
+  }
+}
+
+// --- Bank winner ---------------------------------------------------------------------------------------
+
+struct Bank {
+  std::vector<uint8_t> data;
+  std::vector<uint32_t> sums;
+  size_t count, len, stride;
+  BankView view(bool with_sums) const {
+    return {data.data(), count, len, stride, with_sums ? sums.data() : nullptr};
+  }
+};
+
+Bank make_bank(size_t count, size_t len, size_t stride, std::mt19937_64& rng, Fill f = Fill::kRandom) {
+  Bank b{std::vector<uint8_t>(count == 0 ? 0 : (count - 1) * stride + len), {}, count, len, stride};
+  for (size_t i = 0; i < count; ++i) fill(b.data.data() + i * stride, len, f, rng);
+  for (size_t i = 0; i < count; ++i) b.sums.push_back(byte_sum(b.data.data() + i * stride, len));
+  return b;
+}
+
+Winner brute_winner(const uint8_t* q, const Bank& b) {
+  Winner w;
+  for (size_t i = 0; i < b.count; ++i) {
+    const uint32_t s = brute_sad(q, b.data.data() + i * b.stride, b.len);
+    if (s < w.sad) w = {static_cast<uint32_t>(i), s};  // strict: the lowest index keeps a tie
+  }
+  return w;
+}
+
+TEST_F(Kernels, BankWinnerEqualsBruteForceTiesToLowestIndex) {
+  for (CpuLevel level : levels()) {
+    const auto& v = variants_of(level);
+    ASSERT_NE(v.bank_winner, nullptr);
+    for (size_t count : {1, 2, 3, 8, 64, 256}) {
+      for (size_t len : {1, 15, 16, 17, 33, 64, 65, 513, 3016}) {
+        for (size_t extra : {0, 1, 13}) {
+          if (count == 256 && len > 600 && extra != 0) continue;
+          Bank bank = make_bank(count, len, len + extra, rng);
+          std::vector<uint8_t> q(len);
+          // Query near a random vector, and duplicates of that vector further on: the tie must go to
+          // the lowest index.
+          const size_t target = rng() % count;
+          for (size_t i = 0; i < len; ++i) {
+            const int x = bank.data[target * bank.stride + i] + static_cast<int>(rng() % 7) - 3;
+            q[i] = static_cast<uint8_t>(std::clamp(x, 0, 255));
+          }
+          for (size_t dup = target + 1; dup < count; dup += 3) {
+            std::memcpy(bank.data.data() + dup * bank.stride, bank.data.data() + target * bank.stride, len);
+            bank.sums[dup] = bank.sums[target];
+          }
+          const Winner want = brute_winner(q.data(), bank);
+          for (bool sums : {false, true}) {
+            ASSERT_EQ(v.bank_winner(q.data(), bank.view(sums)), want)
+                << name(level) << " count=" << count << " len=" << len << " stride=" << bank.stride
+                << " sums=" << sums;
+            ASSERT_EQ(table_for(level).bank_winner(q.data(), bank.view(sums)), want) << name(level);
+          }
+        }
+      }
+    }
+  }
+}
+
+TEST_F(Kernels, BankWinnerAllEqualPicksFirstAndWorstCaseIsExact) {
+  for (CpuLevel level : levels()) {
+    const auto& v = variants_of(level);
+    // Every vector the same: index 0 wins.
+    Bank same = make_bank(64, 3016, 3016, rng, Fill::kZero);
+    std::vector<uint8_t> q(3016, 255);
+    for (bool sums : {false, true}) {
+      EXPECT_EQ(v.bank_winner(q.data(), same.view(sums)), (Winner{0, 255u * 3016}))
+          << name(level) << " sums=" << sums;
+    }
+    // Checkerboard against its inverse: maximal SAD everywhere except one planted exact match.
+    Bank checker = make_bank(32, 3840, 3840, rng, Fill::kInvChecker);
+    std::vector<uint8_t> cq(3840);
+    fill(cq.data(), cq.size(), Fill::kChecker, rng);
+    std::memcpy(checker.data.data() + 17 * 3840, cq.data(), 3840);
+    checker.sums[17] = byte_sum(cq.data(), 3840);
+    EXPECT_EQ(v.bank_winner(cq.data(), checker.view(true)), (Winner{17, 0})) << name(level);
+    // Empty bank.
+    const BankView empty{nullptr, 0, 16, 16, nullptr};
+    EXPECT_EQ(v.bank_winner(q.data(), empty), Winner{}) << name(level);
+  }
+}
+
+TEST_F(Kernels, BankSadsEqualsBruteForce) {
+  for (CpuLevel level : levels()) {
+    const auto& v = variants_of(level);
+    for (size_t len : {1, 17, 64, 65, 3016}) {
+      const Bank bank = make_bank(37, len, len + 3, rng);
+      std::vector<uint8_t> q(len);
+      fill(q.data(), len, Fill::kRandom, rng);
+      std::vector<uint32_t> out(bank.count + 2, 0xdeadbeef);
+      v.bank_sads(q.data(), bank.view(false), out.data() + 1);
+      EXPECT_EQ(out.front(), 0xdeadbeef);
+      EXPECT_EQ(out.back(), 0xdeadbeef);
+      for (size_t i = 0; i < bank.count; ++i) {
+        ASSERT_EQ(out[i + 1], brute_sad(q.data(), bank.data.data() + i * bank.stride, len))
+            << name(level) << " len=" << len << " i=" << i;
+      }
+    }
+  }
+}
+
+// --- Block SAD and the disparity run -------------------------------------------------------------------
+
+uint32_t brute_block(const uint8_t* a, ptrdiff_t as, const uint8_t* b, ptrdiff_t bs, int w, int h) {
+  uint32_t s = 0;
+  for (int y = 0; y < h; ++y) s += brute_sad(a + y * as, b + y * bs, static_cast<size_t>(w));
+  return s;
+}
+
+TEST_F(Kernels, BlockSadMatchesBruteForceWithOddStrides) {
+  for (CpuLevel level : levels()) {
+    const auto fn = variants_of(level).block_sad;
+    ASSERT_NE(fn, nullptr);
+    for (int w : {1, 2, 3, 7, 8, 9, 15, 16, 17, 31, 32, 33, 48, 63, 64, 65, 80, 129}) {
+      for (int h : {1, 2, 7, 80}) {
+        for (int extra : {0, 1, 13}) {
+          const ptrdiff_t as = w + extra, bs = w + 2 * extra + 5;
+          const size_t mis = rng() % 64;
+          // Both blocks end exactly at the end of their allocation.
+          std::vector<uint8_t> va(mis + (h - 1) * as + w), vb((h - 1) * bs + w);
+          fill(va.data(), va.size(), Fill::kRandom, rng);
+          fill(vb.data(), vb.size(), Fill::kRandom, rng);
+          const uint8_t* a = va.data() + mis;
+          ASSERT_EQ(fn(a, as, vb.data(), bs, w, h), brute_block(a, as, vb.data(), bs, w, h))
+              << name(level) << " w=" << w << " h=" << h << " strides " << as << "," << bs;
+        }
+      }
+    }
+    // Worst case: all 255 against all 0 over a face window.
+    std::vector<uint8_t> full(48 * 80, 255), zero(48 * 80, 0);
+    EXPECT_EQ(fn(full.data(), 48, zero.data(), 48, 48, 80), 255u * 48 * 80) << name(level);
+  }
+}
+
+TEST_F(Kernels, SadRunMatchesBruteForceAndReadsOnlyItsRange) {
+  for (CpuLevel level : levels()) {
+    const auto fn = variants_of(level).sad_run;
+    if (fn == nullptr) continue;  // this level keeps the variant below
+    for (int w : {1, 3, 4, 5, 8, 12, 15, 16, 17, 31, 32, 33, 48, 64, 65, 255, 256, 257}) {
+      for (int h : {1, 5, 80}) {
+        if (w > 64 && h > 5) continue;
+        for (int n : {1, 4, 5, 15, 16, 17, 31, 32, 33, 64, 65}) {
+          const ptrdiff_t rs = w + 3;
+          const ptrdiff_t ts = w + n + 7;
+          std::vector<uint8_t> ref((h - 1) * rs + w);
+          // The target block run: rows of w + n - 1 bytes, the last row ending the allocation.
+          std::vector<uint8_t> tgt((h - 1) * ts + w + n - 1);
+          const bool worst = (w + n + h) % 5 == 0;
+          fill(ref.data(), ref.size(), worst ? Fill::kFull : Fill::kRandom, rng);
+          fill(tgt.data(), tgt.size(), worst ? Fill::kZero : Fill::kRandom, rng);
+          std::vector<uint32_t> out(n + 2, 0xdeadbeef);
+          fn(ref.data(), rs, tgt.data(), ts, w, h, n, out.data() + 1);
+          ASSERT_EQ(out.front(), 0xdeadbeefu);
+          ASSERT_EQ(out.back(), 0xdeadbeefu) << name(level) << " wrote past the run";
+          for (int k = 0; k < n; ++k) {
+            ASSERT_EQ(out[k + 1], brute_block(ref.data(), rs, tgt.data() + k, ts, w, h))
+                << name(level) << " w=" << w << " h=" << h << " n=" << n << " k=" << k;
+          }
+        }
+      }
+    }
+    // Widest 16-bit case: 256 columns of 255 against 0 over 80 rows.
+    std::vector<uint8_t> full(256 * 80, 255), zero(80 * (256 + 31), 0);
+    std::vector<uint32_t> out(32);
+    fn(full.data(), 256, zero.data(), 256 + 31, 256, 80, 32, out.data());
+    for (int k = 0; k < 32; ++k) EXPECT_EQ(out[k], 255u * 256 * 80) << name(level) << " k=" << k;
+  }
+}
+
+// --- Gather and shading --------------------------------------------------------------------------------
+
+TEST_F(Kernels, GatherCopiesSpansAndNothingElse) {
+  for (CpuLevel level : levels()) {
+    const auto fn = variants_of(level).gather;
+    ASSERT_NE(fn, nullptr);
+    for (int trial = 0; trial < 200; ++trial) {
+      std::vector<Span> spans;
+      const int w = 1 + static_cast<int>(rng() % 140), h = 1 + static_cast<int>(rng() % 90);
+      if (trial % 2 == 0) {
+        spans = ellipse_spans(w, h);
+      } else {
+        for (int y = 0; y < h; ++y) {
+          const int x = static_cast<int>(rng() % w);
+          spans.push_back({y, x, static_cast<int>(rng() % (w - x + 1))});
+        }
+      }
+      const ptrdiff_t stride = w + static_cast<ptrdiff_t>(rng() % 17);
+      std::vector<uint8_t> img((h - 1) * stride + w);
+      fill(img.data(), img.size(), Fill::kRandom, rng);
+      const size_t n = span_pixels(spans);
+      std::vector<uint8_t> want;
+      for (const Span& s : spans) {
+        for (int i = 0; i < s.len; ++i) want.push_back(img[s.y * stride + s.x + i]);
+      }
+      std::vector<uint8_t> out(n + 128, 0xa5);
+      fn(img.data(), stride, spans.data(), spans.size(), out.data() + 64);
+      for (int i = 0; i < 64; ++i) {
+        ASSERT_EQ(out[i], 0xa5) << name(level) << " canary before";
+        ASSERT_EQ(out[64 + n + i], 0xa5) << name(level) << " canary after, w=" << w << " h=" << h;
+      }
+      ASSERT_TRUE(std::equal(want.begin(), want.end(), out.begin() + 64))
+          << name(level) << " w=" << w << " h=" << h;
+    }
+  }
+}
+
+TEST(Ellipse, SpansAreSymmetricAndInside) {
+  for (auto [w, h] : {std::pair{48, 80}, std::pair{20, 24}, std::pair{1, 1}, std::pair{7, 3}}) {
+    const auto spans = ellipse_spans(w, h);
+    ASSERT_FALSE(spans.empty());
+    for (const Span& s : spans) {
+      EXPECT_GE(s.x, 0);
+      EXPECT_LE(s.x + s.len, w);
+      EXPECT_EQ(s.x, w - (s.x + s.len)) << "row " << s.y << " of " << w << "x" << h << " not symmetric";
+      for (int x = s.x; x < s.x + s.len; ++x) {
+        const double dx = (x + 0.5 - w / 2.0) / (w / 2.0), dy = (s.y + 0.5 - h / 2.0) / (h / 2.0);
+        EXPECT_LE(dx * dx + dy * dy, 1.0 + 1e-9);
+      }
+    }
+  }
+  // About pi/4 of the window.
+  const double frac = static_cast<double>(span_pixels(ellipse_spans(48, 80))) / (48 * 80);
+  EXPECT_NEAR(frac, 3.14159 / 4, 0.02);
+}
+
+uint8_t brute_shade(uint8_t in, uint8_t black, uint16_t gain) {
+  const uint64_t d = in > black ? in - black : 0;
+  return static_cast<uint8_t>(std::min<uint64_t>(255, d * 256 * gain / 65536));
+}
+
+TEST_F(Kernels, ShadeRowMatchesBruteForceWithSaturation) {
+  for (CpuLevel level : levels()) {
+    const auto fn = variants_of(level).shade_row;
+    ASSERT_NE(fn, nullptr);
+    for (size_t n : {0, 1, 15, 16, 17, 31, 32, 33, 63, 64, 65, 320, 641}) {
+      for (int mode = 0; mode < 3; ++mode) {
+        std::vector<uint8_t> in(n), black(n);
+        std::vector<uint16_t> gain(n);
+        for (size_t i = 0; i < n; ++i) {
+          in[i] = mode == 1 ? 255 : static_cast<uint8_t>(rng());
+          black[i] = mode == 1 ? 0 : static_cast<uint8_t>(rng() % (mode == 2 ? 256 : 40));
+          gain[i] = mode == 1 ? 65535 : static_cast<uint16_t>(rng() % (mode == 2 ? 65536 : 1024));
+        }
+        std::vector<uint8_t> out(n + 64, 0x5a);
+        fn(in.data(), black.data(), gain.data(), out.data() + 32, n);
+        for (size_t i = 0; i < 32; ++i) {
+          ASSERT_EQ(out[i], 0x5a);
+          ASSERT_EQ(out[32 + n + i], 0x5a) << name(level) << " wrote past the row, n=" << n;
+        }
+        for (size_t i = 0; i < n; ++i) {
+          ASSERT_EQ(out[32 + i], brute_shade(in[i], black[i], gain[i]))
+              << name(level) << " n=" << n << " i=" << i << " in=" << int{in[i]} << " black=" << int{black[i]}
+              << " gain=" << gain[i];
+        }
+      }
+    }
+  }
+}
+
+}  // namespace
+}  // namespace headtrack::kernels
