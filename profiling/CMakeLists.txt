@@ -1,0 +1,5 @@
+find_package(fmt REQUIRED)
+add_library(headtrack_profiling machine.cpp)
+target_include_directories(headtrack_profiling PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(headtrack_profiling PUBLIC headtrack::kernels PRIVATE fmt::fmt opencv_core headtrack_warnings)
+add_library(headtrack::profiling ALIAS headtrack_profiling)
