@@ -29,7 +29,8 @@ class Collector : public benchmark::BenchmarkReporter {
       if (run.error_occurred) {
         m.error = run.error_message;
       } else {
-        m.ns_per_call = run.GetAdjustedRealTime() / benchmark::GetTimeUnitMultiplier(run.time_unit) * 1e9;
+        // CPU time, as the bytes_per_second counter: on a shared machine it leaves out time spent preempted.
+        m.ns_per_call = run.GetAdjustedCPUTime() / benchmark::GetTimeUnitMultiplier(run.time_unit) * 1e9;
         const auto it = run.counters.find("bytes_per_second");
         if (it != run.counters.end()) m.bytes_per_second = it->second.value;
       }

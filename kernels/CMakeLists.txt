@@ -6,6 +6,8 @@ add_library(headtrack_kernels
   src/sse2.cpp
   src/avx2.cpp
   src/avx512.cpp)
+# The reference stays scalar: without auto-vectorization it is the baseline SIMD is measured against.
+set_source_files_properties(src/ref.cpp PROPERTIES COMPILE_OPTIONS "-fno-tree-vectorize")
 headtrack_isa_source(src/avx2.cpp avx2)
 headtrack_isa_source(src/avx512.cpp avx512)
 target_include_directories(headtrack_kernels PUBLIC include PRIVATE src)

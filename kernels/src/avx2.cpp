@@ -73,9 +73,29 @@ inline uint32_t sum_impl(const uint8_t* a, size_t n) {
   return static_cast<uint32_t>(sum);
 }
 
+void sad4_impl(const uint8_t* q, const uint8_t* const v[4], size_t n, uint32_t out[4]) {
+  __m256i acc0 = _mm256_setzero_si256(), acc1 = _mm256_setzero_si256();
+  __m256i acc2 = _mm256_setzero_si256(), acc3 = _mm256_setzero_si256();
+  size_t i = 0;
+  for (; i + 32 <= n; i += 32) {
+    const __m256i x = load32(q + i);
+    acc0 = _mm256_add_epi64(acc0, _mm256_sad_epu8(x, load32(v[0] + i)));
+    acc1 = _mm256_add_epi64(acc1, _mm256_sad_epu8(x, load32(v[1] + i)));
+    acc2 = _mm256_add_epi64(acc2, _mm256_sad_epu8(x, load32(v[2] + i)));
+    acc3 = _mm256_add_epi64(acc3, _mm256_sad_epu8(x, load32(v[3] + i)));
+  }
+  out[0] = static_cast<uint32_t>(hsum64(acc0)) + sad_impl(q + i, v[0] + i, n - i);
+  out[1] = static_cast<uint32_t>(hsum64(acc1)) + sad_impl(q + i, v[1] + i, n - i);
+  out[2] = static_cast<uint32_t>(hsum64(acc2)) + sad_impl(q + i, v[2] + i, n - i);
+  out[3] = static_cast<uint32_t>(hsum64(acc3)) + sad_impl(q + i, v[3] + i, n - i);
+}
+
 struct Ops {
   static uint32_t sad(const uint8_t* a, const uint8_t* b, size_t n) { return sad_impl(a, b, n); }
   static uint32_t sum(const uint8_t* a, size_t n) { return sum_impl(a, n); }
+  static void sad4(const uint8_t* q, const uint8_t* const v[4], size_t n, uint32_t out[4]) {
+    sad4_impl(q, v, n, out);
+  }
 };
 
 inline void copy_span(const uint8_t* src, uint8_t* dst, size_t len) {
@@ -182,8 +202,33 @@ void bank_sads(const uint8_t* query, const BankView& bank, uint32_t* out) {
   generic::bank_sads<Ops>(query, bank, out);
 }
 
+// The accumulators live across rows: no horizontal sum per row.
 uint32_t block_sad(const uint8_t* a, ptrdiff_t a_stride, const uint8_t* b, ptrdiff_t b_stride, int w, int h) {
-  return generic::block_sad<Ops>(a, a_stride, b, b_stride, w, h);
+  __m256i acc0 = _mm256_setzero_si256(), acc1 = _mm256_setzero_si256();
+  __m128i acc2 = _mm_setzero_si128();
+  uint32_t tail = 0;
+  for (int y = 0; y < h; ++y, a += a_stride, b += b_stride) {
+    int x = 0;
+    for (; x + 64 <= w; x += 64) {
+      acc0 = _mm256_add_epi64(acc0, _mm256_sad_epu8(load32(a + x), load32(b + x)));
+      acc1 = _mm256_add_epi64(acc1, _mm256_sad_epu8(load32(a + x + 32), load32(b + x + 32)));
+    }
+    if (x + 32 <= w) {
+      acc0 = _mm256_add_epi64(acc0, _mm256_sad_epu8(load32(a + x), load32(b + x)));
+      x += 32;
+    }
+    if (x + 16 <= w) {
+      acc2 = _mm_add_epi64(acc2, _mm_sad_epu8(load16(a + x), load16(b + x)));
+      x += 16;
+    }
+    if (x + 8 <= w) {
+      acc2 = _mm_add_epi64(acc2, _mm_sad_epu8(load8(a + x), load8(b + x)));
+      x += 8;
+    }
+    for (; x < w; ++x) tail += static_cast<uint32_t>(std::abs(int{a[x]} - int{b[x]}));
+  }
+  acc0 = _mm256_add_epi64(_mm256_add_epi64(acc0, acc1), _mm256_zextsi128_si256(acc2));
+  return static_cast<uint32_t>(hsum64(acc0)) + tail;
 }
 
 void sad_run(const uint8_t* ref, ptrdiff_t ref_stride, const uint8_t* tgt, ptrdiff_t tgt_stride, int w, int h,

@@ -48,9 +48,37 @@ inline uint32_t sum_impl(const uint8_t* a, size_t n) {
   return static_cast<uint32_t>(_mm512_reduce_add_epi64(_mm512_add_epi64(acc0, acc1)));
 }
 
+void sad4_impl(const uint8_t* q, const uint8_t* const v[4], size_t n, uint32_t out[4]) {
+  __m512i acc0 = _mm512_setzero_si512(), acc1 = _mm512_setzero_si512();
+  __m512i acc2 = _mm512_setzero_si512(), acc3 = _mm512_setzero_si512();
+  size_t i = 0;
+  for (; i + 64 <= n; i += 64) {
+    const __m512i x = load64(q + i);
+    acc0 = _mm512_add_epi64(acc0, _mm512_sad_epu8(x, load64(v[0] + i)));
+    acc1 = _mm512_add_epi64(acc1, _mm512_sad_epu8(x, load64(v[1] + i)));
+    acc2 = _mm512_add_epi64(acc2, _mm512_sad_epu8(x, load64(v[2] + i)));
+    acc3 = _mm512_add_epi64(acc3, _mm512_sad_epu8(x, load64(v[3] + i)));
+  }
+  if (i < n) {
+    const __mmask64 m = first_bytes(n - i);
+    const __m512i x = _mm512_maskz_loadu_epi8(m, q + i);
+    acc0 = _mm512_add_epi64(acc0, _mm512_sad_epu8(x, _mm512_maskz_loadu_epi8(m, v[0] + i)));
+    acc1 = _mm512_add_epi64(acc1, _mm512_sad_epu8(x, _mm512_maskz_loadu_epi8(m, v[1] + i)));
+    acc2 = _mm512_add_epi64(acc2, _mm512_sad_epu8(x, _mm512_maskz_loadu_epi8(m, v[2] + i)));
+    acc3 = _mm512_add_epi64(acc3, _mm512_sad_epu8(x, _mm512_maskz_loadu_epi8(m, v[3] + i)));
+  }
+  out[0] = static_cast<uint32_t>(_mm512_reduce_add_epi64(acc0));
+  out[1] = static_cast<uint32_t>(_mm512_reduce_add_epi64(acc1));
+  out[2] = static_cast<uint32_t>(_mm512_reduce_add_epi64(acc2));
+  out[3] = static_cast<uint32_t>(_mm512_reduce_add_epi64(acc3));
+}
+
 struct Ops {
   static uint32_t sad(const uint8_t* a, const uint8_t* b, size_t n) { return sad_impl(a, b, n); }
   static uint32_t sum(const uint8_t* a, size_t n) { return sum_impl(a, n); }
+  static void sad4(const uint8_t* q, const uint8_t* const v[4], size_t n, uint32_t out[4]) {
+    sad4_impl(q, v, n, out);
+  }
 };
 
 }  // namespace
@@ -67,8 +95,21 @@ void bank_sads(const uint8_t* query, const BankView& bank, uint32_t* out) {
   generic::bank_sads<Ops>(query, bank, out);
 }
 
+// One masked row load per 64 columns; the accumulator lives across rows.
 uint32_t block_sad(const uint8_t* a, ptrdiff_t a_stride, const uint8_t* b, ptrdiff_t b_stride, int w, int h) {
-  return generic::block_sad<Ops>(a, a_stride, b, b_stride, w, h);
+  __m512i acc0 = _mm512_setzero_si512(), acc1 = _mm512_setzero_si512();
+  const auto uw = static_cast<size_t>(w);
+  const size_t full = uw & ~size_t{63};
+  const __mmask64 tail = first_bytes(uw - full);
+  for (int y = 0; y < h; ++y, a += a_stride, b += b_stride) {
+    for (size_t x = 0; x < full; x += 64)
+      acc0 = _mm512_add_epi64(acc0, _mm512_sad_epu8(load64(a + x), load64(b + x)));
+    if (full < uw) {
+      acc1 = _mm512_add_epi64(acc1, _mm512_sad_epu8(_mm512_maskz_loadu_epi8(tail, a + full),
+                                                    _mm512_maskz_loadu_epi8(tail, b + full)));
+    }
+  }
+  return static_cast<uint32_t>(_mm512_reduce_add_epi64(_mm512_add_epi64(acc0, acc1)));
 }
 
 // Not an AVX-512 kernel of its own: AVX-512BW has no wider mpsadbw, and the AVX2 run is used.
@@ -77,31 +118,26 @@ void sad_run(const uint8_t* ref, ptrdiff_t ref_stride, const uint8_t* tgt, ptrdi
   avx2::sad_run(ref, ref_stride, tgt, tgt_stride, w, h, n, out);
 }
 
-void gather(const uint8_t* window, ptrdiff_t stride, const Span* spans, size_t nspans, uint8_t* out) {
-  for (size_t i = 0; i < nspans; ++i) {
-    const size_t len = static_cast<size_t>(spans[i].len);
-    const uint8_t* src = window + spans[i].y * stride + spans[i].x;
-    size_t j = 0;
-    for (; j + 64 <= len; j += 64) _mm512_storeu_si512(out + j, load64(src + j));
-    if (j < len) {
-      const __mmask64 m = first_bytes(len - j);
-      _mm512_mask_storeu_epi8(out + j, m, _mm512_maskz_loadu_epi8(m, src + j));
-    }
-    out += len;
-  }
-}
-
+// 64 pixels per iteration in two halves; the tail with masks.
 void shade_row(const uint8_t* in, const uint8_t* black, const uint16_t* gain, uint8_t* out, size_t n) {
   const __m512i max255 = _mm512_set1_epi16(255);
-  for (size_t i = 0; i < n; i += 32) {
+  auto half = [&](__m256i d8, __m512i g) {
+    const __m512i d = _mm512_slli_epi16(_mm512_cvtepu8_epi16(d8), 8);
+    return _mm512_cvtepi16_epi8(_mm512_min_epu16(_mm512_mulhi_epu16(d, g), max255));
+  };
+  size_t i = 0;
+  for (; i + 64 <= n; i += 64) {
+    const __m512i d = _mm512_subs_epu8(load64(in + i), load64(black + i));
+    const __m256i lo = half(_mm512_castsi512_si256(d), _mm512_loadu_si512(gain + i));
+    const __m256i hi = half(_mm512_extracti64x4_epi64(d, 1), _mm512_loadu_si512(gain + i + 32));
+    _mm512_storeu_si512(out + i, _mm512_inserti64x4(_mm512_castsi256_si512(lo), hi, 1));
+  }
+  for (; i < n; i += 32) {
     const size_t m = n - i < 32 ? n - i : 32;
     const __mmask32 mask = m >= 32 ? ~__mmask32{0} : (__mmask32{1} << m) - 1;
-    const __m256i x = _mm256_maskz_loadu_epi8(mask, in + i);
-    const __m256i bl = _mm256_maskz_loadu_epi8(mask, black + i);
-    const __m512i d = _mm512_slli_epi16(_mm512_cvtepu8_epi16(_mm256_subs_epu8(x, bl)), 8);
-    const __m512i g = _mm512_maskz_loadu_epi16(mask, gain + i);
-    const __m512i r = _mm512_min_epu16(_mm512_mulhi_epu16(d, g), max255);
-    _mm256_mask_storeu_epi8(out + i, mask, _mm512_cvtepi16_epi8(r));
+    const __m256i d =
+        _mm256_subs_epu8(_mm256_maskz_loadu_epi8(mask, in + i), _mm256_maskz_loadu_epi8(mask, black + i));
+    _mm256_mask_storeu_epi8(out + i, mask, half(d, _mm512_maskz_loadu_epi16(mask, gain + i)));
   }
 }
 

@@ -7,6 +7,13 @@
 namespace headtrack::kernels {
 namespace {
 
+#define HEADTRACK_TABLE_NO_GATHER(ns, name)                                                        \
+  Table {                                                                                          \
+    ns::sad, ns::bank_winner, ns::bank_sads, ns::block_sad, ns::sad_run, nullptr, ns::shade_row, { \
+      name, name, name, name, name, "", name                                                       \
+    }                                                                                              \
+  }
+
 #define HEADTRACK_TABLE(ns, name)                                                                     \
   Table {                                                                                             \
     ns::sad, ns::bank_winner, ns::bank_sads, ns::block_sad, ns::sad_run, ns::gather, ns::shade_row, { \
@@ -23,7 +30,8 @@ Table make_variants(CpuLevel level) {
     case CpuLevel::kAvx2:
       return HEADTRACK_TABLE(avx2, "avx2");
     case CpuLevel::kAvx512: {
-      Table t = HEADTRACK_TABLE(avx512, "avx512");
+      // No gather of its own: masked stores of short spans lost to AVX2's overlapping moves.
+      Table t = HEADTRACK_TABLE_NO_GATHER(avx512, "avx512");
       t.sad_run = nullptr;  // avx512::sad_run forwards to the AVX2 run
       t.names.sad_run = "";
       return t;

@@ -5,6 +5,8 @@
 // Ops provides:
 //   static uint32_t sad(const uint8_t* a, const uint8_t* b, size_t n);
 //   static uint32_t sum(const uint8_t* a, size_t n);
+//   static void sad4(const uint8_t* q, const uint8_t* const v[4], size_t n, uint32_t out[4]);
+//     (four SADs against one query: each query load serves four vectors)
 #pragma once
 
 #include <algorithm>
@@ -13,45 +15,66 @@
 
 namespace headtrack::kernels::generic {
 
+// Candidates go in groups of four, compared chunk by chunk together (one query load serves four
+// vectors). A group stops as soon as every one of its partial sums has reached the best SAD known when
+// the group started: none of them can win. Otherwise the four full SADs replace the best in index order,
+// each only when strictly below it. The result is the exhaustive winner with ties to the lowest index,
+// whatever was pruned.
 template <class Ops>
 inline Winner bank_winner(const uint8_t* query, const BankView& bank) {
   Winner best;
   const uint32_t qsum = bank.sums != nullptr ? Ops::sum(query, bank.len) : 0;
-  for (size_t i = 0; i < bank.count; ++i) {
-    if (bank.sums != nullptr) {
-      const uint32_t s = bank.sums[i];
-      const uint32_t bound = s > qsum ? s - qsum : qsum - s;
-      if (bound >= best.sad) continue;
+  size_t group[4];
+  size_t i = 0;
+  while (i < bank.count) {
+    // Up to four candidates that the sum bound does not rule out.
+    size_t g = 0;
+    for (; i < bank.count && g < 4; ++i) {
+      if (bank.sums != nullptr) {
+        const uint32_t s = bank.sums[i];
+        const uint32_t bound = s > qsum ? s - qsum : qsum - s;
+        if (bound >= best.sad) continue;
+      }
+      group[g++] = i;
     }
-    const uint8_t* v = bank.data + i * bank.stride;
-    uint32_t partial = 0;
-    size_t off = 0;
+    if (g == 0) break;
+    const uint8_t* v[4];
+    for (size_t j = 0; j < 4; ++j) v[j] = bank.data + group[j < g ? j : 0] * bank.stride;
+    uint32_t sum[4] = {0, 0, 0, 0};
     bool pruned = false;
-    while (off < bank.len) {
+    for (size_t off = 0; off < bank.len;) {
       const size_t chunk = std::min(kPdeChunk, bank.len - off);
-      partial += Ops::sad(query + off, v + off, chunk);
+      const uint8_t* at[4] = {v[0] + off, v[1] + off, v[2] + off, v[3] + off};
+      uint32_t part[4];
+      Ops::sad4(query + off, at, chunk, part);
+      bool any_alive = false;
+      for (size_t j = 0; j < 4; ++j) {
+        sum[j] += part[j];
+        any_alive |= j < g && sum[j] < best.sad;
+      }
       off += chunk;
-      if (partial >= best.sad) {
+      if (!any_alive) {
         pruned = true;
         break;
       }
     }
-    if (!pruned) best = {static_cast<uint32_t>(i), partial};
+    if (pruned) continue;
+    for (size_t j = 0; j < g; ++j) {
+      if (sum[j] < best.sad) best = {static_cast<uint32_t>(group[j]), sum[j]};
+    }
   }
   return best;
 }
 
 template <class Ops>
 inline void bank_sads(const uint8_t* query, const BankView& bank, uint32_t* out) {
-  for (size_t i = 0; i < bank.count; ++i) out[i] = Ops::sad(query, bank.data + i * bank.stride, bank.len);
-}
-
-template <class Ops>
-inline uint32_t block_sad(const uint8_t* a, ptrdiff_t a_stride, const uint8_t* b, ptrdiff_t b_stride, int w,
-                          int h) {
-  uint32_t sum = 0;
-  for (int y = 0; y < h; ++y) sum += Ops::sad(a + y * a_stride, b + y * b_stride, static_cast<size_t>(w));
-  return sum;
+  size_t i = 0;
+  for (; i + 4 <= bank.count; i += 4) {
+    const uint8_t* v[4] = {bank.data + i * bank.stride, bank.data + (i + 1) * bank.stride,
+                           bank.data + (i + 2) * bank.stride, bank.data + (i + 3) * bank.stride};
+    Ops::sad4(query, v, bank.len, out + i);
+  }
+  for (; i < bank.count; ++i) out[i] = Ops::sad(query, bank.data + i * bank.stride, bank.len);
 }
 
 }  // namespace headtrack::kernels::generic
