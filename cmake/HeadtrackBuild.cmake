@@ -39,6 +39,7 @@ function(headtrack_add_check_targets)
        ${PROJECT_SOURCE_DIR}/bench/*.cpp ${PROJECT_SOURCE_DIR}/bench/*.hpp
        ${PROJECT_SOURCE_DIR}/profiling/*.cpp ${PROJECT_SOURCE_DIR}/profiling/*.hpp
        ${PROJECT_SOURCE_DIR}/tests/*.cpp ${PROJECT_SOURCE_DIR}/tests/*.hpp)
+  list(FILTER _ht_sources EXCLUDE REGEX "/tests/arch/fixtures/")
   if(CLANG_FORMAT)
     add_custom_target(check-format COMMAND ${CLANG_FORMAT} --dry-run --Werror ${_ht_sources}
                       WORKING_DIRECTORY ${PROJECT_SOURCE_DIR} COMMENT "clang-format --dry-run")

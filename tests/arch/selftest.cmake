@@ -1,0 +1,26 @@
+# The architecture check must fail on a tree that breaks each rule, naming each file.
+execute_process(COMMAND ${CMAKE_COMMAND} -DROOT=${FIXTURES}/bad -P ${CHECK} RESULT_VARIABLE rc OUTPUT_VARIABLE out
+                ERROR_VARIABLE err)
+if(rc EQUAL 0)
+  message(FATAL_ERROR "the architecture check passed a tree with violations:\n${out}${err}")
+endif()
+foreach(expected "stages/track/uses_tbb.cpp:3: stages/ must not include oneTBB"
+                 "stages/track/uses_tbb.cpp:4: stages/ must not depend on engine/"
+                 "stages/track/uses_tbb.cpp:7: graph wiring"
+                 "apps/wires_graph.cpp:2: the oneTBB flow graph"
+                 "apps/wires_graph.cpp:3: Aravis"
+                 "apps/wires_graph.cpp:6: graph wiring"
+                 "kernels/uses_opencv.cpp:2: kernels/ depends only on the standard library"
+                 "7 violation")
+  string(FIND "${err}" "${expected}" at)
+  if(at EQUAL -1)
+    message(FATAL_ERROR "the architecture check did not report '${expected}':\n${err}")
+  endif()
+endforeach()
+foreach(allowed "engine/flow/graph.cpp" "stages/capture/aravis/camera.cpp")
+  string(FIND "${err}" "${allowed}" at)
+  if(NOT at EQUAL -1)
+    message(FATAL_ERROR "the architecture check flagged ${allowed}, which is allowed:\n${err}")
+  endif()
+endforeach()
+message(STATUS "architecture check self-test: every planted violation reported")

@@ -1,0 +1,32 @@
+# No AVX instruction leaks into the baseline: the kernels' object files that are not compiled for an
+# ISA level (everything but avx2.cpp.o and avx512.cpp.o) must contain no VEX/EVEX instruction (every
+# such mnemonic starts with 'v') and no ymm/zmm/k register. As a check on the check, the AVX2 and
+# AVX-512 objects must contain them.
+# Usage: cmake -DOBJDUMP=objdump -DOBJECTS="a.o;b.o" -P check_isa_leaks.cmake
+set(failures "")
+foreach(obj ${OBJECTS})
+  execute_process(COMMAND ${OBJDUMP} -d --no-show-raw-insn ${obj} OUTPUT_VARIABLE asm RESULT_VARIABLE rc)
+  if(NOT rc EQUAL 0)
+    message(FATAL_ERROR "objdump failed on ${obj}")
+  endif()
+  get_filename_component(name ${obj} NAME)
+  string(REGEX MATCHALL "\n[ \t]*[0-9a-f]+:[ \t]+v[a-z0-9]+[^\n]*" vex "${asm}")
+  string(REGEX MATCHALL "%[yz]mm[0-9]+|%k[1-7]" wide "${asm}")
+  list(LENGTH vex nvex)
+  list(LENGTH wide nwide)
+  if(name MATCHES "^avx(2|512)\\.cpp\\.o$")
+    if(nvex EQUAL 0 OR nwide EQUAL 0)
+      list(APPEND failures "${name}: expected AVX instructions in an ISA file, found none (is the check blind?)")
+    endif()
+  elseif(nvex GREATER 0 OR nwide GREATER 0)
+    list(GET vex 0 first)
+    string(STRIP "${first}" first)
+    list(APPEND failures "${name}: ${nvex} AVX instruction(s) in a baseline file, first: ${first}")
+  endif()
+endforeach()
+if(failures)
+  string(REPLACE ";" "\n  " text "${failures}")
+  message(FATAL_ERROR "ISA leak check:\n  ${text}")
+endif()
+list(LENGTH OBJECTS n)
+message(STATUS "ISA leak check: ${n} kernel objects, AVX only in the ISA files")
