@@ -59,7 +59,7 @@ class RecordingSource : public FrameSource {
   std::vector<FrameInfo> stamps_;  // one per frame, from timestamps.csv
   int64_t next_ = 0;
   std::vector<unsigned char> bytes_;  // the file being decoded, reused from frame to frame
-  cv::Mat decoded_;                   // decoder output, reused
+  cv::Mat decoded_;                   // decoder output, copied into the caller's buffer
 };
 
 // Writes a recording into a temporary folder beside `dir` and renames it into place on finish(), so a

@@ -1,0 +1,90 @@
+#include "io/image_file.hpp"
+
+#include <cerrno>
+#include <cstdio>
+#include <cstring>
+#include <memory>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+#include <string>
+
+#include "io/frame_source.hpp"
+
+namespace headtrack::io::detail {
+
+namespace {
+
+struct FileCloser {
+  void operator()(std::FILE* f) const { std::fclose(f); }
+};
+using File = std::unique_ptr<std::FILE, FileCloser>;
+
+}  // namespace
+
+void read_file_bytes(const std::filesystem::path& file, std::vector<unsigned char>& bytes) {
+  File f(std::fopen(file.c_str(), "rb"));
+  if (!f) throw InputError(file.string() + ": cannot open: " + std::strerror(errno));
+  if (std::fseek(f.get(), 0, SEEK_END) != 0)
+    throw InputError(file.string() + ": cannot read: " + std::strerror(errno));
+  const long length = std::ftell(f.get());
+  if (length < 0) throw InputError(file.string() + ": cannot read: " + std::strerror(errno));
+  std::rewind(f.get());
+  bytes.resize(static_cast<size_t>(length));
+  if (length > 0 && std::fread(bytes.data(), 1, bytes.size(), f.get()) != bytes.size()) {
+    throw InputError(file.string() + ": cannot read: " + std::strerror(errno));
+  }
+}
+
+void decode_image(const std::filesystem::path& file, const std::vector<unsigned char>& bytes,
+                  cv::Mat& decoded) {
+  if (bytes.empty()) throw InputError(file.string() + ": empty file, not an image");
+  // A header over the bytes, no copy. `decoded` is released first: imdecode leaves its output untouched
+  // when the header cannot be read (a truncated file), which would pass the previous frame off as
+  // this one. So the decoder allocates one image per call; the caller's buffers are still filled in
+  // place from it.
+  const cv::Mat raw(1, static_cast<int>(bytes.size()), CV_8UC1, const_cast<unsigned char*>(bytes.data()));
+  decoded.release();
+  try {
+    cv::imdecode(raw, cv::IMREAD_UNCHANGED, &decoded);
+  } catch (const cv::Exception& e) {
+    throw InputError(file.string() + ": cannot decode image: " + e.what());
+  }
+  if (decoded.empty()) throw InputError(file.string() + ": cannot decode image (corrupt or not an image)");
+}
+
+void to_gray(const std::filesystem::path& file, const cv::Mat& image, cv::Mat& out) {
+  if (image.depth() != CV_8U) {
+    throw InputError(file.string() + ": not an 8-bit image (depth " + std::to_string(8 * image.elemSize1()) +
+                     " bits)");
+  }
+  switch (image.channels()) {
+    case 1:
+      image.copyTo(out);
+      return;
+    case 3:
+      cv::cvtColor(image, out, cv::COLOR_BGR2GRAY);
+      return;
+    case 4:
+      cv::cvtColor(image, out, cv::COLOR_BGRA2GRAY);
+      return;
+    default:
+      throw InputError(file.string() + ": unsupported image with " + std::to_string(image.channels()) +
+                       " channels");
+  }
+}
+
+void write_file_bytes(const std::filesystem::path& file, const std::vector<unsigned char>& bytes) {
+  File f(std::fopen(file.c_str(), "wb"));
+  if (!f) throw InputError(file.string() + ": cannot write: " + std::strerror(errno));
+  if (std::fwrite(bytes.data(), 1, bytes.size(), f.get()) != bytes.size()) {
+    throw InputError(file.string() + ": cannot write: " + std::strerror(errno));
+  }
+  if (std::fclose(f.release()) != 0)
+    throw InputError(file.string() + ": cannot write: " + std::strerror(errno));
+}
+
+std::string size_text(cv::Size size) {
+  return std::to_string(size.width) + "x" + std::to_string(size.height);
+}
+
+}  // namespace headtrack::io::detail

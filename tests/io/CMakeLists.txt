@@ -1,0 +1,1 @@
+headtrack_add_test(test_io_recording SOURCES test_recording.cpp LIBS headtrack::stages GTest::gmock LABELS unit)
