@@ -1,0 +1,224 @@
+#include "calib/stereo_calibration.hpp"
+
+#include <fmt/format.h>
+#include <unistd.h>
+
+#include <cerrno>
+#include <cmath>
+#include <cstring>
+#include <fstream>
+#include <opencv2/calib3d.hpp>
+#include <stdexcept>
+
+#include "calib/atomic_file.hpp"
+#include "io/frame_source.hpp"
+
+namespace headtrack::calib {
+namespace {
+
+namespace fs = std::filesystem;
+
+// What is wrong with a calibration, or an empty string if nothing is. Shared by load (which names
+// the file) and save (which refuses to write what it could not read back).
+std::string check_matrix(const cv::Mat& m, const char* name, int rows, int cols) {
+  if (m.empty()) return fmt::format("{} is missing", name);
+  if (m.rows != rows || m.cols != cols) {
+    return fmt::format("{} is {}x{}, expected {}x{}", name, m.rows, m.cols, rows, cols);
+  }
+  if (m.channels() != 1) return fmt::format("{} has {} channels, expected 1", name, m.channels());
+  cv::Mat d;
+  m.convertTo(d, CV_64F);
+  if (!cv::checkRange(d)) return fmt::format("{} holds a value that is not finite", name);
+  return {};
+}
+
+std::string check_intrinsics(const cv::Mat& K, const char* name) {
+  if (auto e = check_matrix(K, name, 3, 3); !e.empty()) return e;
+  cv::Mat k;
+  K.convertTo(k, CV_64F);
+  if (!(k.at<double>(0, 0) > 0 && k.at<double>(1, 1) > 0)) {
+    return fmt::format("{} has a focal length that is not positive", name);
+  }
+  if (k.at<double>(2, 0) != 0 || k.at<double>(2, 1) != 0 || std::abs(k.at<double>(2, 2) - 1) > 1e-9) {
+    return fmt::format("{} does not end in the row [0 0 1] of a camera matrix", name);
+  }
+  return {};
+}
+
+std::string check_distortion(const cv::Mat& D, const char* name) {
+  if (D.empty()) return fmt::format("{} is missing", name);
+  const int n = static_cast<int>(D.total());
+  if ((D.rows != 1 && D.cols != 1) || (n != 4 && n != 5 && n != 8 && n != 12 && n != 14)) {
+    return fmt::format("{} is {}x{}, expected 1xN with N = 4, 5, 8, 12 or 14", name, D.rows, D.cols);
+  }
+  if (D.channels() != 1) return fmt::format("{} has {} channels, expected 1", name, D.channels());
+  cv::Mat d;
+  D.convertTo(d, CV_64F);
+  if (!cv::checkRange(d)) return fmt::format("{} holds a value that is not finite", name);
+  return {};
+}
+
+std::string check_calibration(const StereoCalibration& c) {
+  if (c.image_size.width <= 0 || c.image_size.height <= 0) {
+    return fmt::format("image_size {}x{} is not a positive size", c.image_size.width, c.image_size.height);
+  }
+  for (const auto& e :
+       {check_intrinsics(c.K1, "K1"), check_distortion(c.D1, "D1"), check_intrinsics(c.K2, "K2"),
+        check_distortion(c.D2, "D2"), check_matrix(c.R, "R", 3, 3)}) {
+    if (!e.empty()) return e;
+  }
+  cv::Mat r;
+  c.R.convertTo(r, CV_64F);
+  // Tolerant enough for a rotation typed in with a few digits, strict enough to catch a wrong matrix.
+  if (cv::norm(r * r.t(), cv::Mat::eye(3, 3, CV_64F), cv::NORM_INF) > 1e-3 || cv::determinant(r) < 0) {
+    return "R is not a rotation matrix (R * R^T is not the identity, or its determinant is not +1)";
+  }
+  if (c.T.total() != 3 || (c.T.rows != 1 && c.T.cols != 1)) {
+    return c.T.empty() ? std::string("T is missing")
+                       : fmt::format("T is {}x{}, expected 3x1", c.T.rows, c.T.cols);
+  }
+  if (auto e = check_matrix(c.T.reshape(1, 3), "T", 3, 1); !e.empty()) return e;
+  if (cv::norm(c.T) <= 0) return "T is zero: the cameras would have no baseline";
+  return {};
+}
+
+cv::Mat to_double(const cv::Mat& m, int rows) {
+  cv::Mat d;
+  m.reshape(1, rows).convertTo(d, CV_64F);
+  return d;
+}
+
+cv::Mat read_matrix(const cv::FileStorage& store, const char* name, const fs::path& file) {
+  const cv::FileNode node = store[name];
+  if (node.empty() || node.isNone()) return {};
+  cv::Mat m;
+  try {
+    node >> m;
+  } catch (const cv::Exception&) {
+    m.release();
+  }
+  if (m.empty()) throw io::InputError(fmt::format("{}: {} is not a matrix", file.string(), name));
+  return m;
+}
+
+}  // namespace
+
+StereoCalibration load_calibration(const fs::path& file) {
+  std::error_code ec;
+  if (!fs::exists(file, ec)) throw io::InputError(fmt::format("{}: no such calibration file", file.string()));
+  if (fs::is_directory(file, ec))
+    throw io::InputError(fmt::format("{}: is a folder, not a calibration file", file.string()));
+  if (::access(file.c_str(), R_OK) != 0) {
+    throw io::InputError(fmt::format("{}: cannot read: {}", file.string(), std::strerror(errno)));
+  }
+  cv::FileStorage store;
+  try {
+    store.open(file.string(), cv::FileStorage::READ | cv::FileStorage::FORMAT_AUTO);
+  } catch (const cv::Exception& e) {
+    throw io::InputError(
+        fmt::format("{}: not a readable OpenCV FileStorage file ({})", file.string(), e.msg));
+  }
+  if (!store.isOpened())
+    throw io::InputError(fmt::format("{}: not a readable OpenCV FileStorage file", file.string()));
+
+  StereoCalibration c;
+  const cv::FileNode size = store["image_size"];
+  if (size.empty() || size.isNone())
+    throw io::InputError(fmt::format("{}: image_size is missing", file.string()));
+  if (!size.isSeq() || size.size() != 2 || !size[0].isInt() || !size[1].isInt()) {
+    throw io::InputError(fmt::format("{}: image_size must be [width, height]", file.string()));
+  }
+  c.image_size = cv::Size(static_cast<int>(size[0]), static_cast<int>(size[1]));
+  c.K1 = read_matrix(store, "K1", file);
+  c.D1 = read_matrix(store, "D1", file);
+  c.K2 = read_matrix(store, "K2", file);
+  c.D2 = read_matrix(store, "D2", file);
+  c.R = read_matrix(store, "R", file);
+  c.T = read_matrix(store, "T", file);
+  if (auto e = check_calibration(c); !e.empty())
+    throw io::InputError(fmt::format("{}: {}", file.string(), e));
+  c.K1 = to_double(c.K1, 3);
+  c.K2 = to_double(c.K2, 3);
+  c.D1 = to_double(c.D1, 1);
+  c.D2 = to_double(c.D2, 1);
+  c.R = to_double(c.R, 3);
+  c.T = to_double(c.T, 3);
+
+  // The optional quality fields: read when present, refused when present and malformed.
+  auto& q = c.quality;
+  auto read_real = [&](const char* name, double& out) {
+    const cv::FileNode n = store[name];
+    if (n.empty() || n.isNone()) return;
+    if (!n.isReal() && !n.isInt())
+      throw io::InputError(fmt::format("{}: {} is not a number", file.string(), name));
+    out = static_cast<double>(n);
+  };
+  read_real("rms", q.rms_px);
+  read_real("left_rms", q.left_rms_px);
+  read_real("right_rms", q.right_rms_px);
+  auto read_strings = [&](const char* name, std::vector<std::string>& out) {
+    const cv::FileNode n = store[name];
+    if (n.empty() || n.isNone()) return;
+    if (!n.isSeq()) throw io::InputError(fmt::format("{}: {} is not a list", file.string(), name));
+    for (const auto& item : n) {
+      if (!item.isString())
+        throw io::InputError(fmt::format("{}: {} holds a value that is not text", file.string(), name));
+      out.push_back(static_cast<std::string>(item));
+    }
+  };
+  read_strings("views", q.view_names);
+  read_strings("skipped_views", q.skipped);
+  if (cv::Mat e = read_matrix(store, "per_view_errors", file); !e.empty()) {
+    if (e.cols != 2 || e.channels() != 1 || static_cast<size_t>(e.rows) != q.view_names.size()) {
+      throw io::InputError(fmt::format("{}: per_view_errors is {}x{}, expected one row of 2 per view ({})",
+                                       file.string(), e.rows, e.cols, q.view_names.size()));
+    }
+    e.convertTo(q.per_view_errors, CV_64F);
+  }
+  return c;
+}
+
+void save_calibration(const StereoCalibration& calib, const fs::path& file) {
+  if (auto e = check_calibration(calib); !e.empty()) {
+    throw std::invalid_argument(fmt::format("cannot save calibration to {}: {}", file.string(), e));
+  }
+  cv::FileStorage store(".yml", cv::FileStorage::WRITE | cv::FileStorage::MEMORY);
+  store.writeComment(
+      "headtrack stereo calibration: right camera from left (x_r = R x_l + T), T in board units");
+  store << "image_size" << calib.image_size;
+  store << "K1" << to_double(calib.K1, 3) << "D1" << to_double(calib.D1, 1);
+  store << "K2" << to_double(calib.K2, 3) << "D2" << to_double(calib.D2, 1);
+  store << "R" << to_double(calib.R, 3) << "T" << to_double(calib.T, 3);
+  const auto& q = calib.quality;
+  if (q.rms_px >= 0) store << "rms" << q.rms_px;
+  if (q.left_rms_px >= 0) store << "left_rms" << q.left_rms_px;
+  if (q.right_rms_px >= 0) store << "right_rms" << q.right_rms_px;
+  if (!q.view_names.empty()) {
+    store << "views"
+          << "[";
+    for (const auto& v : q.view_names) store << v;
+    store << "]";
+  }
+  if (!q.per_view_errors.empty()) store << "per_view_errors" << q.per_view_errors;
+  if (!q.skipped.empty()) {
+    store << "skipped_views"
+          << "[";
+    for (const auto& v : q.skipped) store << v;
+    store << "]";
+  }
+  write_file_atomically(file, store.releaseAndGetString());
+}
+
+Rectification rectify(const StereoCalibration& calib) {
+  if (auto e = check_calibration(calib); !e.empty()) throw std::invalid_argument("rectify: " + e);
+  Rectification r;
+  cv::stereoRectify(calib.K1, calib.D1, calib.K2, calib.D2, calib.image_size, calib.R, calib.T, r.R1, r.R2,
+                    r.P1, r.P2, r.Q, cv::CALIB_ZERO_DISPARITY, 0, calib.image_size);
+  cv::initUndistortRectifyMap(calib.K1, calib.D1, r.R1, r.P1, calib.image_size, CV_16SC2, r.map1x, r.map1y);
+  cv::initUndistortRectifyMap(calib.K2, calib.D2, r.R2, r.P2, calib.image_size, CV_16SC2, r.map2x, r.map2y);
+  r.focal_px = r.P1.at<double>(0, 0);
+  r.baseline = cv::norm(calib.T);
+  return r;
+}
+
+}  // namespace headtrack::calib
