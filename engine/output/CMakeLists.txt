@@ -1,0 +1,1 @@
+target_sources(headtrack_engine PRIVATE packets.cpp udp_sender.cpp)

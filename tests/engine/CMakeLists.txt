@@ -1,0 +1,3 @@
+headtrack_add_test(test_engine_core SOURCES test_bounded_queue.cpp test_frame_pool.cpp test_latency_log.cpp
+                   LIBS headtrack::engine LABELS unit)
+headtrack_add_test(test_engine_output SOURCES test_packets.cpp test_udp.cpp LIBS headtrack::engine LABELS unit)

@@ -1,0 +1,127 @@
+#include "engine/output/packets.hpp"
+
+#include <gtest/gtest.h>
+
+#include <vector>
+
+namespace headtrack::engine::output {
+namespace {
+
+TEST(OpentrackPacket, SixLittleEndianDoubles) {
+  const OpentrackPose pose{1.0, -2.5, 60.0, 0, 0, 0};
+  const auto b = encode_opentrack(pose);
+  ASSERT_EQ(b.size(), 48u);
+  // 1.0 = 0x3FF0000000000000, least significant byte first.
+  const uint8_t one[8] = {0, 0, 0, 0, 0, 0, 0xF0, 0x3F};
+  for (int i = 0; i < 8; ++i) EXPECT_EQ(b[i], one[i]) << "byte " << i;
+  // -2.5 = 0xC004000000000000
+  EXPECT_EQ(b[15], 0xC0);
+  EXPECT_EQ(b[14], 0x04);
+  for (int i = 24; i < 48; ++i) EXPECT_EQ(b[i], 0) << "yaw, pitch, roll are 0";
+  EXPECT_EQ(decode_opentrack(b), pose);
+}
+
+TEST(OpentrackPacket, WrongSizeIsRejected) {
+  const std::vector<uint8_t> short_packet(40, 0);
+  EXPECT_THROW(decode_opentrack(short_packet), PacketError);
+}
+
+HeadtrackPacket sample() {
+  HeadtrackPacket p;
+  p.frame_id = 0x0102030405060708;
+  p.camera_ns = -5;
+  p.send_ns = 123456789;
+  p.mode = Mode::track;
+  p.side = Side::right;
+  p.valid = true;
+  p.confidence = 3.25f;
+  p.raw_mm = {10.5, -20.25, 600};
+  p.smoothed_mm = {11, -21, 601.5};
+  return p;
+}
+
+TEST(HeadtrackPacket, LayoutMatchesTheHeader) {
+  const auto b = encode_headtrack(sample());
+  ASSERT_EQ(b.size(), 88u);
+  EXPECT_EQ(b[0], 'H');
+  EXPECT_EQ(b[1], 'T');
+  EXPECT_EQ(b[2], 'R');
+  EXPECT_EQ(b[3], 'K');
+  EXPECT_EQ(b[4], 1);  // version, little-endian
+  EXPECT_EQ(b[5], 0);
+  EXPECT_EQ(b[6], 88);  // size
+  EXPECT_EQ(b[7], 0);
+  for (int i = 0; i < 8; ++i) EXPECT_EQ(b[8 + i], 8 - i) << "frame id byte " << i;
+  EXPECT_EQ(b[16], 0xFB);  // -5 in two's complement
+  EXPECT_EQ(b[23], 0xFF);
+  EXPECT_EQ(b[32], 2);  // track
+  EXPECT_EQ(b[33], 2);  // right
+  EXPECT_EQ(b[34], 1);  // valid
+  EXPECT_EQ(b[35], 0);
+  // 3.25f = 0x40500000
+  EXPECT_EQ(b[36], 0x00);
+  EXPECT_EQ(b[38], 0x50);
+  EXPECT_EQ(b[39], 0x40);
+  // raw z = 600.0 = 0x4082C00000000000 at 40 + 16
+  EXPECT_EQ(b[63], 0x40);
+  EXPECT_EQ(b[62], 0x82);
+  EXPECT_EQ(b[61], 0xC0);
+}
+
+TEST(HeadtrackPacket, RoundTrips) {
+  const auto p = sample();
+  EXPECT_EQ(decode_headtrack(encode_headtrack(p)), p);
+  HeadtrackPacket lost;
+  lost.frame_id = 3;
+  lost.mode = Mode::recognize;
+  EXPECT_EQ(decode_headtrack(encode_headtrack(lost)), lost);
+}
+
+TEST(HeadtrackPacket, LongerPacketsOfALaterLayoutAreRead) {
+  auto b = encode_headtrack(sample());
+  std::vector<uint8_t> longer(b.begin(), b.end());
+  longer.resize(100, 0xAA);
+  longer[6] = 100;
+  EXPECT_EQ(decode_headtrack(longer), sample());
+}
+
+void expect_error(std::vector<uint8_t> bytes, const std::string& what) {
+  try {
+    decode_headtrack(bytes);
+    ADD_FAILURE() << "expected an error about " << what;
+  } catch (const PacketError& e) {
+    EXPECT_NE(std::string(e.what()).find(what), std::string::npos) << e.what();
+  }
+}
+
+TEST(HeadtrackPacket, BadPacketsSayWhy) {
+  const auto good = encode_headtrack(sample());
+  const std::vector<uint8_t> g(good.begin(), good.end());
+  expect_error(std::vector<uint8_t>(g.begin(), g.begin() + 4), "shorter than its header");
+  expect_error(std::vector<uint8_t>(g.begin(), g.begin() + 60), "60 bytes");
+  auto magic = g;
+  magic[0] = 'X';
+  expect_error(magic, "magic");
+  auto version = g;
+  version[4] = 2;
+  expect_error(version, "version 2");
+  auto mode = g;
+  mode[32] = 9;
+  expect_error(mode, "mode 9");
+  auto side = g;
+  side[33] = 3;
+  expect_error(side, "side 3");
+}
+
+TEST(HeadtrackPacket, OpentrackPoseIsTheSmoothedPositionInCm) {
+  const auto o = to_opentrack(sample());
+  EXPECT_DOUBLE_EQ(o.x_cm, 1.1);
+  EXPECT_DOUBLE_EQ(o.y_cm, -2.1);
+  EXPECT_DOUBLE_EQ(o.z_cm, 60.15);
+  EXPECT_EQ(o.yaw_deg, 0);
+  EXPECT_EQ(o.pitch_deg, 0);
+  EXPECT_EQ(o.roll_deg, 0);
+}
+
+}  // namespace
+}  // namespace headtrack::engine::output
