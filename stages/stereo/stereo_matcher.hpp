@@ -1,0 +1,111 @@
+// Stereo matching of the face window along the epipolar line (thesis 5.2 (11)): SAD block matching
+// of the tracked image's window against the other rectified image, on the same rows, over a
+// disparity range; sub-pixel refinement; rejection of flat and ambiguous matches.
+//
+// Conventions (rectified pair, the right camera to the right of the left one, as cv::stereoRectify
+// makes it): disparity d = x_left - x_right >= 0, larger for nearer points, z = b f / d.
+// - Tracking in the LEFT image, window at x: the match is at x - d in the right image.
+// - Tracking in the RIGHT image, window at x: the match is at x + d in the left image.
+// The result always carries d in this one sign convention and the window's x in both images, so
+// triangulation (triangulation.hpp) is the same for both sides: it takes the left image's x.
+#pragma once
+
+#include <cstdint>
+#include <opencv2/core.hpp>
+#include <vector>
+
+#include "headtrack/kernels/kernels.hpp"
+
+namespace headtrack::stereo {
+
+enum class Side { Left, Right };
+
+// How the integer minimum of the SAD curve is refined to a sub-pixel disparity. Equiangular is the
+// default: on synthetic sub-pixel shifts its worst error is 0.02-0.03 px against the parabola's 0.11
+// (tests/stereo), and on the Middlebury face windows its median error is lower than the parabola's
+// on venus, teddy and the right views (the parabola wins on tsukuba's integer ground truth and,
+// by 0.013 px, on cones). A gradient (Lucas-Kanade) refinement and an SAD search on resampled blocks
+// were tried and dropped: neither beat it on all four pairs, and resampling blurs, which biases SAD.
+enum class Subpixel {
+  None,        // the integer minimum
+  Parabola,    // parabola through the three SADs around the minimum (suits SSD-like, smooth costs)
+  Equiangular  // two lines of opposite slope through them (Shimizu & Okutomi 2001; suits SAD, whose
+               // curve is V-shaped near its minimum; also what cv::StereoBM does)
+};
+
+const char* to_string(Subpixel method);
+
+struct MatcherConfig {
+  // The largest window that will be matched (buffers are sized for it at construction).
+  int max_window_width = 96;
+  int max_window_height = 160;
+  // The full disparity range [min_disparity, max_disparity] (pixels): what a request without a
+  // prediction searches, and the bounds every request is clipped to.
+  int min_disparity = 0;
+  int max_disparity = 64;
+  Subpixel subpixel = Subpixel::Equiangular;
+  // Flat windows: the tracked window's mean |horizontal gradient| (grey levels per pixel) below this
+  // is rejected: SAD has nothing to lock on.
+  double min_texture = 2.0;
+  // Ambiguous matches: the best SAD must be below the best SAD of any other valley of the cost
+  // curve (a local minimum more than 1 px away) by this fraction (0.15: 15 % lower, as StereoBM's
+  // uniquenessRatio 15).
+  double uniqueness = 0.10;
+};
+
+enum class Reject : uint8_t {
+  None,
+  OutsideImage,  // the window, or every candidate of the range, leaves the image
+  Flat,          // below min_texture
+  RangeEdge,     // the minimum is at an end of the searched range: the true one may lie beyond
+  Ambiguous,     // another valley of the cost curve is nearly as good
+};
+
+const char* to_string(Reject reason);
+
+struct Match {
+  Reject reject = Reject::OutsideImage;
+  bool ok() const { return reject == Reject::None; }
+  double disparity = 0;       // sub-pixel, d = x_left - x_right
+  int integer_disparity = 0;  // the integer SAD minimum
+  double x_left = 0;          // the window's left edge in the left image (sub-pixel)
+  double x_right = 0;         // and in the right image
+  uint32_t best_sad = 0;      // at the integer minimum
+  uint32_t second_sad = 0;    // the best other valley (UINT32_MAX when there is none)
+  double cost_percent = 100;  // best_sad / (w h 255) * 100: the thesis's confidence, 0 is perfect
+  double uniqueness = 0;      // 1 - best_sad / second_sad: 0 ambiguous, 1 unique
+  double texture = 0;         // the tracked window's mean |horizontal gradient|
+  int searched_min = 0;       // the range actually searched after clipping
+  int searched_max = -1;
+};
+
+class StereoMatcher {
+ public:
+  explicit StereoMatcher(const MatcherConfig& config, const kernels::Table& kernels = kernels::active());
+
+  const MatcherConfig& config() const { return config_; }
+
+  // Matches `window` (in the `tracked` image) against the other image over disparities
+  // [d_min, d_max] (clipped to the configured range and to the image). left and right: CV_8UC1
+  // rectified images of one size. No allocation: buffers were sized at construction (a window
+  // larger than configured throws std::invalid_argument, as do images of wrong type or size).
+  Match match(const cv::Mat& left, const cv::Mat& right, Side tracked, const cv::Rect& window, int d_min,
+              int d_max);
+  // Over the full configured range.
+  Match match(const cv::Mat& left, const cv::Mat& right, Side tracked, const cv::Rect& window) {
+    return match(left, right, tracked, window, config_.min_disparity, config_.max_disparity);
+  }
+  // Around a predicted disparity: [round(predicted) - margin, round(predicted) + margin].
+  Match match_around(const cv::Mat& left, const cv::Mat& right, Side tracked, const cv::Rect& window,
+                     double predicted, int margin);
+
+  // The SAD of every disparity of the last match, index 0 = Match::searched_min (for inspection).
+  const uint32_t* last_costs() const { return costs_.data(); }
+
+ private:
+  MatcherConfig config_;
+  const kernels::Table* kernels_;
+  std::vector<uint32_t> costs_;
+};
+
+}  // namespace headtrack::stereo
