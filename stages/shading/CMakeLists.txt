@@ -1,1 +1,1 @@
-target_sources(headtrack_stages PRIVATE shading_correction.cpp)
+target_sources(headtrack_stages PRIVATE shading_correction.cpp shading_calibration.cpp)
