@@ -167,6 +167,7 @@ void register_bank_opencv() {
     const int len = static_cast<int>(d.len);
     const cv::Mat q(1, len, CV_8U, const_cast<uint8_t*>(d.query.data()));
     std::vector<cv::Mat> rows;
+    rows.reserve(kBankSize);
     for (int i = 0; i < kBankSize; ++i)
       rows.emplace_back(1, len, CV_8U, const_cast<uint8_t*>(d.bank.data() + i * d.len));
     auto run = [&] {

@@ -57,6 +57,7 @@ std::vector<Measurement> run_benchmarks(const RunOptions& options) {
       fmt::format("--benchmark_min_time={}", options.min_time_s), "--benchmark_report_aggregates_only=true"};
   if (!options.filter.empty()) args.push_back("--benchmark_filter=" + options.filter);
   std::vector<char*> argv;
+  argv.reserve(args.size());
   for (auto& a : args) argv.push_back(a.data());
   int argc = static_cast<int>(argv.size());
   benchmark::Initialize(&argc, argv.data());

@@ -5,7 +5,9 @@
 #include "cli.hpp"
 #include "headtrack/kernels/cpu.hpp"
 
-int main(int argc, char** argv) {
+namespace {
+
+int run(int argc, char** argv) {
   namespace k = headtrack::kernels;
   CLI::App app{"headtrack: markerless stereo head tracker (two grayscale cameras, 3D head position over UDP)",
                "headtrack"};
@@ -31,4 +33,17 @@ int main(int argc, char** argv) {
     return 1;
   }
   return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  try {
+    return run(argc, argv);
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "headtrack: error: %s\n", e.what());
+  } catch (...) {
+    std::fprintf(stderr, "headtrack: error: unknown failure\n");
+  }
+  return 1;
 }
