@@ -65,8 +65,7 @@ StagingFolder::StagingFolder(fs::path target, bool overwrite)
         fmt::format("cannot write {}: folder {} does not exist", target_.string(), dir.string()));
   }
   if (fs::exists(target_, ec) && !overwrite_) {
-    throw std::runtime_error(
-        fmt::format("{} already exists (pass --overwrite to replace it)", target_.string()));
+    throw std::runtime_error(fmt::format("{} already exists", target_.string()));
   }
   if (fs::exists(target_, ec) && !fs::is_directory(target_, ec)) {
     throw std::runtime_error(fmt::format("cannot write {}: it exists and is not a folder", target_.string()));

@@ -287,4 +287,35 @@ std::vector<cv::Point3d> triangulate(const StereoCalibration& calib, const Recti
   return out;
 }
 
+BoardCheck check_view(const StereoCalibration& calib, const Rectification& rect, const StereoView& view,
+                      const Board& board) {
+  const cv::Size n = board.inner_corners;
+  CV_Assert(view.left.size() == static_cast<size_t>(n.area()) && view.right.size() == view.left.size());
+  const auto X = triangulate(calib, rect, view.left, view.right);
+  auto at = [&](int row, int col) { return X[static_cast<size_t>(row * n.width + col)]; };
+  BoardCheck c;
+  double sum = 0;
+  auto add = [&](double d) {
+    sum += d;
+    c.worst_error = std::max(c.worst_error, std::abs(d - board.square) / board.square);
+    ++c.distances;
+  };
+  for (int row = 0; row < n.height; ++row) {
+    for (int col = 0; col < n.width; ++col) {
+      if (col + 1 < n.width) add(cv::norm(at(row, col) - at(row, col + 1)));
+      if (row + 1 < n.height) add(cv::norm(at(row, col) - at(row + 1, col)));
+    }
+  }
+  c.mean_square = sum / c.distances;
+  c.mean_error = (c.mean_square - board.square) / board.square;
+  std::vector<cv::Point2f> ul, ur;
+  cv::undistortPoints(view.left, ul, calib.K1, calib.D1, rect.R1, rect.P1);
+  cv::undistortPoints(view.right, ur, calib.K2, calib.D2, rect.R2, rect.P2);
+  for (size_t i = 0; i < ul.size(); ++i) {
+    c.row_diff_px += std::abs(ul[i].y - ur[i].y) / static_cast<double>(ul.size());
+    c.depth += X[i].z / static_cast<double>(X.size());
+  }
+  return c;
+}
+
 }  // namespace headtrack::calib

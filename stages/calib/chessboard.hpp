@@ -81,4 +81,17 @@ std::vector<cv::Point3d> triangulate(const StereoCalibration& calib, const Recti
                                      const std::vector<cv::Point2f>& left,
                                      const std::vector<cv::Point2f>& right);
 
+// How well a calibration reproduces one view's board: the distances of adjacent triangulated corners
+// against the square, and the row difference of each corner between the rectified images.
+struct BoardCheck {
+  int distances = 0;       // adjacent corner pairs measured
+  double mean_square = 0;  // their mean distance (board units)
+  double mean_error = 0;   // (mean_square - square) / square
+  double worst_error = 0;  // largest |distance - square| / square
+  double row_diff_px = 0;  // mean |y_left - y_right| after rectification
+  double depth = 0;        // mean z of the corners in the rectified left camera (board units)
+};
+BoardCheck check_view(const StereoCalibration& calib, const Rectification& rect, const StereoView& view,
+                      const Board& board);
+
 }  // namespace headtrack::calib

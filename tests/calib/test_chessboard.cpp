@@ -12,6 +12,7 @@
 #include "calib/stereo_calibration.hpp"
 #include "io/frame_source.hpp"
 #include "support/test_support.hpp"
+#include "synthetic_board.hpp"
 
 namespace headtrack::calib {
 namespace {
@@ -80,24 +81,15 @@ TEST(Chessboard, HeldOutPairTriangulatesToTheBoardGeometry) {
     const StereoCalibration c = calibrate_stereo(rest, kCase1Board);
     const Rectification r = rectify(c);
     const StereoView& v = all.views[held];
-    const auto X = triangulate(c, r, v.left, v.right);
-    const cv::Size n = kCase1Board.inner_corners;
-    std::vector<double> d;
-    for (int row = 0; row < n.height; ++row) {
-      for (int col = 0; col < n.width; ++col) {
-        const auto& p = X[static_cast<size_t>(row * n.width + col)];
-        if (col + 1 < n.width) d.push_back(cv::norm(p - X[static_cast<size_t>(row * n.width + col + 1)]));
-        if (row + 1 < n.height) d.push_back(cv::norm(p - X[static_cast<size_t>((row + 1) * n.width + col)]));
-      }
-    }
-    const double mean = std::accumulate(d.begin(), d.end(), 0.0) / static_cast<double>(d.size());
-    double worst = 0;
-    for (double x : d) worst = std::max(worst, std::abs(x - kCase1Board.square) / kCase1Board.square);
+    const BoardCheck k = check_view(c, r, v, kCase1Board);
     std::printf(
-        "held out %s: %zu adjacent distances, mean %.4f mm (square %.1f, error %.3f%%), worst %.2f%%, "
-        "depth %.0f mm\n",
-        v.name.c_str(), d.size(), mean, kCase1Board.square,
-        100 * std::abs(mean - kCase1Board.square) / kCase1Board.square, 100 * worst, X[0].z);
+        "held out %s: %d adjacent distances, mean %.4f mm (square %.1f, error %.3f%%), worst %.2f%%, "
+        "rectified row difference %.3f px, depth %.0f mm\n",
+        v.name.c_str(), k.distances, k.mean_square, kCase1Board.square, 100 * k.mean_error,
+        100 * k.worst_error, k.row_diff_px, k.depth);
+    EXPECT_EQ(k.distances, 8 * 6 + 9 * 5);
+    EXPECT_LT(k.row_diff_px, 0.5);
+    const double mean = k.mean_square, worst = k.worst_error;
     EXPECT_NEAR(mean, kCase1Board.square, 0.01 * kCase1Board.square) << "held out " << v.name;
     // Single distances carry the corner noise magnified by depth; they stay within a few percent.
     EXPECT_LT(worst, 0.05) << "held out " << v.name;
@@ -261,6 +253,28 @@ TEST(Chessboard, ABoardNotFoundIsSkippedAndReported) {
   EXPECT_TRUE(v.views.empty());
   ASSERT_EQ(v.skipped.size(), 1u);
   EXPECT_EQ(v.skipped[0], "a: board 9x6 not found in left_a.png and right_a.png");
+}
+
+// A rig rendered with exact geometry: the calibration must find its baseline and focal lengths.
+TEST(Chessboard, RecoversASyntheticRig) {
+  const test::SyntheticRig rig;
+  test::TempDir dir;
+  rig.write_pairs(dir.path(), 10);
+  const StereoViews views = detect_views(find_image_pairs(dir.path()), rig.inner_corners);
+  for (const auto& s : views.skipped) std::printf("skipped %s\n", s.c_str());
+  ASSERT_GE(views.views.size(), 8u);
+  const StereoCalibration c = calibrate_stereo(views, Board{rig.inner_corners, rig.square});
+  std::printf("synthetic rig: RMS %.4f px, |T| %.3f mm (true %.3f), f1 %.2f (true 600), f2 %.2f (true 610)\n",
+              c.quality.rms_px, cv::norm(c.T), cv::norm(rig.truth.T), c.K1.at<double>(0, 0),
+              c.K2.at<double>(0, 0));
+  EXPECT_LT(c.quality.rms_px, 0.3);
+  EXPECT_NEAR(cv::norm(c.T), cv::norm(rig.truth.T), 0.01 * cv::norm(rig.truth.T));
+  EXPECT_LT(cv::norm(c.T - rig.truth.T), 0.02 * cv::norm(rig.truth.T));
+  EXPECT_NEAR(c.K1.at<double>(0, 0), 600, 6);
+  EXPECT_NEAR(c.K2.at<double>(1, 1), 610, 6);
+  cv::Mat dR = c.R * rig.truth.R.t(), rv;
+  cv::Rodrigues(dR, rv);
+  EXPECT_LT(cv::norm(rv), 0.005);  // rad
 }
 
 }  // namespace
