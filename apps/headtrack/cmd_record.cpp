@@ -1,0 +1,189 @@
+// `headtrack record --input SOURCE --out DIR`: copies any frame source to a recording folder.
+#include <fmt/format.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <csignal>
+#include <filesystem>
+#include <memory>
+#include <opencv2/core.hpp>
+#include <string>
+
+#include "cli.hpp"
+#include "io/frame_source.hpp"
+#include "io/recording.hpp"
+
+namespace headtrack::app {
+
+namespace {
+
+namespace fs = std::filesystem;
+
+struct RecordOptions {
+  std::string input;
+  std::string out;
+  int64_t frames = 0;  // 0: all
+  double fps = 0;      // 0: the source's own
+  bool force = false;
+};
+
+// Ctrl-C stops the copy between frames, so the temporary folder is removed and DIR is left as it was.
+volatile std::sig_atomic_t g_interrupted = 0;
+extern "C" void on_interrupt(int) {
+  g_interrupted = 1;
+}
+
+class InterruptGuard {
+ public:
+  InterruptGuard() {
+    g_interrupted = 0;
+    struct sigaction sa {};
+    sa.sa_handler = on_interrupt;
+    sigemptyset(&sa.sa_mask);
+    sigaction(SIGINT, &sa, &old_int_);
+    sigaction(SIGTERM, &sa, &old_term_);
+  }
+  ~InterruptGuard() {
+    sigaction(SIGINT, &old_int_, nullptr);
+    sigaction(SIGTERM, &old_term_, nullptr);
+  }
+  InterruptGuard(const InterruptGuard&) = delete;
+  InterruptGuard& operator=(const InterruptGuard&) = delete;
+
+ private:
+  struct sigaction old_int_ {};
+  struct sigaction old_term_ {};
+};
+
+// A one-line progress display on stderr, only when stderr is a terminal, redrawn at most 10 times a second.
+class Progress {
+ public:
+  Progress(std::string label, int64_t total)
+      : label_(std::move(label)), total_(total), on_(::isatty(STDERR_FILENO)) {}
+  ~Progress() {
+    if (on_ && drawn_) fmt::print(stderr, "\n");
+  }
+  Progress(const Progress&) = delete;
+  Progress& operator=(const Progress&) = delete;
+
+  void update(int64_t done, bool force = false) {
+    if (!on_) return;
+    const auto now = std::chrono::steady_clock::now();
+    if (!force && drawn_ && now - last_ < std::chrono::milliseconds(100)) return;
+    last_ = now;
+    drawn_ = true;
+    // A video's frame count is the container's estimate and may be exceeded.
+    if (total_ > 0 && done <= total_) {
+      fmt::print(stderr, "\r{}: {}/{} frames ({:.0f}%)\x1b[K", label_, done, total_,
+                 100.0 * static_cast<double>(done) / static_cast<double>(total_));
+    } else {
+      fmt::print(stderr, "\r{}: {} frames\x1b[K", label_, done);
+    }
+    std::fflush(stderr);
+  }
+
+ private:
+  std::string label_;
+  int64_t total_;
+  bool on_;
+  bool drawn_ = false;
+  std::chrono::steady_clock::time_point last_{};
+};
+
+// calib.yml belongs to the rig and is valid for any subset of frames; truth.csv and labels/ describe
+// frames one by one, so they are copied only when every frame is.
+void carry_along(const io::RecordingSource& source, const fs::path& staging, bool all_frames) {
+  const fs::path calib = source.dir() / "calib.yml";
+  std::error_code ec;
+  if (fs::is_regular_file(calib, ec)) {
+    fs::copy_file(calib, staging / "calib.yml", ec);
+    if (ec) throw Error("cannot copy " + calib.string() + ": " + ec.message());
+  }
+  const fs::path truth = source.dir() / "truth.csv";
+  const fs::path labels = source.dir() / "labels";
+  const bool has_truth = fs::is_regular_file(truth, ec);
+  const bool has_labels = fs::is_directory(labels, ec);
+  if (!has_truth && !has_labels) return;
+  if (!all_frames) {
+    fmt::print(stderr, "note: truth.csv and labels/ of {} not copied (not every frame was recorded)\n",
+               source.dir().string());
+    return;
+  }
+  if (has_truth) {
+    fs::copy_file(truth, staging / "truth.csv", ec);
+    if (ec) throw Error("cannot copy " + truth.string() + ": " + ec.message());
+  }
+  if (has_labels) {
+    fs::copy(labels, staging / "labels", fs::copy_options::recursive, ec);
+    if (ec) throw Error("cannot copy " + labels.string() + ": " + ec.message());
+  }
+}
+
+void run_record(const RecordOptions& opt) {
+  const fs::path out(opt.out);
+  std::error_code ec;
+  if (fs::exists(fs::symlink_status(out, ec)) && !opt.force) {
+    throw Error("--out " + out.string() + " already exists (use --force to replace it)");
+  }
+  io::SourceOptions source_options;
+  source_options.fps = opt.fps;
+  const std::unique_ptr<io::FrameSource> source = io::open_source(opt.input, source_options);
+  io::RecordingWriter writer(out, source->size(), source->fps(), source->describe(), opt.force);
+
+  int64_t total = source->frame_count();
+  if (opt.frames > 0 && (total < 0 || opt.frames < total)) total = opt.frames;
+  // One pair of buffers for the whole copy: the source fills them in place.
+  cv::Mat left(source->size(), CV_8UC1), right(source->size(), CV_8UC1);
+  io::FrameInfo info;
+  bool source_ended = false;
+  {
+    const InterruptGuard interrupts;
+    Progress progress("recording " + out.string(), total);
+    while (opt.frames == 0 || writer.frame_count() < opt.frames) {
+      if (g_interrupted) throw Error("interrupted; " + out.string() + " not written");
+      if (!source->read(left, right, info)) {
+        source_ended = true;
+        break;
+      }
+      writer.write(left, right, info);
+      progress.update(writer.frame_count());
+    }
+    progress.update(writer.frame_count(), true);
+  }
+  if (writer.frame_count() == 0)
+    throw Error("--input " + opt.input + ": the source has no frames; nothing written");
+
+  if (const auto* recording = dynamic_cast<const io::RecordingSource*>(source.get())) {
+    const bool all_frames = source_ended || writer.frame_count() == recording->frame_count();
+    carry_along(*recording, writer.staging_dir(), all_frames);
+  }
+  writer.finish();
+  fmt::print("wrote {}: {} frames of {}x{} at {:g} fps from {}\n", out.string(), writer.frame_count(),
+             source->size().width, source->size().height, source->fps(), source->describe());
+}
+
+void add_record_command(CLI::App& app) {
+  auto opt = std::make_shared<RecordOptions>();
+  auto* cmd =
+      app.add_subcommand("record", "Copy a frame source (videos, images, a recording) to a recording folder");
+  cmd->add_option("--input", opt->input,
+                  "Source: a recording folder, video:LEFT,RIGHT, sbs:FILE or images:LEFT,RIGHT (folders or "
+                  "patterns such as left_%04d.png)")
+      ->required();
+  cmd->add_option("--out", opt->out, "Recording folder to write (meta.yml, left/, right/, timestamps.csv)")
+      ->required();
+  cmd->add_option("--frames", opt->frames, "Copy at most N frames (default: all)")
+      ->check(CLI::PositiveNumber);
+  cmd->add_option("--fps", opt->fps,
+                  "Frame rate to record (default: the video's own; images: 30); sets the timestamps of video "
+                  "and image sources")
+      ->check(CLI::PositiveNumber);
+  cmd->add_flag("--force", opt->force,
+                "Replace --out if it already exists (only a recording or an empty folder)");
+  cmd->callback([opt] { run_record(*opt); });
+}
+
+const CommandRegistration kRegistration{40, add_record_command};
+
+}  // namespace
+}  // namespace headtrack::app
