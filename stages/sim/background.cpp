@@ -1,0 +1,126 @@
+#include "sim/background.hpp"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <cmath>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include "io/frame_source.hpp"
+
+namespace headtrack::sim {
+
+namespace {
+
+cv::Mat read_gray(const std::filesystem::path& file) {
+  cv::Mat img = cv::imread(file.string(), cv::IMREAD_GRAYSCALE);
+  if (img.empty())
+    throw io::InputError(fmt::format("{}: cannot read the image (missing or not an image)", file.string()));
+  return img;
+}
+
+}  // namespace
+
+void composite_layer(const cv::Mat& premul, const cv::Mat& alpha, double a, double tx, double ty,
+                     cv::Mat& radiance, cv::Mat* labels, uchar label) {
+  // The layer's footprint: its outer pixel edges mapped, one pixel of margin for the interpolation.
+  const double x0 = a * -0.5 + tx, x1 = a * (premul.cols - 0.5) + tx;
+  const double y0 = a * -0.5 + ty, y1 = a * (premul.rows - 0.5) + ty;
+  const cv::Rect box =
+      cv::Rect(cv::Point(static_cast<int>(std::floor(x0)) - 1, static_cast<int>(std::floor(y0)) - 1),
+               cv::Point(static_cast<int>(std::ceil(x1)) + 2, static_cast<int>(std::ceil(y1)) + 2)) &
+      cv::Rect(0, 0, radiance.cols, radiance.rows);
+  if (box.empty()) return;
+  const cv::Matx23d m(a, 0, tx - box.x, 0, a, ty - box.y);
+  cv::Mat p, al;
+  cv::warpAffine(premul, p, m, box.size(), cv::INTER_LINEAR, cv::BORDER_CONSTANT, 0);
+  cv::warpAffine(alpha, al, m, box.size(), cv::INTER_LINEAR, cv::BORDER_CONSTANT, 0);
+  cv::Mat dst = radiance(box);
+  for (int y = 0; y < box.height; ++y) {
+    float* d = dst.ptr<float>(y);
+    const float* pp = p.ptr<float>(y);
+    const float* aa = al.ptr<float>(y);
+    uchar* l = labels != nullptr ? (*labels)(box).ptr<uchar>(y) : nullptr;
+    for (int x = 0; x < box.width; ++x) {
+      d[x] = pp[x] + (1.0f - aa[x]) * d[x];
+      if (l != nullptr && aa[x] >= 0.5f) l[x] = label;
+    }
+  }
+}
+
+Background render_background(const BackgroundConfig& c, const Rig& rig) {
+  Background bg;
+  const cv::Size size = rig.size();
+  switch (c.kind) {
+    case BackgroundConfig::Kind::Uniform:
+      for (auto& r : bg.radiance) r = cv::Mat(size, CV_32F, cv::Scalar(c.gray));
+      break;
+    case BackgroundConfig::Kind::Plane: {
+      const cv::Mat img = read_gray(c.image);
+      cv::Mat gray;
+      img.convertTo(gray, CV_32F, c.gain);
+      // Wide and tall enough (with a margin) to fill both views at its depth, unless a width is given.
+      const double need_w = 1.1 * (2 * rig.half_view_mm(c.z_mm) + rig.baseline_mm());
+      const double need_h = 1.1 * 2 * rig.half_view_mm(c.z_mm) * size.height / size.width;
+      const double mm_per_px =
+          c.width_mm > 0 ? c.width_mm / img.cols : std::max(need_w / img.cols, need_h / img.rows);
+      const cv::Vec3d centre(rig.baseline_mm() / 2, 0, c.z_mm);
+      const cv::Mat ones(img.size(), CV_32F, cv::Scalar(1));
+      cv::Mat src = gray;
+      const double a = rig.focal_px() * mm_per_px / c.z_mm;
+      if (a < 1)
+        cv::GaussianBlur(gray, src, cv::Size(), 0.4 * std::sqrt(1 / (a * a) - 1), 0, cv::BORDER_REPLICATE);
+      for (int cam = 0; cam < 2; ++cam) {
+        bg.radiance[static_cast<size_t>(cam)] = cv::Mat(size, CV_32F, cv::Scalar(0));
+        const cv::Point2d q = rig.project(centre, cam);
+        composite_layer(src, ones, a, q.x - a * (img.cols - 1) / 2.0, q.y - a * (img.rows - 1) / 2.0,
+                        bg.radiance[static_cast<size_t>(cam)], nullptr, 0);
+      }
+      bg.disparity_left = cv::Mat(size, CV_32F, cv::Scalar(rig.disparity(c.z_mm)));
+      bg.depth_mm = c.z_mm;
+      break;
+    }
+    case BackgroundConfig::Kind::Stereo: {
+      const cv::Mat left = read_gray(c.left), right = read_gray(c.right);
+      const cv::Mat disp = read_gray(c.disparity);
+      if (left.size() != right.size() || left.size() != disp.size()) {
+        throw io::InputError(fmt::format("{}, {}, {}: the stereo pair and its disparity differ in size",
+                                         c.left.string(), c.right.string(), c.disparity.string()));
+      }
+      // The largest centred crop with the rig's aspect ratio, unless given. Scaling it to the rig's
+      // image makes the source rig the simulated one with every disparity scaled by width / crop_w.
+      cv::Rect crop;
+      if (c.crop) {
+        crop = *c.crop;
+      } else if (left.cols * size.height > left.rows * size.width) {
+        const int w =
+            static_cast<int>(std::lround(static_cast<double>(left.rows) * size.width / size.height));
+        crop = cv::Rect((left.cols - w) / 2, 0, w, left.rows);
+      } else {
+        const int h =
+            static_cast<int>(std::lround(static_cast<double>(left.cols) * size.height / size.width));
+        crop = cv::Rect(0, (left.rows - h) / 2, left.cols, h);
+      }
+      if ((crop & cv::Rect(0, 0, left.cols, left.rows)) != crop || crop.empty()) {
+        throw io::InputError(fmt::format("{}: crop [{}, {}, {}, {}] is not inside the {}x{} image",
+                                         c.left.string(), crop.x, crop.y, crop.width, crop.height, left.cols,
+                                         left.rows));
+      }
+      const std::array<cv::Mat, 2> src{left, right};
+      for (size_t cam = 0; cam < 2; ++cam) {
+        cv::Mat scaled;
+        cv::resize(src[cam](crop), scaled, size, 0, 0,
+                   crop.width > size.width ? cv::INTER_AREA : cv::INTER_LINEAR);
+        scaled.convertTo(bg.radiance[cam], CV_32F, c.gain);
+      }
+      cv::Mat d;
+      disp(crop).convertTo(d, CV_32F, (static_cast<double>(size.width) / crop.width) / c.disparity_scale);
+      cv::resize(d, bg.disparity_left, size, 0, 0, cv::INTER_NEAREST);
+      break;
+    }
+  }
+  return bg;
+}
+
+}  // namespace headtrack::sim

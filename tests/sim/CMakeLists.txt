@@ -1,0 +1,2 @@
+headtrack_add_test(test_sim SOURCES test_sim_render.cpp test_sim_scene.cpp LIBS headtrack::stages LABELS unit)
+headtrack_add_test(test_sim_cli SOURCES test_sim_cli.cpp LIBS headtrack::stages LABELS "integration;e2e")
