@@ -33,18 +33,32 @@ std::vector<std::string_view> split(std::string_view line) {
 std::optional<int64_t> parse_int(std::string_view s) {
   int64_t v = 0;
   const auto [end, ec] = std::from_chars(s.data(), s.data() + s.size(), v);
-  if (ec != std::errc() || end != s.data() + s.size()) return std::nullopt;
+  if (ec != std::errc() || end != s.data() + s.size()) {
+    return std::nullopt;
+  }
   return v;
 }
 
 std::optional<Column> column_of(std::string_view name) {
   using K = Column::Kind;
-  if (name == "frame_id") return Column{K::frame_id};
-  if (name == "camera_ns") return Column{K::camera};
-  if (name == "arrival_ns") return Column{K::arrival};
-  if (name == "output_ns") return Column{K::output};
-  if (name == "mode") return Column{K::mode};
-  if (name == "drop") return Column{K::drop};
+  if (name == "frame_id") {
+    return Column{K::frame_id};
+  }
+  if (name == "camera_ns") {
+    return Column{K::camera};
+  }
+  if (name == "arrival_ns") {
+    return Column{K::arrival};
+  }
+  if (name == "output_ns") {
+    return Column{K::output};
+  }
+  if (name == "mode") {
+    return Column{K::mode};
+  }
+  if (name == "drop") {
+    return Column{K::drop};
+  }
   for (const auto& [suffix, kind] : {std::pair{std::string_view("_start_ns"), K::stage_start},
                                      std::pair{std::string_view("_end_ns"), K::stage_end}}) {
     if (name.size() > suffix.size() && name.ends_with(suffix)) {
@@ -74,28 +88,38 @@ class Parser {
       fail("empty file, not a headtrack latency log");
     }
     if (line != e::kLatencyLogMagic) {
-      if (line.starts_with("# headtrack latency log v")) fail("unsupported version: '" + line + "'");
+      if (line.starts_with("# headtrack latency log v")) {
+        fail("unsupported version: '" + line + "'");
+      }
       fail("not a headtrack latency log (the first line is not '" + std::string(e::kLatencyLogMagic) + "')");
     }
     // Metadata lines up to the column row.
     for (;;) {
-      if (!next(in, line)) fail("ends before the column row");
-      if (!line.starts_with("#")) break;
+      if (!next(in, line)) {
+        fail("ends before the column row");
+      }
+      if (!line.starts_with("#")) {
+        break;
+      }
       const std::string_view kv = std::string_view(line).substr(line.starts_with("# ") ? 2 : 1);
       const auto eq = kv.find('=');
-      if (eq == std::string_view::npos) continue;  // a comment
+      if (eq == std::string_view::npos) {
+        continue;  // a comment
+      }
       const auto key = kv.substr(0, eq);
       const auto value = kv.substr(eq + 1);
       if (key == "run_mode") {
-        if (value == "replay")
+        if (value == "replay") {
           log.run_mode = e::RunMode::replay;
-        else if (value == "live")
+        } else if (value == "live") {
           log.run_mode = e::RunMode::live;
-        else
+        } else {
           fail("run_mode '" + std::string(value) + "' is neither replay nor live");
+        }
       } else if (key == "camera_clock") {
-        if (value != "host" && value != "camera")
+        if (value != "host" && value != "camera") {
           fail("camera_clock '" + std::string(value) + "' is neither host nor camera");
+        }
         log.camera_clock_is_host = value == "host";
       } else if (key == "source") {
         log.source = std::string(value);
@@ -104,27 +128,39 @@ class Parser {
     parse_columns(line);
     bool ended = false;
     while (next(in, line)) {
-      if (line.empty()) continue;
+      if (line.empty()) {
+        continue;
+      }
       if (line.starts_with("# end ")) {
         parse_end(line, log);
         ended = true;
         break;
       }
-      if (line.starts_with("#")) continue;
+      if (line.starts_with("#")) {
+        continue;
+      }
       log.records.push_back(parse_row(line));
     }
-    if (!ended) fail("incomplete: no '# end' line (the run did not close its log)");
+    if (!ended) {
+      fail("incomplete: no '# end' line (the run did not close its log)");
+    }
     while (next(in, line)) {
-      if (!line.empty()) fail("text after the '# end' line");
+      if (!line.empty()) {
+        fail("text after the '# end' line");
+      }
     }
     return log;
   }
 
  private:
   bool next(std::istream& in, std::string& line) {
-    if (!std::getline(in, line)) return false;
+    if (!std::getline(in, line)) {
+      return false;
+    }
     ++line_no_;
-    if (!line.empty() && line.back() == '\r') line.pop_back();
+    if (!line.empty() && line.back() == '\r') {
+      line.pop_back();
+    }
     return true;
   }
 
@@ -132,7 +168,9 @@ class Parser {
     bool seen[8] = {};
     for (const auto name : split(line)) {
       const auto c = column_of(name);
-      if (!c) fail("unknown column '" + std::string(name) + "'");
+      if (!c) {
+        fail("unknown column '" + std::string(name) + "'");
+      }
       columns_.push_back(*c);
       if (c->kind != Column::Kind::stage_start && c->kind != Column::Kind::stage_end) {
         seen[static_cast<int>(c->kind)] = true;
@@ -141,7 +179,9 @@ class Parser {
     for (const auto& [kind, name] :
          {std::pair{Column::Kind::frame_id, "frame_id"}, std::pair{Column::Kind::mode, "mode"},
           std::pair{Column::Kind::drop, "drop"}}) {
-      if (!seen[static_cast<int>(kind)]) fail(std::string("no '") + name + "' column");
+      if (!seen[static_cast<int>(kind)]) {
+        fail(std::string("no '") + name + "' column");
+      }
     }
   }
 
@@ -157,20 +197,26 @@ class Parser {
       const Column& c = columns_[i];
       if (c.kind == K::mode) {
         const auto m = e::parse_mode(f);
-        if (!m) fail("mode '" + std::string(f) + "' is not none, recognize or track");
+        if (!m) {
+          fail("mode '" + std::string(f) + "' is not none, recognize or track");
+        }
         r.mode = *m;
         continue;
       }
       if (c.kind == K::drop) {
         const auto d = e::parse_drop_reason(f);
-        if (!d) fail("unknown drop reason '" + std::string(f) + "'");
+        if (!d) {
+          fail("unknown drop reason '" + std::string(f) + "'");
+        }
         r.drop = *d;
         continue;
       }
       int64_t v = e::kNoTime;
       if (!f.empty()) {
         const auto parsed = parse_int(f);
-        if (!parsed) fail("field " + std::to_string(i + 1) + " '" + std::string(f) + "' is not an integer");
+        if (!parsed) {
+          fail("field " + std::to_string(i + 1) + " '" + std::string(f) + "' is not an integer");
+        }
         v = *parsed;
       } else if (c.kind == K::frame_id) {
         fail("empty frame_id");
@@ -207,12 +253,20 @@ class Parser {
     std::optional<int64_t> lost;
     for (const auto part : split_spaces(std::string_view(line).substr(6))) {
       const auto eq = part.find('=');
-      if (eq == std::string_view::npos) continue;
+      if (eq == std::string_view::npos) {
+        continue;
+      }
       const auto value = parse_int(part.substr(eq + 1));
-      if (part.substr(0, eq) == "records") records = value;
-      if (part.substr(0, eq) == "lost") lost = value;
+      if (part.substr(0, eq) == "records") {
+        records = value;
+      }
+      if (part.substr(0, eq) == "lost") {
+        lost = value;
+      }
     }
-    if (!records || !lost || *records < 0 || *lost < 0) fail("malformed end line '" + line + "'");
+    if (!records || !lost || *records < 0 || *lost < 0) {
+      fail("malformed end line '" + line + "'");
+    }
     if (static_cast<std::size_t>(*records) != log.records.size()) {
       fail("the end line says " + std::to_string(*records) + " records, the file holds " +
            std::to_string(log.records.size()));
@@ -224,10 +278,16 @@ class Parser {
     std::vector<std::string_view> out;
     std::size_t i = 0;
     while (i < s.size()) {
-      while (i < s.size() && s[i] == ' ') ++i;
+      while (i < s.size() && s[i] == ' ') {
+        ++i;
+      }
       const std::size_t b = i;
-      while (i < s.size() && s[i] != ' ') ++i;
-      if (i > b) out.push_back(s.substr(b, i - b));
+      while (i < s.size() && s[i] != ' ') {
+        ++i;
+      }
+      if (i > b) {
+        out.push_back(s.substr(b, i - b));
+      }
     }
     return out;
   }
@@ -245,11 +305,16 @@ LatencyLog parse_latency_log(std::istream& in, const std::string& name) {
 
 LatencyLog read_latency_log(const std::filesystem::path& path) {
   std::error_code ec;
-  if (!std::filesystem::exists(path, ec)) throw LatencyLogError(path.string() + ": no such file");
-  if (std::filesystem::is_directory(path, ec))
+  if (!std::filesystem::exists(path, ec)) {
+    throw LatencyLogError(path.string() + ": no such file");
+  }
+  if (std::filesystem::is_directory(path, ec)) {
     throw LatencyLogError(path.string() + ": is a folder, not a latency log");
+  }
   std::ifstream in(path, std::ios::binary);
-  if (!in) throw LatencyLogError(path.string() + ": cannot open for reading");
+  if (!in) {
+    throw LatencyLogError(path.string() + ": cannot open for reading");
+  }
   return parse_latency_log(in, path.string());
 }
 

@@ -24,7 +24,9 @@ std::string us(int64_t ns) {
 }
 
 std::string ids(const std::vector<e::LatencyRecord>& r, std::size_t begin, std::size_t end) {
-  if (begin >= end) return "none";
+  if (begin >= end) {
+    return "none";
+  }
   return fmt::format("ids {}..{}", r[begin].frame_id, r[end - 1].frame_id);
 }
 
@@ -50,8 +52,12 @@ std::vector<TableRow> table_rows(const LatencyReport& r) {
                     {std::to_string(s.count), us(s.p50), us(s.p90), us(s.p99), us(s.p999), us(s.max),
                      fmt::format("{:.1f}", s.mean / 1000.0)}});
   };
-  for (const auto& l : r.stages) add(l);
-  for (const auto& l : r.end_to_end) add(l);
+  for (const auto& l : r.stages) {
+    add(l);
+  }
+  for (const auto& l : r.end_to_end) {
+    add(l);
+  }
   return rows;
 }
 
@@ -60,7 +66,9 @@ constexpr std::string_view kTableHead[] = {"frames",        "p50 \u00b5s", "p90 
 
 std::string drops_text(const LatencyReport& r) {
   std::size_t total = 0;
-  for (std::size_t i = 1; i < e::kDropReasonCount; ++i) total += r.dropped_all[i];
+  for (std::size_t i = 1; i < e::kDropReasonCount; ++i) {
+    total += r.dropped_all[i];
+  }
   return total == 0 ? "none" : std::to_string(total);
 }
 
@@ -68,13 +76,17 @@ void write_file(const fs::path& path, const std::string& content) {
   std::ofstream out(path, std::ios::binary | std::ios::trunc);
   out.write(content.data(), static_cast<std::streamsize>(content.size()));
   out.flush();
-  if (!out) throw ReportError("cannot write " + path.string());
+  if (!out) {
+    throw ReportError("cannot write " + path.string());
+  }
 }
 
 bool is_previous_report(const fs::path& dir) {
   for (const auto& entry : fs::directory_iterator(dir)) {
     const auto name = entry.path().filename().string();
-    if (!entry.is_regular_file() || (name != "report.md" && name != "index.html")) return false;
+    if (!entry.is_regular_file() || (name != "report.md" && name != "index.html")) {
+      return false;
+    }
   }
   return true;
 }
@@ -83,7 +95,9 @@ bool is_previous_report(const fs::path& dir) {
 
 Warmup parse_warmup(std::string_view text) {
   const std::string quoted = fmt::format("'{}'", text);
-  if (text.empty()) throw ReportError("warm-up " + quoted + " is empty; expected N (frames) or Xs (seconds)");
+  if (text.empty()) {
+    throw ReportError("warm-up " + quoted + " is empty; expected N (frames) or Xs (seconds)");
+  }
   Warmup w;
   if (text.back() == 's') {
     const std::string number(text.substr(0, text.size() - 1));
@@ -114,7 +128,9 @@ LatencyReport make_report(const LatencyLog& log, const Warmup& warmup) {
   r.run_mode = log.run_mode;
   r.camera_clock_is_host = log.camera_clock_is_host;
   r.lost = log.lost;
-  if (log.records.empty()) throw ReportError(log.name + ": the log holds no frames");
+  if (log.records.empty()) {
+    throw ReportError(log.name + ": the log holds no frames");
+  }
 
   // Frame order: records are written in the order they finished, which the graph does not fix.
   std::vector<e::LatencyRecord> recs = log.records;
@@ -137,7 +153,9 @@ LatencyReport make_report(const LatencyLog& log, const Warmup& warmup) {
   } else {
     int64_t t0 = e::kNoTime;
     for (const auto& rec : recs) {
-      if (rec.arrival_ns != e::kNoTime && (t0 == e::kNoTime || rec.arrival_ns < t0)) t0 = rec.arrival_ns;
+      if (rec.arrival_ns != e::kNoTime && (t0 == e::kNoTime || rec.arrival_ns < t0)) {
+        t0 = rec.arrival_ns;
+      }
     }
     if (t0 == e::kNoTime) {
       throw ReportError(log.name +
@@ -145,8 +163,9 @@ LatencyReport make_report(const LatencyLog& log, const Warmup& warmup) {
                         "(give --warmup in frames)");
     }
     const auto limit = t0 + static_cast<int64_t>(std::llround(warmup.seconds * 1e9));
-    while (skip < recs.size() && (recs[skip].arrival_ns == e::kNoTime || recs[skip].arrival_ns < limit))
+    while (skip < recs.size() && (recs[skip].arrival_ns == e::kNoTime || recs[skip].arrival_ns < limit)) {
       ++skip;
+    }
     if (skip >= recs.size()) {
       throw ReportError(
           fmt::format("the warm-up of {} s leaves no frames: every frame of {} arrived within it "
@@ -160,9 +179,13 @@ LatencyReport make_report(const LatencyLog& log, const Warmup& warmup) {
 
   for (std::size_t i = 0; i < recs.size(); ++i) {
     const auto d = static_cast<std::size_t>(recs[i].drop);
-    if (d >= e::kDropReasonCount) continue;
+    if (d >= e::kDropReasonCount) {
+      continue;
+    }
     ++r.dropped_all[d];
-    if (i >= skip) ++r.dropped_after[d];
+    if (i >= skip) {
+      ++r.dropped_after[d];
+    }
   }
 
   // Per stage and end to end, over the measured frames.
@@ -170,8 +193,9 @@ LatencyReport make_report(const LatencyLog& log, const Warmup& warmup) {
   std::vector<int64_t> arrival_to_output;
   std::vector<int64_t> camera_to_output;
   bool all_arrivals = true;
-  for (std::size_t i = skip; i < recs.size(); ++i)
+  for (std::size_t i = skip; i < recs.size(); ++i) {
     all_arrivals = all_arrivals && recs[i].arrival_ns != e::kNoTime;
+  }
   r.time_is_frame_index = !all_arrivals;
   const int64_t t_ref = all_arrivals ? recs[skip].arrival_ns : 0;
   for (std::size_t i = skip; i < recs.size(); ++i) {
@@ -180,11 +204,17 @@ LatencyReport make_report(const LatencyLog& log, const Warmup& warmup) {
         all_arrivals ? static_cast<double>(rec.arrival_ns - t_ref) / 1e9 : static_cast<double>(i - skip);
     r.time_s.push_back(t);
     r.mode.push_back(static_cast<uint8_t>(rec.drop == e::DropReason::none ? rec.mode : e::Mode::none));
-    if (rec.drop != e::DropReason::none) continue;
+    if (rec.drop != e::DropReason::none) {
+      continue;
+    }
     ++r.frames_measured;
-    if (static_cast<std::size_t>(rec.mode) < e::kModeCount) ++r.modes[static_cast<std::size_t>(rec.mode)];
+    if (static_cast<std::size_t>(rec.mode) < e::kModeCount) {
+      ++r.modes[static_cast<std::size_t>(rec.mode)];
+    }
     for (std::size_t s = 0; s < e::kStageCount; ++s) {
-      if (const auto ns = rec.stage_ns(e::stage_at(s))) per_stage[s].push_back(*ns);
+      if (const auto ns = rec.stage_ns(e::stage_at(s))) {
+        per_stage[s].push_back(*ns);
+      }
     }
     if (rec.arrival_ns != e::kNoTime && rec.output_ns != e::kNoTime) {
       arrival_to_output.push_back(rec.output_ns - rec.arrival_ns);
@@ -196,8 +226,9 @@ LatencyReport make_report(const LatencyLog& log, const Warmup& warmup) {
     }
   }
   for (std::size_t s = 0; s < e::kStageCount; ++s) {
-    if (!per_stage[s].empty())
+    if (!per_stage[s].empty()) {
       r.stages.push_back(make_row(std::string(e::stage_name(e::stage_at(s))), std::move(per_stage[s])));
+    }
   }
   r.end_to_end.push_back(make_row(std::string(kArrivalToOutput), std::move(arrival_to_output)));
   if (log.camera_clock_is_host) {
@@ -213,7 +244,9 @@ LatencyReport make_report(const LatencyLog& log, const Warmup& warmup) {
 std::string report_markdown(const LatencyReport& r) {
   std::string s = "# headtrack latency report\n\n";
   s += fmt::format("- log: `{}`\n", r.log_name);
-  if (!r.source.empty()) s += fmt::format("- source: {}\n", r.source);
+  if (!r.source.empty()) {
+    s += fmt::format("- source: {}\n", r.source);
+  }
   s += fmt::format("- run mode: {}; camera clock: {}\n", e::run_mode_name(r.run_mode),
                    r.camera_clock_is_host ? "host steady clock" : "the camera's own");
   s += fmt::format("- frames in the log: {} (ids {}..{})\n", r.frames_total, r.first_frame_id,
@@ -223,16 +256,24 @@ std::string report_markdown(const LatencyReport& r) {
   s += fmt::format("- records lost by the log writer (ring full): {}\n\n", r.lost);
 
   s += "## Latency per stage and end to end (steady clock; nearest-rank percentiles)\n\n| stage |";
-  for (const auto h : kTableHead) s += fmt::format(" {} |", h);
+  for (const auto h : kTableHead) {
+    s += fmt::format(" {} |", h);
+  }
   s += "\n|---|";
-  for (std::size_t i = 0; i < std::size(kTableHead); ++i) s += "---:|";
+  for (std::size_t i = 0; i < std::size(kTableHead); ++i) {
+    s += "---:|";
+  }
   s += "\n";
   for (const auto& row : table_rows(r)) {
     s += "| " + row.name + " |";
-    for (const auto& c : row.cells) s += " " + c + " |";
+    for (const auto& c : row.cells) {
+      s += " " + c + " |";
+    }
     s += "\n";
   }
-  if (!r.end_to_end_note.empty()) s += "\n" + r.end_to_end_note + "\n";
+  if (!r.end_to_end_note.empty()) {
+    s += "\n" + r.end_to_end_note + "\n";
+  }
 
   s += "\n## Dropped frames\n\n";
   if (drops_text(r) == "none") {
@@ -262,7 +303,9 @@ std::string report_html(const LatencyReport& r) {
       "svg.plot{display:block;margin:1em 0;border:1px solid #eee}\n</style>\n</head>\n<body>\n"
       "<h1>headtrack latency report</h1>\n<ul>\n";
   s += fmt::format("<li>log: <code>{}</code></li>\n", escape(r.log_name));
-  if (!r.source.empty()) s += fmt::format("<li>source: {}</li>\n", escape(r.source));
+  if (!r.source.empty()) {
+    s += fmt::format("<li>source: {}</li>\n", escape(r.source));
+  }
   s += fmt::format("<li>run mode: {}; camera clock: {}</li>\n", e::run_mode_name(r.run_mode),
                    r.camera_clock_is_host ? "host steady clock" : "the camera's own");
   s += fmt::format("<li>frames in the log: {} (ids {}..{})</li>\n", r.frames_total, r.first_frame_id,
@@ -273,15 +316,21 @@ std::string report_html(const LatencyReport& r) {
   s += fmt::format("<li>records lost by the log writer (ring full): {}</li>\n</ul>\n", r.lost);
 
   s += "<h2>Latency per stage and end to end</h2>\n<table>\n<tr><th>stage</th>";
-  for (const auto h : kTableHead) s += fmt::format("<th>{}</th>", escape(h));
+  for (const auto h : kTableHead) {
+    s += fmt::format("<th>{}</th>", escape(h));
+  }
   s += "</tr>\n";
   for (const auto& row : table_rows(r)) {
     s += "<tr><td>" + escape(row.name) + "</td>";
-    for (const auto& c : row.cells) s += "<td class=\"n\">" + c + "</td>";
+    for (const auto& c : row.cells) {
+      s += "<td class=\"n\">" + c + "</td>";
+    }
     s += "</tr>\n";
   }
   s += "</table>\n";
-  if (!r.end_to_end_note.empty()) s += "<p>" + escape(r.end_to_end_note) + "</p>\n";
+  if (!r.end_to_end_note.empty()) {
+    s += "<p>" + escape(r.end_to_end_note) + "</p>\n";
+  }
 
   s += "<h2>Dropped frames</h2>\n";
   if (drops_text(r) == "none") {
@@ -301,21 +350,31 @@ std::string report_html(const LatencyReport& r) {
   s += svg::line_plot("arrival -> output", r.e2e_time_s, r.e2e_us, x_label, "latency (\u00b5s)");
   s += "<h2>Tracker mode over time</h2>\n";
   std::array<std::string_view, e::kModeCount> mode_names{};
-  for (std::size_t i = 0; i < e::kModeCount; ++i) mode_names[i] = e::mode_name(static_cast<e::Mode>(i));
+  for (std::size_t i = 0; i < e::kModeCount; ++i) {
+    mode_names[i] = e::mode_name(static_cast<e::Mode>(i));
+  }
   s += svg::level_strip("mode (none: dropped or not yet processed)", r.time_s, r.mode, mode_names, x_label);
   s += "<h2>Latency histograms</h2>\n";
-  for (const auto& row : r.end_to_end) s += svg::histogram(row.name, row.values_ns);
-  for (const auto& row : r.stages) s += svg::histogram(row.name, row.values_ns);
+  for (const auto& row : r.end_to_end) {
+    s += svg::histogram(row.name, row.values_ns);
+  }
+  for (const auto& row : r.stages) {
+    s += svg::histogram(row.name, row.values_ns);
+  }
   s += "</body>\n</html>\n";
   return s;
 }
 
 void write_report(const LatencyReport& report, const fs::path& dir_in) {
-  if (dir_in.empty()) throw ReportError("no output folder given");
+  if (dir_in.empty()) {
+    throw ReportError("no output folder given");
+  }
   const fs::path dir = dir_in.filename().empty() ? dir_in.parent_path() : dir_in;  // "out/" -> "out"
   std::error_code ec;
   if (fs::exists(dir, ec)) {
-    if (!fs::is_directory(dir, ec)) throw ReportError(dir.string() + " exists and is not a folder");
+    if (!fs::is_directory(dir, ec)) {
+      throw ReportError(dir.string() + " exists and is not a folder");
+    }
     if (!is_previous_report(dir)) {
       throw ReportError(dir.string() +
                         " exists and holds files other than a previous report; "
@@ -324,13 +383,16 @@ void write_report(const LatencyReport& report, const fs::path& dir_in) {
   }
   const fs::path parent = dir.has_parent_path() ? dir.parent_path() : fs::path(".");
   fs::create_directories(parent, ec);
-  if (!fs::is_directory(parent)) throw ReportError("cannot create the folder " + parent.string());
+  if (!fs::is_directory(parent)) {
+    throw ReportError("cannot create the folder " + parent.string());
+  }
   const std::string stem = dir.filename().string();
   const fs::path tmp = parent / fmt::format(".{}.tmp.{}", stem, ::getpid());
   const fs::path old = parent / fmt::format(".{}.old.{}", stem, ::getpid());
   fs::remove_all(tmp, ec);
-  if (!fs::create_directory(tmp, ec))
+  if (!fs::create_directory(tmp, ec)) {
     throw ReportError("cannot create " + tmp.string() + ": " + ec.message());
+  }
   try {
     write_file(tmp / "report.md", report_markdown(report));
     write_file(tmp / "index.html", report_html(report));
@@ -338,16 +400,21 @@ void write_report(const LatencyReport& report, const fs::path& dir_in) {
     const bool had_old = fs::exists(dir);
     if (had_old) {
       fs::rename(dir, old, ec);
-      if (ec)
+      if (ec) {
         throw ReportError("cannot move the previous report " + dir.string() + " aside: " + ec.message());
+      }
     }
     fs::rename(tmp, dir, ec);
     if (ec) {
       const std::string why = ec.message();
-      if (had_old) fs::rename(old, dir, ec);
+      if (had_old) {
+        fs::rename(old, dir, ec);
+      }
       throw ReportError("cannot rename " + tmp.string() + " to " + dir.string() + ": " + why);
     }
-    if (had_old) fs::remove_all(old, ec);
+    if (had_old) {
+      fs::remove_all(old, ec);
+    }
   } catch (...) {
     fs::remove_all(tmp, ec);
     throw;

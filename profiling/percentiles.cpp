@@ -16,7 +16,9 @@ int64_t percentile_sorted(std::span<const int64_t> sorted, int per_mille) {
 
 Summary summarize(std::vector<int64_t> values) {
   Summary s;
-  if (values.empty()) return s;
+  if (values.empty()) {
+    return s;
+  }
   std::sort(values.begin(), values.end());
   s.count = values.size();
   s.min = values.front();
@@ -26,7 +28,9 @@ Summary summarize(std::vector<int64_t> values) {
   s.p999 = percentile_sorted(values, 999);
   s.max = values.back();
   double sum = 0;
-  for (const int64_t v : values) sum += static_cast<double>(v);
+  for (const int64_t v : values) {
+    sum += static_cast<double>(v);
+  }
   s.mean = sum / static_cast<double>(values.size());
   return s;
 }

@@ -21,11 +21,19 @@ constexpr double kPlotH = kHeight - kTop - kBottom;
 constexpr std::string_view kPalette[] = {"#9e9e9e", "#e6862e", "#2e7be6", "#3aa64a", "#c23b3b", "#8a4fc2"};
 
 std::string format_tick(double v) {
-  if (v == 0) return "0";
+  if (v == 0) {
+    return "0";
+  }
   const double a = std::fabs(v);
-  if (a >= 1000 || a == std::floor(a)) return fmt::format("{:.0f}", v);
-  if (a >= 10) return fmt::format("{:.1f}", v);
-  if (a >= 1) return fmt::format("{:.2f}", v);
+  if (a >= 1000 || a == std::floor(a)) {
+    return fmt::format("{:.0f}", v);
+  }
+  if (a >= 10) {
+    return fmt::format("{:.1f}", v);
+  }
+  if (a >= 1) {
+    return fmt::format("{:.2f}", v);
+  }
   return fmt::format("{:.3g}", v);
 }
 
@@ -125,7 +133,9 @@ std::string escape(std::string_view text) {
 std::vector<double> nice_ticks(double lo, double hi, int target) {
   std::vector<double> ticks;
   if (!(hi > lo) || target < 1 || !std::isfinite(lo) || !std::isfinite(hi)) {
-    if (std::isfinite(lo)) ticks.push_back(lo);
+    if (std::isfinite(lo)) {
+      ticks.push_back(lo);
+    }
     return ticks;
   }
   const double raw = (hi - lo) / target;
@@ -133,28 +143,37 @@ std::vector<double> nice_ticks(double lo, double hi, int target) {
   double step = mag;
   for (const double m : {1.0, 2.0, 5.0, 10.0}) {
     step = m * mag;
-    if (step >= raw) break;
+    if (step >= raw) {
+      break;
+    }
   }
-  for (double t = std::ceil(lo / step) * step; t <= hi + step * 1e-9; t += step)
+  for (double t = std::ceil(lo / step) * step; t <= hi + step * 1e-9; t += step) {
     ticks.push_back(t == 0 ? 0 : t);
+  }
   return ticks;
 }
 
 std::string histogram(std::string_view title, std::span<const int64_t> values_ns, int bins) {
-  if (values_ns.empty()) return empty_plot(title, "no frames stamped this stage");
+  if (values_ns.empty()) {
+    return empty_plot(title, "no frames stamped this stage");
+  }
   std::vector<int64_t> sorted(values_ns.begin(), values_ns.end());
   std::sort(sorted.begin(), sorted.end());
   const double lo = static_cast<double>(sorted.front()) / 1000.0;
   const std::size_t rank = std::max<std::size_t>(1, (sorted.size() * 999 + 999) / 1000);
   double hi = static_cast<double>(sorted[rank - 1]) / 1000.0;
-  if (hi <= lo) hi = lo + 1.0;
+  if (hi <= lo) {
+    hi = lo + 1.0;
+  }
   bins = std::max(bins, 1);
   std::vector<std::size_t> counts(static_cast<std::size_t>(bins), 0);
   std::size_t above = 0;
   const double width = (hi - lo) / bins;
   for (const int64_t v : sorted) {
     const double us = static_cast<double>(v) / 1000.0;
-    if (us > hi) ++above;
+    if (us > hi) {
+      ++above;
+    }
     auto b = static_cast<long>((us - lo) / width);
     b = std::clamp<long>(b, 0, bins - 1);
     ++counts[static_cast<std::size_t>(b)];
@@ -167,7 +186,9 @@ std::string histogram(std::string_view title, std::span<const int64_t> values_ns
   s += "<g fill=\"#2e7be6\">\n";
   for (int b = 0; b < bins; ++b) {
     const auto c = counts[static_cast<std::size_t>(b)];
-    if (c == 0) continue;
+    if (c == 0) {
+      continue;
+    }
     const double x0 = f.px(lo + b * width);
     const double x1 = f.px(lo + (b + 1) * width);
     const double y = f.py(static_cast<double>(c));
@@ -183,7 +204,9 @@ std::string histogram(std::string_view title, std::span<const int64_t> values_ns
 std::string line_plot(std::string_view title, std::span<const double> x, std::span<const double> y,
                       std::string_view x_label, std::string_view y_label, std::size_t max_points) {
   const std::size_t n = std::min(x.size(), y.size());
-  if (n == 0) return empty_plot(title, "no frames");
+  if (n == 0) {
+    return empty_plot(title, "no frames");
+  }
   std::vector<double> px;
   std::vector<double> py;
   std::string note = fmt::format("{} frames", n);
@@ -207,7 +230,9 @@ std::string line_plot(std::string_view title, std::span<const double> x, std::sp
   s += caption(note);
   s += axes(f, x_label, y_label);
   s += "<polyline fill=\"none\" stroke=\"#c23b3b\" stroke-width=\"1\" points=\"";
-  for (std::size_t i = 0; i < px.size(); ++i) s += fmt::format("{:.1f},{:.1f} ", f.px(px[i]), f.py(py[i]));
+  for (std::size_t i = 0; i < px.size(); ++i) {
+    s += fmt::format("{:.1f},{:.1f} ", f.px(px[i]), f.py(py[i]));
+  }
   s += "\"/>\n</svg>\n";
   return s;
 }
@@ -215,7 +240,9 @@ std::string line_plot(std::string_view title, std::span<const double> x, std::sp
 std::string level_strip(std::string_view title, std::span<const double> x, std::span<const uint8_t> levels,
                         std::span<const std::string_view> names, std::string_view x_label) {
   const std::size_t frames = std::min(x.size(), levels.size());
-  if (frames == 0) return empty_plot(title, "no frames");
+  if (frames == 0) {
+    return empty_plot(title, "no frames");
+  }
   // Beyond 2000 frames, one band cell per bucket of frames, showing the bucket's lowest level (for modes:
   // none < recognize < track, so a short loss of lock stays visible).
   constexpr std::size_t kMaxCells = 2000;
@@ -244,7 +271,9 @@ std::string level_strip(std::string_view title, std::span<const double> x, std::
   std::size_t runs = 0;
   for (std::size_t i = 0; i < n;) {
     std::size_t j = i + 1;
-    while (j < n && levels[j] == levels[i]) ++j;
+    while (j < n && levels[j] == levels[i]) {
+      ++j;
+    }
     const double a = f.px(x[i]);
     const double b = f.px(j < n ? x[j] : x1);
     const auto colour = kPalette[levels[i] % std::size(kPalette)];

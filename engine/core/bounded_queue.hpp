@@ -33,7 +33,9 @@ class BoundedQueue {
   // capacity is rounded up to a power of two (at least 2).
   explicit BoundedQueue(std::size_t capacity)
       : mask_(round_up_pow2(capacity) - 1), cells_(new Cell[mask_ + 1]) {
-    for (std::size_t i = 0; i <= mask_; ++i) cells_[i].sequence.store(i, std::memory_order_relaxed);
+    for (std::size_t i = 0; i <= mask_; ++i) {
+      cells_[i].sequence.store(i, std::memory_order_relaxed);
+    }
   }
   BoundedQueue(const BoundedQueue&) = delete;
   BoundedQueue& operator=(const BoundedQueue&) = delete;
@@ -99,7 +101,9 @@ class BoundedQueue {
 
   static std::size_t round_up_pow2(std::size_t n) {
     std::size_t p = 2;
-    while (p < n) p <<= 1;
+    while (p < n) {
+      p <<= 1;
+    }
     return p;
   }
 

@@ -18,7 +18,9 @@ std::size_t round_up(std::size_t n, std::size_t to) {
 }  // namespace
 
 void FrameHandle::reset() noexcept {
-  if (frame_ == nullptr) return;
+  if (frame_ == nullptr) {
+    return;
+  }
   Frame* f = frame_;
   frame_ = nullptr;
   f->pool_->give_back(f);
@@ -38,8 +40,9 @@ FramePool::FramePool(cv::Size size, std::size_t count)
     throw std::invalid_argument("frame pool: image size " + std::to_string(size.width) + "x" +
                                 std::to_string(size.height) + " is empty");
   }
-  if (count == 0 || count > UINT32_MAX)
+  if (count == 0 || count > UINT32_MAX) {
     throw std::invalid_argument("frame pool: frame count must be 1..2^32-1");
+  }
   memory_.reset(static_cast<uint8_t*>(::operator new (2 * image_bytes_ * count_, std::align_val_t{kAlign})));
   frames_ = std::make_unique<Frame[]>(count_);
   for (std::size_t i = 0; i < count_; ++i) {
@@ -58,7 +61,9 @@ FramePool::~FramePool() {
 
 FrameHandle FramePool::try_acquire() noexcept {
   uint32_t index = 0;
-  if (!free_.try_pop(index)) return FrameHandle();
+  if (!free_.try_pop(index)) {
+    return FrameHandle();
+  }
   return FrameHandle(&frames_[index]);
 }
 

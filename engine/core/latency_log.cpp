@@ -14,7 +14,9 @@ namespace {
 
 void append_time(std::string& buf, int64_t t) {
   buf.push_back(',');
-  if (t != kNoTime) fmt::format_to(std::back_inserter(buf), "{}", t);
+  if (t != kNoTime) {
+    fmt::format_to(std::back_inserter(buf), "{}", t);
+  }
 }
 
 void append_row(std::string& buf, const LatencyRecord& r) {
@@ -54,8 +56,9 @@ std::string latency_log_columns() {
 LatencyLogWriter::LatencyLogWriter(std::filesystem::path path, LatencyLogOptions options)
     : path_(std::move(path)), options_(std::move(options)), ring_(options_.ring_capacity) {
   const auto dir = path_.has_parent_path() ? path_.parent_path() : std::filesystem::path(".");
-  if (path_.filename().empty())
+  if (path_.filename().empty()) {
     throw std::runtime_error("latency log " + path_.string() + ": not a file name");
+  }
   if (!std::filesystem::is_directory(dir)) {
     throw std::runtime_error("latency log " + path_.string() + ": folder " + dir.string() +
                              " does not exist");
@@ -73,14 +76,20 @@ LatencyLogWriter::LatencyLogWriter(std::filesystem::path path, LatencyLogOptions
       fmt::format("{}\n# run_mode={}\n# camera_clock={}\n{}{}\n", kLatencyLogMagic,
                   run_mode_name(options_.run_mode), options_.camera_clock_is_host ? "host" : "camera",
                   source.empty() ? "" : "# source=" + source + "\n", latency_log_columns());
-  if (std::fwrite(head.data(), 1, head.size(), file_) != head.size()) write_failed_ = true;
+  if (std::fwrite(head.data(), 1, head.size(), file_) != head.size()) {
+    write_failed_ = true;
+  }
   thread_ = std::thread([this] { run(); });
 }
 
 LatencyLogWriter::~LatencyLogWriter() {
-  if (closed_) return;
+  if (closed_) {
+    return;
+  }
   stop_thread();
-  if (file_ != nullptr) std::fclose(file_);
+  if (file_ != nullptr) {
+    std::fclose(file_);
+  }
   std::error_code ec;
   std::filesystem::remove(tmp_path_, ec);
 }
@@ -105,11 +114,15 @@ void LatencyLogWriter::drain() {
     append_row(buf, r);
     ++written_;
     if (buf.size() > (1u << 16)) {
-      if (std::fwrite(buf.data(), 1, buf.size(), file_) != buf.size()) write_failed_ = true;
+      if (std::fwrite(buf.data(), 1, buf.size(), file_) != buf.size()) {
+        write_failed_ = true;
+      }
       buf.clear();
     }
   }
-  if (buf.size() > 0 && std::fwrite(buf.data(), 1, buf.size(), file_) != buf.size()) write_failed_ = true;
+  if (buf.size() > 0 && std::fwrite(buf.data(), 1, buf.size(), file_) != buf.size()) {
+    write_failed_ = true;
+  }
   buf.clear();
 }
 
@@ -119,19 +132,29 @@ void LatencyLogWriter::stop_thread() {
     stop_ = true;
   }
   wake_.notify_one();
-  if (thread_.joinable()) thread_.join();
+  if (thread_.joinable()) {
+    thread_.join();
+  }
 }
 
 LatencyLogWriter::Stats LatencyLogWriter::close() {
-  if (closed_) throw std::logic_error("latency log " + path_.string() + ": closed twice");
+  if (closed_) {
+    throw std::logic_error("latency log " + path_.string() + ": closed twice");
+  }
   stop_thread();
   drain();  // anything submitted after the thread's last drain
   Stats stats{written_, lost_.load(std::memory_order_relaxed)};
   const std::string end = fmt::format("# end records={} lost={}\n", stats.written, stats.lost);
-  if (std::fwrite(end.data(), 1, end.size(), file_) != end.size()) write_failed_ = true;
-  if (std::fflush(file_) != 0 || ::fsync(::fileno(file_)) != 0) write_failed_ = true;
+  if (std::fwrite(end.data(), 1, end.size(), file_) != end.size()) {
+    write_failed_ = true;
+  }
+  if (std::fflush(file_) != 0 || ::fsync(::fileno(file_)) != 0) {
+    write_failed_ = true;
+  }
   const int saved_errno = errno;
-  if (std::fclose(file_) != 0) write_failed_ = true;
+  if (std::fclose(file_) != 0) {
+    write_failed_ = true;
+  }
   file_ = nullptr;
   closed_ = true;
   std::error_code ec;

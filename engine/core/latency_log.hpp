@@ -68,7 +68,9 @@ class LatencyLogWriter {
 
   // Hot path, any thread. False when the ring was full: the record is lost and counted.
   bool submit(const LatencyRecord& record) noexcept {
-    if (ring_.try_push(record)) return true;
+    if (ring_.try_push(record)) {
+      return true;
+    }
     lost_.fetch_add(1, std::memory_order_relaxed);
     return false;
   }

@@ -42,11 +42,13 @@ enum class Stage : uint8_t {
 #undef HEADTRACK_ENGINE_STAGE_ENUM
 };
 
-inline constexpr std::size_t kStageCount = 0
-#define HEADTRACK_ENGINE_STAGE_COUNT(name) +1
-    HEADTRACK_ENGINE_STAGES(HEADTRACK_ENGINE_STAGE_COUNT)
-#undef HEADTRACK_ENGINE_STAGE_COUNT
-    ;
+// Every stage, in pipeline order, for loops over stages.
+inline constexpr Stage kStages[] = {
+#define HEADTRACK_ENGINE_STAGE_VALUE(name) Stage::name,
+    HEADTRACK_ENGINE_STAGES(HEADTRACK_ENGINE_STAGE_VALUE)
+#undef HEADTRACK_ENGINE_STAGE_VALUE
+};
+inline constexpr std::size_t kStageCount = std::size(kStages);
 
 // "capture", "shading_l", ...
 std::string_view stage_name(Stage s) noexcept;
@@ -109,7 +111,9 @@ struct LatencyRecord {
   }
   // end - start, or nullopt where the stage was not stamped on both sides.
   std::optional<int64_t> stage_ns(Stage s) const noexcept {
-    if (!has_stage(s)) return std::nullopt;
+    if (!has_stage(s)) {
+      return std::nullopt;
+    }
     return end_ns[index_of(s)] - start_ns[index_of(s)];
   }
 };

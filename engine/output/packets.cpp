@@ -10,13 +10,16 @@ namespace {
 // Little-endian writers and readers, byte by byte, so the layout does not depend on the host.
 template <typename U>
 void put_le(uint8_t* p, U v) noexcept {
-  for (std::size_t i = 0; i < sizeof(U); ++i) p[i] = static_cast<uint8_t>(v >> (8 * i));
+  for (std::size_t i = 0; i < sizeof(U); ++i) {
+    p[i] = static_cast<uint8_t>(v >> (8 * i));
+  }
 }
 template <typename U>
 U get_le(const uint8_t* p) noexcept {
   U v = 0;
-  for (std::size_t i = 0; i < sizeof(U); ++i)
+  for (std::size_t i = 0; i < sizeof(U); ++i) {
     v = static_cast<U>(v | static_cast<U>(static_cast<U>(p[i]) << (8 * i)));
+  }
   return v;
 }
 
@@ -47,7 +50,9 @@ Vec3 get_vec(const uint8_t* p) noexcept {
 OpentrackBytes encode_opentrack(const OpentrackPose& pose) noexcept {
   OpentrackBytes b{};
   const double values[6] = {pose.x_cm, pose.y_cm, pose.z_cm, pose.yaw_deg, pose.pitch_deg, pose.roll_deg};
-  for (std::size_t i = 0; i < 6; ++i) put_f64(b.data() + 8 * i, values[i]);
+  for (std::size_t i = 0; i < 6; ++i) {
+    put_f64(b.data() + 8 * i, values[i]);
+  }
   return b;
 }
 
@@ -84,8 +89,9 @@ HeadtrackPacket decode_headtrack(std::span<const uint8_t> bytes) {
                       " bytes, shorter than its header");
   }
   const uint8_t* p = bytes.data();
-  if (std::memcmp(p, kHeadtrackMagic.data(), 4) != 0)
+  if (std::memcmp(p, kHeadtrackMagic.data(), 4) != 0) {
     throw PacketError("headtrack packet: bad magic (not HTRK)");
+  }
   const auto version = get_le<uint16_t>(p + 4);
   if (version != kHeadtrackVersion) {
     throw PacketError("headtrack packet: version " + std::to_string(version) + ", this build reads version " +

@@ -24,29 +24,46 @@ std::string Endpoint::to_string() const {
 }
 
 Endpoint parse_endpoint(std::string_view spec) {
-  if (spec.empty()) bad(spec, "empty; expected HOST:PORT, e.g. 127.0.0.1:4242");
+  if (spec.empty()) {
+    bad(spec, "empty; expected HOST:PORT, e.g. 127.0.0.1:4242");
+  }
   std::string_view host;
   std::string_view port;
   if (spec.front() == '[') {
     const auto close = spec.find(']');
-    if (close == std::string_view::npos) bad(spec, "'[' without ']'; expected [IPV6]:PORT");
+    if (close == std::string_view::npos) {
+      bad(spec, "'[' without ']'; expected [IPV6]:PORT");
+    }
     host = spec.substr(1, close - 1);
-    if (close + 1 >= spec.size() || spec[close + 1] != ':') bad(spec, "expected ':PORT' after ']'");
+    if (close + 1 >= spec.size() || spec[close + 1] != ':') {
+      bad(spec, "expected ':PORT' after ']'");
+    }
     port = spec.substr(close + 2);
   } else {
     const auto colon = spec.rfind(':');
-    if (colon == std::string_view::npos) bad(spec, "no port; expected HOST:PORT, e.g. 127.0.0.1:4242");
+    if (colon == std::string_view::npos) {
+      bad(spec, "no port; expected HOST:PORT, e.g. 127.0.0.1:4242");
+    }
     host = spec.substr(0, colon);
     port = spec.substr(colon + 1);
-    if (host.find(':') != std::string_view::npos) bad(spec, "an IPv6 address must be written [ADDRESS]:PORT");
+    if (host.find(':') != std::string_view::npos) {
+      bad(spec, "an IPv6 address must be written [ADDRESS]:PORT");
+    }
   }
-  if (host.empty()) bad(spec, "no host before ':PORT'");
-  if (port.empty()) bad(spec, "no port after the ':'");
+  if (host.empty()) {
+    bad(spec, "no host before ':PORT'");
+  }
+  if (port.empty()) {
+    bad(spec, "no port after the ':'");
+  }
   unsigned value = 0;
   const auto [end, ec] = std::from_chars(port.data(), port.data() + port.size(), value);
-  if (ec != std::errc() || end != port.data() + port.size())
+  if (ec != std::errc() || end != port.data() + port.size()) {
     bad(spec, "port '" + std::string(port) + "' is not a number");
-  if (value < 1 || value > 65535) bad(spec, "port " + std::string(port) + " is not in 1..65535");
+  }
+  if (value < 1 || value > 65535) {
+    bad(spec, "port " + std::string(port) + " is not in 1..65535");
+  }
   return Endpoint{std::string(host), static_cast<uint16_t>(value)};
 }
 
@@ -84,7 +101,9 @@ UdpSender::UdpSender(Endpoint destination) : destination_(std::move(destination)
 }
 
 UdpSender::~UdpSender() {
-  if (fd_ >= 0) ::close(fd_);
+  if (fd_ >= 0) {
+    ::close(fd_);
+  }
 }
 
 bool UdpSender::send(std::span<const uint8_t> bytes) noexcept {
@@ -100,7 +119,9 @@ bool UdpSender::send(std::span<const uint8_t> bytes) noexcept {
 }
 
 PoseOutput::PoseOutput(const UdpOutputConfig& config) : opentrack_(config.opentrack) {
-  if (config.headtrack) headtrack_.emplace(*config.headtrack);
+  if (config.headtrack) {
+    headtrack_.emplace(*config.headtrack);
+  }
 }
 
 int64_t PoseOutput::send(HeadtrackPacket packet) noexcept {

@@ -20,7 +20,9 @@ TEST(BoundedQueue, FifoFullAndEmpty) {
   int v = -1;
   EXPECT_FALSE(q.try_pop(v));
   EXPECT_EQ(v, -1);
-  for (int i = 0; i < 4; ++i) EXPECT_TRUE(q.try_push(i));
+  for (int i = 0; i < 4; ++i) {
+    EXPECT_TRUE(q.try_push(i));
+  }
   EXPECT_FALSE(q.try_push(99)) << "a full queue refuses, never overwrites";
   EXPECT_EQ(q.size_approx(), 4u);
   for (int i = 0; i < 4; ++i) {
@@ -35,7 +37,9 @@ TEST(BoundedQueue, WrapsAroundManyLaps) {
   int next_in = 0;
   int next_out = 0;
   for (int lap = 0; lap < 1000; ++lap) {
-    for (int k = 0; k < 3; ++k) ASSERT_TRUE(q.try_push(next_in++));
+    for (int k = 0; k < 3; ++k) {
+      ASSERT_TRUE(q.try_push(next_in++));
+    }
     for (int k = 0; k < 3; ++k) {
       int v = 0;
       ASSERT_TRUE(q.try_pop(v));
@@ -62,7 +66,9 @@ TEST(BoundedQueue, ManyProducersManyConsumers) {
   for (int p = 0; p < kProducers; ++p) {
     threads.emplace_back([&q, p] {
       for (int i = 0; i < kPerProducer; ++i) {
-        while (!q.try_push(Item{p, i})) std::this_thread::yield();
+        while (!q.try_push(Item{p, i})) {
+          std::this_thread::yield();
+        }
       }
     });
   }
@@ -79,7 +85,9 @@ TEST(BoundedQueue, ManyProducersManyConsumers) {
       }
     });
   }
-  for (auto& t : threads) t.join();
+  for (auto& t : threads) {
+    t.join();
+  }
   for (int c = 0; c < kConsumers; ++c) {
     std::vector<int> last(kProducers, -1);
     for (const Item& it : per_consumer[c]) {
@@ -90,7 +98,9 @@ TEST(BoundedQueue, ManyProducersManyConsumers) {
     }
   }
   for (int p = 0; p < kProducers; ++p) {
-    for (int i = 0; i < kPerProducer; ++i) ASSERT_EQ(seen[p][i], 1) << "producer " << p << " value " << i;
+    for (int i = 0; i < kPerProducer; ++i) {
+      ASSERT_EQ(seen[p][i], 1) << "producer " << p << " value " << i;
+    }
   }
 }
 

@@ -18,8 +18,12 @@ thread_local long g_allocations = 0;
 }  // namespace
 
 void* operator new(std::size_t size) {
-  if (g_count_allocations) ++g_allocations;
-  if (void* p = std::malloc(size == 0 ? 1 : size)) return p;
+  if (g_count_allocations) {
+    ++g_allocations;
+  }
+  if (void* p = std::malloc(size == 0 ? 1 : size)) {
+    return p;
+  }
   throw std::bad_alloc();
 }
 void operator delete(void* p) noexcept {
@@ -56,14 +60,18 @@ TEST(FramePool, ImagesAreAlignedHeadersOverPooledMemory) {
       EXPECT_EQ(m->size(), cv::Size(321, 17));
       EXPECT_EQ(m->step[0], 384u);
       EXPECT_EQ(m->u, nullptr) << "the Mat must not own (or refcount) pooled memory";
-      for (int y = 0; y < m->rows; ++y) EXPECT_TRUE(aligned64(m->ptr(y))) << "row " << y;
+      for (int y = 0; y < m->rows; ++y) {
+        EXPECT_TRUE(aligned64(m->ptr(y))) << "row " << y;
+      }
       starts.push_back(m->data);
     }
     held.push_back(std::move(h));
   }
   // Six distinct images that do not overlap.
   std::sort(starts.begin(), starts.end());
-  for (std::size_t i = 1; i < starts.size(); ++i) EXPECT_GE(starts[i] - starts[i - 1], 384 * 17);
+  for (std::size_t i = 1; i < starts.size(); ++i) {
+    EXPECT_GE(starts[i] - starts[i - 1], 384 * 17);
+  }
   // Writing through the header writes the pool's memory (no copy).
   held[0]->left.setTo(7);
   const uint8_t* p = held[0]->left.data;
@@ -178,8 +186,12 @@ TEST(FramePool, ConcurrentAcquireAndReleaseFromManyThreads) {
   std::vector<Frame*> frames;
   {
     std::vector<FrameHandle> all;
-    for (std::size_t i = 0; i < pool.capacity(); ++i) all.push_back(pool.try_acquire());
-    for (const auto& h : all) frames.push_back(h.get());
+    for (std::size_t i = 0; i < pool.capacity(); ++i) {
+      all.push_back(pool.try_acquire());
+    }
+    for (const auto& h : all) {
+      frames.push_back(h.get());
+    }
   }
   std::vector<std::atomic<bool>> held(frames.size());
   std::atomic<bool> failure{false};
@@ -197,22 +209,32 @@ TEST(FramePool, ConcurrentAcquireAndReleaseFromManyThreads) {
         acquired.fetch_add(1, std::memory_order_relaxed);
         const auto index =
             static_cast<std::size_t>(std::find(frames.begin(), frames.end(), h.get()) - frames.begin());
-        if (index >= frames.size() || held[index].exchange(true, std::memory_order_acq_rel)) failure = true;
-        if (h->frame_id != -1 || h->record.has_stage(Stage::shading_l)) failure = true;  // not cleared
+        if (index >= frames.size() || held[index].exchange(true, std::memory_order_acq_rel)) {
+          failure = true;
+        }
+        if (h->frame_id != -1 || h->record.has_stage(Stage::shading_l)) {
+          failure = true;  // not cleared
+        }
         h->frame_id = t;
         h->left.setTo(mark);
         h->record.stamp_start(Stage::shading_l);
         h->record.stamp_end(Stage::shading_l);
         for (int y = 0; y < h->left.rows; ++y) {
           for (int x = 0; x < h->left.cols; ++x) {
-            if (h->left.at<uint8_t>(y, x) != mark) failure = true;
+            if (h->left.at<uint8_t>(y, x) != mark) {
+              failure = true;
+            }
           }
         }
-        if (index < frames.size()) held[index].store(false, std::memory_order_release);
+        if (index < frames.size()) {
+          held[index].store(false, std::memory_order_release);
+        }
       }
     });
   }
-  for (auto& th : threads) th.join();
+  for (auto& th : threads) {
+    th.join();
+  }
   EXPECT_FALSE(failure.load());
   EXPECT_GT(acquired.load(), 0);
   EXPECT_EQ(pool.available(), pool.capacity());
@@ -233,7 +255,9 @@ TEST(FramePool, FramesReleasedOnAnotherThread) {
         continue;
       }
       FrameHandle h = FrameHandle::adopt(f);
-      if (h->frame_id != received || h->left.at<uint8_t>(1, 31) != static_cast<uint8_t>(received)) bad = true;
+      if (h->frame_id != received || h->left.at<uint8_t>(1, 31) != static_cast<uint8_t>(received)) {
+        bad = true;
+      }
       ++received;
     }
   });
@@ -246,7 +270,9 @@ TEST(FramePool, FramesReleasedOnAnotherThread) {
     h->frame_id = i;
     h->left.setTo(static_cast<uint8_t>(i));
     Frame* raw = h.release();
-    while (!pipe.try_push(raw)) std::this_thread::yield();
+    while (!pipe.try_push(raw)) {
+      std::this_thread::yield();
+    }
     ++i;
   }
   consumer.join();

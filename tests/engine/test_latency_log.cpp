@@ -25,13 +25,17 @@ std::string slurp(const fs::path& p) {
 std::vector<std::string> lines_of(const std::string& text) {
   std::vector<std::string> out;
   std::stringstream ss(text);
-  for (std::string line; std::getline(ss, line);) out.push_back(line);
+  for (std::string line; std::getline(ss, line);) {
+    out.push_back(line);
+  }
   return out;
 }
 
 std::size_t files_in(const fs::path& dir) {
   std::size_t n = 0;
-  for ([[maybe_unused]] const auto& e : fs::directory_iterator(dir)) ++n;
+  for ([[maybe_unused]] const auto& e : fs::directory_iterator(dir)) {
+    ++n;
+  }
   return n;
 }
 
@@ -40,7 +44,9 @@ TEST(LatencyRecord, StageListNamesAndParsing) {
   EXPECT_EQ(stage_name(Stage::capture), "capture");
   EXPECT_EQ(stage_name(Stage::pyramid_r), "pyramid_r");
   EXPECT_EQ(stage_name(Stage::output), "output");
-  for (std::size_t i = 0; i < kStageCount; ++i) EXPECT_EQ(parse_stage(stage_name(stage_at(i))), stage_at(i));
+  for (std::size_t i = 0; i < kStageCount; ++i) {
+    EXPECT_EQ(parse_stage(stage_name(stage_at(i))), stage_at(i));
+  }
   EXPECT_FALSE(parse_stage("nonsense"));
   EXPECT_EQ(parse_mode("track"), Mode::track);
   EXPECT_FALSE(parse_mode("tracking"));
@@ -185,7 +191,9 @@ TEST(LatencyLog, ConcurrentProducersAreWrittenOrCounted) {
       }
     });
   }
-  for (auto& th : threads) th.join();
+  for (auto& th : threads) {
+    th.join();
+  }
   const auto stats = w.close();
   EXPECT_EQ(stats.written + stats.lost, static_cast<uint64_t>(kThreads * kPerThread));
   const auto lines = lines_of(slurp(file));

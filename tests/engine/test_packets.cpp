@@ -13,11 +13,15 @@ TEST(OpentrackPacket, SixLittleEndianDoubles) {
   ASSERT_EQ(b.size(), 48u);
   // 1.0 = 0x3FF0000000000000, least significant byte first.
   const uint8_t one[8] = {0, 0, 0, 0, 0, 0, 0xF0, 0x3F};
-  for (int i = 0; i < 8; ++i) EXPECT_EQ(b[i], one[i]) << "byte " << i;
+  for (int i = 0; i < 8; ++i) {
+    EXPECT_EQ(b[i], one[i]) << "byte " << i;
+  }
   // -2.5 = 0xC004000000000000
   EXPECT_EQ(b[15], 0xC0);
   EXPECT_EQ(b[14], 0x04);
-  for (int i = 24; i < 48; ++i) EXPECT_EQ(b[i], 0) << "yaw, pitch, roll are 0";
+  for (int i = 24; i < 48; ++i) {
+    EXPECT_EQ(b[i], 0) << "yaw, pitch, roll are 0";
+  }
   EXPECT_EQ(decode_opentrack(b), pose);
 }
 
@@ -51,7 +55,9 @@ TEST(HeadtrackPacket, LayoutMatchesTheHeader) {
   EXPECT_EQ(b[5], 0);
   EXPECT_EQ(b[6], 88);  // size
   EXPECT_EQ(b[7], 0);
-  for (int i = 0; i < 8; ++i) EXPECT_EQ(b[8 + i], 8 - i) << "frame id byte " << i;
+  for (int i = 0; i < 8; ++i) {
+    EXPECT_EQ(b[8 + i], 8 - i) << "frame id byte " << i;
+  }
   EXPECT_EQ(b[16], 0xFB);  // -5 in two's complement
   EXPECT_EQ(b[23], 0xFF);
   EXPECT_EQ(b[32], 2);  // track

@@ -37,10 +37,14 @@ class Receiver {
   // on loopback the datagram is there at once).
   std::vector<uint8_t> receive() {
     pollfd p{fd_, POLLIN, 0};
-    if (::poll(&p, 1, 5000) != 1) return {};
+    if (::poll(&p, 1, 5000) != 1) {
+      return {};
+    }
     std::vector<uint8_t> buf(2048);
     const ssize_t n = ::recv(fd_, buf.data(), buf.size(), 0);
-    if (n < 0) return {};
+    if (n < 0) {
+      return {};
+    }
     buf.resize(static_cast<std::size_t>(n));
     return buf;
   }

@@ -36,7 +36,9 @@ TEST(LatencyLogReader, ReadsWhatTheWriterWrote) {
   EXPECT_EQ(log.source, "synthetic test log");
   EXPECT_EQ(log.lost, 0u);
   ASSERT_EQ(log.records.size(), records.size());
-  for (std::size_t i = 0; i < records.size(); ++i) expect_same(log.records[i], records[i]);
+  for (std::size_t i = 0; i < records.size(); ++i) {
+    expect_same(log.records[i], records[i]);
+  }
 }
 
 std::string valid_text() {
@@ -46,7 +48,9 @@ std::string valid_text() {
 
 std::string row(int64_t id) {
   std::string s = std::to_string(id) + ",1,2";
-  for (std::size_t i = 0; i < 2 * e::kStageCount; ++i) s += ",";
+  for (std::size_t i = 0; i < 2 * e::kStageCount; ++i) {
+    s += ",";
+  }
   return s + ",3,track,";
 }
 

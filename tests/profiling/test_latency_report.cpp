@@ -26,7 +26,9 @@ std::string slurp(const fs::path& p) {
 
 std::size_t count(const std::string& text, const std::string& what) {
   std::size_t n = 0;
-  for (auto pos = text.find(what); pos != std::string::npos; pos = text.find(what, pos + 1)) ++n;
+  for (auto pos = text.find(what); pos != std::string::npos; pos = text.find(what, pos + 1)) {
+    ++n;
+  }
   return n;
 }
 
@@ -44,7 +46,9 @@ LatencyLog synthetic_log(bool host_clock = true) {
 std::vector<int> measured_frames(int skip) {
   std::vector<int> ids;
   for (int i = skip; i < kFrames; ++i) {
-    if (i % 10 != 5) ids.push_back(i);
+    if (i % 10 != 5) {
+      ids.push_back(i);
+    }
   }
   return ids;
 }
@@ -61,7 +65,9 @@ TEST(LatencyReport, PerStageAndEndToEndPercentilesAfterWarmup) {
   ASSERT_EQ(r.stages.size(), e::kStageCount);
   for (std::size_t s = 0; s < e::kStageCount; ++s) {
     std::vector<int64_t> expected;
-    for (const int i : ids) expected.push_back(static_cast<int64_t>(s + 1) * 1000 + (i % 7) * 10);
+    for (const int i : ids) {
+      expected.push_back(static_cast<int64_t>(s + 1) * 1000 + (i % 7) * 10);
+    }
     EXPECT_EQ(r.stages[s].name, e::stage_name(e::stage_at(s)));
     const Summary want = summarize(expected);
     EXPECT_EQ(r.stages[s].summary.count, want.count);
@@ -72,7 +78,9 @@ TEST(LatencyReport, PerStageAndEndToEndPercentilesAfterWarmup) {
   }
   ASSERT_EQ(r.end_to_end.size(), 2u);
   std::vector<int64_t> arrival;
-  for (const int i : ids) arrival.push_back(45000 + 90 * (i % 7) + 500);
+  for (const int i : ids) {
+    arrival.push_back(45000 + 90 * (i % 7) + 500);
+  }
   const Summary a = summarize(arrival);
   EXPECT_EQ(r.end_to_end[0].summary.p50, a.p50);
   EXPECT_EQ(r.end_to_end[0].summary.p90, a.p90);
@@ -174,7 +182,9 @@ TEST(LatencyReport, WriteReportIsAtomicAndReplacesOnlyAPreviousReport) {
   write_report(r2, out);
   EXPECT_EQ(slurp(out / "report.md"), report_markdown(r2));
   std::size_t entries = 0;
-  for ([[maybe_unused]] const auto& ent : fs::directory_iterator(out.parent_path())) ++entries;
+  for ([[maybe_unused]] const auto& ent : fs::directory_iterator(out.parent_path())) {
+    ++entries;
+  }
   EXPECT_EQ(entries, 1u) << "no temporary or old folders left";
   // A folder with other files is not touched.
   const fs::path other = dir.path() / "other";
@@ -192,8 +202,9 @@ TEST(LatencyReport, WriteReportIsAtomicAndReplacesOnlyAPreviousReport) {
 class LatencyReportCli : public ::testing::Test {
  protected:
   void SetUp() override {
-    if (!fs::exists(test::headtrack_binary()))
+    if (!fs::exists(test::headtrack_binary())) {
       GTEST_FAIL() << "headtrack not built: " << test::headtrack_binary();
+    }
     log_ = dir_.path() / "latency.csv";
     test::write_log(log_, test::synthetic_records(kFrames));
   }

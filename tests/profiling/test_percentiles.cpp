@@ -35,7 +35,9 @@ TEST(Percentiles, MatchBruteForceOnRandomSamples) {
     const int64_t range = trial % 3 == 0 ? 5 : 1000000;
     std::uniform_int_distribution<int64_t> value(-range / 10, range);
     std::vector<int64_t> v(static_cast<std::size_t>(n));
-    for (auto& x : v) x = value(rng);
+    for (auto& x : v) {
+      x = value(rng);
+    }
     auto sorted = v;
     std::sort(sorted.begin(), sorted.end());
     for (const int q : {0, 1, 100, 500, 900, 990, 999, 1000}) {
@@ -54,7 +56,9 @@ TEST(Percentiles, MatchBruteForceOnRandomSamples) {
 
 TEST(Percentiles, ExactRanksOnOneToAThousand) {
   std::vector<int64_t> v(1000);
-  for (int i = 0; i < 1000; ++i) v[static_cast<std::size_t>(i)] = 1000 - i;  // unsorted input
+  for (int i = 0; i < 1000; ++i) {
+    v[static_cast<std::size_t>(i)] = 1000 - i;  // unsorted input
+  }
   const Summary s = summarize(v);
   EXPECT_EQ(s.p50, 500);
   EXPECT_EQ(s.p90, 900);

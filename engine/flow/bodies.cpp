@@ -1,0 +1,83 @@
+#include "engine/flow/bodies.hpp"
+
+#include <chrono>
+
+namespace headtrack::engine::flow {
+
+bool capture(io::FrameSource& source, FrameWork& w) {
+  w.record.clear();
+  const int64_t start = steady_now_ns();
+  if (!source.read(w.raw_left, w.raw_right, w.info)) return false;
+  const int64_t end = steady_now_ns();
+  w.record.frame_id = w.info.frame_id;
+  w.record.camera_ns = w.info.left_timestamp_ns;
+  w.record.arrival_ns = end;
+  w.record.stamp_start(Stage::capture, start);
+  w.record.stamp_end(Stage::capture, end);
+  return true;
+}
+
+void front_end(track::CameraFrontEnd& fe, bool left, FrameWork& w) {
+  const cv::Mat& raw = left ? w.raw_left : w.raw_right;
+  cv::Mat& scratch = left ? w.shaded_left : w.shaded_right;
+  track::ImagePyramid& out = left ? w.left : w.right;
+  const cv::Mat* shaded = nullptr;
+  {
+    ScopedStage s(w.record, left ? Stage::shading_l : Stage::shading_r);
+    shaded = &fe.shade(raw, scratch);
+  }
+  {
+    ScopedStage s(w.record, left ? Stage::rectify_l : Stage::rectify_r);
+    fe.rectify(*shaded, out);
+  }
+  ScopedStage s(w.record, left ? Stage::pyramid_l : Stage::pyramid_r);
+  fe.reduce(out);
+}
+
+void track_frame(track::Tracker& tracker, FrameWork& w) {
+  ScopedStage s(w.record, Stage::tracker);
+  w.pose = tracker.process(w.info.frame_id, w.left, w.right);
+  w.record.mode = w.pose.mode == track::Mode::kTrack ? Mode::track : Mode::recognize;
+}
+
+void output(Outputs& out, FrameWork& w) {
+  w.record.stamp_start(Stage::output);
+  if (out.udp != nullptr) {
+    output::HeadtrackPacket p;
+    p.frame_id = w.info.frame_id;
+    p.camera_ns = w.info.left_timestamp_ns;
+    p.mode = w.record.mode;
+    p.side = w.pose.side == track::Side::kLeft    ? output::Side::left
+             : w.pose.side == track::Side::kRight ? output::Side::right
+                                                  : output::Side::none;
+    p.valid = w.pose.valid;
+    p.confidence = static_cast<float>(w.pose.confidence);
+    p.raw_mm = {w.pose.raw_mm.x, w.pose.raw_mm.y, w.pose.raw_mm.z};
+    p.smoothed_mm = {w.pose.smoothed_mm.x, w.pose.smoothed_mm.y, w.pose.smoothed_mm.z};
+    w.record.output_ns = out.udp->send(p);
+  } else {
+    w.record.output_ns = steady_now_ns();
+  }
+  w.record.stamp_end(Stage::output);
+  if (out.latency != nullptr) out.latency->submit(w.record);
+  if (out.on_pose) out.on_pose(w);
+}
+
+RunStats run_serial(io::FrameSource& source, track::Rig& rig, track::Tracker& tracker, Outputs& outputs,
+                    int64_t max_frames) {
+  RunStats stats;
+  FrameWork w;
+  const auto start = std::chrono::steady_clock::now();
+  while ((max_frames < 0 || stats.frames < max_frames) && capture(source, w)) {
+    front_end(*rig.left, true, w);
+    front_end(*rig.right, false, w);
+    track_frame(tracker, w);
+    output(outputs, w);
+    ++stats.frames;
+  }
+  stats.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  if (outputs.latency != nullptr) stats.latency_lost = outputs.latency->lost();
+  return stats;
+}
+
+}  // namespace headtrack::engine::flow

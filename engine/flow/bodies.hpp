@@ -1,0 +1,58 @@
+// The work of each node of the graph, as plain functions over one frame's state, with the latency
+// stamps taken here (stage code never sees the clock). The serial runner calls them one after the
+// other; the flow graph (graph_runner) calls the same functions from its nodes, so both give the same
+// poses bit for bit.
+#pragma once
+
+#include <functional>
+
+#include "engine/core/latency_record.hpp"
+#include "engine/core/latency_log.hpp"
+#include "engine/output/udp_sender.hpp"
+#include "io/frame_source.hpp"
+#include "track/rig.hpp"
+#include "track/tracker.hpp"
+
+namespace headtrack::engine::flow {
+
+// Everything one frame carries through the pipeline.
+struct FrameWork {
+  cv::Mat raw_left, raw_right;          // as captured
+  cv::Mat shaded_left, shaded_right;    // shading scratch
+  track::ImagePyramid left, right;      // rectified level 0 and its reductions
+  io::FrameInfo info;
+  LatencyRecord record;
+  track::SideCandidate cand_left, cand_right;
+  track::Pose pose;
+};
+
+// Where results go, in the output stage, in frame order.
+struct Outputs {
+  output::PoseOutput* udp = nullptr;       // both UDP packets, when set
+  LatencyLogWriter* latency = nullptr;     // the latency log, when set
+  std::function<void(const FrameWork&)> on_pose;  // e.g. the poses CSV; may be empty
+};
+
+// Reads the next pair into w (stamping capture and arrival). False at the end of the source.
+bool capture(io::FrameSource& source, FrameWork& w);
+
+// One camera's shading -> rectify -> pyramid, stamped per stage.
+void front_end(track::CameraFrontEnd& fe, bool left, FrameWork& w);
+
+// The tracker's part of the frame, recognition of both sides included (serially).
+void track_frame(track::Tracker& tracker, FrameWork& w);
+
+// Sends and logs the frame's result.
+void output(Outputs& out, FrameWork& w);
+
+struct RunStats {
+  int64_t frames = 0;        // frames that went through
+  double seconds = 0;        // wall time of the run
+  uint64_t latency_lost = 0; // latency records the log's ring could not take
+};
+
+// The serial runner: every frame through every stage in order, one at a time.
+RunStats run_serial(io::FrameSource& source, track::Rig& rig, track::Tracker& tracker, Outputs& outputs,
+                    int64_t max_frames = -1);
+
+}  // namespace headtrack::engine::flow
