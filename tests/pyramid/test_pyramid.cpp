@@ -1,7 +1,10 @@
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <array>
+#include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <opencv2/imgproc.hpp>
 #include <random>
 
@@ -96,6 +99,27 @@ TEST(Pyramid, WindowsGrowByTheLevelScale) {
   EXPECT_EQ(p.rect_to_base(cv::Rect(20, 30, 48, 80), 0), cv::Rect(20, 30, 48, 80));
   // The whole of a level is the whole image.
   EXPECT_EQ(p.rect_to_base(cv::Rect(cv::Point(0, 0), p.size(2)), 2), cv::Rect(0, 0, 320, 240));
+}
+
+// A measurement, not a check: both reductions of a 320 x 240 frame, median of 200 runs.
+TEST(Pyramid, PrintsTheTimeOfBothReductions) {
+  const Pyramid p(k320);
+  cv::Mat in(240, 320, CV_8UC1);
+  cv::randu(in, 0, 256);
+  std::array<cv::Mat, 2> out;
+  p.process(in, out);
+  std::vector<double> t;
+  for (int i = 0; i < 200; ++i) {
+    const auto t0 = std::chrono::steady_clock::now();
+    p.process(in, out);
+    t.push_back(std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - t0).count());
+  }
+  std::sort(t.begin(), t.end());
+  std::printf(
+      "[pyramid] 320x240 -> 267x200 -> 223x167 (cv::resize INTER_LINEAR, OpenCV threads %d): median %.1f "
+      "us\n",
+      cv::getNumThreads(), t[t.size() / 2]);
+  EXPECT_EQ(out[1].size(), cv::Size(223, 167));
 }
 
 TEST(Pyramid, RejectsBadInput) {

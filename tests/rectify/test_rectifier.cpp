@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <opencv2/calib3d.hpp>
@@ -206,6 +207,25 @@ TEST(Rectifier, RealChessboardPairHeldOutOfTheCalibration) {
       cal.quality.rms_px, dy[dy.size() / 2], dy.back(), raw_dy[raw_dy.size() / 2], raw_dy.back());
   EXPECT_LT(dy[dy.size() / 2], 0.3);
   EXPECT_LT(dy.back(), 1.0);
+}
+
+// A measurement, not a check: one 320 x 240 remap, median of 200 runs.
+TEST(Rectifier, PrintsTheTimeOfOneRemap) {
+  const calib::Rectification rect = calib::rectify(synthetic_rig());
+  const Rectifier r = Rectifier::left(rect);
+  cv::Mat raw(kSize, CV_8UC1), out;
+  cv::randu(raw, 0, 256);
+  r.process(raw, out);
+  std::vector<double> t;
+  for (int i = 0; i < 200; ++i) {
+    const auto t0 = std::chrono::steady_clock::now();
+    r.process(raw, out);
+    t.push_back(std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - t0).count());
+  }
+  std::sort(t.begin(), t.end());
+  std::printf("[rectify] 320x240 fixed-point remap (OpenCV threads %d): median %.1f us\n",
+              cv::getNumThreads(), t[t.size() / 2]);
+  EXPECT_EQ(out.size(), kSize);
 }
 
 TEST(Rectifier, RejectsWrongMapsAndImages) {

@@ -16,6 +16,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <opencv2/calib3d.hpp>
@@ -214,6 +215,38 @@ TEST_P(Middlebury, RightWindowsMatchTheLeftImage) {
   ASSERT_GE(r.points, 50);
   EXPECT_GE(r.ours_ok, r.points * 9 / 10);
   EXPECT_LE(r.ours_median, ds.right_median_limit);
+}
+
+// A measurement, not a check (tests never assert on timing): the time of one face-window match on the
+// teddy pair, over the full 64-disparity range and over a predicted range of +-4, median of 200 runs.
+TEST(MiddleburyTiming, PrintsTheTimeOfOneMatch) {
+  Pair p;
+  if (!test::data_dir()) GTEST_SKIP() << test::data_dir_hint();
+  ASSERT_TRUE(load(kDatasets[3], p));
+  MatcherConfig cfg;
+  cfg.max_window_width = kWindow.width;
+  cfg.max_window_height = kWindow.height;
+  cfg.max_disparity = 63;
+  StereoMatcher matcher(cfg);
+  const cv::Rect r(200, 150, kWindow.width, kWindow.height);
+  const Match full = matcher.match(p.left, p.right, Side::Left, r);
+  ASSERT_TRUE(full.ok()) << to_string(full.reject);
+  auto time_us = [&](int lo, int hi) {
+    std::vector<double> t;
+    for (int i = 0; i < 200; ++i) {
+      const auto t0 = std::chrono::steady_clock::now();
+      const Match m = matcher.match(p.left, p.right, Side::Left, r, lo, hi);
+      const auto t1 = std::chrono::steady_clock::now();
+      EXPECT_EQ(m.integer_disparity, full.integer_disparity);
+      t.push_back(std::chrono::duration<double, std::micro>(t1 - t0).count());
+    }
+    return median(t);
+  };
+  const double t_full = time_us(0, 63);
+  const double t_pred = time_us(full.integer_disparity - 4, full.integer_disparity + 4);
+  std::printf(
+      "[middlebury] timing, %dx%d window, kernels '%s': full range (64) %.1f us, predicted +-4 %.1f us\n",
+      kWindow.width, kWindow.height, kernels::active().names.sad_run, t_full, t_pred);
 }
 
 INSTANTIATE_TEST_SUITE_P(Pairs, Middlebury, ::testing::ValuesIn(kDatasets),
