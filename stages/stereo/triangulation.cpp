@@ -36,6 +36,12 @@ std::optional<cv::Point3d> Triangulator::triangulate(double x_left, double y, do
   return cv::Point3d(p[0] / p[3], p[1] / p[3], p[2] / p[3]);
 }
 
+std::optional<cv::Point3d> Triangulator::triangulate(const Match& match, const cv::Rect& window) const {
+  if (!match.ok()) return std::nullopt;
+  return triangulate(match.x_left + (window.width - 1) / 2.0, window.y + (window.height - 1) / 2.0,
+                     match.disparity);
+}
+
 std::optional<double> Triangulator::depth(double disparity) const {
   // Z / W of Q (x, y, d, 1): the depth row and the w row do not depend on x and y for a rectified Q.
   const double z = q_(2, 2) * disparity + q_(2, 3);

@@ -8,6 +8,8 @@
 #include <opencv2/core.hpp>
 #include <optional>
 
+#include "stereo/stereo_matcher.hpp"
+
 namespace headtrack::stereo {
 
 // The Q of an ideal rectified rig (what cv::stereoRectify gives for it, CALIB_ZERO_DISPARITY): the
@@ -30,6 +32,11 @@ class Triangulator {
   // The disparity at which a point at depth z would appear (the inverse of depth(): for predicting a
   // search range from a 3D position), nullopt for z <= 0 or a Q without a depth term.
   std::optional<double> disparity_at_depth(double z) const;
+
+  // The 3D position of a matched window's centre (the face centre), whichever image was tracked:
+  // the centre in the left image is (Match::x_left + (w - 1) / 2, y + (h - 1) / 2). nullopt for a
+  // rejected match or a point at infinity.
+  std::optional<cv::Point3d> triangulate(const Match& match, const cv::Rect& window) const;
 
   const cv::Matx44d& q() const { return q_; }
 

@@ -70,6 +70,10 @@ TEST(Triangulation, PlaneAtKnownDepthFromEitherImage) {
 }
 
 TEST(Triangulation, NoPointAtOrBeyondInfinity) {
+  Match rejected;
+  rejected.reject = Reject::Flat;
+  EXPECT_FALSE(
+      Triangulator(ideal_q(kF, kCx, kCy, kB)).triangulate(rejected, cv::Rect(0, 0, 48, 80)).has_value());
   const Triangulator tri(ideal_q(kF, kCx, kCy, kB));
   EXPECT_FALSE(tri.triangulate(100, 100, 0).has_value());
   EXPECT_FALSE(tri.triangulate(100, 100, -2).has_value());
@@ -108,12 +112,17 @@ TEST(Triangulation, MatchedPlaneGivesItsDepth) {
       const cv::Rect win = side == Side::Left ? cv::Rect(180, 80, 48, 80) : cv::Rect(60, 80, 48, 80);
       const Match m = matcher.match(left, right, side, win);
       ASSERT_TRUE(m.ok()) << to_string(m.reject);
-      const double cx_left = m.x_left + (win.width - 1) / 2.0, cy = win.y + (win.height - 1) / 2.0;
-      const auto P = tri.triangulate(cx_left, cy, m.disparity);
+      const auto P = tri.triangulate(m, win);
       ASSERT_TRUE(P.has_value());
+      // The true centre of the window in the left image: tracked there, or d to the right of the
+      // right image's window.
+      const double cx = win.x + (win.width - 1) / 2.0 + (side == Side::Right ? d : 0.0);
+      const double cy = win.y + (win.height - 1) / 2.0;
+      const char* name = side == Side::Left ? "left" : "right";
       // 0.05 px of disparity at z: dz = z^2 / (b f) * 0.05.
-      EXPECT_NEAR(P->z, z, z * z / (kB * kF) * 0.05) << "side " << (side == Side::Left ? "left" : "right");
-      EXPECT_NEAR(P->x, (cx_left - kCx) * z / kF, 1.0);
+      EXPECT_NEAR(P->z, z, z * z / (kB * kF) * 0.05) << name;
+      EXPECT_NEAR(P->x, (cx - kCx) * z / kF, 1.0) << name;
+      EXPECT_NEAR(P->y, (cy - kCy) * z / kF, 1.0) << name;
     }
   }
 }
