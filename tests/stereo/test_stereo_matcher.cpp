@@ -209,6 +209,29 @@ TEST(StereoMatcher, EveryKernelLevelGivesTheSameMatch) {
   }
 }
 
+// The engine's pooled buffers may have padded rows: the same images as views into wider buffers give
+// the same match.
+TEST(StereoMatcher, PaddedStridesGiveTheSameMatch) {
+  const Texture tex(test::seed() + 6);
+  const cv::Mat left = render(tex, kSize, 0);
+  const cv::Mat right = render(tex, kSize, 14.4);
+  cv::Mat big_l(kSize.height + 3, kSize.width + 37, CV_8UC1, cv::Scalar(255));
+  cv::Mat big_r(kSize.height + 5, kSize.width + 61, CV_8UC1, cv::Scalar(0));
+  const cv::Mat roi_l = big_l(cv::Rect(5, 2, kSize.width, kSize.height));
+  const cv::Mat roi_r = big_r(cv::Rect(11, 4, kSize.width, kSize.height));
+  left.copyTo(roi_l);
+  right.copyTo(roi_r);
+  StereoMatcher matcher(config());
+  for (Side side : {Side::Left, Side::Right}) {
+    const Match a = matcher.match(left, right, side, kWindow);
+    const Match b = matcher.match(roi_l, roi_r, side, kWindow);
+    ASSERT_TRUE(b.ok()) << to_string(b.reject);
+    EXPECT_EQ(a.best_sad, b.best_sad);
+    EXPECT_EQ(a.disparity, b.disparity);
+    EXPECT_NEAR(b.disparity, 14.4, 0.05);
+  }
+}
+
 TEST(StereoMatcher, RejectsBadArguments) {
   MatcherConfig bad = config();
   bad.max_disparity = -1;
