@@ -114,7 +114,8 @@ struct Result {
   double ours_median = NAN;  // over the points where ours gave a disparity
   double ours_common = NAN;  // over the points where both did
   double bm_common = NAN;
-  double ours_bad1 = 0;  // fraction of our valid estimates off by more than 1 px
+  double ours_bad1 = 0;    // fraction of our valid estimates off by more than 1 px
+  double ours_closer = 0;  // fraction of the common points where ours is nearer the truth than StereoBM
 };
 
 Result evaluate(const Dataset& ds, const Pair& p, Side side, Subpixel method, bool with_bm) {
@@ -163,9 +164,11 @@ Result evaluate(const Dataset& ds, const Pair& p, Side side, Subpixel method, bo
         ++res.both_ok;
         ours_c.push_back(std::abs(m.disparity - truth));
         bm_c.push_back(std::abs(bm_d - truth));
+        if (ours_c.back() < bm_c.back()) res.ours_closer += 1;
       }
     }
   }
+  if (!ours_c.empty()) res.ours_closer /= static_cast<double>(ours_c.size());
   res.ours_median = median(ours);
   res.ours_common = median(ours_c);
   res.bm_common = median(bm_c);
@@ -187,9 +190,9 @@ TEST_P(Middlebury, LeftWindowsBeatQuarterPixelAndStereoBM) {
     std::printf(
         "[middlebury] %-8s left  window %dx%d  %-12s points %d  ours ok %d median |err| %.3f px (>1px "
         "%.1f%%)  "
-        "| common %d: ours %.3f  StereoBM %.3f (BM ok %d)\n",
+        "| common %d: ours %.3f  StereoBM %.3f (BM ok %d; ours nearer at %.0f%%)\n",
         ds.name, win.width, win.height, to_string(method), r.points, r.ours_ok, r.ours_median,
-        100 * r.ours_bad1, r.both_ok, r.ours_common, r.bm_common, r.bm_ok);
+        100 * r.ours_bad1, r.both_ok, r.ours_common, r.bm_common, r.bm_ok, 100 * r.ours_closer);
     if (!chosen) continue;
     ASSERT_GE(r.points, 50) << "too few usable points in " << ds.name;
     EXPECT_GE(r.ours_ok, r.points * 9 / 10) << "the matcher rejected too many textured windows";
