@@ -36,7 +36,8 @@ enum class Subpixel {
 const char* to_string(Subpixel method);
 
 struct MatcherConfig {
-  // The largest window that will be matched (buffers are sized for it at construction).
+  // The largest window that will be matched: larger ones are refused, and the 32-bit bound of the
+  // SAD sums is checked for it once, at construction.
   int max_window_width = 96;
   int max_window_height = 160;
   // The full disparity range [min_disparity, max_disparity] (pixels): what a request without a
@@ -48,8 +49,8 @@ struct MatcherConfig {
   // is rejected: SAD has nothing to lock on.
   double min_texture = 2.0;
   // Ambiguous matches: the best SAD must be below the best SAD of any other valley of the cost
-  // curve (a local minimum more than 1 px away) by this fraction (0.15: 15 % lower, as StereoBM's
-  // uniquenessRatio 15).
+  // curve (a local minimum more than 1 px away) by this fraction: 1 - best / second >= uniqueness
+  // (0.10: at least 10 % lower; StereoBM's uniquenessRatio 15 is a similar rule at about 0.13).
   double uniqueness = 0.10;
 };
 
@@ -87,8 +88,9 @@ class StereoMatcher {
 
   // Matches `window` (in the `tracked` image) against the other image over disparities
   // [d_min, d_max] (clipped to the configured range and to the image). left and right: CV_8UC1
-  // rectified images of one size. No allocation: buffers were sized at construction (a window
-  // larger than configured throws std::invalid_argument, as do images of wrong type or size).
+  // rectified images of one size, any row stride. No allocation: the cost buffer was sized at
+  // construction (a window larger than configured throws std::invalid_argument, as do images of
+  // wrong type or size).
   Match match(const cv::Mat& left, const cv::Mat& right, Side tracked, const cv::Rect& window, int d_min,
               int d_max);
   // Over the full configured range.
