@@ -1,0 +1,142 @@
+#include "net/training.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+#include <vector>
+
+namespace headtrack::net {
+
+SomBank train_recognizer(const SomBank& training) {
+  const size_t n = training.count();
+  const size_t len = training.length();
+  SomBank out(training.width(), training.height(), (n + 1) / 2);
+  std::vector<uint8_t> avg(len);
+  for (size_t i = 0; i + 1 < n; i += 2) {
+    const uint8_t* a = training.vector(i);
+    const uint8_t* b = training.vector(i + 1);
+    for (size_t j = 0; j < len; ++j)
+      avg[j] = static_cast<uint8_t>((unsigned{a[j]} + unsigned{b[j]} + 1u) >> 1);
+    out.push_back(avg.data());
+  }
+  if (n % 2 == 1) out.push_back(training.vector(n - 1));
+  return out;
+}
+
+namespace {
+
+// splitmix64: a fixed, documented generator, so a seed gives the same map with any standard library
+// (std::uniform_*_distribution and std::shuffle are implementation-defined).
+class Rng {
+ public:
+  explicit Rng(uint64_t seed) : state_(seed) {}
+  uint64_t next() {
+    uint64_t z = (state_ += 0x9E3779B97F4A7C15ull);
+    z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
+    z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
+    return z ^ (z >> 31);
+  }
+  // Uniform in [0, 1).
+  double unit() { return static_cast<double>(next() >> 11) * 0x1.0p-53; }
+  // Uniform in [0, n) (n >= 1); the modulo bias is far below anything that matters here.
+  size_t below(size_t n) { return static_cast<size_t>(next() % n); }
+
+ private:
+  uint64_t state_;
+};
+
+// Weights stay in [0, 255]: every update is a convex combination of a weight and a byte.
+uint8_t to_byte(float v) {
+  const float r = v + 0.5f;
+  return static_cast<uint8_t>(r < 0.f ? 0.f : (r > 255.f ? 255.f : r));
+}
+
+}  // namespace
+
+SomBank train_som(const SomBank& training, size_t k, const SomParams& params, uint64_t seed,
+                  const kernels::Table& kernels) {
+  const size_t n = training.count();
+  const size_t len = training.length();
+  if (n == 0) throw std::invalid_argument("SOM training: the training set is empty");
+  if (k == 0) throw std::invalid_argument("SOM training: the map needs at least one vector");
+  if (params.epochs < 1) throw std::invalid_argument("SOM training: epochs must be at least 1");
+
+  Rng rng(seed);
+  // Weights in floating point for the updates, and their rounded bytes (with sums) for the winner search.
+  std::vector<float> weights(k * len);
+  SomBank rounded(training.width(), training.height(), k);
+  for (size_t j = 0; j < k; ++j) {
+    const double pos =
+        (static_cast<double>(j) + rng.unit()) * static_cast<double>(n) / static_cast<double>(k);
+    const size_t src = std::min(n - 1, static_cast<size_t>(pos));
+    const uint8_t* v = training.vector(src);
+    for (size_t i = 0; i < len; ++i) weights[j * len + i] = v[i];
+    rounded.push_back(v);
+  }
+
+  const double sigma_start =
+      params.sigma_start > 0 ? params.sigma_start : std::max(1.0, static_cast<double>(k) / 32);
+  const double sigma_end = std::min(params.sigma_end, sigma_start);
+  std::vector<size_t> order(n);
+  for (size_t i = 0; i < n; ++i) order[i] = i;
+  std::vector<uint8_t> bytes(len);
+
+  for (int e = 0; e < params.epochs; ++e) {
+    const double t = params.epochs == 1 ? 1.0 : static_cast<double>(e) / (params.epochs - 1);
+    const double alpha = params.alpha_start * std::pow(params.alpha_end / params.alpha_start, t);
+    const double sigma = sigma_start * std::pow(sigma_end / sigma_start, t);
+    const auto reach = static_cast<ptrdiff_t>(std::ceil(3 * sigma));
+    for (size_t i = n - 1; i > 0; --i) std::swap(order[i], order[rng.below(i + 1)]);  // Fisher-Yates
+
+    for (size_t s : order) {
+      const uint8_t* x = training.vector(s);
+      const auto win = static_cast<ptrdiff_t>(rounded.winner(x, kernels).index);
+      const ptrdiff_t lo = std::max<ptrdiff_t>(0, win - reach);
+      const ptrdiff_t hi = std::min<ptrdiff_t>(static_cast<ptrdiff_t>(k) - 1, win + reach);
+      for (ptrdiff_t j = lo; j <= hi; ++j) {
+        const double d = static_cast<double>(j - win);
+        const auto rate = static_cast<float>(alpha * std::exp(-d * d / (2 * sigma * sigma)));
+        float* w = weights.data() + static_cast<size_t>(j) * len;
+        for (size_t i = 0; i < len; ++i) {
+          w[i] += rate * (static_cast<float>(x[i]) - w[i]);
+          bytes[i] = to_byte(w[i]);
+        }
+        rounded.set(static_cast<size_t>(j), bytes.data());
+      }
+    }
+  }
+  // Convergence phase: each vector becomes the mean of the training vectors it wins (the limit of
+  // eq. 6.6 with a per-vector rate of 1 / wins and no neighbours), which removes the noise the last
+  // online updates leave in the weights. Vectors that win nothing keep their place on the map.
+  for (int pass = 0; pass < params.centroid_passes; ++pass) {
+    std::vector<double> acc(k * len, 0.0);
+    std::vector<size_t> wins(k, 0);
+    for (size_t s = 0; s < n; ++s) {
+      const uint8_t* x = training.vector(s);
+      const size_t win = rounded.winner(x, kernels).index;
+      ++wins[win];
+      double* a = acc.data() + win * len;
+      for (size_t i = 0; i < len; ++i) a[i] += x[i];
+    }
+    for (size_t j = 0; j < k; ++j) {
+      if (wins[j] == 0) continue;
+      const double* a = acc.data() + j * len;
+      for (size_t i = 0; i < len; ++i)
+        bytes[i] = to_byte(static_cast<float>(a[i] / static_cast<double>(wins[j])));
+      rounded.set(j, bytes.data());
+    }
+  }
+  return rounded;
+}
+
+double quantization_error(const SomBank& bank, const SomBank& samples, const kernels::Table& kernels) {
+  if (bank.width() != samples.width() || bank.height() != samples.height()) {
+    throw std::invalid_argument("quantization error: the bank and the samples differ in face size");
+  }
+  if (samples.empty()) return 0.0;
+  double total = 0;
+  for (size_t i = 0; i < samples.count(); ++i) total += bank.winner(samples.vector(i), kernels).sad;
+  return total / static_cast<double>(samples.count()) / (static_cast<double>(bank.length()) * 255.0) * 100.0;
+}
+
+}  // namespace headtrack::net

@@ -1,0 +1,137 @@
+// The recognition scans of one image (one pyramid level of one camera).
+//
+// RecognitionScan is the thesis's seeded hill-climbing scan (5.2 (4)), in SAD terms (a lower SAD is a
+// higher confidence). x_offset = w/10, y_offset = h/10 (at least 1), x_step = 3 x_offset,
+// y_step = 3 y_offset. Its parts:
+//   - coarse grid: centres every x_step, y_step from (w/2, h/2), each row from x = w/2 (the text says
+//     "x = face_width" for the rows after the first, which would drop a column; we read it as w/2);
+//   - climb from a seed: push the seed with save = its SAD; until the stack is empty, pop a centre and
+//     look at its 8 neighbours x_offset, y_offset away; a neighbour at or under `save` is pushed and
+//     becomes `save` (always uphill); every tested centre is flagged so it is never scored twice;
+//   - local maxima: +-x_offset, +-y_offset pixel by pixel around each; the best window wins.
+// Two orders of these parts (SeedOrder):
+//   kThesis: exactly the thesis's steps 2.1-3.3. Grid centres in raster order; one at or under the
+//     threshold seeds a climb at once; a centre that beats the best so far is marked a local maximum
+//     and its SAD becomes the seed threshold ("use this max_confidence value as a new recognition
+//     threshold"); all marked local maxima are searched pixel by pixel. On textured scenes this misses
+//     the face whenever a region earlier in the raster looks better than the face's coarse samples,
+//     whose centres can be x_step/2, y_step/2 off the face: they then never seed a climb (measured in
+//     tests/scan: about half the frames).
+//   kBestFirst (default; our change, to meet the goal of finding the exhaustive scan's best): the whole
+//     coarse grid first; then climbs from the best `seed_fraction` of the grid centres (those at or
+//     under the threshold), best first, skipping seeds an earlier climb went through (the face's own coarse
+//     samples are often not the best ones, nor even coarse local minima, because a face's
+//     SAD basin is narrower than the grid step, so the climbs must start from many of them); each climb's top
+//     is a local maximum, and the `refine` best of them are searched pixel by pixel. A climb steps onto a
+//     neighbour already scored (by the grid or another climb) using its stored SAD, so flags save evaluations
+//     without blocking the way uphill.
+// "Better" is strictly lower SAD throughout: of equal windows the first one scored is kept. The pixel
+// searches skip centres already scored (their SAD is known and was compared with the best), so they
+// cost nothing where the searches of two maxima overlap.
+// Flags are generation stamps (no clearing per scan); every buffer is sized at construction for the
+// largest image, so a scan allocates nothing unless it is given a larger image than announced.
+//
+// ExhaustiveScan scores every valid centre in raster order and keeps the lowest SAD (the first on
+// ties): the reference the seeded scan is measured against.
+#pragma once
+
+#include <cstdint>
+#include <opencv2/core.hpp>
+#include <vector>
+
+#include "headtrack/kernels/kernels.hpp"
+#include "net/som_bank.hpp"
+#include "scan/window_scorer.hpp"
+
+namespace headtrack::scan {
+
+// x_offset, y_offset of the thesis: w/10, h/10, at least 1.
+inline int offset_x(int w) {
+  return w / 10 > 0 ? w / 10 : 1;
+}
+inline int offset_y(int h) {
+  return h / 10 > 0 ? h / 10 : 1;
+}
+
+enum class SeedOrder { kThesis, kBestFirst };
+
+struct RecognitionParams {
+  // The recognition threshold in the thesis's units (0 % perfect, 100 % accepts every window): only
+  // windows at or under it can be found.
+  double threshold_percent = 100.0;
+  SeedOrder order = SeedOrder::kBestFirst;
+  // kBestFirst: the share of the coarse grid's centres that seed climbs, best first (at least one).
+  // Measured on the face scenes of tests/scan (320x240, 36x48 faces, a grid of 544 centres): 0.25
+  // finds the exhaustive best in about 97 % of frames at about 30x fewer evaluations than the
+  // exhaustive scan; 16 seeds (0.03) in about 75 %.
+  double seed_fraction = 0.25;
+  int refine = 4;  // kBestFirst: local maxima (climb tops) searched pixel by pixel, best first
+};
+
+class RecognitionScan {
+ public:
+  // `max_image`: the largest image this scan will be given (the level-0 size).
+  RecognitionScan(int w, int h, cv::Size max_image, const kernels::Table& kernels = kernels::active());
+
+  // Scans `image` (CV_8UC1) with `recognizer` (of the scan's face size). Images smaller than the
+  // window give found = false and 0 evaluations.
+  ScanResult scan(const cv::Mat& image, const net::SomBank& recognizer, const RecognitionParams& params = {});
+
+  // What the last scan did, for tests and for drawing the thesis's Figure 5.3.
+  bool tested(cv::Point centre) const;
+  const std::vector<cv::Point>& local_maxima() const { return maxima_; }
+
+  int width() const { return scorer_.width(); }
+  int height() const { return scorer_.height(); }
+
+ private:
+  struct Cell {
+    uint32_t tested = 0;  // generation of the scan that scored this centre
+    uint32_t pushed = 0;  // generation of the scan that pushed it on a climb's stack
+    uint32_t sad = 0;
+  };
+  struct Scored {
+    cv::Point p;
+    uint32_t sad;
+  };
+
+  void prepare(cv::Size size);
+  Cell& cell(cv::Point p) { return cells_[static_cast<size_t>(p.y) * cols_ + static_cast<size_t>(p.x)]; }
+  const Cell& cell(cv::Point p) const {
+    return cells_[static_cast<size_t>(p.y) * cols_ + static_cast<size_t>(p.x)];
+  }
+  // The SAD at p: scored (and flagged) the first time, read back after.
+  uint32_t sad_at(const cv::Mat& image, cv::Point p, const net::SomBank& bank);
+  void scan_thesis(const cv::Mat& image, const net::SomBank& bank, uint32_t threshold);
+  void scan_best_first(const cv::Mat& image, const net::SomBank& bank, uint32_t threshold,
+                       const RecognitionParams& p);
+  // Climbs from `seed` (already scored); returns the climb's top.
+  Scored climb(const cv::Mat& image, const net::SomBank& bank, Scored seed);
+  void refine_around(const cv::Mat& image, const net::SomBank& bank, cv::Point m);
+
+  WindowScorer scorer_;
+  std::vector<Cell> cells_;
+  uint32_t generation_ = 0;
+  size_t cols_ = 0;
+  cv::Size size_;
+  cv::Rect valid_;
+  int xo_ = 1, yo_ = 1;
+  std::vector<cv::Point> stack_;
+  std::vector<cv::Point> maxima_;
+  std::vector<Scored> seeds_;
+  std::vector<Scored> tops_;
+  // The best of the current scan.
+  cv::Point best_pos_;
+  kernels::Winner best_;
+};
+
+class ExhaustiveScan {
+ public:
+  ExhaustiveScan(int w, int h, const kernels::Table& kernels = kernels::active());
+  ScanResult scan(const cv::Mat& image, const net::SomBank& recognizer, double threshold_percent = 100.0);
+
+ private:
+  WindowScorer scorer_;
+};
+
+}  // namespace headtrack::scan

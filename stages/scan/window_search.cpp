@@ -1,0 +1,65 @@
+#include "scan/window_search.hpp"
+
+#include "scan/recognition_scan.hpp"
+
+namespace headtrack::scan {
+
+WindowSearch::WindowSearch(int w, int h, const kernels::Table& kernels) : scorer_(w, h, kernels) {}
+
+SearchResult WindowSearch::search(const cv::Mat& image, cv::Point predicted, const net::SomBank& detector,
+                                  const net::SomBank& tracker, double detection_threshold_percent) {
+  scorer_.check(image, detector, "window search (detector)");
+  scorer_.check(image, tracker, "window search (tracker)");
+  SearchResult r;
+  const cv::Rect valid = scorer_.centres(image.size());
+  if (valid.empty() || detector.empty() || tracker.empty()) return r;
+  const int w = scorer_.width();
+  const int h = scorer_.height();
+  const int xo = offset_x(w);
+  const int yo = offset_y(h);
+  const int kx = (w / 2) / xo;
+  const int ky = (h / 2) / yo;
+
+  // 1. Detector grid.
+  scorer_.reset_evaluations();
+  kernels::Winner best;
+  for (int j = -ky; j <= ky; ++j) {
+    for (int i = -kx; i <= kx; ++i) {
+      const cv::Point p{predicted.x + i * xo, predicted.y + j * yo};
+      if (!valid.contains(p)) continue;
+      const kernels::Winner win = scorer_.score(image, p, detector);
+      if (win.sad < best.sad) {
+        best = win;
+        r.detected = p;
+      }
+    }
+  }
+  r.detector_evaluations = scorer_.evaluations();
+  if (r.detected.x < 0) return r;
+  r.detector_sad = best.sad;
+  r.detector_confidence = net::confidence_percent(best.sad, scorer_.length());
+  r.found = best.sad <= net::sad_for_confidence(detection_threshold_percent, scorer_.length());
+  if (!r.found) return r;
+
+  // 2. Tracker refinement, the detector's best first.
+  scorer_.reset_evaluations();
+  kernels::Winner tbest = scorer_.score(image, r.detected, tracker);
+  r.position = r.detected;
+  for (int dy = -yo; dy <= yo; ++dy) {
+    for (int dx = -xo; dx <= xo; ++dx) {
+      const cv::Point q{r.detected.x + dx, r.detected.y + dy};
+      if ((dx == 0 && dy == 0) || !valid.contains(q)) continue;
+      const kernels::Winner win = scorer_.score(image, q, tracker);
+      if (win.sad < tbest.sad) {
+        tbest = win;
+        r.position = q;
+      }
+    }
+  }
+  r.tracker_evaluations = scorer_.evaluations();
+  r.tracker_sad = tbest.sad;
+  r.tracker_confidence = net::confidence_percent(tbest.sad, scorer_.length());
+  return r;
+}
+
+}  // namespace headtrack::scan

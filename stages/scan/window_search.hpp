@@ -1,0 +1,46 @@
+// Detection and tracking in the predicted window (thesis 5.2 (4) second part, (8), (9)):
+//   1. the detector at every x_offset, y_offset (w/10, h/10) over the 2w x 2h window centred on the
+//      predicted position, less its w/2, h/2 borders, so every tested face window lies inside the
+//      2w x 2h window: centres within +-w/2, +-h/2 of the prediction. We anchor that grid on the
+//      prediction itself (offsets k * x_offset), so a face that did not move is tested exactly where
+//      it was. Centres whose window leaves the image are skipped.
+//   2. the tracker pixel by pixel within +-x_offset, +-y_offset of the detector's best; the detector's
+//      best is scored first, so of equal tracker SADs the detector's position is kept.
+// found is false when the detector's best is over the detection threshold (back to recognition) or
+// when no centre of the window lies in the image.
+#pragma once
+
+#include <cstdint>
+#include <opencv2/core.hpp>
+
+#include "headtrack/kernels/kernels.hpp"
+#include "net/som_bank.hpp"
+#include "scan/window_scorer.hpp"
+
+namespace headtrack::scan {
+
+struct SearchResult {
+  bool found = false;
+  cv::Point detected{-1, -1};  // the detector's best centre
+  cv::Point position{-1, -1};  // after the tracker's refinement: the face position
+  uint32_t detector_sad = UINT32_MAX;
+  double detector_confidence = 100.0;
+  uint32_t tracker_sad = UINT32_MAX;
+  double tracker_confidence = 100.0;
+  uint64_t detector_evaluations = 0;
+  uint64_t tracker_evaluations = 0;
+};
+
+class WindowSearch {
+ public:
+  WindowSearch(int w, int h, const kernels::Table& kernels = kernels::active());
+
+  // `image` CV_8UC1; both banks of the search's face size; threshold in the thesis's percent.
+  SearchResult search(const cv::Mat& image, cv::Point predicted, const net::SomBank& detector,
+                      const net::SomBank& tracker, double detection_threshold_percent);
+
+ private:
+  WindowScorer scorer_;
+};
+
+}  // namespace headtrack::scan

@@ -1,0 +1,223 @@
+// The scans, the scorer, the background test and the window search on synthetic images.
+#include <gtest/gtest.h>
+
+#include <opencv2/imgproc.hpp>
+#include <random>
+
+#include "net/som_bank.hpp"
+#include "scan/background_test.hpp"
+#include "scan/recognition_scan.hpp"
+#include "scan/window_scorer.hpp"
+#include "scan/window_search.hpp"
+#include "support/test_support.hpp"
+
+namespace headtrack::scan {
+namespace {
+
+constexpr int kW = 30;
+constexpr int kH = 40;
+
+// Smooth random texture: noise blurred over `blur` pixels.
+cv::Mat texture(cv::Size size, double blur, std::mt19937_64& rng) {
+  cv::Mat noise(size, CV_32FC1);
+  std::normal_distribution<float> n(0.f, 1.f);
+  for (int y = 0; y < size.height; ++y)
+    for (int x = 0; x < size.width; ++x) noise.at<float>(y, x) = n(rng);
+  cv::GaussianBlur(noise, noise, cv::Size(), blur);
+  cv::normalize(noise, noise, 30, 220, cv::NORM_MINMAX);
+  cv::Mat out;
+  noise.convertTo(out, CV_8U);
+  return out;
+}
+
+// A synthetic "face": a broad bright blob with darker eyes and mouth, to paste into a texture.
+cv::Mat face_patch() {
+  cv::Mat f(kH + 10, kW + 10, CV_8UC1, cv::Scalar(0));
+  const cv::Point c(f.cols / 2, f.rows / 2);
+  cv::ellipse(f, c, cv::Size(kW / 2 + 3, kH / 2 + 3), 0, 0, 360, cv::Scalar(200), cv::FILLED);
+  cv::circle(f, c + cv::Point(-6, -6), 4, cv::Scalar(60), cv::FILLED);
+  cv::circle(f, c + cv::Point(6, -6), 4, cv::Scalar(60), cv::FILLED);
+  cv::ellipse(f, c + cv::Point(0, 10), cv::Size(8, 3), 0, 0, 360, cv::Scalar(90), cv::FILLED);
+  cv::GaussianBlur(f, f, cv::Size(), 2.5);
+  return f;
+}
+
+// Pastes the face so that the window centre is `centre` (the patch's mask is its nonzero part).
+void paste_face(cv::Mat& img, cv::Point centre) {
+  static const cv::Mat f = face_patch();
+  const cv::Rect r(centre.x - f.cols / 2, centre.y - f.rows / 2, f.cols, f.rows);
+  cv::Mat roi = img(r);
+  for (int y = 0; y < f.rows; ++y)
+    for (int x = 0; x < f.cols; ++x) {
+      const int a = f.at<uint8_t>(y, x) > 100 ? 255 : f.at<uint8_t>(y, x) * 255 / 100;
+      roi.at<uint8_t>(y, x) =
+          static_cast<uint8_t>((roi.at<uint8_t>(y, x) * (255 - a) + f.at<uint8_t>(y, x) * a) / 255);
+    }
+}
+
+net::SomBank face_bank(const WindowScorer& scorer, const cv::Mat& img, cv::Point centre) {
+  net::SomBank bank(kW, kH);
+  std::vector<uint8_t> v(bank.length());
+  scorer.gather(img, centre, v.data());
+  bank.push_back(v.data());
+  return bank;
+}
+
+TEST(WindowScorer, CentresAndGather) {
+  WindowScorer s(kW, kH);
+  EXPECT_EQ(s.centres({320, 240}), cv::Rect(15, 20, 320 - kW + 1, 240 - kH + 1));
+  EXPECT_TRUE(s.centres({kW - 1, 240}).empty());
+  EXPECT_TRUE(s.valid({kW, kH}, {15, 20}));
+  EXPECT_FALSE(s.valid({kW, kH}, {16, 20}));
+
+  std::mt19937_64 rng(test::seed());
+  const cv::Mat img = texture({100, 90}, 3, rng);
+  const cv::Point c(41, 47);
+  std::vector<uint8_t> got(s.length());
+  s.gather(img, c, got.data());
+  // The same pixels by the ellipse definition: centre of pixel inside the inscribed ellipse.
+  std::vector<uint8_t> want;
+  for (int y = 0; y < kH; ++y)
+    for (int x = 0; x < kW; ++x) {
+      const double dx = (x + 0.5 - kW / 2.0) / (kW / 2.0), dy = (y + 0.5 - kH / 2.0) / (kH / 2.0);
+      if (dx * dx + dy * dy <= 1.0) want.push_back(img.at<uint8_t>(c.y - kH / 2 + y, c.x - kW / 2 + x));
+    }
+  EXPECT_EQ(got, want);
+  const net::SomBank bank = face_bank(s, img, c);
+  EXPECT_EQ(s.score(img, c, bank).sad, 0u);
+  EXPECT_GT(s.score(img, c + cv::Point(1, 0), bank).sad, 0u);
+  EXPECT_EQ(s.evaluations(), 2u);
+  EXPECT_THROW(s.check(img, net::SomBank(kW + 1, kH), "test"), std::invalid_argument);
+}
+
+TEST(RecognitionScan, FindsAPastedFaceLikeTheExhaustiveScan) {
+  std::mt19937_64 rng(test::seed());
+  RecognitionScan seeded(kW, kH, {200, 160});
+  ExhaustiveScan exhaustive(kW, kH);
+  WindowScorer scorer(kW, kH);
+  const cv::Mat reference = [&] {
+    cv::Mat img(160, 200, CV_8UC1, cv::Scalar(128));
+    paste_face(img, {100, 80});
+    return img;
+  }();
+  const net::SomBank bank = face_bank(scorer, reference, {100, 80});
+  for (int t = 0; t < 20; ++t) {
+    cv::Mat img = texture({200, 160}, 2.0, rng);
+    const cv::Point p(kW + static_cast<int>(rng() % (200 - 2 * kW)),
+                      kH + static_cast<int>(rng() % (160 - 2 * kH)));
+    paste_face(img, p);
+    const ScanResult a = seeded.scan(img, bank);
+    const ScanResult b = exhaustive.scan(img, bank, 100.0);
+    ASSERT_TRUE(a.found && b.found);
+    EXPECT_EQ(b.position, p);
+    EXPECT_EQ(a.position, b.position) << "trial " << t;
+    EXPECT_EQ(a.sad, b.sad);
+    EXPECT_EQ(b.evaluations, static_cast<uint64_t>((200 - kW + 1) * (160 - kH + 1)));
+    EXPECT_LT(a.evaluations * 10, b.evaluations);
+    EXPECT_DOUBLE_EQ(a.confidence, net::confidence_percent(a.sad, bank.length()));
+    // Every coarse grid centre was tested, and the reported best is one of the tested centres.
+    const cv::Rect valid = scorer.centres(img.size());
+    for (int y = valid.y; y < valid.br().y; y += 3 * offset_y(kH))
+      for (int x = valid.x; x < valid.br().x; x += 3 * offset_x(kW)) ASSERT_TRUE(seeded.tested({x, y}));
+    EXPECT_TRUE(seeded.tested(a.position));
+    EXPECT_FALSE(seeded.local_maxima().empty());
+  }
+}
+
+TEST(RecognitionScan, ThresholdAndEmptyCases) {
+  std::mt19937_64 rng(test::seed());
+  RecognitionScan seeded(kW, kH, {120, 100});
+  ExhaustiveScan exhaustive(kW, kH);
+  WindowScorer scorer(kW, kH);
+  cv::Mat img = texture({120, 100}, 2.0, rng);
+  cv::Mat face(100, 120, CV_8UC1, cv::Scalar(128));
+  paste_face(face, {60, 50});
+  const net::SomBank bank = face_bank(scorer, face, {60, 50});
+  // No window is a perfect match: a 0 % threshold finds nothing, but still reports the work done.
+  for (SeedOrder order : {SeedOrder::kThesis, SeedOrder::kBestFirst}) {
+    RecognitionParams strict;
+    strict.threshold_percent = 0.0;
+    strict.order = order;
+    const ScanResult none = seeded.scan(img, bank, strict);
+    EXPECT_FALSE(none.found);
+    EXPECT_GT(none.evaluations, 0u);
+    EXPECT_TRUE(seeded.local_maxima().empty());
+  }
+  EXPECT_FALSE(exhaustive.scan(img, bank, 0.0).found);
+  // With the face in, a threshold above its coarse samples finds it exactly.
+  paste_face(img, {55, 52});
+  const ScanResult b = exhaustive.scan(img, bank);
+  RecognitionParams loose;
+  loose.threshold_percent = 20.0;
+  const ScanResult a = seeded.scan(img, bank, loose);
+  EXPECT_TRUE(a.found);
+  EXPECT_EQ(a.position, b.position);
+  EXPECT_EQ(a.sad, 0u);
+  // Too small an image: nothing to scan.
+  const ScanResult tiny = seeded.scan(img(cv::Rect(0, 0, kW - 1, kH)), bank);
+  EXPECT_FALSE(tiny.found);
+  EXPECT_EQ(tiny.evaluations, 0u);
+  // A larger image than announced still works.
+  cv::Mat big = texture({260, 200}, 2.0, rng);
+  paste_face(big, {200, 150});
+  EXPECT_EQ(seeded.scan(big, bank).position, exhaustive.scan(big, bank, 100.0).position);
+  EXPECT_THROW(seeded.scan(img, net::SomBank(kW, kH + 2)), std::invalid_argument);
+}
+
+TEST(BackgroundTest, RejectsTheSnapshotAndAcceptsTheFace) {
+  std::mt19937_64 rng(test::seed());
+  const cv::Mat snapshot = texture({160, 120}, 2.0, rng);
+  WindowScorer scorer(kW, kH);
+  cv::Mat face(120, 160, CV_8UC1, cv::Scalar(128));
+  paste_face(face, {80, 60});
+  const net::SomBank recognizer = face_bank(scorer, face, {80, 60});
+  BackgroundTest test(snapshot, kW, kH);
+  // Every window of the snapshot is rejected, even with a perfect recognizer score.
+  const cv::Rect valid = scorer.centres(snapshot.size());
+  for (int y = valid.y; y < valid.br().y; y += 7)
+    for (int x = valid.x; x < valid.br().x; x += 5) {
+      const uint32_t rec = scorer.score(snapshot, {x, y}, recognizer).sad;
+      ASSERT_FALSE(test.is_face(snapshot, {x, y}, rec));
+      ASSERT_FALSE(test.is_face(snapshot, {x, y}, 0));
+    }
+  // With the face in view, its window passes; a window far from it does not.
+  cv::Mat scene = snapshot.clone();
+  paste_face(scene, {50, 60});
+  EXPECT_TRUE(test.is_face(scene, {50, 60}, scorer.score(scene, {50, 60}, recognizer).sad));
+  EXPECT_FALSE(test.is_face(scene, {130, 60}, scorer.score(scene, {130, 60}, recognizer).sad));
+  EXPECT_THROW(test.background_sad(scene(cv::Rect(0, 0, 100, 100)), {50, 50}), std::invalid_argument);
+}
+
+TEST(WindowSearch, RefindsAFaceMovedByAFewPixels) {
+  std::mt19937_64 rng(test::seed());
+  WindowSearch search(kW, kH);
+  WindowScorer scorer(kW, kH);
+  cv::Mat face(120, 160, CV_8UC1, cv::Scalar(128));
+  paste_face(face, {80, 60});
+  const net::SomBank detector = face_bank(scorer, face, {80, 60});
+  const net::SomBank tracker = detector;
+  for (int t = 0; t < 30; ++t) {
+    cv::Mat img = texture({200, 160}, 2.0, rng);
+    const cv::Point p(60 + static_cast<int>(rng() % 80), 50 + static_cast<int>(rng() % 60));
+    const cv::Point d(static_cast<int>(rng() % 11) - 5, static_cast<int>(rng() % 11) - 5);
+    paste_face(img, p + d);
+    const SearchResult r = search.search(img, p, detector, tracker, 100.0);
+    ASSERT_TRUE(r.found);
+    EXPECT_EQ(r.position, p + d) << "trial " << t;
+    EXPECT_EQ(r.tracker_sad, 0u);
+    EXPECT_EQ(r.detector_evaluations, 11u * 11u);  // +-15 every 3, +-20 every 4
+    EXPECT_LE(r.tracker_evaluations, 7u * 9u);
+  }
+  // Nothing like the face in the window: below the detection threshold, not found.
+  const cv::Mat empty = texture({200, 160}, 2.0, rng);
+  EXPECT_FALSE(search.search(empty, {100, 80}, detector, tracker, 2.0).found);
+  // A prediction near the border only tests centres inside the image.
+  cv::Mat img = texture({200, 160}, 2.0, rng);
+  paste_face(img, {20, 25});
+  const SearchResult r = search.search(img, {20, 25}, detector, tracker, 100.0);
+  EXPECT_TRUE(r.found);
+  EXPECT_EQ(r.position, cv::Point(20, 25));
+}
+
+}  // namespace
+}  // namespace headtrack::scan
