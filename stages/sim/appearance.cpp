@@ -14,9 +14,7 @@ namespace headtrack::sim {
 
 namespace {
 
-// Where the face centre sits below the top of the head, in head widths (the nose on frontal frames of
-// franck.mp4), and the face box in head widths.
-constexpr double kFaceCentreBelowTop = 0.8;
+// The face box in head widths.
 constexpr double kFaceBoxWidth = 0.8;
 constexpr double kFaceBoxHeight = 1.0;
 
@@ -78,7 +76,7 @@ std::string FaceCrop::reference_note() const {
          "to it)";
 }
 
-HeadReference head_reference(const cv::Mat& mask) {
+HeadReference head_reference(const cv::Mat& mask, cv::Point2d offset) {
   HeadReference h;
   std::vector<int> left(static_cast<size_t>(mask.rows), -1), right(static_cast<size_t>(mask.rows), -1);
   int top = -1;
@@ -113,7 +111,7 @@ HeadReference head_reference(const cv::Mat& mask) {
     cx = median(centres);
   }
   h.head_width = w;
-  h.centre = {cx, top + kFaceCentreBelowTop * w};
+  h.centre = {cx + offset.x * w, top + offset.y * w};
   h.found = true;
   return h;
 }
@@ -182,7 +180,7 @@ void VideoPerson::decode(int index) {
   cv::Mat near;
   cv::dilate(person, near, cv::getStructuringElement(cv::MORPH_ELLIPSE, {5, 5}));
   alpha.setTo(0, near == 0);
-  const HeadReference h = head_reference(person);
+  const HeadReference h = head_reference(person, {c_.ref_right, c_.ref_below_top});
   if (!h.found)
     throw io::InputError(
         fmt::format("{}: frame {}: no person found by the chroma key", c_.video.string(), index));
@@ -204,11 +202,15 @@ const Sprite& VideoPerson::sample(double t) {
 
 std::string VideoPerson::reference_note() const {
   return fmt::format(
-      "chroma-keyed video {}: z and disparity exact (the person is a plane); x, y is a point of the head "
-      "silhouette (median centre of the rows 0.3-0.9 head widths below the head top, {} head widths below "
-      "the top), placed on the trajectory at start_frame; it follows the real head motion of the video to "
-      "within a few video pixels (about 2-3 mm; more when the head turns, since the hair stays)",
-      c_.video.filename().string(), kFaceCentreBelowTop);
+      "chroma-keyed video {}: z and disparity exact (the person is a plane); x, y is a point fixed to the "
+      "head "
+      "silhouette of each video frame: the median centre of its rows 0.3-0.9 head widths W below the top of "
+      "the head, plus {} W to the right and {} W below the top; the trajectory places this point of "
+      "start_frame, later frames add the video's own head motion. For franck.mp4 the offsets were fitted to "
+      "OpenCV's Haar frontal-face detector (every 8th frame, 600 detections); the detector's face centre "
+      "scatters around the point by 6.7 px (x) and 5.6 px (y) rms in video pixels, about 6 and 5 mm at the "
+      "default head width",
+      c_.video.filename().string(), c_.ref_right, c_.ref_below_top);
 }
 
 std::unique_ptr<Appearance> make_appearance(const PersonConfig& c) {

@@ -71,13 +71,14 @@ class VideoPerson final : public Appearance {
 
 std::unique_ptr<Appearance> make_appearance(const PersonConfig& config);
 
-// The head reference of a person mask (CV_8UC1, 255 = person): x = median centre of the silhouette rows
-// of the upper head, y = head top + 0.62 head width; width = median head width. Exposed for tests.
+// The head reference of a person mask (CV_8UC1, 255 = person): W = the median width of the silhouette's
+// rows 0.3..0.9 W below the top of the head, x = their median centre + offset.x W, y = head top +
+// offset.y W. Exposed for tests.
 struct HeadReference {
   cv::Point2d centre;
   double head_width = 0;
   bool found = false;
 };
-HeadReference head_reference(const cv::Mat& mask);
+HeadReference head_reference(const cv::Mat& mask, cv::Point2d offset);
 
 }  // namespace headtrack::sim

@@ -262,10 +262,10 @@ TrajectoryConfig read_trajectory(const Reader& r, const cv::FileNode& n, const s
 
 PersonConfig read_person(const Reader& r, const cv::FileNode& n, int index) {
   const std::string where = fmt::format("people[{}]", index);
-  r.check_keys(
-      n, where,
-      {"name", "type", "image", "rect", "face_width_mm", "mask_scale", "mask_soft", "gain", "subject", "view",
-       "video", "start_frame", "video_rate", "head_width_mm", "key_low", "key_high", "trajectory"});
+  r.check_keys(n, where,
+               {"name", "type", "image", "rect", "face_width_mm", "mask_scale", "mask_soft", "gain",
+                "subject", "view", "video", "start_frame", "video_rate", "head_width_mm", "key_low",
+                "key_high", "ref_right", "ref_below_top", "trajectory"});
   const std::string type = r.text(n, "type", "face");
   PersonConfig p;
   if (type == "face") {
@@ -301,6 +301,8 @@ PersonConfig read_person(const Reader& r, const cv::FileNode& n, int index) {
   p.head_width_mm = r.number(n, "head_width_mm", p.head_width_mm);
   p.key_low = r.number(n, "key_low", p.key_low);
   p.key_high = r.number(n, "key_high", p.key_high);
+  p.ref_right = r.number(n, "ref_right", p.ref_right);
+  p.ref_below_top = r.number(n, "ref_below_top", p.ref_below_top);
   p.trajectory = read_trajectory(r, n["trajectory"], where + ".trajectory");
   return p;
 }

@@ -46,6 +46,8 @@
 //       end head_width_mm: 155  #   physical width of the head silhouette in the start frame (sets the scale)
 //       key_low: 40         #   chroma key on k = B - max(G, R): alpha 1 below key_low, 0 above key_high
 //       key_high: 80
+//       ref_right: 0.105    #   the face centre: this many head widths right of the silhouette's centre ...
+//       ref_below_top: 0.8  #   ... and below the top of the head (fitted to a face detector on franck.mp4)
 //   trajectory (per person; position = where the face centre is; default: static at the sweet spot):
 //     {type: static, at: [x, y, z]}
 //     {type: ruler, axis: x|y|z|xyz, center: [x, y, z], step_mm: 100, range_mm: 400 (x, y) / 200 (z),
@@ -135,6 +137,8 @@ struct PersonConfig {
   double video_rate = 1;
   double head_width_mm = 155;
   double key_low = 40, key_high = 80;
+  // The face centre from the head silhouette, in head widths (fitted on franck.mp4, see appearance.hpp).
+  double ref_right = 0.105, ref_below_top = 0.8;
   TrajectoryConfig trajectory;
 };
 

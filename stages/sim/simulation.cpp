@@ -95,8 +95,9 @@ std::string scene_to_yaml(const Scene& s) {
     } else {
       y += fmt::format(
           "    type: video\n    video: {}\n    start_frame: {}\n    video_rate: {}\n    head_width_mm: {}\n"
-          "    key_low: {}\n    key_high: {}\n",
-          quoted(p.video), p.start_frame, p.video_rate, p.head_width_mm, p.key_low, p.key_high);
+          "    key_low: {}\n    key_high: {}\n    ref_right: {}\n    ref_below_top: {}\n",
+          quoted(p.video), p.start_frame, p.video_rate, p.head_width_mm, p.key_low, p.key_high, p.ref_right,
+          p.ref_below_top);
     }
     y += fmt::format("    gain: {}\n", p.gain);
     const TrajectoryConfig& t = p.trajectory;

@@ -3,7 +3,10 @@
 
 #include <cmath>
 #include <numbers>
+#include <numeric>
 #include <opencv2/imgproc.hpp>
+#include <opencv2/objdetect.hpp>
+#include <opencv2/videoio.hpp>
 
 #include "io/frame_source.hpp"
 #include "shading/shading_correction.hpp"
@@ -52,6 +55,26 @@ TEST(SimRig, FocalLengthCalibrationAndDisparity) {
   EXPECT_NEAR(xr.at<double>(0) / xr.at<double>(2), r.x, 1e-9);
   const Rig big(RigConfig{{640, 480}, 300, 34, 30});
   EXPECT_NEAR(big.focal_px(), 2 * rig.focal_px(), 1e-9);
+}
+
+TEST(SimRig, CalibrationRectifiesToTheSameRigAndTriangulatesTruth) {
+  // calib.yml goes through the tracker's own rectification: it must come out as the identity, with the
+  // same focal length, and its Q must turn the truth's pixels and disparity back into the truth's 3D.
+  for (const cv::Size size : {cv::Size(320, 240), cv::Size(640, 480)}) {
+    RigConfig rc;
+    rc.size = size;
+    const Rig rig(rc);
+    const calib::Rectification r = calib::rectify(rig.calibration());
+    EXPECT_NEAR(r.focal_px, rig.focal_px(), 1e-9);
+    EXPECT_NEAR(r.baseline, 300, 1e-9);
+    EXPECT_NEAR(r.P1.at<double>(0, 2), rig.cx(), 1e-9);
+    EXPECT_NEAR(r.P1.at<double>(1, 2), rig.cy(), 1e-9);
+    EXPECT_LT(cv::norm(r.R1, cv::Mat::eye(3, 3, CV_64F)), 1e-12);
+    const cv::Vec3d p(80, -120, 1700);
+    const cv::Point2d l = rig.project(p, 0);
+    const cv::Mat h = r.Q * (cv::Mat_<double>(4, 1) << l.x, l.y, rig.disparity(p[2]), 1.0);
+    for (int i = 0; i < 3; ++i) EXPECT_NEAR(h.at<double>(i) / h.at<double>(3), p[i], 1e-6);
+  }
 }
 
 TEST(SimRender, DummyHeadIsWhereTruthSaysInBothImages) {
@@ -428,6 +451,40 @@ TEST(SimRender, VideoPersonIsCutOutAndTracked) {
     EXPECT_LT(mx, 3) << "no blue-screen pixels outside the person";
     // The reference point lies inside the silhouette, within the face box of the person.
     EXPECT_EQ(f.label_left.at<uchar>(cvRound(t.left.y), cvRound(t.left.x)), 1);
+  }
+}
+
+TEST(SimRender, VideoReferenceAgreesWithAFaceDetector) {
+  // The video person's x, y is a point of its head silhouette; on frontal frames a face detector's
+  // centre lies close to it (the scatter truth.csv reports).
+  const auto data = test::data_dir();
+  if (!data) GTEST_SKIP() << test::data_dir_hint();
+  cv::CascadeClassifier haar;
+  const std::string cascade = "/usr/share/opencv4/haarcascades/haarcascade_frontalface_default.xml";
+  if (!std::filesystem::exists(cascade) || !haar.load(cascade)) GTEST_SKIP() << cascade << " not installed";
+  PersonConfig p = video_person(*data, 0);
+  VideoPerson person(p);
+  cv::VideoCapture cap(p.video.string());
+  cv::Mat frame, gray;
+  std::vector<double> dx, dy;
+  for (int i = 0; i < 800 && cap.read(frame); ++i) {
+    if (i % 40 != 0) continue;
+    cv::cvtColor(frame, gray, cv::COLOR_BGR2GRAY);
+    std::vector<cv::Rect> faces;
+    haar.detectMultiScale(gray, faces, 1.05, 6, 0, {80, 80});
+    if (faces.size() != 1) continue;
+    const Sprite& s = person.sample((i + 0.5) / cap.get(cv::CAP_PROP_FPS));
+    dx.push_back(faces[0].x + (faces[0].width - 1) / 2.0 - s.ref.x);
+    dy.push_back(faces[0].y + (faces[0].height - 1) / 2.0 - s.ref.y);
+  }
+  ASSERT_GE(dx.size(), 10u);
+  auto mean = [](const std::vector<double>& v) {
+    return std::accumulate(v.begin(), v.end(), 0.0) / static_cast<double>(v.size());
+  };
+  EXPECT_LT(std::abs(mean(dx)), 6.0);
+  EXPECT_LT(std::abs(mean(dy)), 6.0);
+  for (size_t i = 0; i < dx.size(); ++i) {
+    EXPECT_LT(std::hypot(dx[i], dy[i]), 30.0) << "detection " << i;
   }
 }
 
