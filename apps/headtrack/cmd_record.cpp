@@ -12,6 +12,9 @@
 #include "cli.hpp"
 #include "io/frame_source.hpp"
 #include "io/recording.hpp"
+#if defined(HEADTRACK_HAVE_ARAVIS)
+#include "capture/aravis/aravis_source.hpp"
+#endif
 
 namespace headtrack::app {
 
@@ -27,7 +30,8 @@ struct RecordOptions {
   bool force = false;
 };
 
-// Ctrl-C stops the copy between frames, so the temporary folder is removed and DIR is left as it was.
+// Ctrl-C (or SIGTERM) is seen between frames. A file source is then abandoned: the temporary folder is
+// removed and DIR left as it was. A live source has no end, so there it ends the recording, which is kept.
 volatile std::sig_atomic_t g_interrupted = 0;
 extern "C" void on_interrupt(int) {
   g_interrupted = 1;
@@ -39,6 +43,7 @@ class InterruptGuard {
     g_interrupted = 0;
     struct sigaction sa {};
     sa.sa_handler = on_interrupt;
+    sa.sa_flags = SA_RESETHAND;  // a second Ctrl-C kills at once, should the first one not be enough
     sigemptyset(&sa.sa_mask);
     sigaction(SIGINT, &sa, &old_int_);
     sigaction(SIGTERM, &sa, &old_term_);
@@ -119,6 +124,19 @@ void carry_along(const io::RecordingSource& source, const fs::path& staging, boo
   }
 }
 
+// The next pair. A live camera is polled so that Ctrl-C is seen while it waits for frames.
+bool next_pair(io::FrameSource& source, cv::Mat& left, cv::Mat& right, io::FrameInfo& info) {
+#if defined(HEADTRACK_HAVE_ARAVIS)
+  if (auto* camera = dynamic_cast<capture::AravisSource*>(&source)) {
+    while (!g_interrupted) {
+      if (camera->poll(left, right, info, 100) == capture::AravisSource::PollResult::kPair) return true;
+    }
+    return false;
+  }
+#endif
+  return source.read(left, right, info);
+}
+
 void run_record(const RecordOptions& opt) {
   const fs::path out(opt.out);
   std::error_code ec;
@@ -135,18 +153,20 @@ void run_record(const RecordOptions& opt) {
   // One pair of buffers for the whole copy: the source fills them in place.
   cv::Mat left(source->size(), CV_8UC1), right(source->size(), CV_8UC1);
   io::FrameInfo info;
+  const bool live = source->frame_count() < 0;
   bool source_ended = false;
   {
     const InterruptGuard interrupts;
-    Progress progress("recording " + out.string(), total);
+    Progress progress("recording " + out.string() + (live ? " (Ctrl-C to stop)" : ""), total);
     while (opt.frames == 0 || writer.frame_count() < opt.frames) {
-      if (g_interrupted) throw Error("interrupted; " + out.string() + " not written");
-      if (!source->read(left, right, info)) {
-        source_ended = true;
-        break;
+      if (!g_interrupted && next_pair(*source, left, right, info)) {
+        writer.write(left, right, info);
+        progress.update(writer.frame_count());
+        continue;
       }
-      writer.write(left, right, info);
-      progress.update(writer.frame_count());
+      if (g_interrupted && !live) throw Error("interrupted; " + out.string() + " not written");
+      source_ended = !g_interrupted;
+      break;
     }
     progress.update(writer.frame_count(), true);
   }
@@ -167,16 +187,17 @@ void add_record_command(CLI::App& app) {
   auto* cmd =
       app.add_subcommand("record", "Copy a frame source (videos, images, a recording) to a recording folder");
   cmd->add_option("--input", opt->input,
-                  "Source: a recording folder, video:LEFT,RIGHT, sbs:FILE or images:LEFT,RIGHT (folders or "
-                  "patterns such as left_%04d.png)")
+                  "Source: a recording folder, video:LEFT,RIGHT, sbs:FILE, images:LEFT,RIGHT (folders or "
+                  "patterns such as left_%04d.png), or cameras aravis:LEFT,RIGHT / aravis-sbs:CAM (Ctrl-C "
+                  "ends a live recording)")
       ->required();
   cmd->add_option("--out", opt->out, "Recording folder to write (meta.yml, left/, right/, timestamps.csv)")
       ->required();
   cmd->add_option("--frames", opt->frames, "Copy at most N frames (default: all)")
       ->check(CLI::PositiveNumber);
   cmd->add_option("--fps", opt->fps,
-                  "Frame rate to record (default: the video's own; images: 30); sets the timestamps of video "
-                  "and image sources")
+                  "Frame rate (default: the video's own; images: 30; cameras: the capture default); sets the "
+                  "timestamps of video and image sources and the rate of cameras")
       ->check(CLI::PositiveNumber);
   cmd->add_flag("--force", opt->force,
                 "Replace --out if it already exists (only a recording or an empty folder)");

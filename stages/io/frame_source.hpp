@@ -51,6 +51,8 @@ class FrameSource {
 //   sbs:FILE                  one video, left half | right half (its width must be even)
 //   images:LEFT,RIGHT         two folders of images (sorted by name), or two printf-style patterns
 //                             (left_%04d.png, numbered from 0 or 1 until the first missing file)
+//   aravis:LEFT,RIGHT, aravis-sbs:CAM   live cameras, handed to stages/capture (capture_types.hpp)
+//                             with its default CaptureOptions; builds without Aravis refuse them
 // Frames of videos and images are converted to 8-bit gray; left and right must have one size. Their
 // timestamps are frame_index / fps, from the video's frame rate (images: SourceOptions::fps, default
 // kDefaultImageFps). A video's frame_count() is what its container says and may be off by a few
@@ -59,7 +61,9 @@ class FrameSource {
 constexpr double kDefaultImageFps = 30.0;
 
 struct SourceOptions {
-  double fps = 0;  // > 0: use this frame rate (and timestamps) instead of the source's own
+  // > 0: videos and images: this frame rate (and the timestamps from it) instead of their own;
+  // cameras: the rate they are set to. Recordings keep theirs (timestamps.csv).
+  double fps = 0;
 };
 
 std::unique_ptr<FrameSource> open_source(const std::string& spec);

@@ -145,6 +145,19 @@ TEST_F(RecordCommand, BadArgumentsAreNamed) {
   EXPECT_THAT(help.output, HasSubstr("--frames"));
 }
 
+TEST_F(RecordCommand, ShowsProgressOnATerminal) {
+  // script(1) gives the command a pseudo-terminal; stderr is then a tty and the progress line appears.
+  if (headtrack::test::run_command("command -v script").status != 0)
+    GTEST_SKIP() << "script(1) not installed";
+  const fs::path out = tmp_.path() / "out";
+  const std::string command =
+      q(headtrack::test::headtrack_binary()) + " record --input " + q(src_) + " --out " + q(out);
+  const auto r = headtrack::test::run_command("script -qec \"" + command + "\" /dev/null");
+  ASSERT_EQ(r.status, 0) << r.output;
+  EXPECT_THAT(r.output, HasSubstr("\rrecording " + out.string() + ": 5/5 frames (100%)"));
+  expect_equal_to_source(out, 5);
+}
+
 TEST_F(RecordCommand, RecordsAPairOfVideosLosslessly) {
   std::vector<cv::Mat> left, right;
   for (int i = 0; i < 4; ++i) {
