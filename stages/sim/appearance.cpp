@@ -180,6 +180,11 @@ void VideoPerson::decode(int index) {
   cv::Mat near;
   cv::dilate(person, near, cv::getStructuringElement(cv::MORPH_ELLIPSE, {5, 5}));
   alpha.setTo(0, near == 0);
+  // The video ends at the chest; fade the last rows out so the bust has no hard lower edge.
+  const int fade = std::min(16, alpha.rows / 4);
+  for (int y = alpha.rows - fade; y < alpha.rows; ++y) {
+    alpha.row(y) *= static_cast<double>(alpha.rows - y) / (fade + 1);
+  }
   const HeadReference h = head_reference(person, {c_.ref_right, c_.ref_below_top});
   if (!h.found)
     throw io::InputError(

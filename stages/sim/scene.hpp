@@ -28,6 +28,8 @@
 //                           #   largest centred one) is scaled to the rig's image: the source rig is then
 //                           #   the simulated rig with the source's disparity scaled by width/crop_w, so
 //                           #   the depth there is baseline * f / (disparity * width / crop_w), exactly.
+//                           #   People are always drawn in front of the background: keep them nearer than
+//                           #   its nearest point (truth.csv's header gives it; cones and teddy: about 4 m).
 //   people:                 # a list; person k (1, 2, ...) is label k in the label maps and truth.csv
 //     - name: target
 //       type: face          # a still face crop ("dummy head") in a soft elliptical mask:

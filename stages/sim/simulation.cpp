@@ -13,7 +13,7 @@ namespace headtrack::sim {
 namespace fs = std::filesystem;
 
 std::string truth_csv_header(const Rig& rig, const std::vector<std::string>& names,
-                             const std::vector<std::string>& notes) {
+                             const std::vector<std::string>& notes, const Background* background) {
   std::string h;
   h += "# headtrack simulate: ground truth, one row per frame and person. Lines starting with # are "
        "comments.\n";
@@ -30,6 +30,16 @@ std::string truth_csv_header(const Rig& rig, const std::vector<std::string>& nam
        "(labels/);\n";
   h += "#   visible = both; fraction_left/right: share of the face box inside the image and labelled this "
        "person\n";
+  if (background != nullptr && !background->disparity_left.empty()) {
+    double dmax = 0;
+    cv::minMaxLoc(background->disparity_left, nullptr, &dmax);
+    if (dmax > 0) {
+      h += fmt::format(
+          "# background: nearest point at {:.0f} mm (people are drawn in front of it; "
+          "background_disparity.png: left view, disparity * 16)\n",
+          rig.baseline_mm() * rig.focal_px() / dmax);
+    }
+  }
   for (size_t i = 0; i < names.size(); ++i) {
     h += fmt::format("# person {} ({}): {}\n", i + 1, names[i], i < notes.size() ? notes[i] : "");
   }
@@ -155,7 +165,8 @@ void write_simulation(const Scene& scene, const SimulationOptions& options) {
   for (const PersonConfig& p : renderer.scene().people) names.push_back(p.name);
   const bool with_people = scene.shading_target == ShadingTarget::None;
   std::string truth =
-      truth_csv_header(rig, with_people ? names : std::vector<std::string>{}, renderer.reference_notes());
+      truth_csv_header(rig, with_people ? names : std::vector<std::string>{}, renderer.reference_notes(),
+                       with_people ? &renderer.background() : nullptr);
 
   RenderedFrame f;
   const std::vector<int> png{cv::IMWRITE_PNG_COMPRESSION, 1};

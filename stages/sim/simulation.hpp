@@ -29,8 +29,9 @@ struct SimulationOptions {
 void write_simulation(const Scene& scene, const SimulationOptions& options);
 
 // The comment block and column row that open truth.csv; `notes`: one reference note per person.
+// `background` (may be null) adds the depth of its nearest point.
 std::string truth_csv_header(const Rig& rig, const std::vector<std::string>& names,
-                             const std::vector<std::string>& notes);
+                             const std::vector<std::string>& notes, const Background* background = nullptr);
 std::string truth_csv_row(const TruthRow& row);
 
 // The scene as YAML in the scene-file format (paths absolute).
