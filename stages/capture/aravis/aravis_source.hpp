@@ -1,0 +1,110 @@
+// Live stereo capture through Aravis (GigE Vision, USB3 Vision) as an io::FrameSource.
+//
+//   aravis:LEFT,RIGHT   two cameras, each named by IPv4 address, device id or serial number
+//   aravis-sbs:CAM      one camera whose frames hold left | right side by side
+//
+// Each camera is set to Mono8, its full frame, a fixed frame rate, a fixed exposure and a fixed gain
+// with automatic exposure and gain off (thesis 4.2.2), and checked back; a camera that is missing or
+// refuses any of it fails the constructor with an io::InputError naming the camera. Free-running
+// cameras are paired by camera timestamp within CaptureOptions::max_skew_ns; with
+// TriggerMode::kSoftware each read triggers both cameras and pairs the answers.
+//
+// Buffers: each camera's stream owns a pool of Aravis buffers sized for the full frame; Aravis's
+// stream thread fills them and nothing else runs on it (no callback is installed). All calls on a
+// live camera, pops and pushes happen on the thread that calls read()/poll()/set_roi(): the object is
+// not thread-safe, except request_stop(). Two helper threads only wait on Aravis calls that block for
+// seconds when a camera is gone (opening an address nobody answers; closing a dead camera), each on
+// objects no other thread holds, so read() keeps its pace while a camera is away.
+//
+// Faults: a buffer whose status is not success (lost packets, ...) is counted and given back, never
+// returned; frames that cannot pair are counted by reason (CaptureStats). A camera that goes silent
+// for lost_after_ms, or whose control channel is lost, is counted as disconnected, closed, and looked
+// for again every reconnect_every_ms from inside poll(); when it answers it is configured as before
+// (the same region of interest included) and pairing resumes, without a restart.
+//
+// Region of interest (thesis 7.2): set_roi() makes one camera read only a window; frames keep the
+// full-frame size and coordinates, the window's pixels at their place and 0 elsewhere, and
+// last_pair() says which window each half holds.
+#pragma once
+
+#include <atomic>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "capture/capture_types.hpp"
+#include "capture/timestamp_pairer.hpp"
+#include "io/frame_source.hpp"
+
+namespace headtrack::capture {
+
+class AravisSource : public io::FrameSource {
+ public:
+  AravisSource(const CameraSpec& spec, const CaptureOptions& options);
+  ~AravisSource() override;
+
+  cv::Size size() const override;  // one camera's full frame (side by side: half the camera's width)
+  double fps() const override;     // the rate the cameras were set to (as they report it)
+  int64_t frame_count() const override { return -1; }
+  std::string describe() const override;
+
+  // Blocks until a good pair arrives (frame ids 0, 1, 2, ... over the pairs returned), or returns
+  // false once request_stop() was called. Cameras that are lost meanwhile are reconnected.
+  bool read(cv::Mat& left, cv::Mat& right, io::FrameInfo& info) override;
+
+  enum class PollResult { kPair, kTimeout };
+  // As read(), but gives up after timeout_ms (so a caller can report a lost camera while waiting).
+  PollResult poll(cv::Mat& left, cv::Mat& right, io::FrameInfo& info, int timeout_ms);
+  // Thread-safe: makes read() return false (checked at least every few milliseconds).
+  void request_stop() { stop_.store(true); }
+
+  const CapturedPairInfo& last_pair() const { return last_pair_; }
+  CaptureStats stats() const;
+
+  // Region of interest of one camera, in full-frame pixels; applied while streaming (acquisition is
+  // stopped and started again around the change). Throws io::InputError if it does not lie inside
+  // the frame, or for a side-by-side camera. The camera may widen it to its size increments.
+  void set_roi(Side side, const cv::Rect& roi);
+  void clear_roi(Side side) { set_roi(side, cv::Rect({0, 0}, size())); }
+  cv::Rect roi(Side side) const;
+
+ private:
+  struct Camera;
+  class Janitor;
+
+  PollResult poll_until(cv::Mat& left, cv::Mat& right, io::FrameInfo& info, int64_t deadline_ns);
+  void service_connections(int64_t now_ns);
+  void drain(Camera& cam, Side side, int64_t now_ns);
+  void take_buffer(Camera& cam, Side side, void* buffer, int64_t now_ns);
+  void give_back(const std::vector<DroppedFrame>& dropped);
+  void mark_lost(Side side, const std::string& why);
+  void wait_for_frames(int64_t deadline_ns);
+  bool deliver_pair(const FramePair& pair, cv::Mat& left, cv::Mat& right, io::FrameInfo& info);
+  bool deliver_side_by_side(void* buffer, cv::Mat& left, cv::Mat& right, io::FrameInfo& info);
+  void trigger_if_due(int64_t now_ns);
+  void count_drop(DropReason reason, int64_t n = 1);
+  int n_cameras() const;
+
+  CameraSpec spec_;
+  CaptureOptions options_;
+  cv::Size frame_size_;  // one camera's full frame
+  double fps_ = 0;
+  std::unique_ptr<Janitor> reaper_;  // closes dead cameras (their Aravis calls wait for timeouts)
+  std::unique_ptr<Janitor> prober_;  // looks for lost cameras
+  std::unique_ptr<Camera> cams_[2];
+  TimestampPairer pairer_;
+  std::vector<DroppedFrame> dropped_;  // scratch, reused
+  CaptureStats stats_;
+  CapturedPairInfo last_pair_;
+  int64_t next_frame_id_ = 0;
+  int64_t last_trigger_ns_ = 0;
+  bool trigger_outstanding_ = false;
+  int64_t last_poll_end_ns_ = 0;
+  void* newest_sbs_ = nullptr;  // side by side: the newest good frame (an ArvBuffer) not yet returned
+  std::atomic<bool> stop_{false};
+};
+
+// Opens "aravis:LEFT,RIGHT" or "aravis-sbs:CAM" (the spellings above) with `options`.
+std::unique_ptr<AravisSource> open_aravis(const std::string& spec, const CaptureOptions& options = {});
+
+}  // namespace headtrack::capture

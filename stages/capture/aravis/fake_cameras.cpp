@@ -1,0 +1,180 @@
+#include "capture/aravis/fake_cameras.hpp"
+
+#include <arpa/inet.h>
+#include <arv.h>
+#include <unistd.h>
+
+#include <atomic>
+#include <cstdio>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+
+namespace headtrack::capture {
+
+void load_frame_loops(io::FrameSource& source, int64_t max_frames, FrameLoop& left, FrameLoop& right) {
+  auto l = std::make_shared<std::vector<cv::Mat>>();
+  auto r = std::make_shared<std::vector<cv::Mat>>();
+  cv::Mat a, b;
+  io::FrameInfo info;
+  while (static_cast<int64_t>(l->size()) < max_frames && source.read(a, b, info)) {
+    if (a.type() != CV_8UC1 || b.type() != CV_8UC1 || a.size() != b.size())
+      throw io::InputError(source.describe() + ": frame " + std::to_string(l->size()) +
+                           " is not a pair of 8-bit gray images of one size");
+    l->push_back(a.clone());
+    r->push_back(b.clone());
+  }
+  if (l->empty()) throw io::InputError(source.describe() + ": no frames to serve");
+  left = std::move(l);
+  right = std::move(r);
+}
+
+namespace {
+
+constexpr guint32 kMono8 = ARV_PIXEL_FORMAT_MONO_8;
+constexpr guint32 kMono16 = ARV_PIXEL_FORMAT_MONO_16;
+
+// The fake camera's own GenICam description without its Mono8 entry, written to a temporary file.
+std::string write_genicam_without_mono8() {
+  ArvFakeCamera* probe = arv_fake_camera_new("PROBE");
+  size_t size = 0;
+  const char* xml = arv_fake_camera_get_genicam_xml(probe, &size);
+  std::string text(xml, size);
+  g_object_unref(probe);
+  const auto begin = text.find("<EnumEntry Name=\"Mono8\"");
+  const auto end = begin == std::string::npos ? std::string::npos : text.find("</EnumEntry>", begin);
+  if (end == std::string::npos)
+    throw io::InputError("the fake camera's GenICam description has no Mono8 entry to remove");
+  text.erase(begin, end + std::strlen("</EnumEntry>") - begin);
+  const auto path = std::filesystem::temp_directory_path() /
+                    ("headtrack-fake-camera-no-mono8-" + std::to_string(::getpid()) + ".xml");
+  std::ofstream(path, std::ios::binary) << text;
+  return path.string();
+}
+
+}  // namespace
+
+struct FakeCamera::Impl {
+  FrameLoop frames;
+  std::string address;
+  std::string serial;
+  std::string genicam_file;  // our temporary file, if any
+  ArvGvFakeCamera* gv = nullptr;
+  ArvFakeCamera* fake = nullptr;
+  std::atomic<int64_t> sent{0};
+  uint64_t triggered = 0;  // frames sent in software-trigger mode (the fake camera's thread only)
+
+  // Runs on the fake camera's thread for every frame it sends, before the packets go out.
+  static void fill(ArvBuffer* buffer, void* data, guint32, guint32, ArvPixelFormat pixel_format) {
+    auto* self = static_cast<Impl*>(data);
+    const auto& loop = *self->frames;
+    const size_t n = loop.size();
+    size_t index = 0;
+    if (arv_fake_camera_is_in_software_trigger_mode(self->fake)) {
+      index = static_cast<size_t>(self->triggered++ % n);
+    } else {
+      // The fake camera stamps a frame when it fills it, a little after its frame slot began (later
+      // still on a busy machine). Stamp it with the start of its slot instead, as a camera stamps the
+      // start of exposure: two cameras then give one slot one timestamp and one frame index.
+      guint32 period_us = 0;
+      arv_fake_camera_read_register(self->fake, ARV_FAKE_CAMERA_REGISTER_ACQUISITION_FRAME_PERIOD_US,
+                                    &period_us);
+      const uint64_t period_ns = uint64_t{std::max<guint32>(period_us, 1)} * 1000;
+      const uint64_t slot = arv_buffer_get_timestamp(buffer) / period_ns;
+      arv_buffer_set_timestamp(buffer, slot * period_ns);
+      index = static_cast<size_t>(slot % n);
+    }
+    const cv::Mat& frame = loop[index];
+    const int x = arv_buffer_get_image_x(buffer), y = arv_buffer_get_image_y(buffer);
+    const int w = arv_buffer_get_image_width(buffer), h = arv_buffer_get_image_height(buffer);
+    // arv_buffer_get_data reports size 0 inside the callback (NOTES.md): the buffer holds w*h pixels.
+    size_t size = 0;
+    auto* out = static_cast<uint8_t*>(const_cast<void*>(arv_buffer_get_data(buffer, &size)));
+    if (out == nullptr || w <= 0 || h <= 0) return;
+    const size_t bytes_per_pixel = pixel_format == kMono16 ? 2 : 1;
+    std::memset(out, 0, static_cast<size_t>(w) * static_cast<size_t>(h) * bytes_per_pixel);
+    if (pixel_format == kMono8) {
+      // The region the client asked for; what lies outside the frames stays 0.
+      const cv::Rect inside = cv::Rect(x, y, w, h) & cv::Rect({0, 0}, frame.size());
+      for (int row = inside.y; row < inside.br().y; ++row)
+        std::memcpy(out + static_cast<size_t>(row - y) * static_cast<size_t>(w) + (inside.x - x),
+                    frame.ptr<uint8_t>(row) + inside.x, static_cast<size_t>(inside.width));
+    }
+    self->sent.fetch_add(1);
+  }
+};
+
+FakeCamera::FakeCamera(FrameLoop frames, const std::string& address, const std::string& serial,
+                       const FakeCameraOptions& options)
+    : impl_(std::make_unique<Impl>()) {
+  in_addr a{};
+  if (inet_pton(AF_INET, address.c_str(), &a) != 1)
+    throw io::InputError("fake camera address '" + address + "' is not an IPv4 address");
+  if (serial.empty() || serial.size() >= 16)
+    throw io::InputError("fake camera serial '" + serial + "' must have 1 to 15 characters");
+  if (!(options.fps > 0 && options.fps <= 1000))
+    throw io::InputError("fake camera frame rate " + std::to_string(options.fps) +
+                         " is outside 0 to 1000 fps");
+  if (!(options.lost_packet_ratio >= 0 && options.lost_packet_ratio <= 1))
+    throw io::InputError("lost packet ratio " + std::to_string(options.lost_packet_ratio) +
+                         " is outside 0 to 1");
+  if (!frames || frames->empty()) throw io::InputError("fake camera " + address + ": no frames to serve");
+  Impl& s = *impl_;
+  s.frames = std::move(frames);
+  s.address = address;
+  s.serial = serial;
+  const cv::Size size = s.frames->front().size();
+
+  if (options.without_mono8) s.genicam_file = write_genicam_without_mono8();
+  s.gv = s.genicam_file.empty()
+             ? arv_gv_fake_camera_new(address.c_str(), serial.c_str())
+             : arv_gv_fake_camera_new_full(address.c_str(), serial.c_str(), s.genicam_file.c_str());
+  if (s.gv == nullptr || !arv_gv_fake_camera_is_running(s.gv)) {
+    if (s.gv != nullptr) g_object_unref(s.gv);
+    if (!s.genicam_file.empty()) std::filesystem::remove(s.genicam_file);
+    throw io::InputError(
+        "cannot start a fake camera on " + address +
+        " (the address must be on a local interface and not used by another camera; two cameras "
+        "on one machine need two addresses: see scripts/netns)");
+  }
+  s.fake = arv_gv_fake_camera_get_fake_camera(s.gv);
+  g_object_set(s.gv, "gvsp-lost-ratio", options.lost_packet_ratio, nullptr);
+
+  // The sensor is the recording's size; start at full frame, at the requested rate.
+  const auto w = static_cast<guint32>(size.width), h = static_cast<guint32>(size.height);
+  arv_fake_camera_write_register(s.fake, ARV_FAKE_CAMERA_REGISTER_SENSOR_WIDTH, w);
+  arv_fake_camera_write_register(s.fake, ARV_FAKE_CAMERA_REGISTER_SENSOR_HEIGHT, h);
+  arv_fake_camera_write_register(s.fake, ARV_FAKE_CAMERA_REGISTER_WIDTH, w);
+  arv_fake_camera_write_register(s.fake, ARV_FAKE_CAMERA_REGISTER_HEIGHT, h);
+  arv_fake_camera_write_register(s.fake, ARV_FAKE_CAMERA_REGISTER_ACQUISITION_FRAME_PERIOD_US,
+                                 static_cast<guint32>(1e6 / options.fps + 0.5));
+  if (options.without_mono8)
+    arv_fake_camera_write_register(s.fake, ARV_FAKE_CAMERA_REGISTER_PIXEL_FORMAT, kMono16);
+  // In trigger mode the fake camera looks for a trigger once per 1/frequency: answer within 1 ms.
+  arv_fake_camera_set_trigger_frequency(s.fake, 1000.0);
+  arv_fake_camera_set_fill_pattern(s.fake, &Impl::fill, &s);
+}
+
+FakeCamera::~FakeCamera() {
+  // Stops the camera's thread (so the fill callback no longer runs) before the frames go.
+  g_object_unref(impl_->gv);
+  if (!impl_->genicam_file.empty()) {
+    std::error_code ec;
+    std::filesystem::remove(impl_->genicam_file, ec);
+  }
+}
+
+const std::string& FakeCamera::address() const {
+  return impl_->address;
+}
+const std::string& FakeCamera::serial() const {
+  return impl_->serial;
+}
+cv::Size FakeCamera::size() const {
+  return impl_->frames->front().size();
+}
+int64_t FakeCamera::frames_sent() const {
+  return impl_->sent.load();
+}
+
+}  // namespace headtrack::capture

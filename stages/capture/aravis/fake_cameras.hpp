@@ -1,0 +1,60 @@
+// GigE Vision fake cameras (Aravis's ArvGvFakeCamera) serving frames from memory, so the capture
+// source, the tracker or any Aravis viewer can be pointed at a recording as if it were two cameras.
+//
+// Each camera listens on one IPv4 address (GVCP port 3956: two cameras need two addresses, which on
+// one machine means a network namespace with 127.0.0.2 on lo, scripts/netns). Its sensor is the
+// frames' size, Mono8; a client may set a region of interest, the frame rate, exposure and gain as on
+// a real camera.
+//
+// Which frame a camera sends: free-running, time is cut into slots of one frame period (CLOCK_REALTIME,
+// the clock Aravis's fake camera uses); the frame sent in slot k carries the timestamp k * period and
+// is frame k mod N of the loop. Two cameras, even in two processes, thus send the same frame with the
+// same timestamp in the same slot, and a client that pairs them by timestamp gets matching halves.
+// With TriggerMode=On (software trigger) the n-th triggered frame is frame n of the loop, stamped when
+// it is sent.
+#pragma once
+
+#include <memory>
+#include <opencv2/core.hpp>
+#include <string>
+#include <vector>
+
+#include "io/frame_source.hpp"
+
+namespace headtrack::capture {
+
+struct FakeCameraOptions {
+  double fps = 200;              // the camera's frame rate until a client sets one (at most 1000)
+  double lost_packet_ratio = 0;  // fraction of stream packets (leader, data, trailer) not sent, 0..1
+  bool without_mono8 = false;  // describe a camera without Mono8 (a fault for tests: clients must refuse it)
+};
+
+// The frames a camera serves, in memory: every frame of one side of a recording, looped.
+using FrameLoop = std::shared_ptr<const std::vector<cv::Mat>>;
+
+// Reads every frame of `source` (at most max_frames, > 0) into a left and a right loop. Throws
+// io::InputError if it has none or the frames are not 8-bit gray.
+void load_frame_loops(io::FrameSource& source, int64_t max_frames, FrameLoop& left, FrameLoop& right);
+
+class FakeCamera {
+ public:
+  // Starts serving at once. Throws io::InputError naming the address if the camera cannot start
+  // (address not on this machine or taken by another camera), or on bad options.
+  FakeCamera(FrameLoop frames, const std::string& address, const std::string& serial,
+             const FakeCameraOptions& options);
+  ~FakeCamera();
+  FakeCamera(const FakeCamera&) = delete;
+  FakeCamera& operator=(const FakeCamera&) = delete;
+
+  const std::string& address() const;
+  const std::string& serial() const;
+  cv::Size size() const;
+  // Frames handed to the network so far (a client's acquisition running).
+  int64_t frames_sent() const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace headtrack::capture

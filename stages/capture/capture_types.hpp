@@ -1,0 +1,92 @@
+// Live capture: how cameras are named on the command line, the settings a capture source applies to
+// them, and the counters it keeps. Nothing here depends on Aravis (capture/aravis/ holds that code).
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <map>
+#include <opencv2/core.hpp>
+#include <string>
+
+namespace headtrack::capture {
+
+// "aravis:LEFT,RIGHT"  two cameras, each named by id, serial number or IPv4 address
+// "aravis-sbs:CAM"     one camera delivering left | right side by side (its width must be even)
+struct CameraSpec {
+  enum class Layout { kPair, kSideBySide };
+  Layout layout = Layout::kPair;
+  std::string left;   // the camera (kSideBySide: the one camera)
+  std::string right;  // empty for kSideBySide
+};
+
+// True if `spec` starts with "aravis:" or "aravis-sbs:" (so open_source can hand it over).
+bool is_camera_spec(const std::string& spec);
+// Throws io::InputError naming the spec on a missing prefix or a missing or empty camera name.
+CameraSpec parse_camera_spec(const std::string& spec);
+
+enum class TriggerMode {
+  kFreeRunning,  // each camera runs at `fps`; left and right are paired by camera timestamp
+  kSoftware,     // each read() triggers both cameras (TriggerSource=Software) and pairs the answers
+};
+
+struct CaptureOptions {
+  double fps = 200;         // set on each camera and checked back (thesis 4.2.2: fixed, no auto)
+  double exposure_us = 0;   // 0: half the frame period; always fixed, ExposureAuto off where present
+  double gain = 0;          // fixed, GainAuto off where present
+  int64_t max_skew_ns = 0;  // left/right camera timestamps further apart never pair; 0: half a period
+  TriggerMode trigger = TriggerMode::kFreeRunning;
+  int buffers = 8;               // Aravis buffers per camera (pooled, sized for the full frame)
+  int lost_after_ms = 500;       // a camera silent this long is counted as lost and reopened
+  int reconnect_every_ms = 250;  // how often a lost camera is looked for again
+  bool packet_resend = false;    // GigE packet resend requests (off: a frame with a hole is dropped)
+};
+
+// Why a frame taken from a camera was not returned as (half of) a good pair.
+enum class DropReason {
+  kIncomplete,   // the camera's buffer status was not success (lost packets, timeout, ...)
+  kBadFormat,    // not Mono8, or a size that does not fit the frame
+  kUnpaired,     // no frame of the other camera within max_skew_ns of its timestamp
+  kStale,        // a newer pair was already waiting (live capture drops at the head)
+  kPartnerLost,  // the other camera was disconnected
+  kCount,
+};
+const char* drop_reason_name(DropReason reason);
+
+struct CameraStats {
+  std::string name;        // as given in the spec
+  std::string address;     // where it was last found ("" before the first connection)
+  bool connected = false;  // streaming now
+  int64_t received = 0;    // buffers taken from the stream, good or not
+  int64_t incomplete = 0;  // of those, with a buffer status other than success
+  std::map<std::string, int64_t> incomplete_by_status;  // "missing_packets", "timeout", ...
+  int64_t disconnects = 0;                              // times it was found lost
+  int64_t reconnects = 0;                               // times it came back after being lost
+  std::string last_error;                               // the last failure to open or to stream, "" if none
+};
+
+struct CaptureStats {
+  std::array<CameraStats, 2> cameras;  // left, right (side by side: only cameras[0] is used)
+  int64_t paired = 0;                  // pairs returned by read()
+  std::array<int64_t, static_cast<size_t>(DropReason::kCount)> dropped{};  // frames, by reason
+  int64_t dropped_total() const;
+  int64_t dropped_for(DropReason r) const { return dropped[static_cast<size_t>(r)]; }
+};
+
+// What read() knows about the pair it just returned, beyond io::FrameInfo.
+struct CapturedPairInfo {
+  // Where each camera's pixels lie in the full frame (the region of interest it was reading when it
+  // took the frame). Pixels outside it are 0 in the frame read() returns.
+  cv::Rect left_roi;
+  cv::Rect right_roi;
+  // Host arrival (the stream thread's system timestamp of the first packet, CLOCK_REALTIME ns; the
+  // fake cameras' camera timestamps are CLOCK_REALTIME too).
+  int64_t left_arrival_ns = 0;
+  int64_t right_arrival_ns = 0;
+  // Steady-clock time at which read() had both halves (the engine's clock).
+  int64_t ready_steady_ns = 0;
+  // The cameras' own frame counters.
+  uint64_t left_camera_frame = 0;
+  uint64_t right_camera_frame = 0;
+};
+
+}  // namespace headtrack::capture

@@ -1,0 +1,306 @@
+// Live capture end to end: `headtrack fake-cameras` processes serve a recording as GigE Vision cameras
+// on 127.0.0.1 and 127.0.0.2 inside a network namespace this test creates (and deletes); the Aravis
+// source captures them from inside it. Needs root for `ip netns add`; skips with a message otherwise.
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include <chrono>
+#include <memory>
+#include <optional>
+
+#include "capture/aravis/aravis_source.hpp"
+#include "live_test_util.hpp"
+
+namespace headtrack::capture {
+namespace {
+
+using ::testing::HasSubstr;
+using namespace headtrack::capture::test;
+using Clock = std::chrono::steady_clock;
+
+constexpr double kFps = 200;
+
+class LiveCapture : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    netns_ = new Netns();
+    dir_ = new headtrack::test::TempDir();
+    if (netns_->ok()) write_test_recording(recording(), kFps);
+  }
+  static void TearDownTestSuite() {
+    delete dir_;
+    delete netns_;  // back to our namespace, and the test namespace deleted
+    dir_ = nullptr;
+    netns_ = nullptr;
+  }
+  void SetUp() override {
+    if (!netns_->ok()) GTEST_SKIP() << "live capture tests need a network namespace: " << netns_->error();
+  }
+
+  static fs::path recording() { return dir_->path() / "rec"; }
+
+  // Starts `headtrack fake-cameras` with extra arguments and waits until it serves.
+  std::unique_ptr<Child> serve(std::vector<std::string> extra, const std::string& log_name) {
+    std::vector<std::string> argv = {headtrack::test::headtrack_binary().string(),
+                                     "fake-cameras",
+                                     "--recording",
+                                     recording().string(),
+                                     "--fps",
+                                     "200"};
+    argv.insert(argv.end(), extra.begin(), extra.end());
+    auto child = std::make_unique<Child>(argv, dir_->path() / log_name);
+    EXPECT_TRUE(child->started());
+    EXPECT_TRUE(child->wait_for("serving until interrupted", std::chrono::seconds(10))) << child->output();
+    return child;
+  }
+
+  static CaptureOptions options() {
+    CaptureOptions o;
+    o.fps = kFps;
+    return o;
+  }
+
+  // Reads `n` pairs (each within a bounded wait) and checks that both halves are the same frame of
+  // the recording, whole, with the region the source reports. Returns the frame indices.
+  static std::vector<int> read_checked(AravisSource& src, int n) {
+    std::vector<int> indices;
+    cv::Mat l, r;
+    io::FrameInfo info;
+    for (int k = 0; k < n; ++k) {
+      if (src.poll(l, r, info, 3000) != AravisSource::PollResult::kPair) {
+        ADD_FAILURE() << "no pair within 3 s after " << k << " pairs";
+        break;
+      }
+      const int il = which_frame(0, l, src.last_pair().left_roi);
+      const int ir = which_frame(1, r, src.last_pair().right_roi);
+      EXPECT_GE(il, 0) << "pair " << info.frame_id << ": left is no frame of the recording";
+      EXPECT_EQ(il, ir) << "pair " << info.frame_id << " mixes two frames";
+      EXPECT_LE(std::llabs(info.left_timestamp_ns - info.right_timestamp_ns),
+                static_cast<int64_t>(0.5e9 / kFps));
+      indices.push_back(il);
+    }
+    return indices;
+  }
+
+  static Netns* netns_;
+  static headtrack::test::TempDir* dir_;
+};
+
+Netns* LiveCapture::netns_ = nullptr;
+headtrack::test::TempDir* LiveCapture::dir_ = nullptr;
+
+TEST_F(LiveCapture, PairsTwoCamerasFrameByFrame) {
+  auto cams = serve({}, "both.log");
+  auto src = open_aravis("aravis:127.0.0.1,127.0.0.2", options());
+  EXPECT_EQ(src->size(), kSize);
+  EXPECT_NEAR(src->fps(), kFps, 1);
+  EXPECT_EQ(src->frame_count(), -1);
+
+  cv::Mat l, r;
+  io::FrameInfo info;
+  int64_t last_id = -1;
+  for (int k = 0; k < 60; ++k) {
+    ASSERT_EQ(src->poll(l, r, info, 3000), AravisSource::PollResult::kPair);
+    EXPECT_EQ(info.frame_id, last_id + 1);
+    last_id = info.frame_id;
+    const auto& pi = src->last_pair();
+    EXPECT_EQ(pi.left_roi, cv::Rect({0, 0}, kSize));
+    EXPECT_EQ(pi.right_roi, cv::Rect({0, 0}, kSize));
+    const int il = which_frame(0, l, pi.left_roi), ir = which_frame(1, r, pi.right_roi);
+    ASSERT_GE(il, 0);
+    EXPECT_EQ(il, ir);
+    // The cameras send frame floor(t / period) of the loop: the timestamp names the frame.
+    const int64_t period_us = static_cast<int64_t>(1e6 / kFps);
+    EXPECT_EQ(il, static_cast<int>((info.left_timestamp_ns / 1000 / period_us) % kFrames));
+    EXPECT_GT(pi.left_arrival_ns, 0);
+    EXPECT_GT(pi.right_arrival_ns, 0);
+  }
+  const auto s = src->stats();
+  EXPECT_EQ(s.paired, 60);
+  for (const auto& c : s.cameras) {
+    EXPECT_TRUE(c.connected);
+    EXPECT_EQ(c.incomplete, 0);
+    EXPECT_EQ(c.disconnects, 0);
+  }
+  // Every frame taken from a camera was either returned in a pair, dropped with a reason, or waits.
+  const int64_t received = s.cameras[0].received + s.cameras[1].received;
+  EXPECT_GE(received, 2 * s.paired + s.dropped_total());
+  EXPECT_LE(received, 2 * s.paired + s.dropped_total() + 2 * 8);
+}
+
+TEST_F(LiveCapture, SoftwareTriggerGivesMatchingPairs) {
+  auto cams = serve({}, "trigger.log");
+  CaptureOptions o = options();
+  o.trigger = TriggerMode::kSoftware;
+  auto src = open_aravis("aravis:127.0.0.1,127.0.0.2", o);
+  const auto idx = read_checked(*src, 20);
+  EXPECT_EQ(idx.size(), 20u);
+  EXPECT_EQ(src->stats().paired, 20);
+}
+
+TEST_F(LiveCapture, RegionOfInterestKeepsFullFrameCoordinates) {
+  auto cams = serve({}, "roi.log");
+  auto src = open_aravis("aravis:127.0.0.1,127.0.0.2", options());
+  read_checked(*src, 5);
+
+  const cv::Rect roi(16, 8, 40, 30);
+  src->set_roi(Side::kLeft, roi);
+  EXPECT_EQ(src->roi(Side::kLeft), roi);
+  cv::Mat l, r;
+  io::FrameInfo info;
+  // Frames read before the change may still arrive; then every left frame is the window.
+  int windowed = 0;
+  const auto end = Clock::now() + std::chrono::seconds(5);
+  while (windowed < 10 && Clock::now() < end) {
+    ASSERT_EQ(src->poll(l, r, info, 3000), AravisSource::PollResult::kPair);
+    const auto& pi = src->last_pair();
+    const int ir = which_frame(1, r, pi.right_roi);
+    ASSERT_GE(ir, 0);
+    EXPECT_EQ(pi.right_roi, cv::Rect({0, 0}, kSize));
+    if (pi.left_roi == cv::Rect({0, 0}, kSize)) {
+      EXPECT_EQ(windowed, 0) << "a full frame after the window took effect";
+      continue;
+    }
+    EXPECT_EQ(pi.left_roi, roi);
+    // The window's pixels are where they are in the full frame, and of the right frame.
+    EXPECT_EQ(which_frame(0, l, pi.left_roi), ir);
+    ++windowed;
+  }
+  EXPECT_EQ(windowed, 10);
+
+  src->clear_roi(Side::kLeft);
+  EXPECT_EQ(src->roi(Side::kLeft), cv::Rect({0, 0}, kSize));
+  bool full_again = false;
+  for (int k = 0; k < 50 && !full_again; ++k) {
+    ASSERT_EQ(src->poll(l, r, info, 3000), AravisSource::PollResult::kPair);
+    full_again = src->last_pair().left_roi == cv::Rect({0, 0}, kSize);
+    if (full_again) {
+      EXPECT_EQ(which_frame(0, l, src->last_pair().left_roi), which_frame(1, r, src->last_pair().right_roi));
+    }
+  }
+  EXPECT_TRUE(full_again);
+
+  EXPECT_THROW(src->set_roi(Side::kRight, cv::Rect(100, 80, 40, 30)), io::InputError);  // past the edge
+  EXPECT_THROW(src->set_roi(Side::kRight, cv::Rect(0, 0, 0, 10)), io::InputError);
+}
+
+TEST_F(LiveCapture, LostPacketsMakeIncompleteFramesThatAreNeverReturned) {
+  auto cams = serve({"--lost-packet-ratio", "0.03"}, "lossy.log");
+  auto src = open_aravis("aravis:127.0.0.1,127.0.0.2", options());
+  read_checked(*src, 40);  // every pair returned is whole and matching
+  const auto s = src->stats();
+  const int64_t incomplete = s.cameras[0].incomplete + s.cameras[1].incomplete;
+  EXPECT_GT(incomplete, 0);
+  EXPECT_EQ(s.dropped_for(DropReason::kIncomplete), incomplete);
+  int64_t by_status = 0;
+  for (const auto& c : s.cameras)
+    for (const auto& [name, n] : c.incomplete_by_status) by_status += n;
+  EXPECT_EQ(by_status, incomplete);
+}
+
+TEST_F(LiveCapture, ACameraThatDisappearsIsReportedAndReconnected) {
+  auto left = serve({"--only", "left"}, "left1.log");
+  auto right = serve({"--only", "right"}, "right.log");
+  CaptureOptions o = options();
+  o.lost_after_ms = 300;
+  o.reconnect_every_ms = 200;
+  auto src = open_aravis("aravis:127.0.0.1,127.0.0.2", o);
+  read_checked(*src, 10);
+
+  left->stop(SIGKILL);
+  cv::Mat l, r;
+  io::FrameInfo info;
+  auto end = Clock::now() + std::chrono::seconds(10);
+  while (src->stats().cameras[0].connected && Clock::now() < end) src->poll(l, r, info, 100);
+  auto s = src->stats();
+  ASSERT_FALSE(s.cameras[0].connected) << "the killed camera was never reported";
+  EXPECT_EQ(s.cameras[0].disconnects, 1);
+  EXPECT_FALSE(s.cameras[0].last_error.empty());
+  EXPECT_TRUE(s.cameras[1].connected);
+  // While it is away nothing pairs: the right camera's frames are counted as partner_lost.
+  const int64_t paired_before = s.paired;
+  for (int k = 0; k < 5; ++k) EXPECT_EQ(src->poll(l, r, info, 100), AravisSource::PollResult::kTimeout);
+  s = src->stats();
+  EXPECT_EQ(s.paired, paired_before);
+  EXPECT_GT(s.dropped_for(DropReason::kPartnerLost), 0);
+
+  left = serve({"--only", "left"}, "left2.log");
+  end = Clock::now() + std::chrono::seconds(15);
+  std::optional<AravisSource::PollResult> got;
+  while (Clock::now() < end) {
+    got = src->poll(l, r, info, 200);
+    if (*got == AravisSource::PollResult::kPair) break;
+  }
+  ASSERT_EQ(got, AravisSource::PollResult::kPair)
+      << "no pair after the camera came back: " << src->stats().cameras[0].last_error;
+  s = src->stats();
+  EXPECT_TRUE(s.cameras[0].connected);
+  EXPECT_EQ(s.cameras[0].reconnects, 1);
+  read_checked(*src, 10);
+}
+
+TEST_F(LiveCapture, AMissingCameraIsAClearErrorAtStart) {
+  auto cams = serve({"--only", "left"}, "missing.log");
+  try {
+    open_aravis("aravis:127.0.0.1,127.0.0.3", options());
+    ADD_FAILURE() << "opened a camera that does not exist";
+  } catch (const io::InputError& e) {
+    EXPECT_THAT(e.what(), HasSubstr("camera '127.0.0.3'"));
+  }
+  try {
+    open_aravis("aravis:no-such-camera,127.0.0.1", options());
+    ADD_FAILURE() << "opened a camera that does not exist";
+  } catch (const io::InputError& e) {
+    EXPECT_THAT(e.what(), HasSubstr("camera 'no-such-camera'"));
+    EXPECT_THAT(e.what(), HasSubstr("not found"));
+  }
+}
+
+TEST_F(LiveCapture, ARefusedFrameRateIsAClearErrorAtStart) {
+  auto cams = serve({}, "rate.log");
+  CaptureOptions o = options();
+  o.fps = 5000;  // the fake camera runs at 1000 fps at most
+  try {
+    open_aravis("aravis:127.0.0.1,127.0.0.2", o);
+    ADD_FAILURE() << "5000 fps was accepted";
+  } catch (const io::InputError& e) {
+    EXPECT_THAT(e.what(), HasSubstr("camera '127.0.0.1'"));
+    EXPECT_THAT(e.what(), HasSubstr("5000 fps"));
+  }
+}
+
+TEST_F(LiveCapture, ACameraWithoutMono8IsAClearErrorAtStart) {
+  auto cams = serve({"--without-mono8"}, "mono16.log");
+  try {
+    open_aravis("aravis:127.0.0.1,127.0.0.2", options());
+    ADD_FAILURE() << "a camera without Mono8 was accepted";
+  } catch (const io::InputError& e) {
+    EXPECT_THAT(e.what(), HasSubstr("camera '127.0.0.1'"));
+    EXPECT_THAT(e.what(), HasSubstr("Mono8"));
+  }
+}
+
+TEST_F(LiveCapture, FakeCamerasCommandExitsCleanlyAndRejectsBadInput) {
+  auto cams = serve({}, "signal.log");
+  EXPECT_THAT(cams->output(), HasSubstr("127.0.0.1"));
+  EXPECT_THAT(cams->output(), HasSubstr("127.0.0.2"));
+  EXPECT_EQ(cams->stop(SIGTERM), 0);
+  EXPECT_THAT(cams->output(), HasSubstr("stopped"));
+
+  const std::string bin = headtrack::test::headtrack_binary().string();
+  auto r =
+      headtrack::test::run_command(bin + " fake-cameras --recording " + (dir_->path() / "nope").string());
+  EXPECT_EQ(r.status, 1);
+  EXPECT_THAT(r.output, HasSubstr("--recording"));
+  r = headtrack::test::run_command(bin + " fake-cameras --recording " + recording().string() +
+                                   " --left-address 127.0.0.1 --right-address 127.0.0.1");
+  EXPECT_EQ(r.status, 1);
+  EXPECT_THAT(r.output, HasSubstr("two addresses"));
+  r = headtrack::test::run_command(bin + " fake-cameras --recording " + recording().string() +
+                                   " --left-address 10.1.2.3");
+  EXPECT_EQ(r.status, 1);
+  EXPECT_THAT(r.output, HasSubstr("10.1.2.3"));
+}
+
+}  // namespace
+}  // namespace headtrack::capture
