@@ -146,7 +146,13 @@ void run_record(const RecordOptions& opt) {
   io::SourceOptions source_options;
   source_options.fps = opt.fps;
   const std::unique_ptr<io::FrameSource> source = io::open_source(opt.input, source_options);
-  io::RecordingWriter writer(out, source->size(), source->fps(), source->describe(), opt.force);
+  // A copy of a recording keeps where that one came from (a simulation's seed, the original videos).
+  std::string provenance = source->describe();
+  if (const auto* recording = dynamic_cast<const io::RecordingSource*>(source.get());
+      recording != nullptr && !recording->meta().source.empty()) {
+    provenance += ", recorded from " + recording->meta().source;
+  }
+  io::RecordingWriter writer(out, source->size(), source->fps(), provenance, opt.force);
 
   int64_t total = source->frame_count();
   if (opt.frames > 0 && (total < 0 || opt.frames < total)) total = opt.frames;

@@ -62,7 +62,7 @@ TEST_F(RecordCommand, CopiesARecordingWithItsCalibrationAndTruth) {
   EXPECT_THAT(r.output, HasSubstr("wrote " + out.string() + ": 5 frames of 24x16 at 60 fps"));
   EXPECT_THAT(r.output, Not(HasSubstr("\r")));  // no progress line: stderr is not a terminal here
   expect_equal_to_source(out, 5);
-  EXPECT_EQ(read_meta(out).source, "recording:" + src_.string());
+  EXPECT_EQ(read_meta(out).source, "recording:" + src_.string() + ", recorded from test");
   EXPECT_EQ(read_text(out / "calib.yml"), read_text(src_ / "calib.yml"));
   EXPECT_TRUE(fs::exists(out / "truth.csv"));
   EXPECT_TRUE(fs::is_directory(out / "labels"));
