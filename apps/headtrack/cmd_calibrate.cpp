@@ -157,8 +157,13 @@ void run_shading(const ShadingOptions& o) {
     throw Error(fmt::format("--out {} already exists (use --force to replace it)", o.out));
   if (fs::exists(out, ec) && !fs::is_directory(out, ec))
     throw Error(fmt::format("--out {} exists and is not a folder", o.out));
-  const auto black = io::open_source(o.black);
-  const auto white = io::open_source(o.white);
+  // A recording folder is named by its absolute path, so shading.yml says where the frames came from.
+  auto open = [](const std::string& spec) {
+    std::error_code e;
+    return io::open_source(fs::is_directory(spec, e) ? fs::absolute(spec).lexically_normal().string() : spec);
+  };
+  const auto black = open(o.black);
+  const auto white = open(o.white);
   shading::CalibrateOptions options;
   options.max_frames = o.frames;
   options.constant = o.constant;
@@ -183,7 +188,7 @@ void run_shading(const ShadingOptions& o) {
     cv::Mat dead;
     cv::compare(c.white(cam), c.black(cam), dead, cv::CMP_LE);
     fmt::print(
-        "{:>5}: black mean {:.1f}, white mean {:.1f}, white std/mean {:.2f}% (the shading corrected), "
+        "{:>5}: black mean {:.1f}, white mean {:.1f}, white std/mean {:.2f}% (the shading to correct), "
         "{} pixels without signal\n",
         cam == shading::Camera::kLeft ? "left" : "right", bm[0], wm[0], 100 * ws[0] / wm[0],
         cv::countNonZero(dead));
