@@ -170,6 +170,22 @@ inline void write_test_recording(const fs::path& dir, double fps) {
   w.finish();
 }
 
+// A recording whose left and right frames are both the side-by-side frame left | right of the test
+// pattern (for a camera that delivers stereo side by side).
+inline void write_side_by_side_recording(const fs::path& dir, double fps) {
+  io::RecordingWriter w(dir, cv::Size(2 * kSize.width, kSize.height), fps,
+                        "capture test pattern, side by side");
+  for (int i = 0; i < kFrames; ++i) {
+    cv::Mat sbs;
+    cv::hconcat(expected_frame(0, i), expected_frame(1, i), sbs);
+    io::FrameInfo info;
+    info.frame_id = i;
+    info.left_timestamp_ns = info.right_timestamp_ns = static_cast<int64_t>(i * 1e9 / fps);
+    w.write(sbs, sbs, info);
+  }
+  w.finish();
+}
+
 // The frame index whose `roi` window equals `frame`'s (and everything outside it is 0); -1 if none.
 inline int which_frame(int side, const cv::Mat& frame, const cv::Rect& roi) {
   if (frame.size() != kSize || frame.type() != CV_8UC1) return -1;

@@ -25,7 +25,10 @@ class LiveCapture : public ::testing::Test {
   static void SetUpTestSuite() {
     netns_ = new Netns();
     dir_ = new headtrack::test::TempDir();
-    if (netns_->ok()) write_test_recording(recording(), kFps);
+    if (netns_->ok()) {
+      write_test_recording(recording(), kFps);
+      write_side_by_side_recording(dir_->path() / "sbs", kFps);
+    }
   }
   static void TearDownTestSuite() {
     delete dir_;
@@ -40,11 +43,12 @@ class LiveCapture : public ::testing::Test {
   static fs::path recording() { return dir_->path() / "rec"; }
 
   // Starts `headtrack fake-cameras` with extra arguments and waits until it serves.
-  std::unique_ptr<Child> serve(std::vector<std::string> extra, const std::string& log_name) {
+  std::unique_ptr<Child> serve(std::vector<std::string> extra, const std::string& log_name,
+                               const fs::path& rec = recording()) {
     std::vector<std::string> argv = {headtrack::test::headtrack_binary().string(),
                                      "fake-cameras",
                                      "--recording",
-                                     recording().string(),
+                                     rec.string(),
                                      "--fps",
                                      "200"};
     argv.insert(argv.end(), extra.begin(), extra.end());
@@ -126,6 +130,18 @@ TEST_F(LiveCapture, PairsTwoCamerasFrameByFrame) {
   const int64_t received = s.cameras[0].received + s.cameras[1].received;
   EXPECT_GE(received, 2 * s.paired + s.dropped_total());
   EXPECT_LE(received, 2 * s.paired + s.dropped_total() + 2 * 8);
+}
+
+TEST_F(LiveCapture, SplitsASideBySideCamera) {
+  auto cam = serve({"--only", "left"}, "sbs.log", dir_->path() / "sbs");
+  auto src = open_aravis("aravis-sbs:127.0.0.1", options());
+  EXPECT_EQ(src->size(), kSize);
+  const auto idx = read_checked(*src, 20);
+  EXPECT_EQ(idx.size(), 20u);
+  const auto s = src->stats();
+  EXPECT_EQ(s.paired, 20);
+  EXPECT_TRUE(s.cameras[0].connected);
+  EXPECT_THROW(src->set_roi(Side::kLeft, cv::Rect(0, 0, 10, 10)), io::InputError);
 }
 
 TEST_F(LiveCapture, SoftwareTriggerGivesMatchingPairs) {

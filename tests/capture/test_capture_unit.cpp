@@ -6,6 +6,7 @@
 #include <random>
 #include <vector>
 
+#include "capture/camera_source.hpp"
 #include "capture/capture_types.hpp"
 #include "capture/timestamp_pairer.hpp"
 #include "io/frame_source.hpp"
@@ -40,6 +41,15 @@ TEST(CameraSpec, RejectsMalformedSpecsNamingThem) {
     } catch (const io::InputError& e) {
       EXPECT_THAT(e.what(), HasSubstr(bad)) << bad;
     }
+  }
+}
+
+TEST(CameraSource, AMalformedSpecFailsBeforeAnyCameraIsLookedFor) {
+  try {
+    open_camera_source("aravis:only-one");
+    ADD_FAILURE() << "accepted";
+  } catch (const io::InputError& e) {
+    EXPECT_THAT(e.what(), HasSubstr("aravis:LEFT,RIGHT"));
   }
 }
 
