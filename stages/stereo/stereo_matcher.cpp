@@ -69,7 +69,9 @@ StereoMatcher::StereoMatcher(const MatcherConfig& config, const kernels::Table& 
   if (!(config.uniqueness >= 0 && config.uniqueness < 1)) {
     throw std::invalid_argument("stereo matcher: uniqueness must be in [0, 1)");
   }
-  costs_.resize(static_cast<size_t>(config.max_disparity - config.min_disparity + 1));
+  const int64_t range = static_cast<int64_t>(config.max_disparity) - config.min_disparity + 1;
+  if (range > 65536) throw std::invalid_argument("stereo matcher: the disparity range is over 65536 pixels");
+  costs_.resize(static_cast<size_t>(range));
 }
 
 Match StereoMatcher::match_around(const cv::Mat& left, const cv::Mat& right, Side tracked,
