@@ -69,6 +69,14 @@ FaceCrop::FaceCrop(const PersonConfig& c) {
   cv::Mat gray;
   img.convertTo(gray, CV_32F, c.gain);
   sprite_.premul = gray.mul(sprite_.alpha);
+  // Keep only the mask's bounding box (plus a pixel): a face in a large photo then costs what the face does.
+  const cv::Rect used = (cv::boundingRect(sprite_.alpha > 0) + cv::Size(2, 2) - cv::Point(1, 1)) &
+                        cv::Rect(0, 0, img.cols, img.rows);
+  if (!used.empty()) {
+    sprite_.premul = sprite_.premul(used).clone();
+    sprite_.alpha = sprite_.alpha(used).clone();
+    sprite_.ref -= cv::Point2d(used.tl());
+  }
 }
 
 std::string FaceCrop::reference_note() const {

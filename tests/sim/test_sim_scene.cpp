@@ -198,3 +198,28 @@ TEST(SimScene, OtherPeopleAreDistinctAndSeeded) {
 
 }  // namespace
 }  // namespace headtrack::sim
+
+namespace headtrack::sim {
+namespace {
+
+TEST(SimScene, ExampleScenesLoadAndRender) {
+  const auto data = test::data_dir();
+  if (!data) GTEST_SKIP() << test::data_dir_hint();
+  const fs::path dir = fs::path(HEADTRACK_SOURCE_DIR) / "stages" / "sim" / "scenes";
+  int n = 0;
+  for (const auto& entry : fs::directory_iterator(dir)) {
+    if (entry.path().extension() != ".yml") continue;
+    SCOPED_TRACE(entry.path().string());
+    const Scene s = load_scene(entry.path(), *data);
+    Renderer r(s);
+    RenderedFrame f;
+    r.render(s.frames / 2, f);
+    EXPECT_EQ(f.truth.size(), s.people.size());
+    EXPECT_TRUE(f.truth.empty() || f.truth[0].visible);
+    ++n;
+  }
+  EXPECT_GE(n, 3);
+}
+
+}  // namespace
+}  // namespace headtrack::sim
