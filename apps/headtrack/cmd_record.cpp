@@ -138,6 +138,8 @@ bool next_pair(io::FrameSource& source, cv::Mat& left, cv::Mat& right, io::Frame
 }
 
 void run_record(const RecordOptions& opt) {
+  // Held to the end: a Ctrl-C while the recording is finished or copied along is not left half done.
+  const InterruptGuard interrupts;
   const fs::path out(opt.out);
   std::error_code ec;
   if (fs::exists(fs::symlink_status(out, ec)) && !opt.force) {
@@ -162,7 +164,6 @@ void run_record(const RecordOptions& opt) {
   const bool live = source->frame_count() < 0;
   bool source_ended = false;
   {
-    const InterruptGuard interrupts;
     Progress progress("recording " + out.string() + (live ? " (Ctrl-C to stop)" : ""), total);
     while (opt.frames == 0 || writer.frame_count() < opt.frames) {
       if (!g_interrupted && next_pair(*source, left, right, info)) {
