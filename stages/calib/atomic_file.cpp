@@ -23,6 +23,12 @@ std::string unique_suffix() {
   return fmt::format("{}.{:08x}", ::getpid(), static_cast<uint32_t>(rng()));
 }
 
+// ".NAME.KIND.PID.RANDOM": hidden, beside the target, unique per process and call. (Built with fmt, not
+// "." + std::string, which GCC 12 warns about wrongly, -Wrestrict.)
+std::string hidden_name(const fs::path& target, const char* kind) {
+  return fmt::format(".{}.{}.{}", target.filename().string(), kind, unique_suffix());
+}
+
 }  // namespace
 
 void write_file_atomically(const fs::path& path, std::string_view content) {
@@ -34,7 +40,7 @@ void write_file_atomically(const fs::path& path, std::string_view content) {
   }
   if (fs::is_directory(path, ec))
     throw std::runtime_error(fmt::format("cannot write {}: it is a folder", path.string()));
-  const fs::path tmp = dir / ("." + path.filename().string() + ".tmp." + unique_suffix());
+  const fs::path tmp = dir / hidden_name(path, "tmp");
   {
     std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
     if (!out)
@@ -70,7 +76,7 @@ StagingFolder::StagingFolder(fs::path target, bool overwrite)
   if (fs::exists(target_, ec) && !fs::is_directory(target_, ec)) {
     throw std::runtime_error(fmt::format("cannot write {}: it exists and is not a folder", target_.string()));
   }
-  staging_ = dir / ("." + target_.filename().string() + ".partial." + unique_suffix());
+  staging_ = dir / hidden_name(target_, "partial");
   if (!fs::create_directory(staging_, ec) || ec) {
     throw std::runtime_error(
         fmt::format("cannot create {}: {}", staging_.string(), ec ? ec.message() : "exists"));
@@ -90,7 +96,7 @@ void StagingFolder::commit() {
     if (!overwrite_) throw std::runtime_error(fmt::format("{} already exists", target_.string()));
     // Move the old folder aside first: rename cannot replace a non-empty folder, and the old one must
     // stay whole until the new one is in place.
-    old = parent_of(target_) / ("." + target_.filename().string() + ".old." + unique_suffix());
+    old = parent_of(target_) / hidden_name(target_, "old");
     fs::rename(target_, old, ec);
     if (ec) throw std::runtime_error(fmt::format("cannot replace {}: {}", target_.string(), ec.message()));
   }

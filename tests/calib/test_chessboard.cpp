@@ -277,5 +277,22 @@ TEST(Chessboard, RecoversASyntheticRig) {
   EXPECT_LT(cv::norm(rv), 0.005);  // rad
 }
 
+TEST(Chessboard, PairsFromLeftAndRightSubfolders) {
+  test::TempDir dir;
+  fs::create_directories(dir.path() / "left");
+  fs::create_directories(dir.path() / "right");
+  const cv::Mat grey(8, 8, CV_8UC1, cv::Scalar(128));
+  for (const char* n : {"000000.png", "000001.png"}) {
+    cv::imwrite((dir.path() / "left" / n).string(), grey);
+    cv::imwrite((dir.path() / "right" / n).string(), grey);
+  }
+  const auto pairs = find_image_pairs(dir.path());
+  ASSERT_EQ(pairs.size(), 2u);
+  EXPECT_EQ(pairs[1].name, "000001");
+  EXPECT_EQ(pairs[1].right, dir.path() / "right" / "000001.png");
+  fs::remove(dir.path() / "left" / "000000.png");
+  EXPECT_THROW(find_image_pairs(dir.path()), io::InputError);
+}
+
 }  // namespace
 }  // namespace headtrack::calib
