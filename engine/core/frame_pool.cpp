@@ -73,6 +73,9 @@ void FramePool::reset_frame(Frame& f) noexcept {
   // still gets its own buffers back. A 2-D Mat header over external data allocates nothing.
   f.left = cv::Mat(size_.height, size_.width, CV_8UC1, base, stride_);
   f.right = cv::Mat(size_.height, size_.width, CV_8UC1, base + image_bytes_, stride_);
+  f.left_memory_ = base;
+  f.right_memory_ = base + image_bytes_;
+  f.pool_size_ = size_;
   f.frame_id = -1;
   f.left_timestamp_ns = kNoTime;
   f.right_timestamp_ns = kNoTime;

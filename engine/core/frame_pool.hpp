@@ -40,11 +40,22 @@ struct alignas(64) Frame {
   Frame(const Frame&) = delete;
   Frame& operator=(const Frame&) = delete;
 
+  // True while left and right still point at this frame's pooled buffers, with the pool's size and type.
+  // A source that got a Mat of another size or type would have reallocated it (FrameSource::read); the
+  // capture adapter checks this to catch that (the pool restores the headers when the frame returns).
+  bool images_in_pool() const noexcept {
+    return left.data == left_memory_ && right.data == right_memory_ && left.type() == CV_8UC1 &&
+           right.type() == CV_8UC1 && left.size() == pool_size_ && right.size() == pool_size_;
+  }
+
  private:
   friend class FramePool;
   friend class FrameHandle;
   FramePool* pool_ = nullptr;
   uint32_t index_ = 0;
+  const uint8_t* left_memory_ = nullptr;
+  const uint8_t* right_memory_ = nullptr;
+  cv::Size pool_size_;
 };
 
 // Owns one pooled frame; returns it to the pool when destroyed or reset. Move-only.

@@ -6,8 +6,8 @@
 
 #include <functional>
 
-#include "engine/core/latency_record.hpp"
 #include "engine/core/latency_log.hpp"
+#include "engine/core/latency_record.hpp"
 #include "engine/output/udp_sender.hpp"
 #include "io/frame_source.hpp"
 #include "track/rig.hpp"
@@ -17,9 +17,9 @@ namespace headtrack::engine::flow {
 
 // Everything one frame carries through the pipeline.
 struct FrameWork {
-  cv::Mat raw_left, raw_right;          // as captured
-  cv::Mat shaded_left, shaded_right;    // shading scratch
-  track::ImagePyramid left, right;      // rectified level 0 and its reductions
+  cv::Mat raw_left, raw_right;        // as captured
+  cv::Mat shaded_left, shaded_right;  // shading scratch
+  track::ImagePyramid left, right;    // rectified level 0 and its reductions
   io::FrameInfo info;
   LatencyRecord record;
   track::SideCandidate cand_left, cand_right;
@@ -28,8 +28,8 @@ struct FrameWork {
 
 // Where results go, in the output stage, in frame order.
 struct Outputs {
-  output::PoseOutput* udp = nullptr;       // both UDP packets, when set
-  LatencyLogWriter* latency = nullptr;     // the latency log, when set
+  output::PoseOutput* udp = nullptr;              // both UDP packets, when set
+  LatencyLogWriter* latency = nullptr;            // the latency log, when set
   std::function<void(const FrameWork&)> on_pose;  // e.g. the poses CSV; may be empty
 };
 
@@ -46,9 +46,9 @@ void track_frame(track::Tracker& tracker, FrameWork& w);
 void output(Outputs& out, FrameWork& w);
 
 struct RunStats {
-  int64_t frames = 0;        // frames that went through
-  double seconds = 0;        // wall time of the run
-  uint64_t latency_lost = 0; // latency records the log's ring could not take
+  int64_t frames = 0;         // frames that went through
+  double seconds = 0;         // wall time of the run
+  uint64_t latency_lost = 0;  // latency records the log's ring could not take
 };
 
 // The serial runner: every frame through every stage in order, one at a time.

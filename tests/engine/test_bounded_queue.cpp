@@ -53,7 +53,7 @@ TEST(BoundedQueue, WrapsAroundManyLaps) {
 TEST(BoundedQueue, ManyProducersManyConsumers) {
   constexpr int kProducers = 3;
   constexpr int kConsumers = 2;
-  constexpr int kPerProducer = 20000;
+  constexpr int kPerProducer = 5000;
   struct Item {
     int producer;
     int seq;

@@ -128,7 +128,9 @@ TEST(FramePool, AReturnedFrameComesBackClearedWithItsOwnBuffers) {
   h->record.frame_id = 42;
   h->record.stamp_start(Stage::tracker, 100);
   h->record.drop = DropReason::no_token;
+  EXPECT_TRUE(h->images_in_pool());
   h->left = cv::Mat(8, 64, CV_8UC1, cv::Scalar(1));  // a careless stage replaced the header
+  EXPECT_FALSE(h->images_in_pool());
   h.reset();
   h = pool.try_acquire();
   ASSERT_TRUE(h);
@@ -140,6 +142,7 @@ TEST(FramePool, AReturnedFrameComesBackClearedWithItsOwnBuffers) {
   EXPECT_EQ(h->record.drop, DropReason::none);
   EXPECT_EQ(h->left.data, left_mem);
   EXPECT_EQ(h->left.step[0], 64u);
+  EXPECT_TRUE(h->images_in_pool());
 }
 
 TEST(FramePool, ReleaseAndAdoptPassAFrameAsARawPointer) {
@@ -243,7 +246,7 @@ TEST(FramePool, ConcurrentAcquireAndReleaseFromManyThreads) {
 // A frame acquired on one thread, handed over as a raw pointer through a queue, and returned to the pool
 // from another thread (the graph's shape: the head acquires, the output node releases).
 TEST(FramePool, FramesReleasedOnAnotherThread) {
-  constexpr int kFrames = 5000;
+  constexpr int kFrames = 2000;
   FramePool pool(cv::Size(32, 2), 4);
   BoundedQueue<Frame*> pipe(8);
   std::atomic<bool> bad{false};

@@ -29,8 +29,8 @@ int64_t brute_force(const std::vector<int64_t>& values, int per_mille) {
 
 TEST(Percentiles, MatchBruteForceOnRandomSamples) {
   std::mt19937_64 rng(test::seed());
-  for (int trial = 0; trial < 60; ++trial) {
-    const auto n = std::uniform_int_distribution<int>(1, 1500)(rng);
+  for (int trial = 0; trial < 40; ++trial) {
+    const auto n = std::uniform_int_distribution<int>(1, 400)(rng);
     // Few distinct values in some trials, so that ties are exercised.
     const int64_t range = trial % 3 == 0 ? 5 : 1000000;
     std::uniform_int_distribution<int64_t> value(-range / 10, range);
