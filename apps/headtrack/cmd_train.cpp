@@ -1,0 +1,133 @@
+// `headtrack train`: a user's profile from a training recording (thesis 5.2.1, 5.2.2).
+#include <fmt/format.h>
+
+#include <opencv2/imgproc.hpp>
+#include <opencv2/objdetect.hpp>
+
+#include "cli.hpp"
+#include "io/frame_source.hpp"
+#include "progress.hpp"
+#include "track/profile.hpp"
+#include "track/rig.hpp"
+#include "track/training.hpp"
+
+namespace headtrack::app {
+namespace {
+
+namespace fs = std::filesystem;
+
+struct TrainArgs {
+  std::string input, user, profiles, ellipse_left, ellipse_right, calib, shading, cascade;
+  bool auto_ellipse = false;
+  bool force = false;
+  int frames = 512;
+  uint64_t seed = 1;
+};
+
+// --auto-ellipse: the largest frontal face of the first left frame by OpenCV's stock Haar cascade,
+// its box narrowed to the thesis's face proportions (the cascade's box is square; a face is taller).
+track::Ellipse auto_ellipse(const std::string& input, const std::string& cascade_file) {
+  auto source = io::open_source(input);
+  cv::Mat l, r;
+  io::FrameInfo info;
+  if (!source->read(l, r, info)) throw Error(input + ": no frame to place the ellipse on");
+  cv::CascadeClassifier cascade;
+  if (!cascade.load(cascade_file))
+    throw Error("--cascade " + cascade_file + ": cannot load the face cascade");
+  std::vector<cv::Rect> faces;
+  cascade.detectMultiScale(l, faces, 1.1, 3, 0, cv::Size(24, 24));
+  if (faces.empty())
+    throw Error(input + ": no face found on the first left frame: give --ellipse-left cx,cy,w,h");
+  const cv::Rect f = *std::max_element(
+      faces.begin(), faces.end(), [](const cv::Rect& a, const cv::Rect& b) { return a.area() < b.area(); });
+  const int w = std::max(8, f.width * 3 / 4), h = std::max(8, f.height * 5 / 4);
+  return {{f.x + f.width / 2, f.y + f.height / 2}, {w & ~1, h & ~1}};
+}
+
+void run_train(const TrainArgs& a) {
+  if (!track::valid_user_name(a.user)) {
+    throw Error("--user '" + a.user + "': use letters, digits, '-', '_' and '.', not starting with '.'");
+  }
+  const fs::path profiles(a.profiles);
+  if (!a.force && fs::exists(profiles / a.user)) {
+    throw Error("a profile for '" + a.user + "' exists in " + a.profiles + " (--force replaces it)");
+  }
+  track::TrainOptions opt;
+  opt.user = a.user;
+  opt.frames = a.frames;
+  opt.seed = a.seed;
+  try {
+    if (!a.ellipse_left.empty()) {
+      opt.left = track::parse_ellipse(a.ellipse_left);
+    } else {
+      opt.left = auto_ellipse(a.input, a.cascade);
+      fmt::print(stderr, "auto ellipse (left): {},{},{},{}\n", opt.left.centre.x, opt.left.centre.y,
+                 opt.left.size.width, opt.left.size.height);
+    }
+    if (!a.ellipse_right.empty()) opt.right = track::parse_ellipse(a.ellipse_right);
+  } catch (const std::invalid_argument& e) {
+    throw Error(std::string("--ellipse-left/--ellipse-right: ") + e.what());
+  }
+  auto source = io::open_source(a.input);
+  track::Rig rig = track::open_rig(a.input, source->size(),
+                                   a.calib.empty() ? std::nullopt : std::optional<fs::path>(a.calib),
+                                   a.shading.empty() ? std::nullopt : std::optional<fs::path>(a.shading));
+  TerminalProgress progress;
+  track::Profile p;
+  try {
+    p = track::train_user(*source, rig, opt, [&](int done, int total, const char* what) {
+      progress.show(fmt::format("training {}: {} {}/{}", a.user, what, done, total), false);
+    });
+  } catch (const std::invalid_argument& e) {
+    throw Error(e.what());
+  }
+  track::save_profile(profiles, p);
+  progress.show(fmt::format("training {}: done", a.user), true);
+  fmt::print("trained '{}' from {} frames of {} in {:.2f} s\n", p.user, p.training_frames, p.trained_from,
+             p.training_seconds);
+  fmt::print(
+      "face {}x{}; training confidence: recognizer median {:.2f}% max {:.2f}%, detector median {:.2f}% max "
+      "{:.2f}%\n",
+      p.face.width, p.face.height, p.recognizer_confidence_median, p.recognizer_confidence_max,
+      p.detector_confidence_median, p.detector_confidence_max);
+  fmt::print(
+      "first frame: face centre left ({},{}) right ({},{}) after the head tracker; {} corrections by it\n",
+      p.first_left.x, p.first_left.y, p.first_right.x, p.first_right.y, p.corrections);
+  fmt::print("profile: {}\n", (profiles / p.user).string());
+}
+
+void add_train_command(CLI::App& app) {
+  auto* cmd = app.add_subcommand("train",
+                                 "Train a user's profile from a recording of the user moving slowly "
+                                 "through head poses (thesis 5.2.1: 512 frames)");
+  auto a = std::make_shared<TrainArgs>();
+  cmd->add_option("--input", a->input,
+                  "The training recording (any source: DIR, video:L,R, sbs:F, images:L,R)")
+      ->required();
+  cmd->add_option("--user", a->user, "The user's name (a folder in --profiles)")->required();
+  cmd->add_option("--profiles", a->profiles, "The profiles folder (several users side by side)")->required();
+  auto* el = cmd->add_option("--ellipse-left", a->ellipse_left,
+                             "The face on the first left frame: centre and size of its box, cx,cy,w,h");
+  cmd->add_option("--ellipse-right", a->ellipse_right,
+                  "The face on the first right frame (default: found by stereo matching of the left one)");
+  auto* ae = cmd->add_flag("--auto-ellipse", a->auto_ellipse,
+                           "Place the left ellipse with OpenCV's stock frontal-face cascade instead");
+  cmd->add_option("--cascade", a->cascade, "The cascade for --auto-ellipse")
+      ->default_val("/usr/share/opencv4/haarcascades/haarcascade_frontalface_default.xml");
+  el->excludes(ae);
+  cmd->add_option("--frames", a->frames, "Training frames")->default_val(512)->check(CLI::Range(16, 100000));
+  cmd->add_option("--calib", a->calib, "Stereo calibration (default: calib.yml of the recording)");
+  cmd->add_option("--shading", a->shading, "Shading calibration folder (headtrack calibrate shading)");
+  cmd->add_option("--seed", a->seed, "Seed of the SOM training")->default_val(1);
+  cmd->add_flag("--force", a->force, "Replace an existing profile of the same user");
+  cmd->callback([a] {
+    if (a->ellipse_left.empty() && !a->auto_ellipse)
+      throw Error("give --ellipse-left cx,cy,w,h or --auto-ellipse");
+    run_train(*a);
+  });
+}
+
+const CommandRegistration kRegistration{50, add_train_command};
+
+}  // namespace
+}  // namespace headtrack::app

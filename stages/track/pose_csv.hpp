@@ -1,0 +1,42 @@
+// The poses file of `headtrack track --poses OUT.csv`, one row per frame:
+//   frame_id,mode,side,located,valid,x_mm,y_mm,z_mm,raw_x_mm,raw_y_mm,raw_z_mm,confidence,
+//   centre_x,centre_y,window_w,window_h,disparity,level,stereo
+// mode: recognize|track (the mode the frame was processed in); side: left|right|none; x, y, z: the
+// smoothed 3D face centre in the rectified left camera's frame (mm; x right, y down, z forward), raw_*
+// the unsmoothed one (both empty when not valid); confidence: thesis percent, 0 perfect; centre: face
+// window centre in the tracked image (level-0 pixels); stereo: why the stereo match was rejected, if.
+#pragma once
+
+#include <filesystem>
+#include <fstream>
+#include <string>
+#include <vector>
+
+#include "track/tracker.hpp"
+
+namespace headtrack::track {
+
+std::string pose_csv_header();
+std::string pose_csv_row(const Pose& p);
+
+// Writes rows to a temporary file beside `path`; finish() renames it into place. Without finish() (an
+// error mid-run) the temporary file is removed and an existing `path` is left untouched.
+class PoseCsvWriter {
+ public:
+  explicit PoseCsvWriter(std::filesystem::path path);
+  ~PoseCsvWriter();
+  PoseCsvWriter(const PoseCsvWriter&) = delete;
+  PoseCsvWriter& operator=(const PoseCsvWriter&) = delete;
+  void write(const Pose& p);
+  void finish();
+
+ private:
+  std::filesystem::path path_, tmp_;
+  std::ofstream out_;
+  bool finished_ = false;
+};
+
+// Reads a poses file; io::InputError naming the file and line on anything malformed.
+std::vector<Pose> read_pose_csv(const std::filesystem::path& path);
+
+}  // namespace headtrack::track

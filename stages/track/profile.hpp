@@ -1,0 +1,78 @@
+// A user profile (DESIGN.md, "Interfaces"): a folder PROFILES/USER/ holding
+//   profile.yml                  user, face size, rig, thresholds, when and from what it was trained
+//   left_recognizer.png ... right_tracker.png   the three banks per camera as lossless grids of faces
+//                                (net/bank_image.hpp) that a person can look at
+// Several users live side by side in one profiles folder (the thesis's "user database"). The
+// background snapshot of the scene (thesis 5.2 (6)) belongs to the rig, not to a user: it lives in
+// PROFILES/background/ (left.png, right.png, background.yml) and serves every user.
+#pragma once
+
+#include <filesystem>
+#include <opencv2/core.hpp>
+#include <optional>
+#include <string>
+
+#include "net/som_bank.hpp"
+
+namespace headtrack::track {
+
+// The recognizer, detector and tracker banks of one camera (thesis 5.2 (5), (8), (9)).
+// Empty until trained or loaded.
+struct CameraNets {
+  net::SomBank recognizer{8, 8};
+  net::SomBank detector{8, 8};
+  net::SomBank tracker{8, 8};
+};
+
+// What a profile was trained for: a profile from another rig (image size, focal length, baseline)
+// would put the face at the wrong size and is refused.
+struct RigId {
+  cv::Size image_size;
+  double focal_px = 0;
+  double baseline_mm = 0;
+  // The same rig within rounding: sizes equal, focal and baseline within 0.5 %.
+  bool matches(const RigId& other) const;
+  std::string describe() const;
+};
+
+struct Profile {
+  std::string user;
+  cv::Size face;  // the trained face window w x h: the minimum face the tracker finds
+  RigId rig;
+  std::string trained_at;    // ISO 8601, UTC
+  std::string trained_from;  // the training recording
+  int training_frames = 0;
+  cv::Point first_left, first_right;  // the first frame's face centres after the head tracker's refinement
+  int corrections = 0;                // frames where the elliptical head tracker corrected the training net
+  double training_seconds = 0;
+  // Statistics of the training, for choosing thresholds: the recognizer's and the detector's
+  // confidence (thesis percent) on the training vectors themselves, median and maximum.
+  double recognizer_confidence_median = 0, recognizer_confidence_max = 0;
+  double detector_confidence_median = 0, detector_confidence_max = 0;
+  CameraNets left, right;
+};
+
+// User names are folder names: letters, digits, '-', '_' and '.', not starting with '.'.
+bool valid_user_name(const std::string& user);
+
+// Writes PROFILES/USER/ through a temporary folder renamed into place: an existing profile is replaced
+// whole or not at all. Throws io::InputError naming the folder on failure.
+void save_profile(const std::filesystem::path& profiles, const Profile& profile);
+
+// Loads PROFILES/USER/. Throws io::InputError naming the file on a missing or corrupt profile, on
+// banks of another face size or count, and, when `rig` is given, on a profile from another rig.
+Profile load_profile(const std::filesystem::path& profiles, const std::string& user,
+                     const std::optional<RigId>& rig = std::nullopt);
+
+// The background snapshot of the rig: left and right images (CV_8UC1, rectified, shading-corrected).
+struct Background {
+  cv::Mat left, right;
+  std::string taken_at, taken_from;
+  int frames = 0;
+};
+void save_background(const std::filesystem::path& profiles, const Background& background);
+// Empty when PROFILES/background/ does not exist; io::InputError when it exists but is corrupt or of
+// another image size.
+std::optional<Background> load_background(const std::filesystem::path& profiles, cv::Size image_size);
+
+}  // namespace headtrack::track

@@ -1,0 +1,296 @@
+#include "track/tracker.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <set>
+#include <stdexcept>
+
+#include "calib/atomic_file.hpp"
+#include "io/frame_source.hpp"
+
+namespace headtrack::track {
+namespace fs = std::filesystem;
+
+const char* to_string(Mode m) {
+  return m == Mode::kTrack ? "track" : "recognize";
+}
+
+const char* to_string(Side s) {
+  switch (s) {
+    case Side::kLeft:
+      return "left";
+    case Side::kRight:
+      return "right";
+    case Side::kNone:
+      break;
+  }
+  return "none";
+}
+
+// --- Config file -----------------------------------------------------------------------------------
+
+namespace {
+
+struct Field {
+  const char* name;
+  double TrackerConfig::*d;
+  int TrackerConfig::*i;
+  bool TrackerConfig::*b;
+  double lo, hi;
+};
+
+constexpr Field kFields[] = {
+    {"recognition_threshold", &TrackerConfig::recognition_threshold, nullptr, nullptr, 0, 100},
+    {"detection_threshold", &TrackerConfig::detection_threshold, nullptr, nullptr, 0, 100},
+    {"background_test", nullptr, nullptr, &TrackerConfig::background_test, 0, 1},
+    {"min_depth_mm", &TrackerConfig::min_depth_mm, nullptr, nullptr, 50, 100000},
+    {"max_depth_mm", &TrackerConfig::max_depth_mm, nullptr, nullptr, 50, 100000},
+    {"disparity_margin", nullptr, &TrackerConfig::disparity_margin, nullptr, 1, 256},
+    {"smoothing_window", nullptr, &TrackerConfig::smoothing_window, nullptr, 1,
+     smoothing::MedianFilter::kMaxWindow},
+};
+
+}  // namespace
+
+TrackerConfig load_tracker_config(const fs::path& file) {
+  const std::string q = "'" + file.string() + "'";
+  if (!fs::exists(file)) throw io::InputError(q + ": missing");
+  cv::FileStorage in;
+  try {
+    in.open(file.string(), cv::FileStorage::READ);
+  } catch (const cv::Exception&) {
+    throw io::InputError(q + ": not a valid YAML file");
+  }
+  if (!in.isOpened()) throw io::InputError(q + ": cannot be read");
+  TrackerConfig c;
+  std::set<std::string> known;
+  for (const Field& f : kFields) known.insert(f.name);
+  const cv::FileNode root = in.root();
+  for (const auto& key : root.keys()) {
+    if (!known.count(key)) throw io::InputError(q + ": unknown field '" + key + "'");
+  }
+  for (const Field& f : kFields) {
+    const cv::FileNode n = root[f.name];
+    if (n.empty()) continue;
+    if (!n.isReal() && !n.isInt()) throw io::InputError(q + ": field '" + f.name + "' is not a number");
+    const double v = n.real();
+    if (!(v >= f.lo && v <= f.hi)) {
+      throw io::InputError(q + ": field '" + f.name + "' = " + std::to_string(v) + " is outside [" +
+                           std::to_string(f.lo) + ", " + std::to_string(f.hi) + "]");
+    }
+    if (f.d) c.*(f.d) = v;
+    if (f.i) c.*(f.i) = static_cast<int>(v);
+    if (f.b) c.*(f.b) = v != 0;
+  }
+  if (c.min_depth_mm >= c.max_depth_mm) throw io::InputError(q + ": min_depth_mm must be below max_depth_mm");
+  return c;
+}
+
+void save_tracker_config(const TrackerConfig& c, const fs::path& file) {
+  cv::FileStorage out(".yml", cv::FileStorage::WRITE | cv::FileStorage::MEMORY);
+  for (const Field& f : kFields) {
+    if (f.d) out << f.name << c.*(f.d);
+    if (f.i) out << f.name << c.*(f.i);
+    if (f.b) out << f.name << static_cast<int>(c.*(f.b));
+  }
+  calib::write_file_atomically(file, out.releaseAndGetString());
+}
+
+// --- Tracker -----------------------------------------------------------------------------------------
+
+struct Tracker::SideState {
+  const CameraNets* nets = nullptr;
+  std::vector<std::unique_ptr<scan::RecognitionScan>> scans;       // per level
+  std::vector<std::unique_ptr<scan::BackgroundTest>> backgrounds;  // per level, empty without snapshot
+  std::unique_ptr<scan::WindowSearch> search;
+};
+
+Tracker::Tracker(const Profile& profile, const TrackerConfig& config, const cv::Mat& q, cv::Size image,
+                 const std::optional<Background>& background, const kernels::Table& kernels)
+    : profile_(profile),
+      config_(config),
+      image_(image),
+      kernels_(&kernels),
+      left_(std::make_unique<SideState>()),
+      right_(std::make_unique<SideState>()),
+      matcher_(
+          [&] {
+            stereo::MatcherConfig m;
+            // The largest face window: the trained face at the smallest level, scaled back to level 0.
+            m.max_window_width = static_cast<int>(std::ceil(profile.face.width * 1.2 * 1.2)) + 4;
+            m.max_window_height = static_cast<int>(std::ceil(profile.face.height * 1.2 * 1.2)) + 4;
+            const stereo::Triangulator t(q);
+            const double far = t.disparity_at_depth(config.max_depth_mm).value_or(0);
+            const double near = t.disparity_at_depth(config.min_depth_mm).value_or(image.width - 1);
+            m.min_disparity = std::max(0, static_cast<int>(std::floor(far)));
+            m.max_disparity =
+                std::clamp(static_cast<int>(std::ceil(near)), m.min_disparity + 2, image.width - 1);
+            return m;
+          }(),
+          kernels),
+      triangulator_(q),
+      pyramid_(pyramid::PyramidConfig{image, 1.2, kLevels - 1}),
+      smoother_(config.smoothing_window) {
+  d_min_ = matcher_.config().min_disparity;
+  d_max_ = matcher_.config().max_disparity;
+  const pyramid::Pyramid& pyr = pyramid_;
+  for (Side s : {Side::kLeft, Side::kRight}) {
+    SideState& st = side(s);
+    st.nets = s == Side::kLeft ? &profile.left : &profile.right;
+    for (int l = 0; l < kLevels; ++l) {
+      st.scans.push_back(std::make_unique<scan::RecognitionScan>(profile.face.width, profile.face.height,
+                                                                 pyr.size(l), kernels));
+    }
+    st.search = std::make_unique<scan::WindowSearch>(profile.face.width, profile.face.height, kernels);
+    if (background && config.background_test) {
+      const cv::Mat& snap = s == Side::kLeft ? background->left : background->right;
+      if (snap.size() != image) throw std::invalid_argument("tracker: background snapshot of another size");
+      ImagePyramid bp;
+      bp.level[0] = snap;
+      std::array<cv::Mat, kLevels - 1> reduced;
+      pyr.process(snap, std::span<cv::Mat>(reduced.data(), reduced.size()));
+      for (int l = 1; l < kLevels; ++l) bp.level[l] = reduced[l - 1];
+      for (int l = 0; l < kLevels; ++l) {
+        st.backgrounds.push_back(std::make_unique<scan::BackgroundTest>(bp.level[l], profile.face.width,
+                                                                        profile.face.height, kernels));
+      }
+    }
+  }
+}
+
+Tracker::~Tracker() = default;
+
+Tracker::SideState& Tracker::side(Side s) {
+  return s == Side::kRight ? *right_ : *left_;
+}
+
+SideCandidate Tracker::recognize(Side s, const ImagePyramid& image) {
+  SideState& st = side(s);
+  SideCandidate best;
+  scan::RecognitionParams params;
+  params.threshold_percent = config_.recognition_threshold;
+  for (int l = 0; l < kLevels; ++l) {
+    const cv::Mat& img = image.level[l];
+    if (img.cols < profile_.face.width || img.rows < profile_.face.height) continue;
+    const scan::ScanResult r = st.scans[l]->scan(img, st.nets->recognizer, params);
+    best.evaluations += r.evaluations;
+    if (!r.found || r.sad >= best.sad) continue;
+    if (!st.backgrounds.empty() && !st.backgrounds[l]->is_face(img, r.position, r.sad)) {
+      best.background_rejected = true;
+      continue;
+    }
+    best.found = true;
+    best.level = l;
+    best.position = r.position;
+    best.sad = r.sad;
+    best.confidence = r.confidence;
+  }
+  return best;
+}
+
+void Tracker::lose() {
+  mode_ = Mode::kRecognize;
+  tracked_ = Side::kNone;
+  level_ = -1;
+  position_.reset();
+  disparity_.reset();
+  smoother_.reset();
+}
+
+void Tracker::reset() {
+  lose();
+}
+
+Pose Tracker::finish(int64_t frame_id, const ImagePyramid& left, const ImagePyramid& right,
+                     const SideCandidate* l, const SideCandidate* r) {
+  Pose pose;
+  pose.frame_id = frame_id;
+  pose.mode = mode_;
+  if (mode_ == Mode::kRecognize) {
+    if (l == nullptr || r == nullptr)
+      throw std::invalid_argument("tracker: recognition results of both sides needed");
+    pose.evaluations = l->evaluations + r->evaluations;
+    // Arbitration (5.2 (7)): the better confidence; the left side on a tie.
+    const SideCandidate* chosen = nullptr;
+    Side s = Side::kNone;
+    if (l->found && (!r->found || l->sad <= r->sad)) {
+      chosen = l;
+      s = Side::kLeft;
+    } else if (r->found) {
+      chosen = r;
+      s = Side::kRight;
+    }
+    if (chosen == nullptr) return pose;
+    mode_ = Mode::kTrack;
+    tracked_ = s;
+    level_ = chosen->level;
+    position_.reset();
+    disparity_.reset();
+    smoother_.reset();
+    current_ = chosen->position;
+    position_.update(cv::Point2d(current_));
+    pose.confidence = chosen->confidence;
+  } else {
+    SideState& st = side(tracked_);
+    const cv::Mat& img = (tracked_ == Side::kLeft ? left : right).level[level_];
+    const cv::Point2d p = position_.next();
+    const scan::SearchResult res = st.search->search(
+        img, cv::Point(static_cast<int>(std::lround(p.x)), static_cast<int>(std::lround(p.y))),
+        st.nets->detector, st.nets->tracker, config_.detection_threshold);
+    pose.evaluations = res.detector_evaluations + res.tracker_evaluations;
+    if (!res.found) {
+      lose();
+      return pose;
+    }
+    current_ = res.position;
+    position_.update(cv::Point2d(current_));
+    pose.confidence = res.tracker_confidence;
+  }
+  pose.located = true;
+  pose.side = tracked_;
+  pose.level = level_;
+  locate_3d(pose, left, right, pose.mode == Mode::kTrack);
+  return pose;
+}
+
+void Tracker::locate_3d(Pose& pose, const ImagePyramid& left, const ImagePyramid& right, bool tracking) {
+  const pyramid::Pyramid& pyr = pyramid_;
+  const cv::Point centre_l = current_;
+  const cv::Size face = profile_.face;
+  const cv::Rect window_l(centre_l.x - face.width / 2, centre_l.y - face.height / 2, face.width, face.height);
+  const cv::Rect window = pyr.rect_to_base(window_l, level_);
+  const cv::Point2d centre = pyr.to_base(cv::Point2d(centre_l), level_);
+  pose.centre = centre;
+  pose.window = window.size();
+  const stereo::Side s = tracked_ == Side::kLeft ? stereo::Side::Left : stereo::Side::Right;
+  stereo::Match m;
+  if (tracking && disparity_.has_value()) {
+    m = matcher_.match_around(left.level[0], right.level[0], s, window, disparity_.next(),
+                              config_.disparity_margin);
+    if (m.reject == stereo::Reject::RangeEdge)
+      m = matcher_.match(left.level[0], right.level[0], s, window, d_min_, d_max_);
+  } else {
+    m = matcher_.match(left.level[0], right.level[0], s, window, d_min_, d_max_);
+  }
+  pose.stereo = m.reject;
+  if (!m.ok()) return;
+  const double x_left = m.x_left + (centre.x - window.x);
+  const auto p = triangulator_.triangulate(x_left, centre.y, m.disparity);
+  if (!p) return;
+  pose.valid = true;
+  pose.disparity = m.disparity;
+  pose.raw_mm = *p;
+  pose.smoothed_mm = smoother_.push(*p);
+  disparity_.update(m.disparity);
+}
+
+Pose Tracker::process(int64_t frame_id, const ImagePyramid& left, const ImagePyramid& right) {
+  if (mode_ == Mode::kRecognize) {
+    const SideCandidate l = recognize(Side::kLeft, left);
+    const SideCandidate r = recognize(Side::kRight, right);
+    return finish(frame_id, left, right, &l, &r);
+  }
+  return finish(frame_id, left, right, nullptr, nullptr);
+}
+
+}  // namespace headtrack::track

@@ -1,0 +1,139 @@
+// The tracker of thesis chapter 5, one frame at a time, on the front end's pyramids (front_end.hpp).
+// It owns the mode, the prediction and the smoothing state: the one loop of the graph.
+//
+// RECOGNIZE (5.2 (4)-(7)): each side's recognizer scans every pyramid level with the seeded
+//   hill-climbing scan; a side's best window counts only at or under the recognition threshold and,
+//   with a background snapshot, only if it is closer to the recognizer than to the background at the
+//   same place (the background test). Arbitration: the side with the better (lower) confidence is
+//   tracked; with neither, recognition goes on next frame. The two sides touch separate state, so
+//   recognize(kLeft) and recognize(kRight) may run at the same time (the engine runs them in parallel).
+// TRACK (5.2 (8)-(10)): the detector every w/10, h/10 in the 2w x 2h window around the predicted
+//   position on the tracked side and level, then the tracking net pixel by pixel within +-w/10, +-h/10;
+//   above the detection threshold the track is lost and the next frame recognizes again. The
+//   prediction is next = current + (current - previous).
+// Then (5.2 (11), (12)): the face window, scaled to level 0, is matched in the other image along the
+//   same rows (around the predicted disparity while tracking), triangulated through Q, and smoothed by
+//   the median of the last four positions.
+#pragma once
+
+#include <cstdint>
+#include <filesystem>
+#include <memory>
+#include <optional>
+#include <string>
+
+#include "headtrack/kernels/kernels.hpp"
+#include "prediction/linear_predictor.hpp"
+#include "scan/background_test.hpp"
+#include "scan/recognition_scan.hpp"
+#include "scan/window_search.hpp"
+#include "smoothing/median_filter.hpp"
+#include "stereo/stereo_matcher.hpp"
+#include "stereo/triangulation.hpp"
+#include "track/front_end.hpp"
+#include "track/profile.hpp"
+
+namespace headtrack::track {
+
+enum class Mode : uint8_t { kRecognize = 0, kTrack = 1 };
+enum class Side : uint8_t { kNone = 0, kLeft = 1, kRight = 2 };
+const char* to_string(Mode m);
+const char* to_string(Side s);
+
+// Thresholds in the thesis's units: confidence percent, 0 % a perfect match (5.2 (3)).
+struct TrackerConfig {
+  double recognition_threshold = 14.0;  // a recognizer window at or under it is the user
+  double detection_threshold = 16.0;    // a detector window over it loses the track
+  bool background_test = true;          // when a background snapshot exists
+  double min_depth_mm = 600;            // the stereo search range, as depths
+  double max_depth_mm = 4000;
+  int disparity_margin = 8;  // +- pixels around the predicted disparity while tracking
+  int smoothing_window = 4;  // the median of the last four
+};
+
+// A config file (OpenCV FileStorage YAML) with the fields above; missing fields keep their defaults,
+// unknown fields and out-of-range values are errors naming the file and the field.
+TrackerConfig load_tracker_config(const std::filesystem::path& file);
+void save_tracker_config(const TrackerConfig& config, const std::filesystem::path& file);
+
+// One side's recognition over all levels.
+struct SideCandidate {
+  bool found = false;  // at or under the threshold, and passed the background test
+  bool background_rejected = false;
+  int level = -1;
+  cv::Point position{-1, -1};  // window centre at `level`
+  uint32_t sad = UINT32_MAX;
+  double confidence = 100.0;
+  uint64_t evaluations = 0;
+};
+
+struct Pose {
+  int64_t frame_id = 0;
+  Mode mode = Mode::kRecognize;  // the mode this frame was processed in
+  Side side = Side::kNone;       // the tracked side, kNone when the face was not found
+  bool located = false;          // the face was found in the tracked image
+  bool valid = false;            // and a 3D position came out of the stereo match
+  cv::Point3d raw_mm{0, 0, 0};   // this frame's triangulated face centre (rectified left camera frame)
+  cv::Point3d smoothed_mm{0, 0, 0};
+  double confidence = 100.0;   // the tracker (or, at lock, the recognizer) confidence, percent
+  cv::Point2d centre{-1, -1};  // face window centre in the tracked image, level-0 pixels
+  cv::Size window;             // the face window at level 0
+  int level = -1;
+  double disparity = 0;
+  stereo::Reject stereo = stereo::Reject::None;
+  uint64_t evaluations = 0;  // network windows scored this frame
+};
+
+class Tracker {
+ public:
+  // q: the rectification's disparity-to-depth matrix. image: the level-0 size of both cameras.
+  Tracker(const Profile& profile, const TrackerConfig& config, const cv::Mat& q, cv::Size image,
+          const std::optional<Background>& background = std::nullopt,
+          const kernels::Table& kernels = kernels::active());
+  ~Tracker();
+  Tracker(const Tracker&) = delete;
+  Tracker& operator=(const Tracker&) = delete;
+
+  Mode mode() const { return mode_; }
+  const TrackerConfig& config() const { return config_; }
+
+  // RECOGNIZE mode: the recognition of one side over every level (touches that side's state only).
+  SideCandidate recognize(Side side, const ImagePyramid& image);
+
+  // The rest of the frame. In RECOGNIZE mode `left` and `right` are the two sides' recognize()
+  // results of this frame; in TRACK mode they are ignored (pass nullptr).
+  Pose finish(int64_t frame_id, const ImagePyramid& left, const ImagePyramid& right, const SideCandidate* l,
+              const SideCandidate* r);
+
+  // recognize() on both sides if needed, then finish(): the serial runner.
+  Pose process(int64_t frame_id, const ImagePyramid& left, const ImagePyramid& right);
+
+  // Forgets the track (mode back to RECOGNIZE).
+  void reset();
+
+ private:
+  struct SideState;
+  SideState& side(Side s);
+  void locate_3d(Pose& pose, const ImagePyramid& left, const ImagePyramid& right, bool tracking);
+  void lose();
+
+  const Profile& profile_;
+  TrackerConfig config_;
+  cv::Size image_;
+  const kernels::Table* kernels_;
+  std::unique_ptr<SideState> left_, right_;
+  stereo::StereoMatcher matcher_;
+  stereo::Triangulator triangulator_;
+  pyramid::Pyramid pyramid_;
+  int d_min_ = 0, d_max_ = 0;
+
+  Mode mode_ = Mode::kRecognize;
+  Side tracked_ = Side::kNone;
+  int level_ = -1;
+  cv::Point current_{-1, -1};                          // the face window centre at level_, this frame
+  prediction::LinearPredictor<cv::Point2d> position_;  // at level_
+  prediction::LinearPredictor<double> disparity_;
+  smoothing::MedianFilter smoother_;
+};
+
+}  // namespace headtrack::track

@@ -1,0 +1,43 @@
+// Training a user (thesis 5.2.1, 5.2.2): from a recording of the user moving slowly through head poses
+// and an ellipse on the first frame, per camera: the training collector gathers one face vector per
+// frame (incremental training net + elliptical head tracker), then the recognizer (pairwise averages,
+// 256), the detector (64) and the tracker (8) (Kohonen SOM) are trained from them.
+#pragma once
+
+#include <functional>
+#include <optional>
+#include <string>
+
+#include "io/frame_source.hpp"
+#include "track/profile.hpp"
+#include "track/rig.hpp"
+
+namespace headtrack::track {
+
+struct Ellipse {
+  cv::Point centre;
+  cv::Size size;  // the face window w x h
+};
+
+// "cx,cy,w,h" (integers, w and h at least 8). std::invalid_argument on anything else.
+Ellipse parse_ellipse(const std::string& text);
+
+struct TrainOptions {
+  std::string user;
+  Ellipse left;
+  std::optional<Ellipse> right;  // found by stereo matching of the left window when absent
+  int frames = 512;
+  uint64_t seed = 1;
+};
+
+// Called after each training frame, and once per bank trained (frame = frames).
+using TrainProgress = std::function<void(int frame, int frames, const char* what)>;
+
+// Reads up to options.frames frames (fewer is an error: the thesis trains on 512) through the rig's
+// front ends and trains both cameras. Throws io::InputError on a short or unreadable recording, and
+// std::invalid_argument on an ellipse that does not fit the image or a right ellipse that cannot be
+// found by stereo matching.
+Profile train_user(io::FrameSource& source, Rig& rig, const TrainOptions& options,
+                   const TrainProgress& progress = {}, const kernels::Table& kernels = kernels::active());
+
+}  // namespace headtrack::track

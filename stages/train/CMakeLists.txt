@@ -1,0 +1,1 @@
+target_sources(headtrack_stages PRIVATE elliptical_head_tracker.cpp training_collector.cpp)

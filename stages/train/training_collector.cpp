@@ -1,0 +1,86 @@
+#include "train/training_collector.hpp"
+
+#include <algorithm>
+#include <cstdlib>
+#include <stdexcept>
+#include <string>
+
+namespace headtrack::train {
+
+TrainingCollector::TrainingCollector(cv::Point first_centre, cv::Size face, size_t frames,
+                                     const kernels::Table& kernels, int first_search)
+    : face_(face),
+      capacity_(frames),
+      scorer_(face.width, face.height, kernels),
+      ellipse_(face.width, face.height),
+      training_(face.width, face.height, frames),
+      window_(scorer_.length()),
+      centre_(first_centre),
+      first_search_(first_search) {
+  if (face.width < 8 || face.height < 8)
+    throw std::invalid_argument("training: the face must be at least 8x8");
+  if (frames == 0) throw std::invalid_argument("training: no frames to train from");
+  steps_.reserve(frames);
+}
+
+cv::Point TrainingCollector::clamp_to_image(cv::Point c, cv::Size size) const {
+  const cv::Rect valid = scorer_.centres(size);
+  if (valid.empty()) {
+    throw std::invalid_argument("training: a " + std::to_string(face_.width) + "x" +
+                                std::to_string(face_.height) + " face does not fit in a " +
+                                std::to_string(size.width) + "x" + std::to_string(size.height) + " frame");
+  }
+  return {std::clamp(c.x, valid.x, valid.x + valid.width - 1),
+          std::clamp(c.y, valid.y, valid.y + valid.height - 1)};
+}
+
+int TrainingCollector::smoothed_offset(int offset) {
+  recent_offsets_.push_back(offset);
+  if (recent_offsets_.size() > 4) recent_offsets_.erase(recent_offsets_.begin());
+  std::vector<int> v = recent_offsets_;
+  std::sort(v.begin(), v.end());
+  const size_t n = v.size();
+  // Median of up to four: the middle one, or the rounded mean of the middle two.
+  return n % 2 == 1 ? v[n / 2] : static_cast<int>(std::lround((v[n / 2 - 1] + v[n / 2]) / 2.0));
+}
+
+const TrainingStep& TrainingCollector::add(const cv::Mat& frame) {
+  if (full()) throw std::invalid_argument("training: more frames than the training net holds");
+  if (frame.type() != CV_8UC1) throw std::invalid_argument("training: frames must be 8-bit grayscale");
+  ellipse_.set_frame(frame);
+  const int rx = face_.width / 2;
+  TrainingStep step;
+  if (training_.empty()) {
+    // Step 1.3: refine the user's ellipse; its y is kept from now on.
+    const int sx = face_.width * first_search_ / 10, sy = face_.height * first_search_ / 10;
+    centre_ = clamp_to_image(ellipse_.search(clamp_to_image(centre_, frame.size()), sx, sy), frame.size());
+    recent_offsets_.assign(1, 0);
+    step.centre = step.incremental = step.elliptical = centre_;
+  } else {
+    const cv::Rect valid = scorer_.centres(frame.size());
+    const int x0 = std::max(centre_.x - rx, valid.x);
+    const int x1 = std::min(centre_.x + rx, valid.x + valid.width - 1);
+    kernels::Winner best;
+    int best_x = centre_.x;
+    for (int x = x0; x <= x1; ++x) {
+      const kernels::Winner w = scorer_.score(frame, {x, centre_.y}, training_);
+      if (w.sad < best.sad || (w.sad == best.sad && std::abs(x - centre_.x) < std::abs(best_x - centre_.x))) {
+        best = w;
+        best_x = x;
+      }
+    }
+    step.incremental = {best_x, centre_.y};
+    step.confidence = training_.confidence(best.sad);
+    const cv::Point e = clamp_to_image(ellipse_.search(centre_, rx, 0), frame.size());
+    step.elliptical = {best_x + smoothed_offset(e.x - best_x), centre_.y};
+    step.corrected = std::abs(step.incremental.x - step.elliptical.x) > face_.width / 10;
+    step.centre = clamp_to_image(step.corrected ? step.elliptical : step.incremental, frame.size());
+    centre_ = step.centre;
+  }
+  scorer_.gather(frame, centre_, window_.data());
+  training_.push_back(window_.data());
+  steps_.push_back(step);
+  return steps_.back();
+}
+
+}  // namespace headtrack::train
