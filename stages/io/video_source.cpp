@@ -1,4 +1,6 @@
 // video:LEFT,RIGHT and sbs:FILE, read with OpenCV's FFmpeg backend.
+#include <fmt/format.h>
+
 #include <cmath>
 #include <opencv2/videoio.hpp>
 #include <string>
@@ -76,6 +78,14 @@ class VideoPairSource final : public FrameSource {
     if (left_.size != right_.size) {
       throw InputError("video sizes differ: " + left.string() + " is " + size_text(left_.size) + ", " +
                        right.string() + " is " + size_text(right_.size));
+    }
+    // Pairs are taken by index, so two rates mean the videos do not run together; an explicit rate
+    // says the caller knows better.
+    if (fps <= 0 && right_.fps > 0 && std::abs(left_.fps - right_.fps) > 1e-3 * left_.fps) {
+      throw InputError("video frame rates differ: " + left.string() + " runs at " +
+                       std::to_string(left_.fps) + " fps, " + right.string() + " at " +
+                       std::to_string(right_.fps) +
+                       " (pairs are taken by index; give a frame rate to accept that)");
     }
     if (left_.frame_count >= 0 && right_.frame_count >= 0) {
       frame_count_ = std::min(left_.frame_count, right_.frame_count);

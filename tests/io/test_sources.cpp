@@ -94,6 +94,17 @@ TEST(VideoSource, SizesMustMatch) {
   EXPECT_THAT(message, HasSubstr((tmp.path() / "b.mkv").string() + " is 48x16"));
 }
 
+TEST(VideoSource, FrameRatesMustMatchUnlessOneIsGiven) {
+  headtrack::test::TempDir tmp;
+  write_video(tmp.path() / "a.mkv", pattern_frames(2, cv::Size(32, 16), 0), 25);
+  write_video(tmp.path() / "b.mkv", pattern_frames(2, cv::Size(32, 16), 1), 30);
+  const std::string spec = "video:" + (tmp.path() / "a.mkv").string() + "," + (tmp.path() / "b.mkv").string();
+  EXPECT_THAT(input_error_of([&] { open_source(spec); }), HasSubstr("frame rates differ"));
+  SourceOptions options;
+  options.fps = 30;
+  EXPECT_EQ(read_all(*open_source(spec, options)).left.size(), 2u);
+}
+
 TEST(VideoSource, MissingOrBadFilesAreNamed) {
   headtrack::test::TempDir tmp;
   write_video(tmp.path() / "a.mkv", pattern_frames(2, cv::Size(32, 16), 0), 30);
