@@ -393,7 +393,7 @@ Scene load_scene(const fs::path& file, const fs::path& data_dir) {
   if (const cv::FileNode sn = root["sensor"]; !sn.empty()) {
     r.check_keys(sn, "sensor",
                  {"vignetting", "gain_sigma", "offset", "offset_sigma", "noise_sigma", "exposure_left",
-                  "exposure_right", "shutter_ms"});
+                  "exposure_right", "shutter_ms", "left", "right"});
     s.sensor.vignetting = r.number(sn, "vignetting", 0);
     s.sensor.gain_sigma = r.number(sn, "gain_sigma", 0);
     s.sensor.offset = r.number(sn, "offset", 0);
@@ -401,6 +401,25 @@ Scene load_scene(const fs::path& file, const fs::path& data_dir) {
     s.sensor.noise_sigma = r.number(sn, "noise_sigma", 0);
     s.sensor.exposure = {r.number(sn, "exposure_left", 1), r.number(sn, "exposure_right", 1)};
     s.sensor.shutter_ms = r.number(sn, "shutter_ms", 0);
+    for (int cam = 0; cam < 2; ++cam) {
+      const char* side = cam == 0 ? "left" : "right";
+      const cv::FileNode cn = sn[side];
+      if (cn.empty() || cn.isNone()) continue;
+      const std::string where = std::string("sensor.") + side;
+      r.check_keys(cn, where,
+                   {"vignetting", "gain_sigma", "offset", "offset_sigma", "noise_sigma", "exposure"});
+      SensorConfig::Camera& c = s.sensor.per_camera[static_cast<size_t>(cam)];
+      auto opt = [&](const char* key, std::optional<double>& v) {
+        if (!cn[key].empty()) v = r.number(cn, key, 0);
+      };
+      opt("vignetting", c.vignetting);
+      opt("gain_sigma", c.gain_sigma);
+      opt("offset", c.offset);
+      opt("offset_sigma", c.offset_sigma);
+      opt("noise_sigma", c.noise_sigma);
+      s.sensor.exposure[static_cast<size_t>(cam)] =
+          r.number(cn, "exposure", s.sensor.exposure[static_cast<size_t>(cam)]);
+    }
   }
   const std::string target = r.text(root, "shading_target", "none");
   if (target == "white") {
@@ -426,12 +445,16 @@ void validate(const Scene& s, const std::string& where) {
   if (s.rig.fps <= 0) fail("rig.fps must be positive");
   if (s.frames < 1) fail("frames must be at least 1");
   if (s.white_level < 0 || s.white_level > 255) fail("white_level must be within 0..255");
-  if (s.sensor.vignetting < 0 || s.sensor.vignetting >= 1) fail("sensor.vignetting must be within [0, 1)");
-  if (s.sensor.gain_sigma < 0 || s.sensor.offset_sigma < 0 || s.sensor.noise_sigma < 0 ||
-      s.sensor.shutter_ms < 0) {
-    fail("sensor spreads, noise and shutter must not be negative");
+  for (int cam = 0; cam < 2; ++cam) {
+    const SensorConfig::Effective e = s.sensor.effective(cam);
+    const std::string side = cam == 0 ? "left" : "right";
+    if (e.vignetting < 0 || e.vignetting >= 1) fail("sensor vignetting (" + side + ") must be within [0, 1)");
+    if (e.gain_sigma < 0 || e.offset_sigma < 0 || e.noise_sigma < 0 || e.offset < 0) {
+      fail("sensor offsets, spreads and noise (" + side + ") must not be negative");
+    }
+    if (e.exposure <= 0) fail("sensor exposure (" + side + ") must be positive");
   }
-  if (s.sensor.exposure[0] <= 0 || s.sensor.exposure[1] <= 0) fail("sensor exposures must be positive");
+  if (s.sensor.shutter_ms < 0) fail("sensor.shutter_ms must not be negative");
   if (s.sensor.shutter_ms * s.rig.fps > 1000.0) fail("sensor.shutter_ms is longer than a frame");
   if (s.background.kind == BackgroundConfig::Kind::Plane && s.background.z_mm <= 0)
     fail("background.z_mm must be positive");

@@ -71,6 +71,8 @@
 //     exposure_left: 1      # exposure (gain) of each camera
 //     exposure_right: 1
 //     shutter_ms: 0         # motion blur: the frame averages the scene over [t - s/2, t + s/2]
+//     left: {noise_sigma: 2}   # per camera: any of vignetting, gain_sigma, offset, offset_sigma,
+//     right: {vignetting: 0.3} #   noise_sigma, exposure, overriding the common value for that camera
 //   shading_target: none    # white|black: every frame is a flat field (white_level, or 0) through the
 //   white_level: 200        # sensor model above: the calibration frames of thesis 4.2.3; no people
 #pragma once
@@ -145,6 +147,7 @@ struct PersonConfig {
 };
 
 struct SensorConfig {
+  // Common to both cameras unless `per_camera` says otherwise.
   double vignetting = 0;
   double gain_sigma = 0;
   double offset = 0;
@@ -152,9 +155,20 @@ struct SensorConfig {
   double noise_sigma = 0;
   std::array<double, 2> exposure{1, 1};  // left, right
   double shutter_ms = 0;
-  bool any() const {
-    return vignetting != 0 || gain_sigma != 0 || offset != 0 || offset_sigma != 0 || noise_sigma != 0 ||
-           exposure[0] != 1 || exposure[1] != 1 || shutter_ms != 0;
+  struct Camera {  // where one camera differs from the common values
+    std::optional<double> vignetting, gain_sigma, offset, offset_sigma, noise_sigma;
+  };
+  std::array<Camera, 2> per_camera;
+
+  // The values camera `cam` (0 left, 1 right) uses.
+  struct Effective {
+    double vignetting, gain_sigma, offset, offset_sigma, noise_sigma, exposure;
+  };
+  Effective effective(int cam) const {
+    const Camera& c = per_camera[static_cast<size_t>(cam)];
+    return {c.vignetting.value_or(vignetting),   c.gain_sigma.value_or(gain_sigma),
+            c.offset.value_or(offset),           c.offset_sigma.value_or(offset_sigma),
+            c.noise_sigma.value_or(noise_sigma), exposure[static_cast<size_t>(cam)]};
   }
 };
 

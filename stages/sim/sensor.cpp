@@ -11,14 +11,15 @@ uint64_t mix_seed(uint64_t a, uint64_t b) {
   return z ^ (z >> 31);
 }
 
-Sensor::Sensor(const SensorConfig& c, cv::Size size, int camera, uint64_t seed)
-    : noise_sigma_(c.noise_sigma), camera_(camera), seed_(seed) {
+Sensor::Sensor(const SensorConfig& config, cv::Size size, int camera, uint64_t seed)
+    : noise_sigma_(config.effective(camera).noise_sigma), camera_(camera), seed_(seed) {
+  const SensorConfig::Effective c = config.effective(camera);
   gain_.create(size, CV_32F);
   // Vignetting: v(r) = 1 / (1 + k r^2)^2 (the cos^4 law's shape), k set so the corners lose `vignetting`.
   const double cx = (size.width - 1) / 2.0, cy = (size.height - 1) / 2.0;
   const double r2_corner = cx * cx + cy * cy;
   const double k = c.vignetting > 0 ? (1.0 / std::sqrt(1.0 - c.vignetting) - 1.0) / r2_corner : 0.0;
-  const double exposure = c.exposure[static_cast<size_t>(camera)];
+  const double exposure = c.exposure;
   for (int y = 0; y < size.height; ++y) {
     float* g = gain_.ptr<float>(y);
     for (int x = 0; x < size.width; ++x) {

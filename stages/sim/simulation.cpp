@@ -132,9 +132,23 @@ std::string scene_to_yaml(const Scene& s) {
   const SensorConfig& c = s.sensor;
   y += fmt::format(
       "sensor: {{vignetting: {}, gain_sigma: {}, offset: {}, offset_sigma: {}, noise_sigma: {}, "
-      "exposure_left: {}, exposure_right: {}, shutter_ms: {}}}\n",
+      "exposure_left: {}, exposure_right: {}, shutter_ms: {}",
       c.vignetting, c.gain_sigma, c.offset, c.offset_sigma, c.noise_sigma, c.exposure[0], c.exposure[1],
       c.shutter_ms);
+  for (size_t cam = 0; cam < 2; ++cam) {
+    const SensorConfig::Camera& pc = c.per_camera[cam];
+    std::string fields;
+    auto add = [&](const char* key, const std::optional<double>& v) {
+      if (v) fields += fmt::format("{}{}: {}", fields.empty() ? "" : ", ", key, *v);
+    };
+    add("vignetting", pc.vignetting);
+    add("gain_sigma", pc.gain_sigma);
+    add("offset", pc.offset);
+    add("offset_sigma", pc.offset_sigma);
+    add("noise_sigma", pc.noise_sigma);
+    if (!fields.empty()) y += fmt::format(", {}: {{{}}}", cam == 0 ? "left" : "right", fields);
+  }
+  y += "}\n";
   y += fmt::format("shading_target: {}\nwhite_level: {}\n",
                    s.shading_target == ShadingTarget::White   ? "white"
                    : s.shading_target == ShadingTarget::Black ? "black"

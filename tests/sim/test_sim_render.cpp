@@ -390,6 +390,22 @@ TEST(SimSensor, ExposureDifferenceBetweenCameras) {
   EXPECT_NEAR(cv::mean(f.right)[0], 125, 0.5);
 }
 
+TEST(SimSensor, PerCameraSettings) {
+  Scene scene;
+  scene.background.gray = 100;
+  scene.sensor.per_camera[1].vignetting = 0.4;
+  scene.sensor.per_camera[0].noise_sigma = 4;
+  Renderer r(scene);
+  RenderedFrame f;
+  r.render(0, f);
+  cv::Scalar mean, sd;
+  cv::meanStdDev(f.left, mean, sd);
+  EXPECT_NEAR(sd[0], 4, 0.3) << "left: noise, no vignetting";
+  EXPECT_NEAR(mean[0], 100, 0.5);
+  EXPECT_EQ(f.right.at<uchar>(120, 160), 100) << "right: no noise";
+  EXPECT_NEAR(f.right.at<uchar>(0, 0), 60, 1) << "right: 40% lost in the corner";
+}
+
 TEST(SimRender, MiddleburyBackgroundIsReprojectedWithItsDisparity) {
   const auto data = test::data_dir();
   if (!data) GTEST_SKIP() << test::data_dir_hint();

@@ -51,7 +51,8 @@ TEST(SimScene, ReadsAFullSceneFile) {
         "    trajectory: {type: csv, file: path.csv}\n"
         "  - image: blob_face.png\n"
         "    trajectory: {type: sweep, from: [0, 0, 1200], to: [300, 0, 1200], period_s: 4}\n"
-        "sensor: {noise_sigma: 1.5, vignetting: 0.2, exposure_right: 1.1, shutter_ms: 5}\n");
+        "sensor: {noise_sigma: 1.5, vignetting: 0.2, exposure_right: 1.1, shutter_ms: 5,\n"
+        "         left: {noise_sigma: 0.5}, right: {vignetting: 0.3, exposure: 1.2}}\n");
   const Scene s = load_scene(tmp.path() / "scene.yml", {});
   EXPECT_EQ(s.frames, 20);
   EXPECT_EQ(s.seed, 42u);
@@ -70,7 +71,11 @@ TEST(SimScene, ReadsAFullSceneFile) {
   EXPECT_EQ(s.people[1].trajectory.kind, TrajectoryConfig::Kind::Csv);
   EXPECT_EQ(s.people[2].trajectory.to, cv::Vec3d(300, 0, 1200));
   EXPECT_EQ(s.sensor.noise_sigma, 1.5);
-  EXPECT_EQ(s.sensor.exposure[1], 1.1);
+  EXPECT_EQ(s.sensor.exposure[1], 1.2) << "the per-camera value wins";
+  EXPECT_EQ(s.sensor.effective(0).noise_sigma, 0.5);
+  EXPECT_EQ(s.sensor.effective(1).noise_sigma, 1.5);
+  EXPECT_EQ(s.sensor.effective(0).vignetting, 0.2);
+  EXPECT_EQ(s.sensor.effective(1).vignetting, 0.3);
   EXPECT_EQ(s.sensor.shutter_ms, 5);
   // It renders, and scene_to_yaml reads back to the same scene.
   Renderer r(s);
@@ -174,6 +179,20 @@ TEST(SimScene, WritesARecordingWithTruthLabelsAndCalibration) {
   EXPECT_EQ(cv::norm(l, f.label_left, cv::NORM_INF), 0);
   const cv::Mat img = cv::imread((o.out / "right/000007.png").string(), cv::IMREAD_UNCHANGED);
   EXPECT_EQ(cv::norm(img, f.right, cv::NORM_INF), 0);
+  // The project's own frame source reads it back, frame for frame.
+  const auto source = io::open_source(o.out.string());
+  EXPECT_EQ(source->frame_count(), 8);
+  EXPECT_EQ(source->size(), cv::Size(320, 240));
+  cv::Mat left, right;
+  io::FrameInfo info;
+  for (int i = 0; i < 8; ++i) {
+    ASSERT_TRUE(source->read(left, right, info));
+    EXPECT_EQ(info.frame_id, i);
+    r.render(i, f);
+    EXPECT_EQ(cv::norm(left, f.left, cv::NORM_INF), 0) << "frame " << i;
+    EXPECT_EQ(cv::norm(right, f.right, cv::NORM_INF), 0) << "frame " << i;
+  }
+  EXPECT_FALSE(source->read(left, right, info));
   // An existing recording is not replaced without overwrite.
   EXPECT_ANY_THROW(write_simulation(s, o));
   o.overwrite = true;
