@@ -132,6 +132,15 @@ TEST_F(LiveCapture, PairsTwoCamerasFrameByFrame) {
   EXPECT_LE(received, 2 * s.paired + s.dropped_total() + 2 * 8);
 }
 
+TEST_F(LiveCapture, OpensCamerasBySerialNumber) {
+  auto cams = serve({}, "serial.log");
+  auto src = open_aravis("aravis:HT-LEFT,HT-RIGHT", options());
+  read_checked(*src, 10);
+  const auto s = src->stats();
+  EXPECT_EQ(s.cameras[0].address, "127.0.0.1");
+  EXPECT_EQ(s.cameras[1].address, "127.0.0.2");
+}
+
 TEST_F(LiveCapture, SplitsASideBySideCamera) {
   auto cam = serve({"--only", "left"}, "sbs.log", dir_->path() / "sbs");
   auto src = open_aravis("aravis-sbs:127.0.0.1", options());

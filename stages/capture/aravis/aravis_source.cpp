@@ -75,7 +75,15 @@ std::string resolve_camera(const std::string& name, std::string& address) {
     address = name;
     return name;
   }
-  arv_update_device_list();
+  // Aravis's device list is global: one thread at a time (the prober resolves too), and one
+  // discovery (about 1 s) serves the lookups that follow within a second.
+  static std::mutex list_mutex;
+  static int64_t listed_at_ns = 0;
+  std::lock_guard<std::mutex> lock(list_mutex);
+  if (listed_at_ns == 0 || steady_ns() - listed_at_ns > 1'000'000'000) {
+    arv_update_device_list();
+    listed_at_ns = steady_ns();
+  }
   const unsigned n = arv_get_n_devices();
   std::string seen;
   for (unsigned i = 0; i < n; ++i) {
