@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <opencv2/imgproc.hpp>
 
 namespace headtrack::scan {
 
@@ -160,14 +161,55 @@ RecognitionScan::Scored RecognitionScan::climb(const cv::Mat& image, const net::
   return top;
 }
 
+const net::SomBank& RecognitionScan::coarse_bank(const net::SomBank& bank, double sx, double sy) {
+  // A fingerprint of the bank: its address, size and vector sums (cheap, and a retrained bank has other
+  // sums); the blurred copy is rebuilt only when it changes.
+  uint64_t fp = reinterpret_cast<uintptr_t>(bank.data().data()) ^ (bank.count() << 48);
+  for (size_t i = 0; i < bank.count(); ++i) fp = fp * 0x100000001B3ull ^ bank.sum(i);
+  if (coarse_bank_ && coarse_fingerprint_ == fp && coarse_sx_ == sx && coarse_sy_ == sy) return *coarse_bank_;
+  const int w = bank.width();
+  const int h = bank.height();
+  coarse_bank_ = std::make_unique<net::SomBank>(w, h, bank.count());
+  cv::Mat tile(h, w, CV_8UC1), blurred;
+  std::vector<uint8_t> v(bank.length());
+  for (size_t i = 0; i < bank.count(); ++i) {
+    // Outside the ellipse the tile takes the vector's mean, so the blur does not pull its rim to black.
+    tile.setTo(cv::Scalar(static_cast<double>(bank.sum(i)) / static_cast<double>(bank.length())));
+    const uint8_t* src = bank.vector(i);
+    for (const kernels::Span& sp : bank.spans()) {
+      std::copy(src, src + sp.len, tile.ptr(sp.y) + sp.x);
+      src += sp.len;
+    }
+    cv::GaussianBlur(tile, blurred, cv::Size(), sx, sy, cv::BORDER_REPLICATE);
+    scorer_.gather(blurred, {w / 2, h / 2}, v.data());
+    coarse_bank_->push_back(v.data());
+  }
+  coarse_fingerprint_ = fp;
+  coarse_sx_ = sx;
+  coarse_sy_ = sy;
+  return *coarse_bank_;
+}
+
 void RecognitionScan::scan_best_first(const cv::Mat& image, const net::SomBank& bank, uint32_t threshold,
                                       const RecognitionParams& params) {
   const int xs = 3 * xo_;
   const int ys = 3 * yo_;
-  for (int y = valid_.y; y < valid_.y + valid_.height; y += ys) {
-    for (int x = valid_.x; x < valid_.x + valid_.width; x += xs) {
-      const uint32_t sad = sad_at(image, {x, y}, bank);
-      if (sad <= threshold) seeds_.push_back({{x, y}, sad});
+  if (params.coarse_blur > 0) {
+    const double sx = params.coarse_blur * xo_;
+    const double sy = params.coarse_blur * yo_;
+    const net::SomBank& coarse = coarse_bank(bank, sx, sy);
+    cv::GaussianBlur(image, blurred_, cv::Size(), sx, sy, cv::BORDER_REPLICATE);
+    for (int y = valid_.y; y < valid_.y + valid_.height; y += ys) {
+      for (int x = valid_.x; x < valid_.x + valid_.width; x += xs) {
+        seeds_.push_back({{x, y}, scorer_.score(blurred_, {x, y}, coarse).sad});
+      }
+    }
+  } else {
+    for (int y = valid_.y; y < valid_.y + valid_.height; y += ys) {
+      for (int x = valid_.x; x < valid_.x + valid_.width; x += xs) {
+        const uint32_t sad = sad_at(image, {x, y}, bank);
+        if (sad <= threshold) seeds_.push_back({{x, y}, sad});
+      }
     }
   }
   // Best first; equal SADs in raster order, so the result does not depend on the sort's algorithm.
@@ -184,7 +226,11 @@ void RecognitionScan::scan_best_first(const cv::Mat& image, const net::SomBank& 
   std::partial_sort(seeds_.begin(), seeds_.begin() + static_cast<ptrdiff_t>(nseeds), seeds_.end(), better);
   for (size_t i = 0; i < nseeds; ++i) {
     if (cell(seeds_[i].p).pushed == generation_) continue;  // an earlier climb went through it
-    tops_.push_back(climb(image, bank, seeds_[i]));
+    // With the blurred grid the seed's own SAD is still to be scored (and climbs start from any
+    // seed: the threshold applies to what they find).
+    const Scored seed =
+        params.coarse_blur > 0 ? Scored{seeds_[i].p, sad_at(image, seeds_[i].p, bank)} : seeds_[i];
+    tops_.push_back(climb(image, bank, seed));
   }
   const auto nrefine = std::min(tops_.size(), static_cast<size_t>(std::max(params.refine, 0)));
   std::partial_sort(tops_.begin(), tops_.begin() + static_cast<ptrdiff_t>(nrefine), tops_.end(), better);

@@ -36,6 +36,7 @@
 #pragma once
 
 #include <cstdint>
+#include <memory>
 #include <opencv2/core.hpp>
 #include <vector>
 
@@ -64,8 +65,12 @@ struct RecognitionParams {
   // Measured on the face scenes of tests/scan (320x240, 36x48 faces, a grid of 544 centres): 0.25
   // finds the exhaustive best in about 97 % of frames at about 30x fewer evaluations than the
   // exhaustive scan; 16 seeds (0.03) in about 75 %.
-  double seed_fraction = 0.25;
+  double seed_fraction = 0.2;
   int refine = 4;  // kBestFirst: local maxima (climb tops) searched pixel by pixel, best first
+  // kBestFirst: the coarse grid that ranks the seeds is scored on the image and the bank blurred by a
+  // Gaussian of sigma coarse_blur * (x_offset, y_offset), which widens the face's basin to the grid
+  // step; 0 ranks the seeds by their own SAD (then only seeds at or under the threshold climb).
+  double coarse_blur = 1.0;
 };
 
 class RecognitionScan {
@@ -103,6 +108,7 @@ class RecognitionScan {
   // The SAD at p: scored (and flagged) the first time, read back after.
   uint32_t sad_at(const cv::Mat& image, cv::Point p, const net::SomBank& bank);
   void scan_thesis(const cv::Mat& image, const net::SomBank& bank, uint32_t threshold);
+  const net::SomBank& coarse_bank(const net::SomBank& bank, double sx, double sy);
   void scan_best_first(const cv::Mat& image, const net::SomBank& bank, uint32_t threshold,
                        const RecognitionParams& p);
   // Climbs from `seed` (already scored); returns the climb's top.
@@ -120,6 +126,11 @@ class RecognitionScan {
   std::vector<cv::Point> maxima_;
   std::vector<Scored> seeds_;
   std::vector<Scored> tops_;
+  // The blurred image and bank of the coarse grid (kBestFirst with coarse_blur > 0).
+  cv::Mat blurred_;
+  std::unique_ptr<net::SomBank> coarse_bank_;
+  uint64_t coarse_fingerprint_ = 0;
+  double coarse_sx_ = 0, coarse_sy_ = 0;
   // The best of the current scan.
   cv::Point best_pos_;
   kernels::Winner best_;

@@ -17,7 +17,7 @@ constexpr double kOrlCx = 46, kOrlCy = 58;
 
 cv::Mat orl_mask() {
   cv::Mat m(112, 92, CV_32FC1, cv::Scalar(0));
-  cv::ellipse(m, cv::Point(46, 56), cv::Size(38, 50), 0, 0, 360, cv::Scalar(1), cv::FILLED, cv::LINE_AA);
+  cv::ellipse(m, cv::Point(46, 56), cv::Size(44, 55), 0, 0, 360, cv::Scalar(1), cv::FILLED, cv::LINE_AA);
   return m;
 }
 

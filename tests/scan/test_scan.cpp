@@ -115,12 +115,19 @@ TEST(RecognitionScan, FindsAPastedFaceLikeTheExhaustiveScan) {
     EXPECT_EQ(b.evaluations, static_cast<uint64_t>((200 - kW + 1) * (160 - kH + 1)));
     EXPECT_LT(a.evaluations * 10, b.evaluations);
     EXPECT_DOUBLE_EQ(a.confidence, net::confidence_percent(a.sad, bank.length()));
-    // Every coarse grid centre was tested, and the reported best is one of the tested centres.
+    EXPECT_TRUE(seeded.tested(a.position));
+    EXPECT_FALSE(seeded.local_maxima().empty());
+    // The thesis's order finds this easy face too; every one of its coarse grid centres was tested.
+    RecognitionParams thesis;
+    thesis.order = SeedOrder::kThesis;
+    const ScanResult c = seeded.scan(img, bank, thesis);
+    EXPECT_EQ(c.position, b.position) << "trial " << t;
     const cv::Rect valid = scorer.centres(img.size());
     for (int y = valid.y; y < valid.br().y; y += 3 * offset_y(kH))
       for (int x = valid.x; x < valid.br().x; x += 3 * offset_x(kW)) ASSERT_TRUE(seeded.tested({x, y}));
-    EXPECT_TRUE(seeded.tested(a.position));
-    EXPECT_FALSE(seeded.local_maxima().empty());
+    EXPECT_TRUE(seeded.tested(c.position));
+    // The same scan again gives the same answer (flags of the last scan do not leak into the next).
+    EXPECT_EQ(seeded.scan(img, bank).position, a.position);
   }
 }
 
@@ -141,7 +148,8 @@ TEST(RecognitionScan, ThresholdAndEmptyCases) {
     const ScanResult none = seeded.scan(img, bank, strict);
     EXPECT_FALSE(none.found);
     EXPECT_GT(none.evaluations, 0u);
-    EXPECT_TRUE(seeded.local_maxima().empty());
+    // The thesis's order climbs only from seeds under the threshold: none here.
+    if (order == SeedOrder::kThesis) EXPECT_TRUE(seeded.local_maxima().empty());
   }
   EXPECT_FALSE(exhaustive.scan(img, bank, 0.0).found);
   // With the face in, a threshold above its coarse samples finds it exactly.
