@@ -4,6 +4,7 @@
 #include <fstream>
 #include <opencv2/imgcodecs.hpp>
 
+#include "calib/chessboard.hpp"
 #include "calib/stereo_calibration.hpp"
 #include "support/test_support.hpp"
 #include "synthetic_board.hpp"
@@ -167,6 +168,33 @@ TEST(CalibrateCliData, OpenCvStereoSampleBelowHalfAPixel) {
   ASSERT_EQ(r.status, 0) << r.output;
   std::printf("%s", r.output.c_str());
   EXPECT_LT(load_calibration(tmp.path() / "calib.yml").quality.rms_px, 0.5);
+}
+
+// The held-out goal through the CLI: calib.yml made by `calibrate stereo` from 12 of the 13
+// pairs (links in a temporary folder), the 13th triangulated with it.
+TEST(CalibrateCliData, HeldOutPairThroughTheWrittenCalibYml) {
+  const auto d = test::data_dir();
+  if (!d || !fs::is_directory(*d / "calib" / "opencv_stereo_case1")) GTEST_SKIP() << test::data_dir_hint();
+  const fs::path src = *d / "calib" / "opencv_stereo_case1";
+  test::TempDir tmp;
+  const fs::path train = tmp.path() / "train", held = tmp.path() / "held";
+  fs::create_directories(train);
+  fs::create_directories(held);
+  for (const auto& p : find_image_pairs(src)) {
+    const fs::path& to = p.name == "05" ? held : train;
+    fs::create_symlink(p.left, to / p.left.filename());
+    fs::create_symlink(p.right, to / p.right.filename());
+  }
+  const auto r = calibrate(train, tmp.path() / "calib.yml");
+  ASSERT_EQ(r.status, 0) << r.output;
+  const StereoCalibration c = load_calibration(tmp.path() / "calib.yml");
+  EXPECT_EQ(c.quality.view_names.size(), 12u);
+  const StereoViews v = detect_views(find_image_pairs(held), {9, 6});
+  ASSERT_EQ(v.views.size(), 1u);
+  const BoardCheck k = check_view(c, rectify(c), v.views[0], Board{{9, 6}, 25.0});
+  std::printf("held out 05 through calib.yml: mean square %.4f mm (error %.3f%%), worst %.2f%%\n",
+              k.mean_square, 100 * k.mean_error, 100 * k.worst_error);
+  EXPECT_LT(std::abs(k.mean_error), 0.01);
 }
 
 }  // namespace
