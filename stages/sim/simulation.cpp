@@ -58,6 +58,64 @@ std::string truth_csv_row(const TruthRow& r) {
       r.disparity, r.visible_left ? 1 : 0, r.visible_right ? 1 : 0, r.fraction_left, r.fraction_right);
 }
 
+std::vector<TruthRow> read_truth_csv(const fs::path& file) {
+  std::ifstream in(file);
+  if (!in) throw io::InputError(fmt::format("{}: cannot read the truth file", file.string()));
+  static const std::string kColumns =
+      "frame,time_s,person,name,visible,x_mm,y_mm,z_mm,left_x,left_y,right_x,right_y,face_w,face_h,disparity,"
+      "visible_left,visible_right,fraction_left,fraction_right";
+  std::vector<TruthRow> rows;
+  std::string line;
+  int line_no = 0;
+  bool header = false;
+  while (std::getline(in, line)) {
+    ++line_no;
+    if (!line.empty() && line.back() == '\r') line.pop_back();
+    if (line.empty() || line[0] == '#') continue;
+    if (!header) {
+      if (line != kColumns)
+        throw io::InputError(
+            fmt::format("{}:{}: expected the column row '{}'", file.string(), line_no, kColumns));
+      header = true;
+      continue;
+    }
+    std::vector<std::string> f;
+    size_t pos = 0;
+    while (true) {
+      const size_t end = line.find(',', pos);
+      f.push_back(line.substr(pos, end == std::string::npos ? std::string::npos : end - pos));
+      if (end == std::string::npos) break;
+      pos = end + 1;
+    }
+    if (f.size() != 19)
+      throw io::InputError(
+          fmt::format("{}:{}: expected 19 columns, got {}", file.string(), line_no, f.size()));
+    try {
+      TruthRow r;
+      r.frame = std::stoll(f[0]);
+      r.time_s = std::stod(f[1]);
+      r.person = std::stoi(f[2]);
+      r.name = f[3];
+      r.visible = f[4] == "1";
+      r.position_mm = {std::stod(f[5]), std::stod(f[6]), std::stod(f[7])};
+      r.left = {std::stod(f[8]), std::stod(f[9])};
+      r.right = {std::stod(f[10]), std::stod(f[11])};
+      r.face_px = {std::stod(f[12]), std::stod(f[13])};
+      r.disparity = std::stod(f[14]);
+      r.visible_left = f[15] == "1";
+      r.visible_right = f[16] == "1";
+      r.fraction_left = std::stod(f[17]);
+      r.fraction_right = std::stod(f[18]);
+      rows.push_back(std::move(r));
+    } catch (const std::logic_error&) {
+      throw io::InputError(fmt::format("{}:{}: not a number where one is expected", file.string(), line_no));
+    }
+  }
+  if (!header)
+    throw io::InputError(fmt::format("{}: no column row (empty or not a truth file)", file.string()));
+  return rows;
+}
+
 namespace {
 
 std::string vec(const cv::Vec3d& v) {

@@ -33,6 +33,9 @@ void write_simulation(const Scene& scene, const SimulationOptions& options);
 std::string truth_csv_header(const Rig& rig, const std::vector<std::string>& names,
                              const std::vector<std::string>& notes, const Background* background = nullptr);
 std::string truth_csv_row(const TruthRow& row);
+// Reads truth.csv back (for evaluation): every row, in file order. Throws io::InputError naming the file
+// and the line on anything malformed.
+std::vector<TruthRow> read_truth_csv(const std::filesystem::path& file);
 
 // The scene as YAML in the scene-file format (paths absolute).
 std::string scene_to_yaml(const Scene& scene);

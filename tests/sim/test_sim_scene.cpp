@@ -170,6 +170,27 @@ TEST(SimScene, WritesARecordingWithTruthLabelsAndCalibration) {
     ++rows;
   }
   EXPECT_EQ(rows, 16);
+  // read_truth_csv gives back what the renderer said (to the file's precision).
+  const std::vector<TruthRow> truth = read_truth_csv(o.out / "truth.csv");
+  ASSERT_EQ(truth.size(), 16u);
+  {
+    Renderer again(s);
+    RenderedFrame g;
+    again.render(3, g);
+    const TruthRow& a = truth[7];  // frame 3, person 2
+    const TruthRow& b = g.truth[1];
+    EXPECT_EQ(a.frame, 3);
+    EXPECT_EQ(a.person, 2);
+    EXPECT_EQ(a.name, "b");
+    EXPECT_EQ(a.visible, b.visible);
+    EXPECT_NEAR(cv::norm(a.position_mm - b.position_mm), 0, 1e-3);
+    EXPECT_NEAR(a.left.x, b.left.x, 1e-4);
+    EXPECT_NEAR(a.right.y, b.right.y, 1e-4);
+    EXPECT_NEAR(a.disparity, b.disparity, 1e-4);
+    EXPECT_NEAR(a.fraction_left, b.fraction_left, 1e-4);
+  }
+  write(tmp.path() / "broken.csv", "# x\nframe,time_s\n");
+  expect_input_error([&] { read_truth_csv(tmp.path() / "broken.csv"); }, {"broken.csv:2", "column row"});
   // The label maps read back as they were rendered.
   Renderer r(s);
   RenderedFrame f;
