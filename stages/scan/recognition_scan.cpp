@@ -29,6 +29,9 @@ RecognitionScan::RecognitionScan(int w, int h, cv::Size max_image, const kernels
 
 void RecognitionScan::prepare(cv::Size size) {
   const auto n = static_cast<size_t>(std::max(size.width, 0)) * static_cast<size_t>(std::max(size.height, 0));
+  if (blurred_.cols < size.width || blurred_.rows < size.height) {
+    blurred_.create(std::max(blurred_.rows, size.height), std::max(blurred_.cols, size.width), CV_8UC1);
+  }
   if (cells_.size() < n) {
     cells_.assign(n, Cell{});
     generation_ = 0;
@@ -198,10 +201,15 @@ void RecognitionScan::scan_best_first(const cv::Mat& image, const net::SomBank& 
     const double sx = params.coarse_blur * xo_;
     const double sy = params.coarse_blur * yo_;
     const net::SomBank& coarse = coarse_bank(bank, sx, sy);
-    cv::GaussianBlur(image, blurred_, cv::Size(), sx, sy, cv::BORDER_REPLICATE);
+    // Into a view of the buffer sized for the largest image: no reallocation from level to level.
+    if (blurred_.cols < image.cols || blurred_.rows < image.rows) {
+      blurred_.create(std::max(blurred_.rows, image.rows), std::max(blurred_.cols, image.cols), CV_8UC1);
+    }
+    cv::Mat blurred = blurred_(cv::Rect(0, 0, image.cols, image.rows));
+    cv::GaussianBlur(image, blurred, cv::Size(), sx, sy, cv::BORDER_REPLICATE);
     for (int y = valid_.y; y < valid_.y + valid_.height; y += ys) {
       for (int x = valid_.x; x < valid_.x + valid_.width; x += xs) {
-        seeds_.push_back({{x, y}, scorer_.score(blurred_, {x, y}, coarse).sad});
+        seeds_.push_back({{x, y}, scorer_.score(blurred, {x, y}, coarse).sad});
       }
     }
   } else {

@@ -29,7 +29,9 @@
 // searches skip centres already scored (their SAD is known and was compared with the best), so they
 // cost nothing where the searches of two maxima overlap.
 // Flags are generation stamps (no clearing per scan); every buffer is sized at construction for the
-// largest image, so a scan allocates nothing unless it is given a larger image than announced.
+// largest image, so a scan allocates nothing of its own unless it is given a larger image than
+// announced or a new bank (whose blurred copy is built once). OpenCV's GaussianBlur of the coarse pass
+// may take its own row buffers.
 //
 // ExhaustiveScan scores every valid centre in raster order and keeps the lowest SAD (the first on
 // ties): the reference the seeded scan is measured against.

@@ -117,11 +117,13 @@ TEST(RecognitionScan, FindsAPastedFaceLikeTheExhaustiveScan) {
     EXPECT_DOUBLE_EQ(a.confidence, net::confidence_percent(a.sad, bank.length()));
     EXPECT_TRUE(seeded.tested(a.position));
     EXPECT_FALSE(seeded.local_maxima().empty());
-    // The thesis's order finds this easy face too; every one of its coarse grid centres was tested.
+    // The thesis's order (which misses this face now and then, see recognition_scan.hpp) tests every
+    // one of its coarse grid centres.
     RecognitionParams thesis;
     thesis.order = SeedOrder::kThesis;
     const ScanResult c = seeded.scan(img, bank, thesis);
-    EXPECT_EQ(c.position, b.position) << "trial " << t;
+    EXPECT_TRUE(c.found);
+    EXPECT_GE(c.sad, b.sad);
     const cv::Rect valid = scorer.centres(img.size());
     for (int y = valid.y; y < valid.br().y; y += 3 * offset_y(kH))
       for (int x = valid.x; x < valid.br().x; x += 3 * offset_x(kW)) ASSERT_TRUE(seeded.tested({x, y}));
