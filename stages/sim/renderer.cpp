@@ -1,8 +1,12 @@
 #include "sim/renderer.hpp"
 
+#include <fmt/format.h>
+
 #include <algorithm>
 #include <cmath>
 #include <opencv2/imgproc.hpp>
+
+#include "io/frame_source.hpp"
 
 namespace headtrack::sim {
 
@@ -41,6 +45,27 @@ Renderer::Renderer(const Scene& scene)
       Person p{static_cast<int>(i + 1), scene_.people[i], make_appearance(scene_.people[i]),
                std::make_unique<Trajectory>(scene_.people[i].trajectory, rig_, scene_.frames)};
       people_.push_back(std::move(p));
+    }
+    check_in_front_of_background();
+  }
+}
+
+void Renderer::check_in_front_of_background() const {
+  // People are layers drawn over the background; one that went behind a background point would be drawn
+  // in front of it, which the truth could not express. Refuse such a scene rather than render it wrong.
+  double dmax = 0;
+  if (!background_.disparity_left.empty()) cv::minMaxLoc(background_.disparity_left, nullptr, &dmax);
+  if (dmax <= 0) return;
+  const double nearest = rig_.baseline_mm() * rig_.focal_px() / dmax;
+  for (const Person& p : people_) {
+    for (int i = 0; i < scene_.frames; ++i) {
+      const double z = p.trajectory->at(i / rig_.fps())[2];
+      if (z >= nearest) {
+        throw io::InputError(
+            fmt::format("person {} ({}): at frame {} it is {:.0f} mm away, behind the background's "
+                        "nearest point ({:.0f} mm); keep people in front of the background",
+                        p.id, p.config.name, i, z, nearest));
+      }
     }
   }
 }

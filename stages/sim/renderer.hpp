@@ -76,6 +76,7 @@ class Renderer {
     double scale;    // image px per sprite px
   };
   Pose pose(const Person& p, const Sprite& s, double t) const;
+  void check_in_front_of_background() const;
   // Composites all people at time t over the background into radiance (and labels, if not null).
   void compose(double t, const std::vector<const Sprite*>& sprites, std::array<cv::Mat, 2>& radiance,
                std::array<cv::Mat, 2>* labels);

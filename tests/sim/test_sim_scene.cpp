@@ -132,6 +132,14 @@ TEST(SimScene, MissingFaceImageFailsBeforeAnythingIsWritten) {
   s.people[0].trajectory.csv = tmp.path() / "bad.csv";
   expect_input_error([&] { write_simulation(s, o); }, {"bad.csv:3"});
   EXPECT_FALSE(fs::exists(o.out));
+  // A person behind a plane background.
+  s.people[0].trajectory = TrajectoryConfig{};
+  s.people[0].trajectory.center = cv::Vec3d(150, 0, 2500);
+  s.background.kind = BackgroundConfig::Kind::Plane;
+  s.background.image = s.people[0].image;
+  s.background.z_mm = 2000;
+  expect_input_error([&] { write_simulation(s, o); }, {"person 1", "behind the background"});
+  EXPECT_FALSE(fs::exists(o.out));
 }
 
 TEST(SimScene, WritesARecordingWithTruthLabelsAndCalibration) {
