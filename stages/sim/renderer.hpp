@@ -71,9 +71,9 @@ class Renderer {
     std::unique_ptr<Appearance> appearance;
     std::unique_ptr<Trajectory> trajectory;
   };
-  struct Pose {      // a person at one instant
-    cv::Vec3d face;  // face centre, mm
-    double scale;    // image px per sprite px
+  struct Pose {        // a person at one instant
+    cv::Vec3d face;    // face centre, mm
+    double scale = 1;  // image px per sprite px
   };
   Pose pose(const Person& p, const Sprite& s, double t) const;
   void check_in_front_of_background() const;

@@ -140,7 +140,7 @@ class Reader {
       const std::string k = (*it).name();
       bool ok = false;
       for (const char* a : allowed) ok = ok || k == a;
-      if (!ok) fail(where.empty() ? k : where + "." + k, "unknown key");
+      if (!ok) fail(where.empty() ? k : fmt::format("{}.{}", where, k), "unknown key");
     }
   }
 
@@ -228,7 +228,7 @@ TrajectoryConfig read_trajectory(const Reader& r, const cv::FileNode& n, const s
     r.fail(where + ".type", "'" + type + "' is not one of static, ruler, sweep, exit, csv, training");
   }
   if (t.kind != K::Static) t.center = r.vec3(n, "center");
-  const std::string axis = r.text(n, "axis", t.kind == K::Ruler || t.kind == K::Exit ? "x" : "x");
+  const std::string axis = r.text(n, "axis", "x");
   if (axis == "x" || axis == "y" || axis == "z") {
     t.axis = axis[0];
   } else if (axis == "xyz" && t.kind == K::Ruler) {

@@ -49,7 +49,8 @@ TEST(SimulateCli, DummyRulerRecordingWithoutData) {
   ASSERT_EQ(rows.size(), 27u);
   // 9 steps of 3 frames: x = 150 - 400 ... 150 + 400 every 100 mm; out of view where the rig cannot see.
   for (size_t i = 0; i < rows.size(); ++i) {
-    EXPECT_NEAR(std::stod(rows[i][5]), 150.0 - 400.0 + 100.0 * static_cast<double>(i / 3), 1e-6)
+    const size_t step = i / 3;
+    EXPECT_NEAR(std::stod(rows[i][5]), 150.0 - 400.0 + 100.0 * static_cast<double>(step), 1e-6)
         << "row " << i;
     EXPECT_NEAR(std::stod(rows[i][7]), 1540.0, 1e-6);
   }

@@ -168,7 +168,7 @@ TEST(SimScene, WritesARecordingWithTruthLabelsAndCalibration) {
   int rows = 0;
   bool header = false;
   while (std::getline(in, line)) {
-    if (line.rfind("#", 0) == 0) continue;
+    if (line.rfind('#', 0) == 0) continue;
     if (!header) {
       EXPECT_EQ(
           line.rfind("frame,time_s,person,name,visible,x_mm,y_mm,z_mm,left_x,left_y,right_x,right_y", 0), 0u);
