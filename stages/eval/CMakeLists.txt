@@ -1,0 +1,1 @@
+target_sources(headtrack_stages PRIVATE evaluation.cpp report.cpp truth.cpp)
