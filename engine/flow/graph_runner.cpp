@@ -1,0 +1,227 @@
+#include "engine/flow/graph_runner.hpp"
+
+#include <oneapi/tbb/flow_graph.h>
+#include <oneapi/tbb/info.h>
+#include <oneapi/tbb/parallel_invoke.h>
+#include <oneapi/tbb/task_arena.h>
+
+#include <chrono>
+#include <memory>
+#include <stdexcept>
+#include <tuple>
+#include <utility>
+#include <vector>
+
+#include "engine/core/bounded_queue.hpp"
+
+namespace headtrack::engine::flow {
+namespace {
+
+namespace fg = oneapi::tbb::flow;
+
+// One frame in flight: its whole state plus its admission number (0, 1, 2, ... over admitted frames
+// only, so the join and the sequencer never wait for a dropped frame's number).
+struct Slot {
+  FrameWork w;
+  int64_t seq = -1;
+  int64_t uses = 0;  // frames this slot carried
+  // The addresses of the slot's own buffers after its previous frame (reallocation check).
+  std::array<const uint8_t*, 6> buffers{};
+};
+
+std::array<const uint8_t*, 6> own_buffers(const FrameWork& w) {
+  // Level 0 may be a header over the raw frame (no shading, no rectification) and the raw frames
+  // rotate between slots in live mode, so only the buffers the slot always owns are compared.
+  return {w.left.level[1].data,  w.left.level[2].data, w.right.level[1].data,
+          w.right.level[2].data, w.shaded_left.data,   w.shaded_right.data};
+}
+
+using Pair = std::tuple<Slot*, Slot*>;
+
+// The tracker's part of one frame: as track_frame() (bodies.cpp), with the two recognizers of
+// RECOGNIZE mode run in parallel (they touch separate state, tracker.hpp).
+void track_frame_parallel(track::Tracker& tracker, FrameWork& w) {
+  ScopedStage s(w.record, Stage::tracker);
+  if (tracker.mode() == track::Mode::kRecognize) {
+    oneapi::tbb::parallel_invoke([&] { w.cand_left = tracker.recognize(track::Side::kLeft, w.left); },
+                                 [&] { w.cand_right = tracker.recognize(track::Side::kRight, w.right); });
+    w.pose = tracker.finish(w.info.frame_id, w.left, w.right, &w.cand_left, &w.cand_right);
+  } else {
+    w.pose = tracker.finish(w.info.frame_id, w.left, w.right, nullptr, nullptr);
+  }
+  w.record.mode = w.pose.mode == track::Mode::kTrack ? Mode::track : Mode::recognize;
+}
+
+// The head of the graph: reads frames and admits them into free slots. Called by the input_node only,
+// one call at a time.
+class Capture {
+ public:
+  Capture(io::FrameSource& source, const GraphOptions& options, int64_t max_frames, Outputs& outputs,
+          BoundedQueue<Slot*>& free_slots, GraphStats& stats)
+      : source_(source),
+        options_(options),
+        max_frames_(max_frames),
+        outputs_(outputs),
+        free_(free_slots),
+        stats_(stats) {}
+
+  // The next admitted slot, or nullptr at the end of the source.
+  Slot* next() {
+    while (max_frames_ < 0 || read_ < max_frames_) {
+      if (options_.run_mode == RunMode::replay) return next_replay();
+      Slot* s = next_live();
+      if (s != nullptr || done_) return s;
+    }
+    return nullptr;
+  }
+
+ private:
+  Slot* admit(Slot* s) {
+    s->seq = admitted_++;
+    ++s->uses;
+    ++stats_.slot_acquisitions;
+    return s;
+  }
+
+  // Replay: the limiter holds the input node back until a token is free, and the pool has one slot
+  // more than the tokens (for the frame the input node holds), so a slot is always free here.
+  Slot* next_replay() {
+    Slot* s = nullptr;
+    if (!free_.try_pop(s)) throw std::logic_error("graph runner: no free slot in replay (a wiring bug)");
+    if (!capture(source_, s->w)) {
+      free_.try_push(s);
+      return nullptr;
+    }
+    ++read_;
+    return admit(s);
+  }
+
+  // Live: the frame is read first (the camera delivers when it does), then admitted only if a slot is
+  // free now; else it is dropped here, at the head, and its record says why.
+  Slot* next_live() {
+    if (!capture(source_, incoming_)) {
+      done_ = true;
+      return nullptr;
+    }
+    ++read_;
+    Slot* s = nullptr;
+    if (!free_.try_pop(s)) {
+      incoming_.record.drop = DropReason::no_token;
+      ++stats_.dropped[static_cast<std::size_t>(DropReason::no_token)];
+      if (outputs_.latency != nullptr) outputs_.latency->submit(incoming_.record);
+      return nullptr;
+    }
+    // Swap the image buffers (headers only: every raw buffer has the source's size, none is allocated).
+    std::swap(s->w.raw_left, incoming_.raw_left);
+    std::swap(s->w.raw_right, incoming_.raw_right);
+    s->w.info = incoming_.info;
+    s->w.record = incoming_.record;
+    return admit(s);
+  }
+
+  io::FrameSource& source_;
+  const GraphOptions& options_;
+  int64_t max_frames_;
+  Outputs& outputs_;
+  BoundedQueue<Slot*>& free_;
+  GraphStats& stats_;
+  FrameWork incoming_;  // live: where a frame lands before it is admitted or dropped
+  int64_t read_ = 0;
+  int64_t admitted_ = 0;
+  bool done_ = false;
+};
+
+}  // namespace
+
+GraphStats run_graph(io::FrameSource& source, track::Rig& rig, track::Tracker& tracker, Outputs& outputs,
+                     const GraphOptions& options, int64_t max_frames) {
+  if (options.tokens < 1) throw std::invalid_argument("graph runner: tokens must be at least 1");
+  if (options.threads < 0) throw std::invalid_argument("graph runner: threads must be 0 (default) or more");
+  const bool replay = options.run_mode == RunMode::replay;
+
+  GraphStats stats;
+  // All slots up front; the free list is the token pool.
+  stats.slots = options.tokens + (replay ? 1 : 0);
+  std::vector<std::unique_ptr<Slot>> slots;
+  BoundedQueue<Slot*> free_slots(static_cast<std::size_t>(stats.slots));
+  for (int i = 0; i < stats.slots; ++i) {
+    slots.push_back(std::make_unique<Slot>());
+    free_slots.try_push(slots.back().get());
+  }
+
+  Capture capture_head(source, options, max_frames, outputs, free_slots, stats);
+  track::CameraFrontEnd& fe_left = *rig.left;
+  track::CameraFrontEnd& fe_right = *rig.right;
+
+  oneapi::tbb::task_arena arena(options.threads > 0 ? options.threads
+                                                    : oneapi::tbb::info::default_concurrency());
+  stats.threads = arena.max_concurrency();
+  const auto start = std::chrono::steady_clock::now();
+  arena.execute([&] {
+    fg::graph g;
+
+    fg::input_node<Slot*> capture_node(g, [&](oneapi::tbb::flow_control& fc) -> Slot* {
+      Slot* s = capture_head.next();
+      if (s == nullptr) fc.stop();
+      return s;
+    });
+    fg::limiter_node<Slot*> tokens(g, static_cast<std::size_t>(options.tokens));
+
+    // Any number of frames' front ends at once: shade/rectify/reduce are const and write the slot's
+    // buffers only.
+    fg::function_node<Slot*, Slot*> left_node(g, fg::unlimited, [&](Slot* s) {
+      front_end(fe_left, true, s->w);
+      return s;
+    });
+    fg::function_node<Slot*, Slot*> right_node(g, fg::unlimited, [&](Slot* s) {
+      front_end(fe_right, false, s->w);
+      return s;
+    });
+
+    // Both halves of one frame, matched by admission number (never by arrival order).
+    auto key = [](Slot* const& s) { return s->seq; };
+    fg::join_node<Pair, fg::key_matching<int64_t>> join(g, key, key);
+    // The tracker is the graph's one loop: frames reach it in admission order.
+    fg::sequencer_node<Pair> in_order(
+        g, [](const Pair& p) { return static_cast<std::size_t>(std::get<0>(p)->seq); });
+    fg::function_node<Pair, Slot*> tracker_node(g, fg::serial, [&](const Pair& p) {
+      Slot* s = std::get<0>(p);
+      track_frame_parallel(tracker, s->w);
+      return s;
+    });
+    // Serial and fed by the serial tracker, so in order too. The slot goes back to the pool before the
+    // token: the capture node then always finds a free slot (replay).
+    fg::function_node<Slot*, fg::continue_msg> output_node(g, fg::serial, [&](Slot* s) {
+      output(outputs, s->w);
+      ++stats.frames;
+      const auto now = own_buffers(s->w);
+      if (s->uses > 1 && now != s->buffers) ++stats.buffer_reallocations;
+      s->buffers = now;
+      free_slots.try_push(s);
+      return fg::continue_msg();
+    });
+
+    if (replay) {
+      fg::make_edge(capture_node, tokens);
+      fg::make_edge(tokens, left_node);
+      fg::make_edge(tokens, right_node);
+      fg::make_edge(output_node, tokens.decrementer());
+    } else {
+      fg::make_edge(capture_node, left_node);
+      fg::make_edge(capture_node, right_node);
+    }
+    fg::make_edge(left_node, fg::input_port<0>(join));
+    fg::make_edge(right_node, fg::input_port<1>(join));
+    fg::make_edge(join, in_order);
+    fg::make_edge(in_order, tracker_node);
+    fg::make_edge(tracker_node, output_node);
+
+    capture_node.activate();
+    g.wait_for_all();
+  });
+  stats.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  if (outputs.latency != nullptr) stats.latency_lost = outputs.latency->lost();
+  return stats;
+}
+
+}  // namespace headtrack::engine::flow

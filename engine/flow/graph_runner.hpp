@@ -1,0 +1,54 @@
+// The flow-graph runner (DESIGN.md, "The graph"): the one place that wires the oneTBB graph.
+//
+//   capture (input_node: admits frames, numbers them 0, 1, 2, ... after the point where drops happen)
+//     replay: [limiter_node, tokens] ──► every frame in order, nothing dropped
+//     live:   admits a frame only when a slot (token) is free, else drops it at the head (no_token)
+//   ├─► left front end  (shading → rectify → pyramid) ─┐  in parallel, any number of frames at once
+//   └─► right front end                                ─┤
+//                                                       ▼  join_node, key_matching on the admission number
+//   sequencer_node (admission order) ─► tracker (serial; RECOGNIZE: left and right recognizers in
+//   parallel, then finish()) ─► output (serial, in order) ─► the slot back to the pool (+ the limiter)
+//
+// The messages are pointers to pooled slots: a fixed pool of FrameWork (raw frames, shading scratch,
+// pyramids) sized to the tokens, allocated before the run; their images are reused frame after frame,
+// so after the first frames of a slot nothing is allocated per frame. The node bodies are those of
+// bodies.hpp (the serial runner's), so both runners give the same poses bit for bit.
+#pragma once
+
+#include <array>
+#include <cstdint>
+
+#include "engine/flow/bodies.hpp"
+
+namespace headtrack::engine::flow {
+
+struct GraphOptions {
+  RunMode run_mode = RunMode::replay;
+  int tokens = 4;   // frames in flight at most (the slot pool's size); at least 1
+  int threads = 0;  // worker threads of the graph's task arena; 0: oneTBB's default (every core)
+};
+
+struct GraphStats : RunStats {
+  // Frames dropped at the head, by reason (index: DropReason). Replay drops none.
+  std::array<int64_t, kDropReasonCount> dropped{};
+  int64_t dropped_total() const {
+    int64_t n = 0;
+    for (int64_t d : dropped) n += d;
+    return n;
+  }
+  int slots = 0;                  // FrameWork slots in the pool (allocated once, before the run)
+  int64_t slot_acquisitions = 0;  // frames admitted into a slot (= frames, every one reused a slot)
+  // Times a slot's pyramid, shading or raw buffers changed address between two of its frames after its
+  // first frame: 0 when nothing is allocated per frame after warm-up.
+  int64_t buffer_reallocations = 0;
+  int threads = 0;  // the arena's concurrency the run used
+};
+
+// Runs `source` through the graph until its end or max_frames admitted frames. Results and latency
+// records go to `outputs` in frame order (dropped frames' records too, with their reason, from the
+// capture node). Exceptions thrown by a node (a bad frame) cancel the graph and are rethrown here.
+// Throws std::invalid_argument on tokens < 1 or threads < 0.
+GraphStats run_graph(io::FrameSource& source, track::Rig& rig, track::Tracker& tracker, Outputs& outputs,
+                     const GraphOptions& options = {}, int64_t max_frames = -1);
+
+}  // namespace headtrack::engine::flow

@@ -1,0 +1,307 @@
+// The flow graph against the serial runner: the same poses bit for bit on several simulated
+// recordings, whatever the number of threads and frames in flight; live mode's drops at the head are
+// counted with their reason and every frame is either processed or counted; slots are reused (no
+// allocation per frame after warm-up). Runs under TSan in CI (label threads).
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <atomic>
+#include <bit>
+#include <chrono>
+#include <condition_variable>
+#include <fstream>
+#include <mutex>
+#include <opencv2/imgcodecs.hpp>
+#include <set>
+#include <sstream>
+
+#include "engine/core/latency_log.hpp"
+#include "engine/flow/bodies.hpp"
+#include "engine/flow/graph_runner.hpp"
+#include "engine/flow/memory_source.hpp"
+#include "profiling/latency_log.hpp"
+#include "support/test_support.hpp"
+#include "track/profile.hpp"
+#include "track/rig.hpp"
+#include "track/tracker.hpp"
+#include "track/training.hpp"
+
+namespace headtrack::engine::flow {
+namespace {
+
+namespace fs = std::filesystem;
+
+std::string q(const fs::path& p) {
+  return "'" + p.string() + "'";
+}
+
+// A Gaussian-blob "face" over a random texture (no shared data needed).
+fs::path write_blob_face(const fs::path& dir) {
+  cv::Mat img(120, 100, CV_8U);
+  cv::RNG rng(7);
+  rng.fill(img, cv::RNG::UNIFORM, 10, 40);
+  for (int y = 0; y < img.rows; ++y) {
+    for (int x = 0; x < img.cols; ++x) {
+      const double r2 = (x - 49.5) * (x - 49.5) + (y - 59.5) * (y - 59.5);
+      const double v =
+          200.0 * std::exp(-r2 / (2 * 12.0 * 12.0)) + 15.0 * std::sin(x * 0.7) * std::cos(y * 0.5);
+      if (v > 1) img.at<uchar>(y, x) = cv::saturate_cast<uchar>(v + 20);
+    }
+  }
+  const fs::path file = dir / "blob_face.png";
+  cv::imwrite(file.string(), img);
+  return file;
+}
+
+// The target's face box on the first frame of a simulated recording (truth.csv, person 1).
+std::string first_ellipse(const fs::path& recording) {
+  std::ifstream in(recording / "truth.csv");
+  std::string line;
+  bool header = false;
+  while (std::getline(in, line)) {
+    if (line.empty() || line[0] == '#') continue;
+    if (!header) {
+      header = true;
+      continue;
+    }
+    std::vector<std::string> c;
+    std::stringstream ss(line);
+    for (std::string f; std::getline(ss, f, ',');) c.push_back(f);
+    // left_x, left_y, face_w, face_h; the window even-sized.
+    const int w = static_cast<int>(std::lround(std::stod(c[12]))) & ~1;
+    const int h = static_cast<int>(std::lround(std::stod(c[13]))) & ~1;
+    return std::to_string(std::lround(std::stod(c[8]))) + "," + std::to_string(std::lround(std::stod(c[9]))) +
+           "," + std::to_string(w) + "," + std::to_string(h);
+  }
+  return "";
+}
+
+class GraphRunner : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    dir_ = new test::TempDir();
+    const fs::path root = dir_->path();
+    const std::string face = write_blob_face(root).string() + "@0,0,100,120";
+    auto sim = [&](const std::string& name, const std::string& args) {
+      const auto r = test::run_command(q(test::headtrack_binary()) + " simulate --out " + q(root / name) +
+                                       " --target image:" + face + " --noise 1 " + args);
+      ASSERT_EQ(r.status, 0) << r.output;
+    };
+    sim("train", "--trajectory training --frames 128 --seed 1");
+    sim("sweep", "--trajectory sweep-x --frames 100 --seed 2");
+    sim("exit", "--trajectory exit-x --frames 100 --seed 3");
+    sim("static", "--trajectory static --frames 60 --seed 4");
+    // Trained in process (128 frames keep the test fast; the profile files want the thesis's 512).
+    auto train = io::open_source((root / "train").string());
+    track::Rig rig = track::open_rig((root / "train").string(), train->size(), std::nullopt, std::nullopt);
+    track::TrainOptions opt;
+    opt.user = "blob";
+    opt.frames = 128;
+    opt.left = track::parse_ellipse(first_ellipse(root / "train"));
+    profile_ = new track::Profile(track::train_user(*train, rig, opt));
+  }
+  static void TearDownTestSuite() {
+    delete profile_;
+    profile_ = nullptr;
+    delete dir_;
+    dir_ = nullptr;
+  }
+
+  struct Run {
+    std::vector<track::Pose> poses;
+    RunStats stats;
+    GraphStats graph;
+  };
+
+  // One run over `recording` with a fresh rig and tracker; graph options, or the serial runner.
+  static Run run(const std::string& recording, const std::optional<GraphOptions>& graph,
+                 io::FrameSource* source_override = nullptr, Outputs* extra = nullptr) {
+    const fs::path rec = dir_->path() / recording;
+    auto file_source = io::open_source(rec.string());
+    io::FrameSource& source = source_override != nullptr ? *source_override : *file_source;
+    track::Rig rig = track::open_rig(rec.string(), source.size(), std::nullopt, std::nullopt);
+    track::Tracker tracker(*profile_, track::TrackerConfig{}, rig.rectification.Q, source.size());
+    Run result;
+    Outputs out;
+    if (extra != nullptr) out = *extra;
+    auto chained = out.on_pose;
+    out.on_pose = [&](const FrameWork& w) {
+      result.poses.push_back(w.pose);
+      if (chained) chained(w);
+    };
+    if (graph) {
+      result.graph = run_graph(source, rig, tracker, out, *graph);
+      result.stats = result.graph;
+    } else {
+      result.stats = run_serial(source, rig, tracker, out);
+    }
+    return result;
+  }
+
+  static test::TempDir* dir_;
+  static track::Profile* profile_;
+};
+
+test::TempDir* GraphRunner::dir_ = nullptr;
+track::Profile* GraphRunner::profile_ = nullptr;
+
+bool same_bits(double a, double b) {
+  return std::bit_cast<uint64_t>(a) == std::bit_cast<uint64_t>(b);
+}
+
+void expect_identical(const std::vector<track::Pose>& serial, const std::vector<track::Pose>& graph,
+                      const std::string& what) {
+  ASSERT_EQ(serial.size(), graph.size()) << what;
+  for (size_t i = 0; i < serial.size(); ++i) {
+    const track::Pose &a = serial[i], &b = graph[i];
+    SCOPED_TRACE(what + ", frame " + std::to_string(i));
+    EXPECT_EQ(a.frame_id, b.frame_id);
+    EXPECT_EQ(a.mode, b.mode);
+    EXPECT_EQ(a.side, b.side);
+    EXPECT_EQ(a.located, b.located);
+    EXPECT_EQ(a.valid, b.valid);
+    for (const auto& [x, y] :
+         {std::pair{a.raw_mm.x, b.raw_mm.x}, std::pair{a.raw_mm.y, b.raw_mm.y},
+          std::pair{a.raw_mm.z, b.raw_mm.z}, std::pair{a.smoothed_mm.x, b.smoothed_mm.x},
+          std::pair{a.smoothed_mm.y, b.smoothed_mm.y}, std::pair{a.smoothed_mm.z, b.smoothed_mm.z},
+          std::pair{a.confidence, b.confidence}, std::pair{a.centre.x, b.centre.x},
+          std::pair{a.centre.y, b.centre.y}, std::pair{a.disparity, b.disparity}}) {
+      EXPECT_TRUE(same_bits(x, y)) << x << " vs " << y;
+    }
+    EXPECT_EQ(a.window, b.window);
+    EXPECT_EQ(a.level, b.level);
+    EXPECT_EQ(a.stereo, b.stereo);
+    EXPECT_EQ(a.evaluations, b.evaluations);
+  }
+}
+
+TEST_F(GraphRunner, GivesTheSerialRunnersPosesBitForBitOnSeveralRecordings) {
+  int tracked = 0, recognized = 0;
+  for (const std::string rec : {"sweep", "exit", "static"}) {
+    const Run serial = run(rec, std::nullopt);
+    ASSERT_FALSE(serial.poses.empty()) << rec;
+    for (const auto& p : serial.poses) (p.mode == track::Mode::kTrack ? tracked : recognized)++;
+    for (const auto& [threads, tokens] : {std::pair{2, 4}, std::pair{1, 1}, std::pair{4, 2}}) {
+      GraphOptions o;
+      o.threads = threads;
+      o.tokens = tokens;
+      const Run graph = run(rec, o);
+      const std::string what =
+          rec + " threads " + std::to_string(threads) + " tokens " + std::to_string(tokens);
+      expect_identical(serial.poses, graph.poses, what);
+      EXPECT_EQ(graph.stats.frames, serial.stats.frames) << what;
+      EXPECT_EQ(graph.graph.dropped_total(), 0) << what << ": replay drops nothing";
+      // A fixed pool, reused: one slot per token plus the one the head holds, every frame in a slot.
+      EXPECT_EQ(graph.graph.slots, tokens + 1) << what;
+      EXPECT_EQ(graph.graph.slot_acquisitions, graph.stats.frames) << what;
+      EXPECT_EQ(graph.graph.buffer_reallocations, 0) << what;
+    }
+  }
+  // Both modes went through the comparison (the blob face locks and is lost again on exit-x).
+  std::printf("frames compared: %d in tracking mode, %d in recognition mode\n", tracked, recognized);
+  EXPECT_GT(tracked, 0);
+  EXPECT_GT(recognized, 0);
+}
+
+// A live camera whose frames keep coming while the pipeline is busy: the output of frame 0 is held
+// until the camera has delivered `hold_until` frames, so with one token those frames find none.
+class HeldCamera : public io::FrameSource {
+ public:
+  HeldCamera(io::FrameSource& frames, int64_t hold_until) : frames_(frames), hold_until_(hold_until) {}
+  cv::Size size() const override { return frames_.size(); }
+  double fps() const override { return frames_.fps(); }
+  int64_t frame_count() const override { return -1; }
+  std::string describe() const override { return "held camera"; }
+  bool read(cv::Mat& l, cv::Mat& r, io::FrameInfo& info) override {
+    const bool ok = frames_.read(l, r, info);
+    if (ok) {
+      std::lock_guard lock(mutex_);
+      ++delivered_;
+      changed_.notify_all();
+    }
+    return ok;
+  }
+  // Called from the output node: waits (bounded) until the camera delivered enough frames.
+  void hold() {
+    std::unique_lock lock(mutex_);
+    changed_.wait_for(lock, std::chrono::seconds(30), [&] { return delivered_ >= hold_until_; });
+  }
+
+ private:
+  io::FrameSource& frames_;
+  int64_t hold_until_;
+  std::mutex mutex_;
+  std::condition_variable changed_;
+  int64_t delivered_ = 0;
+};
+
+TEST_F(GraphRunner, LiveDropsAtTheHeadAreCountedWithTheirReason) {
+  const fs::path rec = dir_->path() / "sweep";
+  auto file = io::open_source(rec.string());
+  MemorySource frames(*file);
+  const int64_t total = frames.frame_count();
+  HeldCamera camera(frames, 8);
+  const fs::path log_file = dir_->path() / "live_latency.csv";
+  LatencyLogOptions lo;
+  lo.run_mode = RunMode::live;
+  LatencyLogWriter log(log_file, lo);
+  Outputs extra;
+  extra.latency = &log;
+  extra.on_pose = [&](const FrameWork& w) {
+    if (w.info.frame_id == 0) camera.hold();
+  };
+  GraphOptions o;
+  o.run_mode = RunMode::live;
+  o.tokens = 1;
+  o.threads = 2;
+  const Run live = run("sweep", o, &camera, &extra);
+  log.close();
+
+  const int64_t dropped = live.graph.dropped[static_cast<size_t>(DropReason::no_token)];
+  EXPECT_GE(dropped, 7) << "frames 1..7 came while frame 0 held the only token";
+  EXPECT_EQ(live.graph.dropped_total(), dropped) << "no_token is the only reason here";
+  EXPECT_EQ(live.stats.frames + dropped, total) << "every frame processed or counted as dropped";
+  EXPECT_EQ(live.graph.slots, 1);
+  EXPECT_EQ(live.graph.buffer_reallocations, 0);
+
+  // The log holds every frame once: processed ones with their mode, dropped ones with the reason.
+  const profiling::LatencyLog parsed = profiling::read_latency_log(log_file);
+  ASSERT_EQ(static_cast<int64_t>(parsed.records.size()), total);
+  std::set<int64_t> ids;
+  int64_t logged_drops = 0;
+  for (const auto& r : parsed.records) {
+    ids.insert(r.frame_id);
+    if (r.drop == DropReason::no_token) {
+      ++logged_drops;
+      EXPECT_EQ(r.mode, Mode::none);
+      EXPECT_NE(r.arrival_ns, kNoTime);
+    } else {
+      EXPECT_EQ(r.drop, DropReason::none);
+      EXPECT_NE(r.mode, Mode::none);
+      EXPECT_NE(r.output_ns, kNoTime);
+      EXPECT_GE(r.output_ns, r.arrival_ns);
+    }
+  }
+  EXPECT_EQ(logged_drops, dropped);
+  EXPECT_EQ(static_cast<int64_t>(ids.size()), total);
+  // Processed frames come out in frame order.
+  for (size_t i = 1; i < live.poses.size(); ++i)
+    EXPECT_LT(live.poses[i - 1].frame_id, live.poses[i].frame_id);
+}
+
+TEST_F(GraphRunner, RejectsBadOptions) {
+  const fs::path rec = dir_->path() / "static";
+  auto source = io::open_source(rec.string());
+  track::Rig rig = track::open_rig(rec.string(), source->size(), std::nullopt, std::nullopt);
+  track::Tracker tracker(*profile_, track::TrackerConfig{}, rig.rectification.Q, source->size());
+  Outputs out;
+  GraphOptions o;
+  o.tokens = 0;
+  EXPECT_THROW(run_graph(*source, rig, tracker, out, o), std::invalid_argument);
+  o.tokens = 2;
+  o.threads = -1;
+  EXPECT_THROW(run_graph(*source, rig, tracker, out, o), std::invalid_argument);
+}
+
+}  // namespace
+}  // namespace headtrack::engine::flow

@@ -1,0 +1,89 @@
+// `headtrack track`: the flow graph by default, the serial runner with --serial, the same poses file.
+#include <gtest/gtest.h>
+
+#include <fstream>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include "support/test_support.hpp"
+
+namespace headtrack {
+namespace {
+
+namespace fs = std::filesystem;
+
+std::string q(const fs::path& p) {
+  return "'" + p.string() + "'";
+}
+
+std::string bin() {
+  return q(test::headtrack_binary());
+}
+
+// The target's face box on the first frame of a simulated recording (truth.csv, person 1).
+std::string first_ellipse(const fs::path& recording) {
+  std::ifstream in(recording / "truth.csv");
+  std::string line;
+  bool header = false;
+  while (std::getline(in, line)) {
+    if (line.empty() || line[0] == '#') continue;
+    if (!header) {
+      header = true;
+      continue;
+    }
+    std::vector<std::string> c;
+    std::stringstream ss(line);
+    for (std::string f; std::getline(ss, f, ',');) c.push_back(f);
+    return std::to_string(std::lround(std::stod(c[8]))) + "," + std::to_string(std::lround(std::stod(c[9]))) +
+           "," + std::to_string(static_cast<int>(std::lround(std::stod(c[12]))) & ~1) + "," +
+           std::to_string(static_cast<int>(std::lround(std::stod(c[13]))) & ~1);
+  }
+  return "";
+}
+
+TEST(TrackCli, RunsTheGraphByDefaultAndTheSerialRunnerOnRequest) {
+  test::TempDir tmp;
+  const fs::path root = tmp.path();
+  // The simulator's stock dummy face (an ORL face) needs the shared data; "image:" of a drawn blob does not.
+  cv::Mat face(120, 100, CV_8U);
+  cv::RNG rng(7);
+  rng.fill(face, cv::RNG::UNIFORM, 10, 40);
+  cv::circle(face, {50, 60}, 30, cv::Scalar(200), cv::FILLED);
+  cv::circle(face, {40, 50}, 5, cv::Scalar(60), cv::FILLED);
+  cv::circle(face, {60, 50}, 5, cv::Scalar(60), cv::FILLED);
+  ASSERT_TRUE(cv::imwrite((root / "face.png").string(), face));
+  const std::string target = " --target image:" + (root / "face.png").string() + "@0,0,100,120 --noise 1";
+  auto r = test::run_command(bin() + " simulate --out " + q(root / "train") + target +
+                             " --trajectory training --frames 512");
+  ASSERT_EQ(r.status, 0) << r.output;
+  r = test::run_command(bin() + " simulate --out " + q(root / "test") + target +
+                        " --trajectory exit-x --frames 60 --seed 3");
+  ASSERT_EQ(r.status, 0) << r.output;
+  r = test::run_command(bin() + " train --input " + q(root / "train") + " --user u --profiles " +
+                        q(root / "profiles") + " --ellipse-left " + first_ellipse(root / "train"));
+  ASSERT_EQ(r.status, 0) << r.output;
+
+  const std::string base = bin() + " track --input " + q(root / "test") + " --user u --profiles " +
+                           q(root / "profiles") + " --no-udp";
+  const auto g = test::run_command(base + " --threads 2 --poses " + q(root / "graph.csv"));
+  ASSERT_EQ(g.status, 0) << g.output;
+  EXPECT_NE(g.output.find("flow graph, 2 threads"), std::string::npos) << g.output;
+  const auto s = test::run_command(base + " --serial --poses " + q(root / "serial.csv"));
+  ASSERT_EQ(s.status, 0) << s.output;
+  EXPECT_NE(s.output.find("serial runner"), std::string::npos) << s.output;
+  std::ifstream a(root / "graph.csv"), b(root / "serial.csv");
+  const std::string ga((std::istreambuf_iterator<char>(a)), {}), sb((std::istreambuf_iterator<char>(b)), {});
+  EXPECT_FALSE(ga.empty());
+  EXPECT_EQ(ga, sb) << "the graph's poses file is the serial runner's, byte for byte";
+
+  const auto bad = test::run_command(base + " --serial --threads 2");
+  EXPECT_EQ(bad.status, 1) << bad.output;
+  EXPECT_NE(bad.output.find("--threads"), std::string::npos) << bad.output;
+}
+
+}  // namespace
+}  // namespace headtrack
