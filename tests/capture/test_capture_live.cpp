@@ -141,6 +141,32 @@ TEST_F(LiveCapture, OpensCamerasBySerialNumber) {
   EXPECT_EQ(s.cameras[1].address, "127.0.0.2");
 }
 
+// `headtrack record --input aravis:...` (io::open_source hands camera specs to this source): the
+// recording holds whole, matching pairs.
+TEST_F(LiveCapture, RecordsLiveCamerasThroughTheCli) {
+  auto cams = serve({}, "record.log");
+  const fs::path out = dir_->path() / "recorded";
+  const auto r = headtrack::test::run_command(
+      headtrack::test::headtrack_binary().string() +
+      " record --input aravis:127.0.0.1,127.0.0.2 --frames 20 --out " + out.string());
+  ASSERT_EQ(r.status, 0) << r.output;
+  io::RecordingSource rec(out);
+  EXPECT_EQ(rec.frame_count(), 20);
+  EXPECT_EQ(rec.size(), kSize);
+  cv::Mat l, rr;
+  io::FrameInfo info;
+  const cv::Rect full({0, 0}, kSize);
+  while (rec.read(l, rr, info)) {
+    const int il = which_frame(0, l, full), ir = which_frame(1, rr, full);
+    EXPECT_GE(il, 0) << "frame " << info.frame_id;
+    // (Seen twice in about 40 runs on a machine at load 13: a right frame that is no frame of the
+    // recording, every row wrong. Its first pixels help tell what it was.)
+    EXPECT_EQ(il, ir) << "frame " << info.frame_id << " of " << r.output << "; right row 0 starts "
+                      << cv::format(rr(cv::Rect(0, 0, 8, 2)), cv::Formatter::FMT_CSV)
+                      << "; nonzero pixels: " << cv::countNonZero(rr);
+  }
+}
+
 TEST_F(LiveCapture, SplitsASideBySideCamera) {
   auto cam = serve({"--only", "left"}, "sbs.log", dir_->path() / "sbs");
   auto src = open_aravis("aravis-sbs:127.0.0.1", options());
