@@ -5,10 +5,9 @@
 // The goals are printed beside each measure ("GOAL ... MET" or "GOAL ... MISSED by ...");
 // where the current tracker misses one, the assertion is on what it reaches (measured on this build,
 // with a margin), so a regression fails and an improvement shows in the output.
-// Sizes: training needs its 512 frames; the test recordings are short (150, 230, 60 frames) to keep
-// the whole test within a few minutes on a loaded 2-core machine. The ruler and static sequences use
-// the trained video person standing still (the profile is one user's; a dummy head would need a
-// second 512-frame training).
+// Sizes: training needs its 512 frames (two users side by side in one profiles folder: the video
+// person "u" and the dummy head "d"); the test recordings are short (150, 230, 60 frames) to keep the
+// whole test near a minute. The video person is also measured standing still (ruler, static).
 #include <gtest/gtest.h>
 
 #include <fmt/format.h>
@@ -50,20 +49,25 @@ class E2eTracking : public ::testing::Test {
     const fs::path d = dir_->path();
     data_ = " --data " + data->string();
     const std::string bg = " --background middlebury:teddy";
-    run(H() + " simulate --out " + (d / "train").string() +
-        " --target video --trajectory training --seed 11" + bg + data_);
-    if (::testing::Test::HasFatalFailure()) return;
-    // The first ellipse: the target's face box in the first frame of the training truth.
-    const eval::Truth t = eval::read_truth_csv(d / "train" / "truth.csv");
-    const eval::TruthRow* r = t.target(0);
-    const std::string ellipse = fmt::format("{},{},{},{}", std::lround(r->left.x), std::lround(r->left.y),
-                                            std::lround(r->face_w), std::lround(r->face_h));
-    run(H() + " train --input " + (d / "train").string() + " --user u --profiles " + (d / "prof").string() +
-        " --ellipse-left " + ellipse);
+    train_user("train", "u", "--target video --trajectory training --seed 11" + bg);
+    train_user("dtrain", "d", "--target dummy --trajectory training --seed 12" + bg);
     run(H() + " simulate --out " + (d / "empty").string() + " --target none --frames 24 --seed 11" + bg +
         data_);
     run(H() + " background --input " + (d / "empty").string() + " --profiles " + (d / "prof").string());
     ready_ = !::testing::Test::HasFailure();
+  }
+  // Simulates a 512-frame training recording and trains `user` from it, the first ellipse being the
+  // target's face box in the first frame of its truth.
+  static void train_user(const std::string& rec, const std::string& user, const std::string& sim) {
+    const fs::path d = dir_->path();
+    run(H() + " simulate --out " + (d / rec).string() + " " + sim + data_);
+    if (::testing::Test::HasFatalFailure()) return;
+    const eval::Truth t = eval::read_truth_csv(d / rec / "truth.csv");
+    const eval::TruthRow* r = t.target(0);
+    const std::string ellipse = fmt::format("{},{},{},{}", std::lround(r->left.x), std::lround(r->left.y),
+                                            std::lround(r->face_w), std::lround(r->face_h));
+    run(H() + " train --input " + (d / rec).string() + " --user " + user + " --profiles " +
+        (d / "prof").string() + " --ellipse-left " + ellipse);
   }
   static void TearDownTestSuite() {
     delete dir_;
@@ -75,11 +79,12 @@ class E2eTracking : public ::testing::Test {
   }
 
   // Simulates `name` with `sim`, tracks it, evaluates it (in-process, and once through the CLI).
-  static eval::Evaluation track_and_eval(const std::string& name, const std::string& sim) {
+  static eval::Evaluation track_and_eval(const std::string& name, const std::string& sim,
+                                         const std::string& user = "u") {
     const fs::path d = dir_->path();
     run(H() + " simulate --out " + (d / name).string() + " " + sim + data_);
-    run(H() + " track --input " + (d / name).string() + " --user u --profiles " + (d / "prof").string() +
-        " --poses " + (d / (name + ".csv")).string() + " --no-udp");
+    run(H() + " track --input " + (d / name).string() + " --user " + user + " --profiles " +
+        (d / "prof").string() + " --poses " + (d / (name + ".csv")).string() + " --no-udp");
     const auto cli = test::run_command(H() + " eval --truth " + (d / name / "truth.csv").string() +
                                        " --poses " + (d / (name + ".csv")).string() + " 2>&1");
     EXPECT_EQ(cli.status, 0) << cli.output;
@@ -155,6 +160,61 @@ TEST_F(E2eTracking, Static) {
     fmt::print("GOAL static jitter: NOT MEASURED (no valid correct lock after settling)\n");
   EXPECT_EQ(e.wrong_face, 0);
   EXPECT_EQ(e.target_visible, 60);
+}
+
+// The thesis's dummy head (a still face, its own profile "d"), with the sensor's temporal noise.
+TEST_F(E2eTracking, DummyRulerXyz) {
+  const eval::Evaluation e = track_and_eval(
+      "druler",
+      "--target dummy --trajectory ruler-xyz --background middlebury:teddy --frames 230 --seed 9 --noise 1.5",
+      "d");
+  ASSERT_EQ(e.frames, 230);
+  ASSERT_TRUE(e.worst_static_error_mm) << "no ruler mark measured";
+  for (int a = 0; a < 3; ++a) {
+    goal(fmt::format("static precision axis {} (worst mark)", "xyz"[a]), (*e.worst_static_error_mm)[a], 5,
+         false, "mm");
+    goal(fmt::format("static jitter axis {}", "xyz"[a]), (*e.worst_static_jitter_mm)[a], a == 2 ? 1.5 : 1,
+         false, "mm");
+  }
+  goal("correct lock where the target is visible", 100 * *e.tracker_performance, 97, true, "%");
+  // Measured 2026-12-13: 4 marks reported (the others lost the lock), worst mean error x 9.84, y 19.44,
+  // z 2.99 mm (a bias: the trained window sits ~5 px below the truth's face centre), jitter <= 0.05 mm,
+  // 30.5 % correct locks. Goals met are asserted as goals, misses as what is reached plus a margin.
+  EXPECT_GE(e.marks.size(), 3u);
+  EXPECT_LE((*e.worst_static_error_mm)[0], 15);
+  EXPECT_LE((*e.worst_static_error_mm)[1], 25);
+  EXPECT_LE((*e.worst_static_error_mm)[2], 5);
+  EXPECT_LE((*e.worst_static_jitter_mm)[0], 1);
+  EXPECT_LE((*e.worst_static_jitter_mm)[1], 1);
+  EXPECT_LE((*e.worst_static_jitter_mm)[2], 1.5);
+  EXPECT_GE(*e.tracker_performance, 0.25);
+  EXPECT_EQ(e.wrong_face, 0);
+}
+
+TEST_F(E2eTracking, DummyStaticOffCentre) {
+  const eval::Evaluation e = track_and_eval("dstatic",
+                                            "--target dummy --trajectory static --at 100,-50,1300 "
+                                            "--background middlebury:teddy --frames 60 --seed 13 --noise 1.5",
+                                            "d");
+  ASSERT_EQ(e.frames, 60);
+  ASSERT_EQ(e.marks.size(), 1u) << "the static segment was not measured";
+  for (int a = 0; a < 3; ++a) {
+    goal(fmt::format("static precision axis {}", "xyz"[a]), std::abs(e.marks[0].mean_error_mm[a]), 5, false,
+         "mm");
+    goal(fmt::format("static jitter axis {}", "xyz"[a]), e.marks[0].jitter_mm[a], a == 2 ? 1.5 : 1, false,
+         "mm");
+  }
+  goal("correct lock where the target is visible", 100 * *e.tracker_performance, 97, true, "%");
+  // Measured 2026-12-13: 100 % correct locks, mean error x -9.16, y +12.72, z +0.67 mm, jitter x 11.21
+  // (one jump of the window), y 0.01, z 0.29 mm; depth error median 0.67 mm.
+  EXPECT_GE(*e.tracker_performance, 0.97);
+  EXPECT_LE(std::abs(e.marks[0].mean_error_mm[0]), 14);
+  EXPECT_LE(std::abs(e.marks[0].mean_error_mm[1]), 18);
+  EXPECT_LE(std::abs(e.marks[0].mean_error_mm[2]), 5);
+  EXPECT_LE(e.marks[0].jitter_mm[0], 20);
+  EXPECT_LE(e.marks[0].jitter_mm[1], 1);
+  EXPECT_LE(e.marks[0].jitter_mm[2], 1.5);
+  EXPECT_LE(e.depth.median_mm, 5);
 }
 
 }  // namespace
