@@ -4,6 +4,7 @@
 #include "cli.hpp"
 #include "engine/core/latency_log.hpp"
 #include "engine/flow/bodies.hpp"
+#include "engine/flow/graph_runner.hpp"
 #include "engine/output/udp_sender.hpp"
 #include "io/frame_source.hpp"
 #include "progress.hpp"
@@ -21,6 +22,8 @@ struct TrackArgs {
   std::string input, user, profiles, poses, config, calib, shading, udp = "127.0.0.1:4242", udp_headtrack,
                                                                     latency_log;
   bool no_udp = false;
+  bool serial = false;  // the serial runner instead of the graph
+  int threads = 0;      // the graph's worker threads (0: every core)
   int64_t frames = -1;
 };
 
@@ -73,13 +76,24 @@ void run_track(const TrackArgs& a) {
     if (p.located && first_lock < 0) first_lock = p.frame_id;
     progress.show(fmt::format("tracking: frame {}/{} ({})", p.frame_id + 1, total, track::to_string(p.mode)));
   };
-  const engine::flow::RunStats stats = engine::flow::run_serial(*source, rig, tracker, out, a.frames);
+  engine::flow::RunStats stats;
+  std::string runner;
+  if (a.serial) {
+    stats = engine::flow::run_serial(*source, rig, tracker, out, a.frames);
+    runner = "serial runner";
+  } else {
+    engine::flow::GraphOptions go;
+    go.threads = a.threads;
+    const engine::flow::GraphStats gs = engine::flow::run_graph(*source, rig, tracker, out, go, a.frames);
+    stats = gs;
+    runner = fmt::format("flow graph, {} threads, {} frames in flight", gs.threads, go.tokens);
+  }
   if (csv) csv->finish();
   uint64_t lost_records = 0;
   if (latency) lost_records = latency->close().lost;
   progress.show("tracking: done", true);
-  fmt::print("{} frames in {:.2f} s ({:.0f} fps, serial runner)\n", stats.frames, stats.seconds,
-             stats.seconds > 0 ? stats.frames / stats.seconds : 0.0);
+  fmt::print("{} frames in {:.2f} s ({:.0f} fps, {})\n", stats.frames, stats.seconds,
+             stats.seconds > 0 ? static_cast<double>(stats.frames) / stats.seconds : 0.0, runner);
   fmt::print("face located in {} frames, 3D position in {}; tracking mode in {}; first lock at frame {}\n",
              located, valid, tracking, first_lock);
   if (csv) fmt::print("poses: {}\n", a.poses);
@@ -104,6 +118,11 @@ void add_track_command(CLI::App& app) {
   cmd->add_flag("--no-udp", a->no_udp, "Send nothing over UDP");
   cmd->add_option("--latency-log", a->latency_log, "Write per-frame latency records to this file");
   cmd->add_option("--frames", a->frames, "Stop after this many frames")->check(CLI::PositiveNumber);
+  auto* serial = cmd->add_flag("--serial", a->serial,
+                               "Run every stage one after the other on one thread instead of the flow graph");
+  cmd->add_option("--threads", a->threads, "Worker threads of the flow graph (default: every core)")
+      ->check(CLI::Range(1, 1024))
+      ->excludes(serial);
   cmd->callback([a] { run_track(*a); });
 }
 

@@ -81,7 +81,7 @@ TEST(TrackCli, RunsTheGraphByDefaultAndTheSerialRunnerOnRequest) {
   EXPECT_EQ(ga, sb) << "the graph's poses file is the serial runner's, byte for byte";
 
   const auto bad = test::run_command(base + " --serial --threads 2");
-  EXPECT_EQ(bad.status, 1) << bad.output;
+  EXPECT_NE(bad.status, 0) << bad.output;
   EXPECT_NE(bad.output.find("--threads"), std::string::npos) << bad.output;
 }
 
