@@ -1,7 +1,9 @@
 # Build helpers shared by every folder: warnings, sanitizers, ISA flags, check targets.
 
 add_library(headtrack_warnings INTERFACE)
+# -Wno-restrict: GCC 12 warns falsely on std::string operator+ at -O3 (GCC bug 105329).
 target_compile_options(headtrack_warnings INTERFACE -Wall -Wextra -Wpedantic -Wshadow -Wconversion
+                                                    $<$<CXX_COMPILER_ID:GNU>:-Wno-restrict>
                                                     -Wno-sign-conversion)
 
 if(HEADTRACK_SANITIZE STREQUAL "address")

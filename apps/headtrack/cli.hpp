@@ -16,10 +16,6 @@ class Error : public std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
-// Writes `content` to `path` through a temporary file in the same folder and a rename, so an existing
-// file is either replaced whole or left as it was.
-void write_file_atomically(const std::filesystem::path& path, std::string_view content);
-
 // Every subcommand lives in its own file cmd_NAME.cpp and registers itself at start-up:
 //   const CommandRegistration kRegistration{70, add_track_command};
 // `order` sets its place in --help: demo 10, simulate 20, calibrate 30, record 40, train 50,

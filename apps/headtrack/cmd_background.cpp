@@ -2,12 +2,10 @@
 // in view, for the recognizer's background test.
 #include <fmt/format.h>
 
-#include <ctime>
-#include <opencv2/imgproc.hpp>
-
 #include "cli.hpp"
 #include "io/frame_source.hpp"
 #include "progress.hpp"
+#include "track/background.hpp"
 #include "track/profile.hpp"
 #include "track/rig.hpp"
 
@@ -26,39 +24,13 @@ void run_background(const BackgroundArgs& a) {
   track::Rig rig = track::open_rig(a.input, source->size(),
                                    a.calib.empty() ? std::nullopt : std::optional<fs::path>(a.calib),
                                    a.shading.empty() ? std::nullopt : std::optional<fs::path>(a.shading));
-  cv::Mat raw_l, raw_r, sum_l, sum_r;
-  io::FrameInfo info;
-  track::ImagePyramid l, r;
   TerminalProgress progress;
-  int n = 0;
-  // The snapshot is the mean of the frames after the front end (corrected and rectified as tracking
-  // sees them), which also averages the sensor noise away.
-  for (; n < a.frames && source->read(raw_l, raw_r, info); ++n) {
-    rig.left->process(raw_l, l);
-    rig.right->process(raw_r, r);
-    if (n == 0) {
-      sum_l = cv::Mat::zeros(l.level[0].size(), CV_32F);
-      sum_r = cv::Mat::zeros(r.level[0].size(), CV_32F);
-    }
-    cv::accumulate(l.level[0], sum_l);
-    cv::accumulate(r.level[0], sum_r);
-    progress.show(fmt::format("background: {}/{} frames", n + 1, a.frames));
-  }
-  if (n == 0) throw Error(a.input + ": no frames");
-  track::Background bg;
-  sum_l.convertTo(bg.left, CV_8U, 1.0 / n);
-  sum_r.convertTo(bg.right, CV_8U, 1.0 / n);
-  bg.frames = n;
-  bg.taken_from = source->describe();
-  const std::time_t t = std::time(nullptr);
-  std::tm tm{};
-  gmtime_r(&t, &tm);
-  char buf[32];
-  std::strftime(buf, sizeof buf, "%Y-%m-%dT%H:%M:%SZ", &tm);
-  bg.taken_at = buf;
+  const track::Background bg = track::take_background(*source, rig, a.frames, [&](int done, int total) {
+    progress.show(fmt::format("background: {}/{} frames", done, total));
+  });
   track::save_background(a.profiles, bg);
   progress.show("background: done", true);
-  fmt::print("background snapshot from {} frames of {}: {}\n", n, bg.taken_from,
+  fmt::print("background snapshot from {} frames of {}: {}\n", bg.frames, bg.taken_from,
              (fs::path(a.profiles) / "background").string());
 }
 

@@ -6,6 +6,7 @@
 
 #include "cli.hpp"
 #include "headtrack/kernels/cpu.hpp"
+#include "io/atomic_file.hpp"
 #include "kernel_benchmarks.hpp"
 #include "profiling/machine.hpp"
 #include "report.hpp"
@@ -39,7 +40,7 @@ void update_results(const std::filesystem::path& path, const std::string& sectio
   } else {
     updated = old.empty() ? "# Benchmark results\n\n" + block : old + "\n" + block;
   }
-  write_file_atomically(path, updated);
+  io::write_file_atomically(path, updated);
 }
 
 }  // namespace

@@ -15,38 +15,13 @@
 #include "calib/stereo_calibration.hpp"
 #include "cli.hpp"
 #include "io/frame_source.hpp"
+#include "progress.hpp"
 #include "shading/shading_calibration.hpp"
 
 namespace headtrack::app {
 namespace {
 
 namespace fs = std::filesystem;
-
-// A one-line progress display on stderr, only when stderr is a terminal, redrawn at most 10 times a second.
-class TerminalProgress {
- public:
-  TerminalProgress() : on_(::isatty(STDERR_FILENO) != 0) {}
-  ~TerminalProgress() {
-    if (on_ && drawn_) fmt::print(stderr, "\n");
-  }
-  TerminalProgress(const TerminalProgress&) = delete;
-  TerminalProgress& operator=(const TerminalProgress&) = delete;
-
-  void show(const std::string& line, bool last) {
-    if (!on_) return;
-    const auto now = std::chrono::steady_clock::now();
-    if (!last && drawn_ && now - last_ < std::chrono::milliseconds(100)) return;
-    last_ = now;
-    drawn_ = true;
-    fmt::print(stderr, "\r{}\x1b[K", line);
-    std::fflush(stderr);
-  }
-
- private:
-  bool on_;
-  bool drawn_ = false;
-  std::chrono::steady_clock::time_point last_{};
-};
 
 calib::Board parse_board(const std::string& board, double square) {
   static const std::regex kBoard(R"((\d{1,3})[xX](\d{1,3}))");

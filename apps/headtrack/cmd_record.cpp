@@ -12,6 +12,7 @@
 #include "cli.hpp"
 #include "io/frame_source.hpp"
 #include "io/recording.hpp"
+#include "progress.hpp"
 #if defined(HEADTRACK_HAVE_ARAVIS)
 #include "capture/aravis/aravis_source.hpp"
 #endif
@@ -60,39 +61,27 @@ class InterruptGuard {
   struct sigaction old_term_ {};
 };
 
-// A one-line progress display on stderr, only when stderr is a terminal, redrawn at most 10 times a second.
+// "LABEL: done/total frames (N%)" on the shared terminal progress line.
 class Progress {
  public:
-  Progress(std::string label, int64_t total)
-      : label_(std::move(label)), total_(total), on_(::isatty(STDERR_FILENO)) {}
-  ~Progress() {
-    if (on_ && drawn_) fmt::print(stderr, "\n");
-  }
-  Progress(const Progress&) = delete;
-  Progress& operator=(const Progress&) = delete;
+  Progress(std::string label, int64_t total) : label_(std::move(label)), total_(total) {}
 
   void update(int64_t done, bool force = false) {
-    if (!on_) return;
-    const auto now = std::chrono::steady_clock::now();
-    if (!force && drawn_ && now - last_ < std::chrono::milliseconds(100)) return;
-    last_ = now;
-    drawn_ = true;
+    if (!line_.on()) return;
     // A video's frame count is the container's estimate and may be exceeded.
     if (total_ > 0 && done <= total_) {
-      fmt::print(stderr, "\r{}: {}/{} frames ({:.0f}%)\x1b[K", label_, done, total_,
-                 100.0 * static_cast<double>(done) / static_cast<double>(total_));
+      line_.show(fmt::format("{}: {}/{} frames ({:.0f}%)", label_, done, total_,
+                             100.0 * static_cast<double>(done) / static_cast<double>(total_)),
+                 force);
     } else {
-      fmt::print(stderr, "\r{}: {} frames\x1b[K", label_, done);
+      line_.show(fmt::format("{}: {} frames", label_, done), force);
     }
-    std::fflush(stderr);
   }
 
  private:
+  TerminalProgress line_;
   std::string label_;
   int64_t total_;
-  bool on_;
-  bool drawn_ = false;
-  std::chrono::steady_clock::time_point last_{};
 };
 
 // calib.yml belongs to the rig and is valid for any subset of frames; truth.csv and labels/ describe

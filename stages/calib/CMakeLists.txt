@@ -1,1 +1,1 @@
-target_sources(headtrack_stages PRIVATE atomic_file.cpp chessboard.cpp stereo_calibration.cpp)
+target_sources(headtrack_stages PRIVATE chessboard.cpp stereo_calibration.cpp)

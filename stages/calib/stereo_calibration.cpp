@@ -10,7 +10,7 @@
 #include <opencv2/calib3d.hpp>
 #include <stdexcept>
 
-#include "calib/atomic_file.hpp"
+#include "io/atomic_file.hpp"
 #include "io/frame_source.hpp"
 
 namespace headtrack::calib {
@@ -206,7 +206,7 @@ void save_calibration(const StereoCalibration& calib, const fs::path& file) {
     for (const auto& v : q.skipped) store << v;
     store << "]";
   }
-  write_file_atomically(file, store.releaseAndGetString());
+  io::write_file_atomically(file, store.releaseAndGetString());
 }
 
 Rectification rectify(const StereoCalibration& calib) {

@@ -8,7 +8,7 @@
 #include <opencv2/imgproc.hpp>
 #include <stdexcept>
 
-#include "calib/atomic_file.hpp"
+#include "io/atomic_file.hpp"
 
 namespace headtrack::shading {
 namespace {
@@ -161,7 +161,7 @@ void save_shading(const ShadingCalibration& c, const fs::path& dir, bool overwri
       throw std::invalid_argument("save_shading: an image is not 8-bit grayscale of the calibration's size");
     }
   }
-  calib::StagingFolder staging(dir, overwrite);
+  io::StagingFolder staging(dir, overwrite);
   const std::vector<int> png = {cv::IMWRITE_PNG_COMPRESSION, 3};
   for (auto [name, m] : {std::pair{"left_black.png", &c.left_black},
                          {"left_white.png", &c.left_white},

@@ -3,7 +3,7 @@
 #include <cmath>
 #include <opencv2/imgcodecs.hpp>
 
-#include "calib/atomic_file.hpp"
+#include "io/atomic_file.hpp"
 #include "io/frame_source.hpp"
 #include "net/bank_image.hpp"
 
@@ -70,7 +70,7 @@ void save_profile(const fs::path& profiles, const Profile& p) {
   fs::create_directories(profiles, ec);
   if (ec) throw io::InputError("cannot create profiles folder " + q(profiles) + ": " + ec.message());
   try {
-    calib::StagingFolder staging(profiles / p.user, /*overwrite=*/true);
+    io::StagingFolder staging(profiles / p.user, /*overwrite=*/true);
     for (const auto* side : {"left", "right"}) {
       const CameraNets& nets = std::string(side) == "left" ? p.left : p.right;
       for (const BankFile& b : kBanks) {
@@ -170,7 +170,7 @@ void save_background(const fs::path& profiles, const Background& bg) {
   std::error_code ec;
   fs::create_directories(profiles, ec);
   if (ec) throw io::InputError("cannot create profiles folder " + q(profiles) + ": " + ec.message());
-  calib::StagingFolder staging(profiles / "background", /*overwrite=*/true);
+  io::StagingFolder staging(profiles / "background", /*overwrite=*/true);
   for (auto [name, img] : {std::pair{"left.png", &bg.left}, std::pair{"right.png", &bg.right}}) {
     if (!cv::imwrite((staging.path() / name).string(), *img)) {
       throw io::InputError("cannot write " + q(staging.path() / name));

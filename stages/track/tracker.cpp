@@ -5,7 +5,7 @@
 #include <set>
 #include <stdexcept>
 
-#include "calib/atomic_file.hpp"
+#include "io/atomic_file.hpp"
 #include "io/frame_source.hpp"
 
 namespace headtrack::track {
@@ -93,7 +93,7 @@ void save_tracker_config(const TrackerConfig& c, const fs::path& file) {
     if (f.i) out << f.name << c.*(f.i);
     if (f.b) out << f.name << static_cast<int>(c.*(f.b));
   }
-  calib::write_file_atomically(file, out.releaseAndGetString());
+  io::write_file_atomically(file, out.releaseAndGetString());
 }
 
 // --- Tracker -----------------------------------------------------------------------------------------

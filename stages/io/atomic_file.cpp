@@ -1,4 +1,4 @@
-#include "calib/atomic_file.hpp"
+#include "io/atomic_file.hpp"
 
 #include <fmt/format.h>
 #include <unistd.h>
@@ -9,7 +9,7 @@
 #include <random>
 #include <stdexcept>
 
-namespace headtrack::calib {
+namespace headtrack::io {
 namespace {
 
 namespace fs = std::filesystem;
@@ -110,4 +110,4 @@ void StagingFolder::commit() {
   if (!old.empty()) fs::remove_all(old, ec);
 }
 
-}  // namespace headtrack::calib
+}  // namespace headtrack::io

@@ -1,11 +1,11 @@
 // Writing output so that a reader never sees half of it: a temporary name beside the target, then a
-// rename (atomic within one file system). Shared by the calibration and shading writers.
+// rename (atomic within one file system). Shared by every writer of stages and apps.
 #pragma once
 
 #include <filesystem>
 #include <string_view>
 
-namespace headtrack::calib {
+namespace headtrack::io {
 
 // Writes `content` to `path` through a temporary file in the same folder; an existing file is replaced
 // whole or left as it was. Throws std::runtime_error naming the file on failure (nothing is left behind).
@@ -30,4 +30,4 @@ class StagingFolder {
   bool committed_ = false;
 };
 
-}  // namespace headtrack::calib
+}  // namespace headtrack::io
