@@ -34,10 +34,10 @@ cv::Point TrainingCollector::clamp_to_image(cv::Point c, cv::Size size) const {
           std::clamp(c.y, valid.y, valid.y + valid.height - 1)};
 }
 
-int TrainingCollector::smoothed_offset(int offset) {
-  recent_offsets_.push_back(offset);
-  if (recent_offsets_.size() > 4) recent_offsets_.erase(recent_offsets_.begin());
-  std::vector<int> v = recent_offsets_;
+int TrainingCollector::smoothed_elliptical_x(int x) {
+  recent_x_.push_back(x);
+  if (recent_x_.size() > 4) recent_x_.erase(recent_x_.begin());
+  std::vector<int> v = recent_x_;
   std::sort(v.begin(), v.end());
   const size_t n = v.size();
   // Median of up to four: the middle one, or the rounded mean of the middle two.
@@ -54,7 +54,7 @@ const TrainingStep& TrainingCollector::add(const cv::Mat& frame) {
     // Step 1.3: refine the user's ellipse; its y is kept from now on.
     const int sx = face_.width * first_search_ / 10, sy = face_.height * first_search_ / 10;
     centre_ = clamp_to_image(ellipse_.search(clamp_to_image(centre_, frame.size()), sx, sy), frame.size());
-    recent_offsets_.assign(1, 0);
+    recent_x_.assign(1, centre_.x);
     step.centre = step.incremental = step.elliptical = centre_;
   } else {
     const cv::Rect valid = scorer_.centres(frame.size());
@@ -72,7 +72,7 @@ const TrainingStep& TrainingCollector::add(const cv::Mat& frame) {
     step.incremental = {best_x, centre_.y};
     step.confidence = training_.confidence(best.sad);
     const cv::Point e = clamp_to_image(ellipse_.search(centre_, rx, 0), frame.size());
-    step.elliptical = {best_x + smoothed_offset(e.x - best_x), centre_.y};
+    step.elliptical = {smoothed_elliptical_x(e.x), centre_.y};
     step.corrected = std::abs(step.incremental.x - step.elliptical.x) > face_.width / 10;
     step.centre = clamp_to_image(step.corrected ? step.elliptical : step.incremental, frame.size());
     centre_ = step.centre;

@@ -13,11 +13,12 @@
 //   - elliptical: the head tracker's best centre in the same range, smoothed (step 1.5, 2.3);
 //   - if the incremental x drifts more than w/10 from the smoothed elliptical x, the elliptical one
 //     is taken (step 2.3); the window there is appended to the training net.
-// What is smoothed is the offset between the two (elliptical - incremental), by the median of the last
-// four frames, and the smoothed elliptical x is the incremental x plus that offset. The thesis smooths
-// the elliptical positions themselves; on a face moving 2 px a frame the median of four positions
-// lags 3 px behind, close to w/10, and "corrected" a training net that was right (measured in
-// tests/train: 6 px errors). The offset is what drifts, and it does not lag with the motion.
+// The smoothing of the elliptical positions is the thesis's: the median of the last four. On a face
+// moving fast (2 px a frame) that median lags about 3 px, close to w/10, and can "correct" a training
+// net that was right (tests/train measures up to w/8 on such a face). Smoothing the offset between the
+// two estimates instead removes the lag but, on the simulator's video person, whose outline the head
+// tracker reads with a bias of its own, it corrected every other frame and the banks came out poor:
+// measured, and dropped.
 #pragma once
 
 #include <opencv2/core.hpp>
@@ -57,7 +58,7 @@ class TrainingCollector {
 
  private:
   cv::Point clamp_to_image(cv::Point c, cv::Size size) const;
-  int smoothed_offset(int offset);
+  int smoothed_elliptical_x(int x);
 
   cv::Size face_;
   size_t capacity_;
@@ -66,7 +67,7 @@ class TrainingCollector {
   net::SomBank training_;
   std::vector<uint8_t> window_;
   std::vector<TrainingStep> steps_;
-  std::vector<int> recent_offsets_;  // the last four elliptical - incremental x, for the median
+  std::vector<int> recent_x_;  // the last four elliptical x, for the median
   cv::Point centre_;
   int first_search_;
 };
