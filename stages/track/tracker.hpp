@@ -42,10 +42,10 @@ const char* to_string(Side s);
 
 // Thresholds in the thesis's units: confidence percent, 0 % a perfect match (5.2 (3)).
 struct TrackerConfig {
-  double recognition_threshold = 14.0;  // a recognizer window at or under it is the user
-  double detection_threshold = 16.0;    // a detector window over it loses the track
-  bool background_test = true;          // when a background snapshot exists
-  double min_depth_mm = 600;            // the stereo search range, as depths
+  double recognition_threshold = 9.0;  // a recognizer window at or under it is the user
+  double detection_threshold = 10.0;   // a detector window over it loses the track
+  bool background_test = true;         // when a background snapshot exists
+  double min_depth_mm = 600;           // the stereo search range, as depths
   double max_depth_mm = 4000;
   int disparity_margin = 8;  // +- pixels around the predicted disparity while tracking
   int smoothing_window = 4;  // the median of the last four
