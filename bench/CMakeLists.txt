@@ -14,3 +14,11 @@ target_link_libraries(headtrack_bench
 
 add_executable(bench_kernels bench_kernels.cpp)
 target_link_libraries(bench_kernels PRIVATE headtrack_bench)
+
+# The whole pipeline, graph against serial (issue 5). It simulates and trains with the headtrack program.
+add_executable(bench_pipeline bench_pipeline.cpp)
+target_link_libraries(bench_pipeline PRIVATE benchmark::benchmark headtrack::engine headtrack::profiling
+                                             opencv_imgcodecs fmt::fmt headtrack_warnings)
+target_compile_definitions(bench_pipeline PRIVATE HEADTRACK_BINARY="$<TARGET_FILE:headtrack>"
+                                                  HEADTRACK_DATA_DEFAULT="${PROJECT_SOURCE_DIR}/../shared/data")
+add_dependencies(bench_pipeline headtrack)
