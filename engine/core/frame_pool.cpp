@@ -1,5 +1,7 @@
 #include "engine/core/frame_pool.hpp"
 
+#include <thread>
+
 #include <algorithm>
 #include <cassert>
 #include <new>
@@ -86,9 +88,13 @@ void FramePool::give_back(Frame* f) noexcept {
   // Reset on the releasing thread, before publishing: the push (release) orders these writes before the
   // next acquirer's pop (acquire).
   reset_frame(*f);
-  const bool pushed = free_.try_push(f->index_);
-  assert(pushed && "more frames returned than the pool holds");
-  (void)pushed;
+  // The free list holds at most count_ indices and has room for at least count_, so a failed push is
+  // never "full": it is a consumer that has claimed the cell this push needs and not yet released it
+  // (the bounded queue's progress note). Dropping the index there lost frames from the pool under
+  // contention (seen in FramePool.ConcurrentAcquireAndReleaseFromManyThreads); retry until it lands.
+  while (!free_.try_push(f->index_)) {
+    std::this_thread::yield();
+  }
 }
 
 }  // namespace headtrack::engine
