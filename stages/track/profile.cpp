@@ -90,9 +90,11 @@ void save_profile(const fs::path& profiles, const Profile& p) {
     fsw << "recognizer_confidence_max" << p.recognizer_confidence_max;
     fsw << "detector_confidence_median" << p.detector_confidence_median;
     fsw << "detector_confidence_max" << p.detector_confidence_max;
+    // The vector counts of the banks (the same for both cameras): 256/64/8 from 512 training frames,
+    // fewer from a shorter training.
     fsw << "banks"
         << "{";
-    for (const BankFile& b : kBanks) fsw << b.name << static_cast<int>(b.count);
+    for (const BankFile& b : kBanks) fsw << b.name << static_cast<int>((p.left.*(b.bank)).count());
     fsw << "}";
     fsw.release();
     staging.commit();
@@ -153,11 +155,18 @@ Profile load_profile(const fs::path& profiles, const std::string& user, const st
     throw io::InputError(q(file) + ": trained on another rig (" + p.rig.describe() + "), this input is " +
                          rig->describe() + ": train the user again on this rig");
   }
+  const cv::FileNode banks = root["banks"];
+  if (!banks.isMap()) throw io::InputError(q(file) + ": missing field 'banks'");
   for (const auto* side : {"left", "right"}) {
     CameraNets& nets = std::string(side) == "left" ? p.left : p.right;
     for (const BankFile& b : kBanks) {
+      const int count = read_field<int>(banks, b.name, file);
+      if (count < 1 || static_cast<size_t>(count) > b.count) {
+        throw io::InputError(q(file) + ": banks." + b.name + " = " + std::to_string(count) +
+                             " is outside [1, " + std::to_string(b.count) + "]");
+      }
       nets.*(b.bank) = net::load_bank_image(dir / (std::string(side) + "_" + b.name + ".png"), p.face.width,
-                                            p.face.height, b.count);
+                                            p.face.height, static_cast<size_t>(count));
     }
   }
   return p;
