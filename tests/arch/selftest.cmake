@@ -7,10 +7,10 @@ endif()
 foreach(expected "stages/track/uses_tbb.cpp:3: stages/ must not include oneTBB"
                  "stages/track/uses_tbb.cpp:4: stages/ must not depend on engine/"
                  "stages/track/uses_tbb.cpp:7: graph wiring"
-                 "apps/wires_graph.cpp:2: the oneTBB flow graph"
-                 "apps/wires_graph.cpp:3: Aravis"
+                 "apps/wires_graph.cpp:3: the oneTBB flow graph"
+                 "apps/wires_graph.cpp:2: Aravis"
                  "apps/wires_graph.cpp:6: graph wiring"
-                 "kernels/uses_opencv.cpp:2: kernels/ depends only on the standard library"
+                 "kernels/uses_opencv.cpp:3: kernels/ depends only on the standard library"
                  "7 violation")
   string(FIND "${err}" "${expected}" at)
   if(at EQUAL -1)
