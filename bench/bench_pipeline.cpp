@@ -31,6 +31,7 @@
 #include "engine/flow/graph_runner.hpp"
 #include "engine/flow/memory_source.hpp"
 #include "profiling/machine.hpp"
+#include "sim/simulation.hpp"
 #include "track/profile.hpp"
 #include "track/rig.hpp"
 #include "track/tracker.hpp"
@@ -64,26 +65,6 @@ fs::path write_blob_face(const fs::path& dir) {
   const fs::path file = dir / "blob_face.png";
   cv::imwrite(file.string(), img);
   return file;
-}
-
-std::string first_ellipse(const fs::path& recording) {
-  std::ifstream in(recording / "truth.csv");
-  std::string line;
-  bool header = false;
-  while (std::getline(in, line)) {
-    if (line.empty() || line[0] == '#') continue;
-    if (!header) {
-      header = true;
-      continue;
-    }
-    std::vector<std::string> c;
-    std::stringstream ss(line);
-    for (std::string f; std::getline(ss, f, ',');) c.push_back(f);
-    return fmt::format("{},{},{},{}", std::lround(std::stod(c[8])), std::lround(std::stod(c[9])),
-                       static_cast<int>(std::lround(std::stod(c[12]))) & ~1,
-                       static_cast<int>(std::lround(std::stod(c[13]))) & ~1);
-  }
-  throw std::runtime_error(recording.string() + "/truth.csv: no row");
 }
 
 // One image size's material: the test recording in memory, the rig and the trained profile.
@@ -129,7 +110,8 @@ Material& material(int width) {
   }
   if (!fs::exists(dir / "profiles" / "bench")) {
     run_or_throw(bin + " train --input " + q(dir / "train") + " --user bench --profiles " +
-                 q(dir / "profiles") + " --frames 512 --ellipse-left " + first_ellipse(dir / "train"));
+                 q(dir / "profiles") + " --frames 512 --ellipse-left " +
+                 sim::first_target_ellipse(dir / "train"));
   }
   auto file = io::open_source((dir / "test").string());
   m.frames = std::make_unique<engine::flow::MemorySource>(*file);

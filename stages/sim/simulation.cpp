@@ -1,5 +1,7 @@
 #include "sim/simulation.hpp"
 
+#include <cmath>
+
 #include <fmt/format.h>
 
 #include <fstream>
@@ -271,6 +273,17 @@ void write_simulation(const Scene& scene, const SimulationOptions& options) {
   }
   calib::save_calibration(rig.calibration(), dir / "calib.yml");
   writer.finish();
+}
+
+std::string first_target_ellipse(const std::filesystem::path& recording) {
+  const std::filesystem::path file = recording / "truth.csv";
+  for (const TruthRow& r : read_truth_csv(file)) {
+    if (r.person != 1) continue;
+    const auto even = [](double v) { return std::to_string(static_cast<int>(std::lround(v)) & ~1); };
+    return std::to_string(std::lround(r.left.x)) + "," + std::to_string(std::lround(r.left.y)) + "," +
+           even(r.face_px.width) + "," + even(r.face_px.height);
+  }
+  throw io::InputError("'" + file.string() + "': no row of person 1 (the target)");
 }
 
 }  // namespace headtrack::sim

@@ -37,6 +37,11 @@ std::string truth_csv_row(const TruthRow& row);
 // and the line on anything malformed.
 std::vector<TruthRow> read_truth_csv(const std::filesystem::path& file);
 
+// The target's (person 1) face on the first frame of a simulated recording, spelled as
+// `headtrack train --ellipse-left` takes it: "cx,cy,w,h", the centre rounded, the size rounded and made
+// even. Throws io::InputError when the recording's truth.csv has no row of person 1.
+std::string first_target_ellipse(const std::filesystem::path& recording);
+
 // The scene as YAML in the scene-file format (paths absolute).
 std::string scene_to_yaml(const Scene& scene);
 

@@ -2,4 +2,4 @@
 headtrack_add_test(test_flow_graph SOURCES test_graph_runner.cpp
                    LIBS headtrack::engine headtrack::profiling opencv_imgcodecs LABELS unit threads)
 # The CLI end to end (trains a 512-frame profile: integration, not under TSan).
-headtrack_add_test(test_track_cli SOURCES test_track_cli.cpp LIBS opencv_imgcodecs opencv_imgproc LABELS integration)
+headtrack_add_test(test_track_cli SOURCES test_track_cli.cpp LIBS headtrack::stages opencv_imgcodecs opencv_imgproc LABELS integration)

@@ -20,6 +20,7 @@
 #include "engine/flow/graph_runner.hpp"
 #include "engine/flow/memory_source.hpp"
 #include "profiling/latency_log.hpp"
+#include "sim/simulation.hpp"
 #include "support/test_support.hpp"
 #include "track/profile.hpp"
 #include "track/rig.hpp"
@@ -53,29 +54,6 @@ fs::path write_blob_face(const fs::path& dir) {
   return file;
 }
 
-// The target's face box on the first frame of a simulated recording (truth.csv, person 1).
-std::string first_ellipse(const fs::path& recording) {
-  std::ifstream in(recording / "truth.csv");
-  std::string line;
-  bool header = false;
-  while (std::getline(in, line)) {
-    if (line.empty() || line[0] == '#') continue;
-    if (!header) {
-      header = true;
-      continue;
-    }
-    std::vector<std::string> c;
-    std::stringstream ss(line);
-    for (std::string f; std::getline(ss, f, ',');) c.push_back(f);
-    // left_x, left_y, face_w, face_h; the window even-sized.
-    const int w = static_cast<int>(std::lround(std::stod(c[12]))) & ~1;
-    const int h = static_cast<int>(std::lround(std::stod(c[13]))) & ~1;
-    return std::to_string(std::lround(std::stod(c[8]))) + "," + std::to_string(std::lround(std::stod(c[9]))) +
-           "," + std::to_string(w) + "," + std::to_string(h);
-  }
-  return "";
-}
-
 class GraphRunner : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
@@ -97,7 +75,7 @@ class GraphRunner : public ::testing::Test {
     track::TrainOptions opt;
     opt.user = "blob";
     opt.frames = 128;
-    opt.left = track::parse_ellipse(first_ellipse(root / "train"));
+    opt.left = track::parse_ellipse(sim::first_target_ellipse(root / "train"));
     profile_ = new track::Profile(track::train_user(*train, rig, opt));
   }
   static void TearDownTestSuite() {

@@ -9,6 +9,7 @@
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include "sim/simulation.hpp"
 #include "support/test_support.hpp"
 
 namespace headtrack {
@@ -22,27 +23,6 @@ std::string q(const fs::path& p) {
 
 std::string bin() {
   return q(test::headtrack_binary());
-}
-
-// The target's face box on the first frame of a simulated recording (truth.csv, person 1).
-std::string first_ellipse(const fs::path& recording) {
-  std::ifstream in(recording / "truth.csv");
-  std::string line;
-  bool header = false;
-  while (std::getline(in, line)) {
-    if (line.empty() || line[0] == '#') continue;
-    if (!header) {
-      header = true;
-      continue;
-    }
-    std::vector<std::string> c;
-    std::stringstream ss(line);
-    for (std::string f; std::getline(ss, f, ',');) c.push_back(f);
-    return std::to_string(std::lround(std::stod(c[8]))) + "," + std::to_string(std::lround(std::stod(c[9]))) +
-           "," + std::to_string(static_cast<int>(std::lround(std::stod(c[12]))) & ~1) + "," +
-           std::to_string(static_cast<int>(std::lround(std::stod(c[13]))) & ~1);
-  }
-  return "";
 }
 
 TEST(TrackCli, RunsTheGraphByDefaultAndTheSerialRunnerOnRequest) {
@@ -64,7 +44,8 @@ TEST(TrackCli, RunsTheGraphByDefaultAndTheSerialRunnerOnRequest) {
                         " --trajectory exit-x --frames 60 --seed 3");
   ASSERT_EQ(r.status, 0) << r.output;
   r = test::run_command(bin() + " train --input " + q(root / "train") + " --user u --profiles " +
-                        q(root / "profiles") + " --ellipse-left " + first_ellipse(root / "train"));
+                        q(root / "profiles") + " --ellipse-left " +
+                        sim::first_target_ellipse(root / "train"));
   ASSERT_EQ(r.status, 0) << r.output;
 
   const std::string base = bin() + " track --input " + q(root / "test") + " --user u --profiles " +
