@@ -4,7 +4,7 @@ file(GLOB _cmd_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cmd_*.cpp)
 if(NOT HEADTRACK_BUILD_BENCH)
   list(REMOVE_ITEM _cmd_sources ${CMAKE_CURRENT_SOURCE_DIR}/cmd_bench_kernels.cpp)
 endif()
-add_executable(headtrack main.cpp cli.cpp progress.cpp ${_cmd_sources})
+add_executable(headtrack main.cpp cli.cpp progress.cpp sample_material.cpp ${_cmd_sources})
 target_compile_definitions(headtrack PRIVATE HEADTRACK_VERSION="${PROJECT_VERSION}")
 target_link_libraries(headtrack PRIVATE headtrack::engine headtrack::stages headtrack::kernels headtrack::profiling CLI11::CLI11
                                         fmt::fmt headtrack_warnings)

@@ -49,6 +49,12 @@ void composite_layer(const cv::Mat& premul, const cv::Mat& alpha, double a, doub
   }
 }
 
+double nearest_depth_mm(const Background& background, const Rig& rig) {
+  double dmax = 0;
+  if (!background.disparity_left.empty()) cv::minMaxLoc(background.disparity_left, nullptr, &dmax);
+  return dmax > 0 ? rig.baseline_mm() * rig.focal_px() / dmax : 0.0;
+}
+
 Background render_background(const BackgroundConfig& c, const Rig& rig) {
   Background bg;
   const cv::Size size = rig.size();

@@ -18,6 +18,10 @@ struct Background {
 // Throws io::InputError naming the file on a missing or unreadable image or mismatched sizes.
 Background render_background(const BackgroundConfig& config, const Rig& rig);
 
+// The depth (mm) of the background's nearest point in the rig, from its disparity; 0 when it has none
+// (uniform, or no disparity known). People must stay nearer than this.
+double nearest_depth_mm(const Background& background, const Rig& rig);
+
 // Warps a layer (premultiplied radiance and alpha, CV_32F) by x' = a x + tx, y' = a y + ty into the
 // destination images (CV_32F radiance "over" composition; labels set to `label` where alpha >= 0.5 if
 // `labels` is not null). Only the layer's bounding box is touched.

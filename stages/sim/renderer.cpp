@@ -53,10 +53,8 @@ Renderer::Renderer(const Scene& scene)
 void Renderer::check_in_front_of_background() const {
   // People are layers drawn over the background; one that went behind a background point would be drawn
   // in front of it, which the truth could not express. Refuse such a scene rather than render it wrong.
-  double dmax = 0;
-  if (!background_.disparity_left.empty()) cv::minMaxLoc(background_.disparity_left, nullptr, &dmax);
-  if (dmax <= 0) return;
-  const double nearest = rig_.baseline_mm() * rig_.focal_px() / dmax;
+  const double nearest = nearest_depth_mm(background_, rig_);
+  if (nearest <= 0) return;
   for (const Person& p : people_) {
     for (int i = 0; i < scene_.frames; ++i) {
       const double z = p.trajectory->at(i / rig_.fps())[2];

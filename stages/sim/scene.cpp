@@ -84,29 +84,30 @@ PersonConfig video_person(const fs::path& data_dir, int start_frame) {
   return p;
 }
 
-std::vector<PersonConfig> other_people(int count, uint64_t seed, const RigConfig& rig,
-                                       const fs::path& data_dir) {
-  if (count < 0 || count > 40)
-    throw InputError(fmt::format("{} other people: must be 0..40 (ORL has 40 subjects)", count));
-  // A fixed generator with its own arithmetic, so the same seed gives the same people everywhere.
-  uint64_t state = seed ^ 0x07e45ULL;
-  auto next = [&state] {
-    state += 0x9e3779b97f4a7c15ULL;
-    uint64_t z = state;
+namespace {
+
+// The draws of other people: a fixed generator with its own arithmetic, so the same seed gives the same
+// people everywhere.
+class PeopleDraw {
+ public:
+  explicit PeopleDraw(uint64_t seed) : state_(seed ^ 0x07e45ULL) {}
+
+  double next() {  // [0, 1)
+    state_ += 0x9e3779b97f4a7c15ULL;
+    uint64_t z = state_;
     z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ULL;
     z = (z ^ (z >> 27)) * 0x94d049bb133111ebULL;
-    return static_cast<double>((z ^ (z >> 31)) >> 11) / 9007199254740992.0;  // [0, 1)
-  };
-  std::vector<int> subjects;
-  for (int s = 1; s <= 40; ++s) subjects.push_back(s);
-  std::vector<PersonConfig> people;
-  const cv::Vec3d sweet = sweet_spot(rig);
-  for (int i = 0; i < count; ++i) {
-    const size_t pick = static_cast<size_t>(next() * static_cast<double>(subjects.size()));
-    const int subject = subjects[pick];
-    subjects.erase(subjects.begin() + static_cast<std::ptrdiff_t>(pick));
-    PersonConfig p = orl_person(subject, 1 + static_cast<int>(next() * 10), data_dir);
-    const double z = 1100 + 1400 * next();
+    return static_cast<double>((z ^ (z >> 31)) >> 11) / 9007199254740992.0;
+  }
+
+  // An index into `count` items, 0..count-1.
+  size_t pick(size_t count) { return static_cast<size_t>(next() * static_cast<double>(count)); }
+
+  // A smooth sweep across the view at its own depth (1100 mm .. far_mm, then +-200 mm along the way),
+  // some passing in front of the sweet spot, and a brightness of its own.
+  void sweep_across(PersonConfig& p, const RigConfig& rig, double far_mm) {
+    const cv::Vec3d sweet = sweet_spot(rig);
+    const double z = 1100 + (far_mm - 1100) * next();
     const double half = std::tan(rig.hfov_deg * 3.14159265358979 / 360.0) * z;  // one camera's half view
     const double y = -150 + 300 * next();
     const bool left_to_right = next() < 0.5;
@@ -116,6 +117,55 @@ std::vector<PersonConfig> other_people(int count, uint64_t seed, const RigConfig
     p.trajectory.to = {left_to_right ? xb : xa, y + (-100 + 200 * next()), z + (-200 + 400 * next())};
     p.trajectory.period_s = 6 + 10 * next();
     p.gain = 0.8 + 0.4 * next();
+  }
+
+ private:
+  uint64_t state_;
+};
+
+void check_far(double far_mm) {
+  if (!(far_mm >= 1100 + 1))
+    throw InputError(
+        fmt::format("other people: the farthest depth {:.0f} mm must be beyond 1100 mm", far_mm));
+}
+
+}  // namespace
+
+std::vector<PersonConfig> other_people(int count, uint64_t seed, const RigConfig& rig,
+                                       const fs::path& data_dir, double far_mm) {
+  if (count < 0 || count > 40)
+    throw InputError(fmt::format("{} other people: must be 0..40 (ORL has 40 subjects)", count));
+  check_far(far_mm);
+  PeopleDraw draw(seed);
+  std::vector<int> subjects;
+  for (int s = 1; s <= 40; ++s) subjects.push_back(s);
+  std::vector<PersonConfig> people;
+  for (int i = 0; i < count; ++i) {
+    const size_t pick = draw.pick(subjects.size());
+    const int subject = subjects[pick];
+    subjects.erase(subjects.begin() + static_cast<std::ptrdiff_t>(pick));
+    PersonConfig p = orl_person(subject, 1 + static_cast<int>(draw.next() * 10), data_dir);
+    draw.sweep_across(p, rig, far_mm);
+    people.push_back(std::move(p));
+  }
+  return people;
+}
+
+std::vector<PersonConfig> other_people_from_faces(int count, uint64_t seed, const RigConfig& rig,
+                                                  std::vector<PersonConfig> faces, double far_mm) {
+  if (count < 0 || static_cast<size_t>(count) > faces.size()) {
+    throw InputError(
+        fmt::format("{} other people: must be 0..{} (one per face image given)", count, faces.size()));
+  }
+  check_far(far_mm);
+  PeopleDraw draw(seed);
+  std::vector<PersonConfig> people;
+  for (int i = 0; i < count; ++i) {
+    const size_t pick = draw.pick(faces.size());
+    PersonConfig p = std::move(faces[pick]);
+    faces.erase(faces.begin() + static_cast<std::ptrdiff_t>(pick));
+    p.kind = PersonConfig::Kind::Face;
+    draw.sweep_across(p, rig, far_mm);
     people.push_back(std::move(p));
   }
   return people;

@@ -207,9 +207,17 @@ PersonConfig orl_person(int subject, int view, const std::filesystem::path& data
 PersonConfig video_person(const std::filesystem::path& data_dir, int start_frame);
 
 // `count` other people for a test recording: distinct ORL subjects, each on a smooth sweep across the
-// view at its own depth (1100..2500 mm), some passing in front of the sweet spot; drawn from `seed`.
+// view at its own depth (1100..far_mm, then +-200 mm along the way), some passing in front of the sweet
+// spot; drawn from `seed`. Keep far_mm 200 mm or more in front of the background's nearest point
+// (nearest_depth_mm) so that nobody goes behind it.
 std::vector<PersonConfig> other_people(int count, uint64_t seed, const RigConfig& rig,
-                                       const std::filesystem::path& data_dir);
+                                       const std::filesystem::path& data_dir, double far_mm = 2500);
+
+// The same draws from face crops given by the caller (any face photographs, e.g. where ORL is not at
+// hand): `count` distinct ones of `faces` (each with image and rect set; trajectory and gain are
+// drawn). Throws io::InputError when there are fewer faces than `count`.
+std::vector<PersonConfig> other_people_from_faces(int count, uint64_t seed, const RigConfig& rig,
+                                                  std::vector<PersonConfig> faces, double far_mm = 2500);
 
 // Checks ranges (size, fps, frames, mask parameters, ...); throws io::InputError naming `where`.
 void validate(const Scene& scene, const std::string& where);

@@ -32,14 +32,12 @@ std::string truth_csv_header(const Rig& rig, const std::vector<std::string>& nam
        "(labels/);\n";
   h += "#   visible = both; fraction_left/right: share of the face box inside the image and labelled this "
        "person\n";
-  if (background != nullptr && !background->disparity_left.empty()) {
-    double dmax = 0;
-    cv::minMaxLoc(background->disparity_left, nullptr, &dmax);
-    if (dmax > 0) {
+  if (background != nullptr) {
+    if (const double nearest = nearest_depth_mm(*background, rig); nearest > 0) {
       h += fmt::format(
           "# background: nearest point at {:.0f} mm (people are drawn in front of it; "
           "background_disparity.png: left view, disparity * 16)\n",
-          rig.baseline_mm() * rig.focal_px() / dmax);
+          nearest);
     }
   }
   for (size_t i = 0; i < names.size(); ++i) {
