@@ -22,3 +22,9 @@ target_link_libraries(bench_pipeline PRIVATE benchmark::benchmark headtrack::eng
 target_compile_definitions(bench_pipeline PRIVATE HEADTRACK_BINARY="$<TARGET_FILE:headtrack>"
                                                   HEADTRACK_DATA_DEFAULT="${PROJECT_SOURCE_DIR}/../shared/data")
 add_dependencies(bench_pipeline headtrack)
+
+# Training time (issue 4): simulates the README's training recording through stages/sim, then trains.
+add_executable(bench_training bench_training.cpp)
+target_link_libraries(bench_training PRIVATE benchmark::benchmark headtrack::engine headtrack::profiling fmt::fmt
+                                             headtrack_warnings)
+target_compile_definitions(bench_training PRIVATE HEADTRACK_DATA_DEFAULT="${PROJECT_SOURCE_DIR}/../shared/data")

@@ -48,6 +48,12 @@ class SomBank {
   void push_back(const uint8_t* v);
   // Replaces vector i with `v` (length() bytes) and updates its sum.
   void set(size_t i, const uint8_t* v);
+  // Rewrites vector i in place: write(uint8_t* out) fills its length() bytes and returns their sum
+  // (for training loops that produce the bytes and their sum in one pass, without set()'s copy).
+  template <class Write>
+  void rewrite(size_t i, Write&& write) {
+    sums_[i] = write(data_.data() + i * len_);
+  }
 
   // The view the kernels take. Valid until the bank is next modified.
   kernels::BankView view() const { return {data_.data(), count(), len_, len_, sums_.data()}; }

@@ -5,6 +5,8 @@
 #include <stdexcept>
 #include <vector>
 
+#include "net/som_update.hpp"
+
 namespace headtrack::net {
 
 SomBank train_recognizer(const SomBank& training) {
@@ -45,12 +47,6 @@ class Rng {
   uint64_t state_;
 };
 
-// Weights stay in [0, 255]: every update is a convex combination of a weight and a byte.
-uint8_t to_byte(float v) {
-  const float r = v + 0.5f;
-  return static_cast<uint8_t>(r < 0.f ? 0.f : (r > 255.f ? 255.f : r));
-}
-
 }  // namespace
 
 SomBank train_som(const SomBank& training, size_t k, const SomParams& params, uint64_t seed,
@@ -79,7 +75,7 @@ SomBank train_som(const SomBank& training, size_t k, const SomParams& params, ui
   const double sigma_end = std::min(params.sigma_end, sigma_start);
   std::vector<size_t> order(n);
   for (size_t i = 0; i < n; ++i) order[i] = i;
-  std::vector<uint8_t> bytes(len);
+  const kernels::CpuLevel level = kernels::active_level();
 
   for (int e = 0; e < params.epochs; ++e) {
     const double t = params.epochs == 1 ? 1.0 : static_cast<double>(e) / (params.epochs - 1);
@@ -97,20 +93,19 @@ SomBank train_som(const SomBank& training, size_t k, const SomParams& params, ui
         const double d = static_cast<double>(j - win);
         const auto rate = static_cast<float>(alpha * std::exp(-d * d / (2 * sigma * sigma)));
         float* w = weights.data() + static_cast<size_t>(j) * len;
-        for (size_t i = 0; i < len; ++i) {
-          w[i] += rate * (static_cast<float>(x[i]) - w[i]);
-          bytes[i] = to_byte(w[i]);
-        }
-        rounded.set(static_cast<size_t>(j), bytes.data());
+        rounded.rewrite(static_cast<size_t>(j),
+                        [&](uint8_t* bytes) { return som_update(w, x, rate, len, bytes, level); });
       }
     }
   }
   // Convergence phase: each vector becomes the mean of the training vectors it wins (the limit of
   // eq. 6.6 with a per-vector rate of 1 / wins and no neighbours), which removes the noise the last
   // online updates leave in the weights. Vectors that win nothing keep their place on the map.
+  std::vector<double> acc(k * len);
+  std::vector<size_t> wins(k);
   for (int pass = 0; pass < params.centroid_passes; ++pass) {
-    std::vector<double> acc(k * len, 0.0);
-    std::vector<size_t> wins(k, 0);
+    std::fill(acc.begin(), acc.end(), 0.0);
+    std::fill(wins.begin(), wins.end(), size_t{0});
     for (size_t s = 0; s < n; ++s) {
       const uint8_t* x = training.vector(s);
       const size_t win = rounded.winner(x, kernels).index;
@@ -121,9 +116,15 @@ SomBank train_som(const SomBank& training, size_t k, const SomParams& params, ui
     for (size_t j = 0; j < k; ++j) {
       if (wins[j] == 0) continue;
       const double* a = acc.data() + j * len;
-      for (size_t i = 0; i < len; ++i)
-        bytes[i] = to_byte(static_cast<float>(a[i] / static_cast<double>(wins[j])));
-      rounded.set(j, bytes.data());
+      const auto count = static_cast<double>(wins[j]);
+      rounded.rewrite(j, [&](uint8_t* bytes) {
+        uint32_t sum = 0;
+        for (size_t i = 0; i < len; ++i) {
+          bytes[i] = weight_to_byte(static_cast<float>(a[i] / count));
+          sum += bytes[i];
+        }
+        return sum;
+      });
     }
   }
   return rounded;

@@ -35,16 +35,6 @@ std::pair<double, double> confidence_stats(const net::SomBank& bank, const net::
   return {c[c.size() / 2], c.back()};
 }
 
-CameraNets train_banks(const net::SomBank& training, uint64_t seed, const kernels::Table& k,
-                       const TrainProgress& progress, int frames, const char* side) {
-  CameraNets nets;
-  nets.recognizer = net::train_recognizer(training);
-  if (progress) progress(frames, frames, side);
-  nets.detector = net::train_som(training, 64, net::SomParams{}, seed, k);
-  nets.tracker = net::train_som(training, 8, net::SomParams{}, seed + 1, k);
-  return nets;
-}
-
 }  // namespace
 
 Ellipse parse_ellipse(const std::string& text) {
@@ -62,24 +52,35 @@ Ellipse parse_ellipse(const std::string& text) {
   return {{v[0], v[1]}, {v[2], v[3]}};
 }
 
-Profile train_user(io::FrameSource& source, Rig& rig, const TrainOptions& options,
-                   const TrainProgress& progress, const kernels::Table& kernels) {
-  const auto start = std::chrono::steady_clock::now();
-  if (!valid_user_name(options.user))
-    throw std::invalid_argument("user name '" + options.user + "' is not valid");
+CameraNets train_camera_nets(const net::SomBank& training, uint64_t seed, const kernels::Table& kernels,
+                             const std::function<void()>& after_recognizer) {
+  CameraNets nets;
+  nets.recognizer = net::train_recognizer(training);
+  if (after_recognizer) after_recognizer();
+  nets.detector = net::train_som(training, kDetectorVectors, net::SomParams{}, seed, kernels);
+  nets.tracker = net::train_som(training, kTrackerVectors, net::SomParams{}, seed + 1, kernels);
+  return nets;
+}
+
+CollectedTraining collect_training(io::FrameSource& source, Rig& rig, const TrainOptions& options,
+                                   const TrainProgress& progress, const kernels::Table& kernels) {
   const cv::Size face = options.left.size;
   cv::Mat raw_l, raw_r;
   io::FrameInfo info;
+  // Only level 0 is trained from: the front ends' reductions (process()) would be work thrown away.
   ImagePyramid left, right;
-  std::optional<train::TrainingCollector> collect_l, collect_r;
+  cv::Mat scratch_l, scratch_r;
+  CollectedTraining c;
+  std::optional<train::TrainingCollector>& collect_l = c.left;
+  std::optional<train::TrainingCollector>& collect_r = c.right;
   int n = 0;
   for (; n < options.frames; ++n) {
     if (!source.read(raw_l, raw_r, info)) {
       throw io::InputError(source.describe() + ": " + std::to_string(n) + " frames, training needs " +
                            std::to_string(options.frames));
     }
-    rig.left->process(raw_l, left);
-    rig.right->process(raw_r, right);
+    rig.left->rectify(rig.left->shade(raw_l, scratch_l), left);
+    rig.right->rectify(rig.right->shade(raw_r, scratch_r), right);
     if (n == 0) {
       const cv::Rect image(cv::Point(0, 0), left.level[0].size());
       const cv::Rect window_l(options.left.centre - cv::Point(face.width / 2, face.height / 2), face);
@@ -120,6 +121,20 @@ Profile train_user(io::FrameSource& source, Rig& rig, const TrainOptions& option
     collect_r->add(right.level[0]);
     if (progress) progress(n + 1, options.frames, "frames");
   }
+  c.frames = n;
+  return c;
+}
+
+Profile train_user(io::FrameSource& source, Rig& rig, const TrainOptions& options,
+                   const TrainProgress& progress, const kernels::Table& kernels) {
+  const auto start = std::chrono::steady_clock::now();
+  if (!valid_user_name(options.user))
+    throw std::invalid_argument("user name '" + options.user + "' is not valid");
+  const CollectedTraining c = collect_training(source, rig, options, progress, kernels);
+  const train::TrainingCollector& collect_l = *c.left;
+  const train::TrainingCollector& collect_r = *c.right;
+  const int n = c.frames;
+  const cv::Size face = options.left.size;
   Profile p;
   p.user = options.user;
   p.face = face;
@@ -127,17 +142,22 @@ Profile train_user(io::FrameSource& source, Rig& rig, const TrainOptions& option
   p.trained_at = utc_now();
   p.trained_from = source.describe();
   p.training_frames = n;
-  p.first_left = collect_l->steps().front().centre;
-  p.first_right = collect_r->steps().front().centre;
-  for (const auto* c : {&*collect_l, &*collect_r}) {
-    for (const auto& s : c->steps()) p.corrections += s.corrected;
+  p.first_left = collect_l.steps().front().centre;
+  p.first_right = collect_r.steps().front().centre;
+  for (const auto* col : {&collect_l, &collect_r}) {
+    for (const auto& s : col->steps()) p.corrections += s.corrected;
   }
-  p.left = train_banks(collect_l->training_set(), options.seed, kernels, progress, n, "left banks");
-  p.right = train_banks(collect_r->training_set(), options.seed + 2, kernels, progress, n, "right banks");
-  const auto [rl_med, rl_max] = confidence_stats(p.left.recognizer, collect_l->training_set(), kernels);
-  const auto [rr_med, rr_max] = confidence_stats(p.right.recognizer, collect_r->training_set(), kernels);
-  const auto [dl_med, dl_max] = confidence_stats(p.left.detector, collect_l->training_set(), kernels);
-  const auto [dr_med, dr_max] = confidence_stats(p.right.detector, collect_r->training_set(), kernels);
+  auto banks_done = [&](const char* side) {
+    return [&progress, n, side] {
+      if (progress) progress(n, n, side);
+    };
+  };
+  p.left = train_camera_nets(collect_l.training_set(), options.seed, kernels, banks_done("left banks"));
+  p.right = train_camera_nets(collect_r.training_set(), options.seed + 2, kernels, banks_done("right banks"));
+  const auto [rl_med, rl_max] = confidence_stats(p.left.recognizer, collect_l.training_set(), kernels);
+  const auto [rr_med, rr_max] = confidence_stats(p.right.recognizer, collect_r.training_set(), kernels);
+  const auto [dl_med, dl_max] = confidence_stats(p.left.detector, collect_l.training_set(), kernels);
+  const auto [dr_med, dr_max] = confidence_stats(p.right.detector, collect_r.training_set(), kernels);
   p.recognizer_confidence_median = std::max(rl_med, rr_med);
   p.recognizer_confidence_max = std::max(rl_max, rr_max);
   p.detector_confidence_median = std::max(dl_med, dr_med);

@@ -11,6 +11,7 @@
 #include "io/frame_source.hpp"
 #include "track/profile.hpp"
 #include "track/rig.hpp"
+#include "train/training_collector.hpp"
 
 namespace headtrack::track {
 
@@ -39,5 +40,23 @@ using TrainProgress = std::function<void(int frame, int frames, const char* what
 // found by stereo matching.
 Profile train_user(io::FrameSource& source, Rig& rig, const TrainOptions& options,
                    const TrainProgress& progress = {}, const kernels::Table& kernels = kernels::active());
+
+// The two phases of train_user, apart so that bench/bench_training can time each.
+// Phase 1: the collection. Reads options.frames frames through the rig's front ends and follows the
+// face in both cameras (same errors as train_user).
+struct CollectedTraining {
+  std::optional<train::TrainingCollector> left, right;  // both set once a frame was read
+  int frames = 0;
+};
+CollectedTraining collect_training(io::FrameSource& source, Rig& rig, const TrainOptions& options,
+                                   const TrainProgress& progress = {},
+                                   const kernels::Table& kernels = kernels::active());
+
+// Phase 2, per camera: the recognizer (pairwise averages), then the detector and the tracker (Kohonen
+// SOM, seeds `seed` and `seed + 1`). `after_recognizer` (may be empty) runs between the two.
+inline constexpr size_t kDetectorVectors = 64;
+inline constexpr size_t kTrackerVectors = 8;
+CameraNets train_camera_nets(const net::SomBank& training, uint64_t seed, const kernels::Table& kernels,
+                             const std::function<void()>& after_recognizer = {});
 
 }  // namespace headtrack::track

@@ -3,7 +3,8 @@
 // of the face ellipse, projected on the ellipse's normal,
 //   score(c) = 1/N * sum_i |n_i . g(c + p_i)|,
 // and the best-scoring centre within the search range is kept. The ellipse is the one inscribed in the
-// trained w x h face window. The gradient is computed once per frame (3x3 Sobel).
+// trained w x h face window. The gradient (3x3 Sobel) is computed only where the scores need it: a
+// training search reads a few thousand pixels of a frame, not all of them.
 #pragma once
 
 #include <opencv2/core.hpp>
@@ -16,7 +17,8 @@ class EllipticalHeadTracker {
   // w, h: the face window; `samples` perimeter points (evenly spaced in angle).
   EllipticalHeadTracker(int w, int h, int samples = 96);
 
-  // Computes the gradient of a new frame (CV_8UC1). Allocates only when the frame size changes.
+  // Takes a new frame (CV_8UC1; copied, so the caller may reuse its buffer). Allocates only when the
+  // frame size changes.
   void set_frame(const cv::Mat& frame);
 
   // The score of the ellipse centred at `centre`; perimeter points outside the image count as 0.
@@ -31,8 +33,17 @@ class EllipticalHeadTracker {
     cv::Point offset;  // perimeter point relative to the centre, rounded to a pixel
     float nx, ny;      // unit outward normal there
   };
+  // Makes the gradient valid at every perimeter point of the ellipses centred in `centres`.
+  void cover(const cv::Rect& centres) const;
+  double score_covered(cv::Point centre) const;
+
   std::vector<Sample> samples_;
-  cv::Mat gx_, gy_;  // CV_16S
+  cv::Rect reach_;  // bounding box of the sample offsets
+  cv::Mat frame_;
+  // The frame's gradient (CV_16S), valid inside computed_ only. Filled lazily by the const scoring
+  // calls (a cache: the results are those of a whole-frame Sobel).
+  mutable cv::Mat gx_, gy_;
+  mutable cv::Rect computed_;
 };
 
 }  // namespace headtrack::train

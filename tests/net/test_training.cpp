@@ -42,10 +42,33 @@ SomBank recording(int w, int h, size_t frames, uint64_t seed) {
   return set;
 }
 
+// FNV-1a of a bank's bytes.
+uint64_t digest(const SomBank& bank) {
+  uint64_t h = 1469598103934665603ull;
+  for (uint8_t b : bank.data()) {
+    h ^= b;
+    h *= 1099511628211ull;
+  }
+  return h;
+}
+
 SomBank pick(const SomBank& set, const std::vector<size_t>& idx) {
   SomBank out(set.width(), set.height());
   for (size_t i : idx) out.push_back(set.vector(i));
   return out;
+}
+
+// The maps of a fixed set and seed, as the first implementation trained them (before the fused SIMD
+// update, in-place rewrites and hoisted buffers): the speed-ups must not change a single byte.
+TEST(TrainSom, SameMapsAsTheFirstImplementation) {
+  const SomBank set = recording(20, 24, 512, 7);
+  EXPECT_EQ(digest(train_som(set, 64, {}, 3)), 0x30f199c07dadce78ull);
+  EXPECT_EQ(digest(train_som(set, 8, {}, 3)), 0xdf3c055a96bbf7d3ull);
+  for (kernels::CpuLevel level : kernels::kAllLevels) {
+    if (level > kernels::hardware_level()) continue;
+    EXPECT_EQ(digest(train_som(set, 8, {}, 3, kernels::table_for(level))), 0xdf3c055a96bbf7d3ull)
+        << kernels::level_name(level);
+  }
 }
 
 TEST(TrainRecognizer, AveragesConsecutivePairsRoundingHalfUp) {
