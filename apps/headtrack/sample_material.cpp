@@ -139,8 +139,10 @@ fs::path fetch_opencv_doc(const fs::path& cache, const MaterialOptions& o) {
                      [&](const char* f) { return fs::is_regular_file(from / f); })) {
       if (o.log) o.log("fetching the stereo background: apt-get download opencv-doc (about 96 MB, once)");
       const std::string hint =
-          "the demo needs apt-get and a Debian mirror once to fetch the Middlebury aloe pair (or install "
-          "opencv-doc, or set HEADTRACK_DATA to a folder with stereo/middlebury2006_aloe)";
+          "the demo needs apt-get and a Debian mirror once to fetch the Middlebury aloe pair (when apt-get "
+          "cannot locate opencv-doc, run apt-get update as root; or install opencv-doc, or set "
+          "HEADTRACK_DATA "
+          "to a folder with stereo/middlebury2006_aloe)";
       run_tool("apt-get download opencv-doc", "apt-get download -q opencv-doc", work, hint);
       const std::string inside = "./usr/share/doc/opencv-doc/examples/data/";
       std::string members;
