@@ -8,7 +8,8 @@
 namespace headtrack::train {
 
 TrainingCollector::TrainingCollector(cv::Point first_centre, cv::Size face, size_t frames,
-                                     const kernels::Table& kernels, int first_search)
+                                     const kernels::Table& kernels, int first_search,
+                                     const CollectorParams& params)
     : face_(face),
       capacity_(frames),
       scorer_(face.width, face.height, kernels),
@@ -16,10 +17,12 @@ TrainingCollector::TrainingCollector(cv::Point first_centre, cv::Size face, size
       training_(face.width, face.height, frames),
       window_(scorer_.length()),
       centre_(first_centre),
-      first_search_(first_search) {
+      first_search_(first_search),
+      params_(params) {
   if (face.width < 8 || face.height < 8)
     throw std::invalid_argument("training: the face must be at least 8x8");
   if (frames == 0) throw std::invalid_argument("training: no frames to train from");
+  if (params.anchor_frames == 0) throw std::invalid_argument("training: the anchor needs at least one frame");
   steps_.reserve(frames);
 }
 
@@ -51,34 +54,49 @@ const TrainingStep& TrainingCollector::add(const cv::Mat& frame) {
   const int rx = face_.width / 2;
   TrainingStep step;
   if (training_.empty()) {
-    // Step 1.3: refine the user's ellipse; its y is kept from now on.
+    // Step 1.3, with the user's centre kept as the reference: the head tracker's refined centre only
+    // measures how far its outline sits from that reference (offset_), and every later elliptical
+    // estimate is shifted back by it.
+    centre_ = clamp_to_image(centre_, frame.size());
     const int sx = face_.width * first_search_ / 10, sy = face_.height * first_search_ / 10;
-    centre_ = clamp_to_image(ellipse_.search(clamp_to_image(centre_, frame.size()), sx, sy), frame.size());
-    recent_x_.assign(1, centre_.x);
+    const cv::Point refined = clamp_to_image(ellipse_.search(centre_, sx, sy), frame.size());
+    offset_ = centre_ - refined;
+    recent_x_.assign(1, refined.x);
     step.centre = step.incremental = step.elliptical = centre_;
   } else {
     const cv::Rect valid = scorer_.centres(frame.size());
-    const int x0 = std::max(centre_.x - rx, valid.x);
-    const int x1 = std::min(centre_.x + rx, valid.x + valid.width - 1);
-    kernels::Winner best;
-    int best_x = centre_.x;
-    for (int x = x0; x <= x1; ++x) {
-      const kernels::Winner w = scorer_.score(frame, {x, centre_.y}, training_);
-      if (w.sad < best.sad || (w.sad == best.sad && std::abs(x - centre_.x) < std::abs(best_x - centre_.x))) {
-        best = w;
-        best_x = x;
+    auto best_along = [&](cv::Point from, cv::Point dir, int lo, int hi) {
+      kernels::Winner best;
+      cv::Point best_p = from;
+      for (int k = lo; k <= hi; ++k) {
+        const cv::Point p = from + k * dir;
+        if (!valid.contains(p)) continue;
+        const kernels::Winner w = scorer_.score(frame, p, anchor_);
+        if (w.sad < best.sad || (w.sad == best.sad && std::abs(k) < std::abs((best_p - from).dot(dir)))) {
+          best = w;
+          best_p = p;
+        }
       }
-    }
-    step.incremental = {best_x, centre_.y};
-    step.confidence = training_.confidence(best.sad);
-    const cv::Point e = clamp_to_image(ellipse_.search(centre_, rx, 0), frame.size());
-    step.elliptical = {smoothed_elliptical_x(e.x), centre_.y};
-    step.corrected = std::abs(step.incremental.x - step.elliptical.x) > face_.width / 10;
+      return std::pair{best_p, best};
+    };
+    const auto [px, wx] = best_along(centre_, {1, 0}, -rx, rx);
+    const int ry = face_.height / 10;
+    const auto [pxy, wxy] = best_along(px, {0, 1}, -ry, ry);
+    step.incremental = pxy;
+    step.confidence = training_.confidence(wxy.sad);
+    const cv::Point e =
+        clamp_to_image(ellipse_.search({centre_.x - offset_.x, pxy.y - offset_.y}, rx, 0), frame.size());
+    step.elliptical = {smoothed_elliptical_x(e.x) + offset_.x, pxy.y};
+    // The head tracker overrides the net only when the net has lost the face (its match is poor): on a
+    // textured background its outline locks onto background edges while the net's match is still good.
+    step.corrected = step.confidence > params_.correction_confidence &&
+                     std::abs(step.incremental.x - step.elliptical.x) > face_.width / 10;
     step.centre = clamp_to_image(step.corrected ? step.elliptical : step.incremental, frame.size());
     centre_ = step.centre;
   }
   scorer_.gather(frame, centre_, window_.data());
   training_.push_back(window_.data());
+  if (anchor_.count() < params_.anchor_frames) anchor_.push_back(window_.data());
   steps_.push_back(step);
   return steps_.back();
 }

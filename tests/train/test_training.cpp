@@ -76,19 +76,22 @@ TEST(TrainingCollector, FollowsAFaceMovingSlowlyAcrossARealBackground) {
   auto truth = [](int i) {
     return cv::Point(190 + static_cast<int>(std::lround(45 * std::sin(i / 25.0))), 150);
   };
-  // The user's ellipse is placed by hand: a few pixels off.
-  TrainingCollector collector(truth(0) + cv::Point(4, -3), cv::Size(48, 80), frames);
+  // The user's ellipse is placed by hand, a few pixels off the face's centre: that placement is the
+  // reference the collector keeps (training_collector.hpp), so it must follow the face at that offset.
+  const cv::Point placed(4, -3);
+  TrainingCollector collector(truth(0) + placed, cv::Size(48, 80), frames);
   int worst = 0, corrected = 0;
   std::vector<int> errors;
   for (int i = 0; i < frames; ++i) {
     const TrainingStep& s = collector.add(scene.render(truth(i), jitter(rng)));
-    worst = std::max(worst, std::abs(s.centre.x - truth(i).x));
-    errors.push_back(std::abs(s.centre.x - truth(i).x));
+    const cv::Point reference = truth(i) + placed;
+    worst = std::max(worst, std::abs(s.centre.x - reference.x));
+    errors.push_back(std::abs(s.centre.x - reference.x));
     if (std::getenv("HEADTRACK_TEST_VERBOSE")) {
-      std::printf("%d truth %d centre %d inc %d ell %d corr %d\n", i, truth(i).x, s.centre.x, s.incremental.x,
-                  s.elliptical.x, int{s.corrected});
+      std::printf("%d reference %d centre %d inc %d ell %d corr %d\n", i, reference.x, s.centre.x,
+                  s.incremental.x, s.elliptical.x, int{s.corrected});
     }
-    EXPECT_LE(std::abs(s.centre.y - truth(i).y), 2) << "frame " << i;
+    EXPECT_LE(std::abs(s.centre.y - reference.y), 2) << "frame " << i;
     corrected += s.corrected;
   }
   EXPECT_TRUE(collector.full());
