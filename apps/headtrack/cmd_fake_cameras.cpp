@@ -6,7 +6,6 @@
 #include <fmt/format.h>
 
 #include <chrono>
-#include <csignal>
 #include <cstdio>
 #include <memory>
 #include <string>
@@ -15,6 +14,7 @@
 
 #include "capture/aravis/fake_cameras.hpp"
 #include "cli.hpp"
+#include "interrupt.hpp"
 #include "io/frame_source.hpp"
 
 namespace headtrack::app {
@@ -34,11 +34,6 @@ struct FakeCamerasOptions {
   int64_t max_frames = 2000;
 };
 
-volatile std::sig_atomic_t g_stop = 0;
-extern "C" void on_stop_signal(int) {
-  g_stop = 1;
-}
-
 void run_fake_cameras(const FakeCamerasOptions& o) {
   std::unique_ptr<io::FrameSource> source;
   try {
@@ -55,12 +50,7 @@ void run_fake_cameras(const FakeCamerasOptions& o) {
   fo.without_mono8 = o.without_mono8;
 
   // Signals before the cameras start, so an early SIGTERM still ends in a clean exit.
-  g_stop = 0;
-  struct sigaction sa {};
-  sa.sa_handler = on_stop_signal;
-  sigemptyset(&sa.sa_mask);
-  sigaction(SIGINT, &sa, nullptr);
-  sigaction(SIGTERM, &sa, nullptr);
+  const InterruptGuard interrupts;
 
   std::vector<std::unique_ptr<capture::FakeCamera>> cameras;
   std::vector<std::string> sides;
@@ -85,7 +75,7 @@ void run_fake_cameras(const FakeCamerasOptions& o) {
   fmt::print("serving until interrupted (Ctrl-C)\n");
   std::fflush(stdout);
 
-  while (!g_stop) std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  while (!InterruptGuard::interrupted()) std::this_thread::sleep_for(std::chrono::milliseconds(20));
   for (size_t i = 0; i < cameras.size(); ++i)
     fmt::print("{} camera: {} frames sent\n", sides[i], cameras[i]->frames_sent());
   cameras.clear();

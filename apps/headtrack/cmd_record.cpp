@@ -3,13 +3,13 @@
 #include <unistd.h>
 
 #include <chrono>
-#include <csignal>
 #include <filesystem>
 #include <memory>
 #include <opencv2/core.hpp>
 #include <string>
 
 #include "cli.hpp"
+#include "interrupt.hpp"
 #include "io/frame_source.hpp"
 #include "io/recording.hpp"
 #include "progress.hpp"
@@ -31,35 +31,9 @@ struct RecordOptions {
   bool force = false;
 };
 
-// Ctrl-C (or SIGTERM) is seen between frames. A file source is then abandoned: the temporary folder is
-// removed and DIR left as it was. A live source has no end, so there it ends the recording, which is kept.
-volatile std::sig_atomic_t g_interrupted = 0;
-extern "C" void on_interrupt(int) {
-  g_interrupted = 1;
-}
-
-class InterruptGuard {
- public:
-  InterruptGuard() {
-    g_interrupted = 0;
-    struct sigaction sa {};
-    sa.sa_handler = on_interrupt;
-    sa.sa_flags = SA_RESETHAND;  // a second Ctrl-C kills at once, should the first one not be enough
-    sigemptyset(&sa.sa_mask);
-    sigaction(SIGINT, &sa, &old_int_);
-    sigaction(SIGTERM, &sa, &old_term_);
-  }
-  ~InterruptGuard() {
-    sigaction(SIGINT, &old_int_, nullptr);
-    sigaction(SIGTERM, &old_term_, nullptr);
-  }
-  InterruptGuard(const InterruptGuard&) = delete;
-  InterruptGuard& operator=(const InterruptGuard&) = delete;
-
- private:
-  struct sigaction old_int_ {};
-  struct sigaction old_term_ {};
-};
+// Ctrl-C (or SIGTERM) is seen between frames (InterruptGuard). A file source is then abandoned: the
+// temporary folder is removed and DIR left as it was. A live source has no end, so there it ends the
+// recording, which is kept.
 
 // "LABEL: done/total frames (N%)" on the shared terminal progress line.
 class Progress {
@@ -117,7 +91,7 @@ void carry_along(const io::RecordingSource& source, const fs::path& staging, boo
 bool next_pair(io::FrameSource& source, cv::Mat& left, cv::Mat& right, io::FrameInfo& info) {
 #if defined(HEADTRACK_HAVE_ARAVIS)
   if (auto* camera = dynamic_cast<capture::AravisSource*>(&source)) {
-    while (!g_interrupted) {
+    while (!InterruptGuard::interrupted()) {
       if (camera->poll(left, right, info, 100) == capture::AravisSource::PollResult::kPair) return true;
     }
     return false;
@@ -155,13 +129,14 @@ void run_record(const RecordOptions& opt) {
   {
     Progress progress("recording " + out.string() + (live ? " (Ctrl-C to stop)" : ""), total);
     while (opt.frames == 0 || writer.frame_count() < opt.frames) {
-      if (!g_interrupted && next_pair(*source, left, right, info)) {
+      if (!InterruptGuard::interrupted() && next_pair(*source, left, right, info)) {
         writer.write(left, right, info);
         progress.update(writer.frame_count());
         continue;
       }
-      if (g_interrupted && !live) throw Error("interrupted; " + out.string() + " not written");
-      source_ended = !g_interrupted;
+      if (InterruptGuard::interrupted() && !live)
+        throw Error("interrupted; " + out.string() + " not written");
+      source_ended = !InterruptGuard::interrupted();
       break;
     }
     progress.update(writer.frame_count(), true);

@@ -1,17 +1,28 @@
 // `headtrack track`: the tracker over any source, poses to a CSV file and UDP (thesis chapter 5).
+// Live cameras (aravis:LEFT,RIGHT) run the graph in live mode (a frame that finds the graph full is
+// dropped at the head), optionally with region-of-interest feedback (--roi-margin), until --frames or
+// Ctrl-C; the end report says what became of every frame the cameras delivered.
 #include <fmt/format.h>
 
+#include <atomic>
+
+#include "capture/capture_types.hpp"
+#include "capture/roi_feedback.hpp"
 #include "cli.hpp"
 #include "engine/core/latency_log.hpp"
 #include "engine/flow/bodies.hpp"
 #include "engine/flow/graph_runner.hpp"
 #include "engine/output/udp_sender.hpp"
+#include "interrupt.hpp"
 #include "io/frame_source.hpp"
 #include "progress.hpp"
 #include "track/pose_csv.hpp"
 #include "track/profile.hpp"
 #include "track/rig.hpp"
 #include "track/tracker.hpp"
+#if defined(HEADTRACK_HAVE_ARAVIS)
+#include "capture/aravis/aravis_source.hpp"
+#endif
 
 namespace headtrack::app {
 namespace {
@@ -25,12 +36,82 @@ struct TrackArgs {
   bool serial = false;  // the serial runner instead of the graph
   int threads = 0;      // the graph's worker threads (0: every core)
   int64_t frames = -1;
+  double fps = 0;                       // cameras: their rate (0: the capture default)
+  int roi_margin = -1;                  // >= 0: region-of-interest feedback with this margin (cameras)
+  std::string camera_clock = "camera";  // or "realtime": camera timestamps are this host's CLOCK_REALTIME
 };
+
+// Ctrl-C or SIGTERM ends a live run cleanly (the poses file and the latency log are finished): the
+// signal makes the camera source's read() return false.
+#if defined(HEADTRACK_HAVE_ARAVIS)
+std::atomic<capture::AravisSource*> g_live_camera{nullptr};
+void stop_live_camera() {
+  if (auto* camera = g_live_camera.load()) camera->request_stop();  // an atomic store: signal-safe
+}
+#endif
+
+// The region-of-interest planner for this rig: its rectification maps, the tracker's disparity range.
+capture::RoiPlanner make_roi_planner(const track::Rig& rig, const track::TrackerConfig& config,
+                                     cv::Size frame, int margin, int lead_frames) {
+  capture::RoiPlannerOptions o;
+  o.frame = frame;
+  o.margin_px = margin;
+  o.lead_frames = lead_frames;
+  const double fb = rig.rectification.focal_px * rig.rectification.baseline;
+  o.min_disparity = fb / config.max_depth_mm;
+  o.max_disparity = fb / config.min_depth_mm;
+  o.disparity_margin = 2.0 * config.disparity_margin;
+  const auto& r = rig.rectification;
+  if (!rig.left->rectifies()) return capture::RoiPlanner(o);
+  return capture::RoiPlanner(o, capture::RectifiedToRaw(r.map1x, r.map1y),
+                             capture::RectifiedToRaw(r.map2x, r.map2y));
+}
+
+capture::FaceObservation observation(const track::Pose& p) {
+  capture::FaceObservation f;
+  f.located = p.located && p.side != track::Side::kNone;
+  f.left_tracked = p.side != track::Side::kRight;
+  f.centre = p.centre;
+  f.window = p.window;
+  f.disparity = p.valid ? p.disparity : 0;
+  return f;
+}
+
+#if defined(HEADTRACK_HAVE_ARAVIS)
+// What became of every frame the cameras delivered: received = 2 x paired + dropped + waiting.
+void print_capture_report(const capture::CaptureStats& s) {
+  std::string by_reason;
+  for (size_t i = 0; i < s.dropped.size(); ++i)
+    by_reason += fmt::format("{}{} {}", i ? ", " : "",
+                             capture::drop_reason_name(static_cast<capture::DropReason>(i)), s.dropped[i]);
+  fmt::print("capture: received left {} right {}, paired {}, dropped {} ({}), waiting {}\n",
+             s.cameras[0].received, s.cameras[1].received, s.paired, s.dropped_total(), by_reason, s.waiting);
+  fmt::print("capture: {} region changes, {} pairs read through a region of interest\n", s.region_changes,
+             s.windowed_pairs);
+  for (const auto& c : s.cameras)
+    if (c.disconnects > 0 || !c.last_error.empty())
+      fmt::print("camera {}: {} disconnects, {} reconnects{}\n", c.name, c.disconnects, c.reconnects,
+                 c.last_error.empty() ? "" : ", last error: " + c.last_error);
+}
+#endif
 
 void run_track(const TrackArgs& a) {
   const track::TrackerConfig config =
       a.config.empty() ? track::TrackerConfig{} : track::load_tracker_config(a.config);
-  auto source = io::open_source(a.input);
+  io::SourceOptions so;
+  so.fps = a.fps;
+  auto source = io::open_source(a.input, so);
+  const bool live = source->frame_count() < 0;
+#if defined(HEADTRACK_HAVE_ARAVIS)
+  auto* camera = dynamic_cast<capture::AravisSource*>(source.get());
+#else
+  void* camera = nullptr;
+#endif
+  if (a.roi_margin >= 0 && (camera == nullptr || !capture::is_camera_spec(a.input) ||
+                            capture::parse_camera_spec(a.input).layout != capture::CameraSpec::Layout::kPair))
+    throw Error("--roi-margin: regions of interest need two live cameras (--input aravis:LEFT,RIGHT), not " +
+                a.input);
+  if (a.roi_margin >= 0 && a.serial) throw Error("--roi-margin needs the flow graph (leave out --serial)");
   track::Rig rig = track::open_rig(a.input, source->size(),
                                    a.calib.empty() ? std::nullopt : std::optional<fs::path>(a.calib),
                                    a.shading.empty() ? std::nullopt : std::optional<fs::path>(a.shading));
@@ -56,10 +137,26 @@ void run_track(const TrackArgs& a) {
   if (!a.latency_log.empty()) {
     engine::LatencyLogOptions lo;
     lo.source = source->describe();
+    lo.run_mode = live ? engine::RunMode::live : engine::RunMode::replay;
+    if (a.camera_clock == "realtime") {
+      lo.camera_clock_is_host = true;
+      lo.camera_offset_ns = engine::host_realtime_offset_ns();
+    }
     latency.emplace(a.latency_log, lo);
   }
   std::optional<track::PoseCsvWriter> csv;
   if (!a.poses.empty()) csv.emplace(a.poses);
+
+  engine::flow::GraphOptions go;
+  go.threads = a.threads;
+  go.run_mode = live ? engine::RunMode::live : engine::RunMode::replay;
+  std::optional<capture::RoiFeedback> roi;
+  if (a.roi_margin >= 0) {
+    roi.emplace(make_roi_planner(rig, config, source->size(), a.roi_margin, go.tokens + 1));
+#if defined(HEADTRACK_HAVE_ARAVIS)
+    camera->set_region_feedback(&*roi);
+#endif
+  }
 
   TerminalProgress progress;
   int64_t located = 0, valid = 0, tracking = 0, first_lock = -1;
@@ -74,19 +171,31 @@ void run_track(const TrackArgs& a) {
     valid += p.valid;
     tracking += p.mode == track::Mode::kTrack;
     if (p.located && first_lock < 0) first_lock = p.frame_id;
+    if (roi) roi->observe(observation(p));
     progress.show(fmt::format("tracking: frame {}/{} ({})", p.frame_id + 1, total, track::to_string(p.mode)));
   };
   engine::flow::RunStats stats;
   std::string runner;
-  if (a.serial) {
-    stats = engine::flow::run_serial(*source, rig, tracker, out, a.frames);
-    runner = "serial runner";
-  } else {
-    engine::flow::GraphOptions go;
-    go.threads = a.threads;
-    const engine::flow::GraphStats gs = engine::flow::run_graph(*source, rig, tracker, out, go, a.frames);
-    stats = gs;
-    runner = fmt::format("flow graph, {} threads, {} frames in flight", gs.threads, go.tokens);
+  engine::flow::GraphStats gs;
+  {
+    std::optional<InterruptGuard> signals;
+#if defined(HEADTRACK_HAVE_ARAVIS)
+    g_live_camera.store(camera);
+    if (camera != nullptr) signals.emplace(&stop_live_camera);
+#endif
+    if (a.serial) {
+      stats = engine::flow::run_serial(*source, rig, tracker, out, a.frames);
+      runner = "serial runner";
+    } else {
+      gs = engine::flow::run_graph(*source, rig, tracker, out, go, a.frames);
+      stats = gs;
+      runner = fmt::format("flow graph, {} threads, {} frames in flight{}", gs.threads, go.tokens,
+                           live ? ", live" : "");
+    }
+    signals.reset();
+#if defined(HEADTRACK_HAVE_ARAVIS)
+    g_live_camera.store(nullptr);
+#endif
   }
   if (csv) csv->finish();
   uint64_t lost_records = 0;
@@ -98,12 +207,30 @@ void run_track(const TrackArgs& a) {
              located, valid, tracking, first_lock);
   if (csv) fmt::print("poses: {}\n", a.poses);
   if (latency) fmt::print("latency log: {} ({} records lost)\n", a.latency_log, lost_records);
+  if (live) {
+    std::string heads;
+    for (size_t i = 1; i < gs.dropped.size(); ++i)
+      heads += fmt::format("{}{} {}", i > 1 ? ", " : "",
+                           engine::drop_reason_name(static_cast<engine::DropReason>(i)), gs.dropped[i]);
+    fmt::print("graph: {} pairs read, {} processed, {} dropped at the head ({})\n",
+               stats.frames + gs.dropped_total(), stats.frames, gs.dropped_total(), heads);
+  }
+#if defined(HEADTRACK_HAVE_ARAVIS)
+  if (camera != nullptr) print_capture_report(camera->stats());
+#endif
+  if (roi) {
+    const auto rs = roi->stats();
+    fmt::print("regions of interest: {} changes, {} back to the full frame\n", rs.changes,
+               rs.full_frame_returns);
+  }
 }
 
 void add_track_command(CLI::App& app) {
   auto* cmd = app.add_subcommand("track", "Track a trained user: poses to a CSV file and over UDP");
   auto a = std::make_shared<TrackArgs>();
-  cmd->add_option("--input", a->input, "Frames to track (DIR, video:L,R, sbs:F, images:L,R)")->required();
+  cmd->add_option("--input", a->input,
+                  "Frames to track (DIR, video:L,R, sbs:F, images:L,R, aravis:LEFT,RIGHT)")
+      ->required();
   cmd->add_option("--user", a->user, "The trained user")->required();
   cmd->add_option("--profiles", a->profiles, "The profiles folder")->required();
   cmd->add_option("--poses", a->poses, "Write one row per frame to this CSV file");
@@ -117,7 +244,22 @@ void add_track_command(CLI::App& app) {
                   "Where the headtrack packet goes (default: the --udp host, port + 1)");
   cmd->add_flag("--no-udp", a->no_udp, "Send nothing over UDP");
   cmd->add_option("--latency-log", a->latency_log, "Write per-frame latency records to this file");
-  cmd->add_option("--frames", a->frames, "Stop after this many frames")->check(CLI::PositiveNumber);
+  cmd->add_option("--frames", a->frames,
+                  "Stop after this many frames (live: pairs read, dropped ones included)")
+      ->check(CLI::PositiveNumber);
+  cmd->add_option("--fps", a->fps, "Frame rate the cameras are set to (aravis inputs; default 200)")
+      ->check(CLI::Range(0.1, 100000.0));
+  cmd->add_option(
+         "--roi-margin", a->roi_margin,
+         "Region-of-interest feedback (aravis:LEFT,RIGHT): while tracking, the cameras read only the "
+         "area around the predicted face plus this margin in pixels; the full frame when the face is lost")
+      ->check(CLI::Range(0, 100000));
+  cmd->add_option(
+         "--camera-clock", a->camera_clock,
+         "camera: the cameras' timestamps are on their own clock; realtime: on this host's wall clock "
+         "(Aravis's fake cameras), so the latency log has camera -> output")
+      ->check(CLI::IsMember({"camera", "realtime"}))
+      ->capture_default_str();
   auto* serial = cmd->add_flag("--serial", a->serial,
                                "Run every stage one after the other on one thread instead of the flow graph");
   cmd->add_option("--threads", a->threads, "Worker threads of the flow graph (default: every core)")

@@ -5,6 +5,8 @@
 #include <fmt/format.h>
 #include <algorithm>
 #include <cerrno>
+#include <chrono>
+#include <cstdint>
 #include <cstring>
 #include <iterator>
 #include <stdexcept>
@@ -41,6 +43,23 @@ void append_row(std::string& buf, const LatencyRecord& r) {
 
 std::string_view run_mode_name(RunMode m) noexcept {
   return m == RunMode::live ? "live" : "replay";
+}
+
+int64_t host_realtime_offset_ns() {
+  // The smallest of a few bracketed reads: the one least disturbed by a preemption.
+  int64_t best_gap = INT64_MAX, offset = 0;
+  for (int i = 0; i < 5; ++i) {
+    const int64_t a = steady_now_ns();
+    const int64_t wall = std::chrono::duration_cast<std::chrono::nanoseconds>(
+                             std::chrono::system_clock::now().time_since_epoch())
+                             .count();
+    const int64_t b = steady_now_ns();
+    if (b - a < best_gap) {
+      best_gap = b - a;
+      offset = a + (b - a) / 2 - wall;
+    }
+  }
+  return offset;
 }
 
 std::string latency_log_columns() {
@@ -111,6 +130,7 @@ void LatencyLogWriter::drain() {
   buf.clear();
   LatencyRecord r;
   while (ring_.try_pop(r)) {
+    if (options_.camera_offset_ns != 0 && r.camera_ns != kNoTime) r.camera_ns += options_.camera_offset_ns;
     append_row(buf, r);
     ++written_;
     if (buf.size() > (1u << 16)) {

@@ -54,8 +54,15 @@ struct LatencyLogOptions {
   std::chrono::milliseconds drain_interval{5};
   RunMode run_mode = RunMode::replay;
   bool camera_clock_is_host = false;
+  // Added to camera_ns as rows are written (off the hot path): moves camera timestamps taken on another
+  // host clock onto the steady clock (e.g. cameras stamping CLOCK_REALTIME, see host_realtime_offset_ns).
+  int64_t camera_offset_ns = 0;
   std::string source;  // newlines are replaced by spaces
 };
+
+// steady clock - CLOCK_REALTIME now: add it to a CLOCK_REALTIME time to get the steady clock's (exact
+// to the clock read's jitter, a microsecond; unless the wall clock is stepped during the run).
+int64_t host_realtime_offset_ns();
 
 class LatencyLogWriter {
  public:

@@ -68,6 +68,11 @@ struct CaptureStats {
   std::array<CameraStats, 2> cameras;  // left, right (side by side: only cameras[0] is used)
   int64_t paired = 0;                  // pairs returned by read()
   std::array<int64_t, static_cast<size_t>(DropReason::kCount)> dropped{};  // frames, by reason
+  // Frames taken from the cameras that wait for a partner (neither paired nor dropped yet): received
+  // by both cameras = 2 * paired + dropped_total() + waiting (side by side: paired + dropped + waiting).
+  int64_t waiting = 0;
+  int64_t region_changes = 0;  // regions of interest applied (each camera counts once)
+  int64_t windowed_pairs = 0;  // pairs returned with a half read through a region smaller than the frame
   int64_t dropped_total() const;
   int64_t dropped_for(DropReason r) const { return dropped[static_cast<size_t>(r)]; }
 };

@@ -1,4 +1,4 @@
-headtrack_add_test(test_capture_unit SOURCES test_capture_unit.cpp LIBS headtrack::stages GTest::gmock LABELS unit)
+headtrack_add_test(test_capture_unit SOURCES test_capture_unit.cpp test_roi_feedback.cpp LIBS headtrack::stages GTest::gmock LABELS unit)
 if(HEADTRACK_WITH_ARAVIS)
   # Fake GigE Vision cameras in a network namespace (needs root; skips otherwise). Bounded: each test
   # waits a few seconds at most.
@@ -7,4 +7,13 @@ if(HEADTRACK_WITH_ARAVIS)
   target_compile_definitions(test_capture_live PRIVATE HEADTRACK_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
   # Its fake cameras are `headtrack fake-cameras` processes.
   add_dependencies(test_capture_live headtrack)
+endif()
+if(HEADTRACK_WITH_ARAVIS)
+  # Live tracking end to end: fake cameras at 200 fps -> headtrack track -> UDP, poses against truth,
+  # with and without regions of interest (about a minute; skips without root).
+  headtrack_add_test(test_live_track SOURCES test_live_track.cpp
+                     LIBS headtrack::stages headtrack::engine headtrack::profiling opencv_imgcodecs
+                     LABELS "integration;slow" TIMEOUT 170)
+  target_compile_definitions(test_live_track PRIVATE HEADTRACK_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  add_dependencies(test_live_track headtrack)
 endif()

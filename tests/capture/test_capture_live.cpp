@@ -235,6 +235,59 @@ TEST_F(LiveCapture, RegionOfInterestKeepsFullFrameCoordinates) {
   EXPECT_THROW(src->set_roi(Side::kRight, cv::Rect(0, 0, 0, 10)), io::InputError);
 }
 
+// Region feedback (roi_feedback.hpp): what the planner asks for is applied to both cameras at the next
+// read, with the same rows on both, and the full frame comes back when the face is lost.
+TEST_F(LiveCapture, RegionFeedbackWindowsBothCamerasAndReturnsToTheFullFrame) {
+  auto cams = serve({}, "feedback.log");
+  auto src = open_aravis("aravis:127.0.0.1,127.0.0.2", options());
+  RoiPlannerOptions po;
+  po.frame = kSize;
+  po.margin_px = 4;
+  po.lead_frames = 0;
+  po.min_disparity = 4;
+  po.max_disparity = 12;
+  RoiFeedback feedback{RoiPlanner(po)};
+  src->set_region_feedback(&feedback);
+  read_checked(*src, 5);
+
+  FaceObservation face;
+  face.located = true;
+  face.centre = {70, 40};
+  face.window = {12, 10};
+  const StereoRegions want = RoiPlanner(po).update(face);
+  ASSERT_EQ(want.left.y, want.right.y);
+  ASSERT_LT(want.left.area(), kSize.area());
+  feedback.observe(face);
+
+  // Pairs of frames read before the change may still come; then only windowed pairs.
+  auto wait_for = [&](const StereoRegions& r) {
+    cv::Mat l, rr;
+    io::FrameInfo info;
+    for (int k = 0; k < 40; ++k) {
+      if (src->poll(l, rr, info, 3000) != AravisSource::PollResult::kPair) return false;
+      const auto& pi = src->last_pair();
+      EXPECT_EQ(which_frame(0, l, pi.left_roi), which_frame(1, rr, pi.right_roi)) << "pair " << info.frame_id;
+      if (pi.left_roi == r.left && pi.right_roi == r.right) return true;
+    }
+    return false;
+  };
+  ASSERT_TRUE(wait_for(want)) << "the regions never took effect";
+  EXPECT_EQ(src->roi(Side::kLeft), want.left);
+  EXPECT_EQ(src->roi(Side::kRight), want.right);
+  const auto windowed = read_checked(*src, 10);
+  EXPECT_EQ(windowed.size(), 10u);
+  EXPECT_EQ(src->last_pair().left_roi, want.left);
+
+  feedback.observe(FaceObservation{});  // lost: the full frame again
+  const cv::Rect full({0, 0}, kSize);
+  ASSERT_TRUE(wait_for({full, full})) << "the full frame never came back";
+  const auto s = src->stats();
+  EXPECT_EQ(s.region_changes, 4);
+  EXPECT_GE(s.windowed_pairs, 10);
+  EXPECT_EQ(feedback.stats().changes, 2);
+  EXPECT_EQ(feedback.stats().full_frame_returns, 1);
+}
+
 TEST_F(LiveCapture, LostPacketsMakeIncompleteFramesThatAreNeverReturned) {
   auto cams = serve({"--lost-packet-ratio", "0.03"}, "lossy.log");
   auto src = open_aravis("aravis:127.0.0.1,127.0.0.2", options());

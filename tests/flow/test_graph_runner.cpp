@@ -15,6 +15,7 @@
 #include <set>
 #include <sstream>
 
+#include "blob_face.hpp"
 #include "engine/core/latency_log.hpp"
 #include "engine/flow/bodies.hpp"
 #include "engine/flow/graph_runner.hpp"
@@ -36,30 +37,12 @@ std::string q(const fs::path& p) {
   return "'" + p.string() + "'";
 }
 
-// A Gaussian-blob "face" over a random texture (no shared data needed).
-fs::path write_blob_face(const fs::path& dir) {
-  cv::Mat img(120, 100, CV_8U);
-  cv::RNG rng(7);
-  rng.fill(img, cv::RNG::UNIFORM, 10, 40);
-  for (int y = 0; y < img.rows; ++y) {
-    for (int x = 0; x < img.cols; ++x) {
-      const double r2 = (x - 49.5) * (x - 49.5) + (y - 59.5) * (y - 59.5);
-      const double v =
-          200.0 * std::exp(-r2 / (2 * 12.0 * 12.0)) + 15.0 * std::sin(x * 0.7) * std::cos(y * 0.5);
-      if (v > 1) img.at<uchar>(y, x) = cv::saturate_cast<uchar>(v + 20);
-    }
-  }
-  const fs::path file = dir / "blob_face.png";
-  cv::imwrite(file.string(), img);
-  return file;
-}
-
 class GraphRunner : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
     dir_ = new test::TempDir();
     const fs::path root = dir_->path();
-    const std::string face = write_blob_face(root).string() + "@0,0,100,120";
+    const std::string face = test::write_blob_face(root).string() + "@0,0,100,120";
     auto sim = [&](const std::string& name, const std::string& args) {
       const auto r = test::run_command(q(test::headtrack_binary()) + " simulate --out " + q(root / name) +
                                        " --target image:" + face + " --noise 1 " + args);

@@ -458,7 +458,17 @@ std::string AravisSource::describe() const {
 }
 
 CaptureStats AravisSource::stats() const {
-  return stats_;
+  CaptureStats s = stats_;
+  s.waiting = static_cast<int64_t>(pairer_.pending(Side::kLeft) + pairer_.pending(Side::kRight)) +
+              (newest_sbs_ != nullptr ? 1 : 0);
+  return s;
+}
+
+void AravisSource::set_region_feedback(RoiFeedback* feedback) {
+  if (feedback != nullptr && spec_.layout == CameraSpec::Layout::kSideBySide)
+    throw io::InputError("camera '" + spec_.left +
+                         "': a side-by-side camera has no per-side region of interest");
+  feedback_ = feedback;
 }
 
 cv::Rect AravisSource::roi(Side side) const {
@@ -702,6 +712,8 @@ bool AravisSource::deliver_pair(const FramePair& pair, cv::Mat& left, cv::Mat& r
     pi.ready_steady_ns = steady_ns();
     last_pair_ = pi;
     stats_.paired++;
+    const cv::Rect full({0, 0}, frame_size_);
+    if (pi.left_roi != full || pi.right_roi != full) stats_.windowed_pairs++;
   } else {
     count_drop(DropReason::kBadFormat, 2);
   }
@@ -743,6 +755,14 @@ AravisSource::PollResult AravisSource::poll_until(cv::Mat& left, cv::Mat& right,
     int64_t& t;
     ~EndStamp() { t = steady_ns(); }
   } end_stamp{last_poll_end_ns_};
+
+  // The tracker asked for other regions: applied here, the one thread that talks to the cameras.
+  if (feedback_ != nullptr) {
+    if (const auto regions = feedback_->take()) {
+      if (regions->left != roi(Side::kLeft)) set_roi(Side::kLeft, regions->left);
+      if (regions->right != roi(Side::kRight)) set_roi(Side::kRight, regions->right);
+    }
+  }
 
   while (!stop_.load()) {
     const int64_t now = steady_ns();
@@ -807,6 +827,7 @@ void AravisSource::set_roi(Side side, const cv::Rect& roi) {
     check(e, "cannot restart acquisition after changing the region");
     c.last_buffer_ns = steady_ns();
     trigger_outstanding_ = false;
+    stats_.region_changes++;
   } catch (const CameraError& e) {
     c.roi = roi;
     mark_lost(side, e.what());

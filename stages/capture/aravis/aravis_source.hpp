@@ -24,7 +24,9 @@
 //
 // Region of interest (thesis 7.2): set_roi() makes one camera read only a window; frames keep the
 // full-frame size and coordinates, the window's pixels at their place and 0 elsewhere, and
-// last_pair() says which window each half holds.
+// last_pair() says which window each half holds. With set_region_feedback(), the regions a
+// RoiFeedback hands over (the tracker's face window, roi_feedback.hpp) are applied to both cameras at
+// the start of each read, on the reading thread.
 #pragma once
 
 #include <atomic>
@@ -33,6 +35,7 @@
 #include <vector>
 
 #include "capture/capture_types.hpp"
+#include "capture/roi_feedback.hpp"
 #include "capture/timestamp_pairer.hpp"
 #include "io/frame_source.hpp"
 
@@ -67,6 +70,8 @@ class AravisSource : public io::FrameSource {
   void set_roi(Side side, const cv::Rect& roi);
   void clear_roi(Side side) { set_roi(side, cv::Rect({0, 0}, size())); }
   cv::Rect roi(Side side) const;
+  // Borrowed, may be nullptr (no feedback); it must outlive the reads. Not for side-by-side cameras.
+  void set_region_feedback(RoiFeedback* feedback);
 
  private:
   struct Camera;
@@ -100,6 +105,7 @@ class AravisSource : public io::FrameSource {
   int64_t last_trigger_ns_ = 0;
   bool trigger_outstanding_ = false;
   int64_t last_poll_end_ns_ = 0;
+  RoiFeedback* feedback_ = nullptr;
   void* newest_sbs_ = nullptr;  // side by side: the newest good frame (an ArvBuffer) not yet returned
   std::atomic<bool> stop_{false};
 };

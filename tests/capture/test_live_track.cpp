@@ -1,0 +1,325 @@
+// Live tracking end to end, in a network namespace: a simulated recording is served at 200 fps by
+// `headtrack fake-cameras`, `headtrack track --input aravis:127.0.0.1,127.0.0.2` tracks it with a
+// profile trained here, and the test receives the UDP packets on a real socket and checks the poses
+// against the recording's truth. The fake cameras send frame (t / period) mod N of the recording and
+// stamp it with the start of its period, so a packet's camera timestamp names the recording frame.
+// Every pair read is processed or dropped with its reason, and every camera frame is paired, dropped
+// with its reason or still waiting: the counts add up. With --roi-margin, frames are read through a
+// window while the face is held, the poses stay as close to the truth, and the full frame comes back
+// when the face leaves (at the end of each loop of the recording).
+#include <arpa/inet.h>
+#include <gtest/gtest.h>
+#include <netinet/in.h>
+#include <sys/socket.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <atomic>
+#include <cstdio>
+#include <fstream>
+#include <map>
+#include <sstream>
+#include <thread>
+
+#include "../flow/blob_face.hpp"
+#include "engine/output/packets.hpp"
+#include "live_test_util.hpp"
+#include "profiling/latency_log.hpp"
+#include "sim/simulation.hpp"
+
+namespace headtrack::capture {
+namespace {
+
+using namespace headtrack::capture::test;
+
+constexpr int kFps = 200;
+constexpr int64_t kPeriodNs = 1'000'000'000 / kFps;
+constexpr int kRecordingFrames = 120;
+constexpr int kLiveFrames = 600;  // pairs read per run: 5 loops of the recording
+
+std::string q(const fs::path& p) {
+  return "'" + p.string() + "'";
+}
+
+// A UDP socket on 127.0.0.1 (an ephemeral port) with a thread that keeps every datagram.
+class UdpSink {
+ public:
+  UdpSink() {
+    fd_ = ::socket(AF_INET, SOCK_DGRAM, 0);
+    int buf = 1 << 22;
+    ::setsockopt(fd_, SOL_SOCKET, SO_RCVBUF, &buf, sizeof buf);
+    timeval tv{0, 100'000};
+    ::setsockopt(fd_, SOL_SOCKET, SO_RCVTIMEO, &tv, sizeof tv);
+    sockaddr_in a{};
+    a.sin_family = AF_INET;
+    a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+    socklen_t len = sizeof a;
+    ok_ = fd_ >= 0 && ::bind(fd_, reinterpret_cast<sockaddr*>(&a), sizeof a) == 0 &&
+          ::getsockname(fd_, reinterpret_cast<sockaddr*>(&a), &len) == 0;
+    port_ = ntohs(a.sin_port);
+    if (ok_) thread_ = std::thread([this] { run(); });
+  }
+  ~UdpSink() {
+    stop_ = true;
+    if (thread_.joinable()) thread_.join();
+    if (fd_ >= 0) ::close(fd_);
+  }
+  UdpSink(const UdpSink&) = delete;
+  UdpSink& operator=(const UdpSink&) = delete;
+
+  bool ok() const { return ok_; }
+  std::string endpoint() const { return "127.0.0.1:" + std::to_string(port_); }
+  // Stops receiving (after what is queued) and returns every datagram.
+  std::vector<std::vector<uint8_t>> finish() {
+    stop_ = true;
+    if (thread_.joinable()) thread_.join();
+    return std::move(got_);
+  }
+
+ private:
+  void run() {
+    std::vector<uint8_t> buf(2048);
+    while (true) {
+      const ssize_t n = ::recv(fd_, buf.data(), buf.size(), 0);
+      if (n > 0) {
+        got_.emplace_back(buf.begin(), buf.begin() + n);
+      } else if (stop_) {
+        return;
+      }
+    }
+  }
+
+  int fd_ = -1;
+  bool ok_ = false;
+  uint16_t port_ = 0;
+  std::atomic<bool> stop_{false};
+  std::thread thread_;
+  std::vector<std::vector<uint8_t>> got_;
+};
+
+// The numbers of `headtrack track`'s end report for a live run.
+struct LiveReport {
+  int64_t received_left = -1, received_right = -1, paired = -1, dropped = -1, waiting = -1;
+  int64_t read = -1, processed = -1, dropped_at_head = -1;
+  int64_t region_changes = -1, windowed_pairs = -1;
+  int64_t roi_changes = -1, roi_full_returns = -1;
+};
+
+LiveReport parse_report(const std::string& out) {
+  LiveReport r;
+  std::istringstream in(out);
+  std::string line;
+  while (std::getline(in, line)) {
+    long long a = 0, b = 0, c = 0, d = 0;
+    if (std::sscanf(line.c_str(), "capture: received left %lld right %lld, paired %lld, dropped %lld", &a, &b,
+                    &c, &d) == 4) {
+      r.received_left = a;
+      r.received_right = b;
+      r.paired = c;
+      r.dropped = d;
+      const auto w = line.rfind("waiting ");
+      if (w != std::string::npos) r.waiting = std::atoll(line.c_str() + w + 8);
+    } else if (std::sscanf(line.c_str(), "graph: %lld pairs read, %lld processed, %lld dropped", &a, &b,
+                           &c) == 3) {
+      r.read = a;
+      r.processed = b;
+      r.dropped_at_head = c;
+    } else if (std::sscanf(line.c_str(), "capture: %lld region changes, %lld pairs read through", &a, &b) ==
+               2) {
+      r.region_changes = a;
+      r.windowed_pairs = b;
+    } else if (std::sscanf(line.c_str(), "regions of interest: %lld changes, %lld back", &a, &b) == 2) {
+      r.roi_changes = a;
+      r.roi_full_returns = b;
+    }
+  }
+  return r;
+}
+
+// |pose - truth| in mm over the frames where the pose is valid and the target visible.
+struct Errors {
+  std::vector<double> mm;
+  double median() const {
+    if (mm.empty()) return 1e9;
+    std::vector<double> v = mm;
+    std::nth_element(v.begin(), v.begin() + static_cast<long>(v.size() / 2), v.end());
+    return v[v.size() / 2];
+  }
+};
+
+class LiveTrack : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    netns_ = new Netns();
+    dir_ = new headtrack::test::TempDir();
+    if (!netns_->ok()) return;
+    const fs::path d = dir_->path();
+    const std::string face =
+        " --target image:" + headtrack::test::write_blob_face(d).string() + "@0,0,100,120 --noise 1";
+    const auto run = [](const std::string& cmd) {
+      const auto r = headtrack::test::run_command(cmd + " 2>&1");
+      EXPECT_EQ(r.status, 0) << cmd << "\n" << r.output;
+      return r;
+    };
+    run(bin() + " simulate --out " + q(d / "train") + face + " --trajectory training --frames 128 --seed 1");
+    // The face crosses the view and leaves it at the end: every loop of the fake cameras loses it.
+    run(bin() + " simulate --out " + q(d / "exit") + face + " --trajectory exit-x --frames " +
+        std::to_string(kRecordingFrames) + " --fps " + std::to_string(kFps) + " --seed 3");
+    run(bin() + " train --input " + q(d / "train") + " --user u --profiles " + q(d / "prof") +
+        " --frames 128 --ellipse-left " + sim::first_target_ellipse(d / "train"));
+    truth_ = new std::map<int64_t, sim::TruthRow>();
+    for (const auto& row : sim::read_truth_csv(d / "exit" / "truth.csv"))
+      if (row.person == 1) (*truth_)[row.frame] = row;
+  }
+  static void TearDownTestSuite() {
+    delete truth_;
+    delete dir_;
+    delete netns_;
+    truth_ = nullptr;
+    dir_ = nullptr;
+    netns_ = nullptr;
+  }
+  void SetUp() override {
+    if (!netns_->ok()) GTEST_SKIP() << "live tracking needs a network namespace: " << netns_->error();
+    ASSERT_EQ(truth_->size(), static_cast<size_t>(kRecordingFrames)) << "the set-up failed (see above)";
+  }
+
+  static std::string bin() { return q(headtrack::test::headtrack_binary()); }
+
+  static void errors_of(int64_t recording_frame, const cv::Point3d& mm, Errors& e) {
+    const auto& t = truth_->at(recording_frame);
+    if (t.visible) e.mm.push_back(cv::norm(mm - cv::Point3d(t.position_mm)));
+  }
+
+  struct LiveRun {
+    std::string output;
+    LiveReport report;
+    std::vector<engine::output::HeadtrackPacket> packets;
+    profiling::LatencyLog latency;
+  };
+
+  // Serves the recording and tracks it live with `extra` arguments.
+  static LiveRun track_live(const std::string& name, const std::string& extra) {
+    LiveRun out;
+    const fs::path d = dir_->path();
+    Child cams({headtrack::test::headtrack_binary().string(), "fake-cameras", "--recording",
+                (d / "exit").string(), "--fps", std::to_string(kFps)},
+               d / (name + "-cameras.log"));
+    EXPECT_TRUE(cams.wait_for("serving until interrupted", std::chrono::seconds(10))) << cams.output();
+    UdpSink opentrack, headtrack;
+    EXPECT_TRUE(opentrack.ok() && headtrack.ok());
+    const fs::path log = d / (name + "-latency.csv");
+    const auto r = headtrack::test::run_command(
+        bin() + " track --input aravis:127.0.0.1,127.0.0.2 --calib " + q(d / "exit" / "calib.yml") +
+        " --user u --profiles " + q(d / "prof") + " --frames " + std::to_string(kLiveFrames) + " --udp " +
+        opentrack.endpoint() + " --udp-headtrack " + headtrack.endpoint() + " --latency-log " + q(log) +
+        " --camera-clock realtime " + extra + " 2>&1");
+    out.output = r.output;
+    EXPECT_EQ(r.status, 0) << r.output;
+    std::this_thread::sleep_for(std::chrono::milliseconds(200));  // the last datagrams
+    for (const auto& bytes : headtrack.finish())
+      out.packets.push_back(engine::output::decode_headtrack(bytes));
+    out.report = parse_report(r.output);
+    if (r.status == 0) out.latency = profiling::read_latency_log(log);
+    return out;
+  }
+
+  // The checks both runs share; returns the errors against truth of the valid poses.
+  static Errors check_run(const LiveRun& run) {
+    const LiveReport& rep = run.report;
+    // Every camera frame: paired, dropped with a reason, or waiting for its partner at the end.
+    EXPECT_GT(rep.paired, 0) << run.output;
+    EXPECT_EQ(rep.received_left + rep.received_right, 2 * rep.paired + rep.dropped + rep.waiting)
+        << run.output;
+    // Every pair read: processed or dropped at the head with its reason; --frames counts pairs read.
+    EXPECT_EQ(rep.read, kLiveFrames) << run.output;
+    EXPECT_EQ(rep.read, rep.paired) << run.output;
+    EXPECT_EQ(rep.processed + rep.dropped_at_head, rep.read) << run.output;
+    EXPECT_EQ(static_cast<int64_t>(run.packets.size()), rep.processed) << "one packet per processed frame";
+    // The latency log holds every pair read, the dropped ones with their reason, on the host clock.
+    EXPECT_EQ(static_cast<int64_t>(run.latency.records.size()), rep.read);
+    EXPECT_TRUE(run.latency.camera_clock_is_host);
+    int64_t dropped_rows = 0;
+    for (const auto& rec : run.latency.records) {
+      if (rec.drop != engine::DropReason::none) {
+        ++dropped_rows;
+        EXPECT_EQ(rec.drop, engine::DropReason::no_token);
+      }
+    }
+    EXPECT_EQ(dropped_rows, rep.dropped_at_head);
+
+    Errors e;
+    int64_t last_id = -1;
+    for (const auto& p : run.packets) {
+      EXPECT_GT(p.frame_id, last_id) << "packets in frame order";
+      last_id = p.frame_id;
+      // The camera timestamp is the start of its period: it names the recording frame.
+      EXPECT_EQ(p.camera_ns % kPeriodNs, 0) << "frame " << p.frame_id;
+      const int64_t frame = (p.camera_ns / kPeriodNs) % kRecordingFrames;
+      if (p.valid) errors_of(frame, {p.raw_mm.x, p.raw_mm.y, p.raw_mm.z}, e);
+    }
+    return e;
+  }
+
+  static Netns* netns_;
+  static headtrack::test::TempDir* dir_;
+  static std::map<int64_t, sim::TruthRow>* truth_;
+};
+
+Netns* LiveTrack::netns_ = nullptr;
+headtrack::test::TempDir* LiveTrack::dir_ = nullptr;
+std::map<int64_t, sim::TruthRow>* LiveTrack::truth_ = nullptr;
+
+TEST_F(LiveTrack, TracksServedCamerasAgainstTruthWithAndWithoutRegionsOfInterest) {
+  // The same recording tracked from its folder (every frame, in order): the reference accuracy.
+  const fs::path d = dir_->path();
+  const auto replay =
+      headtrack::test::run_command(bin() + " track --input " + q(d / "exit") + " --user u --profiles " +
+                                   q(d / "prof") + " --no-udp --poses " + q(d / "replay.csv") + " 2>&1");
+  ASSERT_EQ(replay.status, 0) << replay.output;
+  Errors reference;
+  {
+    std::ifstream in(d / "replay.csv");
+    std::string line;
+    std::getline(in, line);  // header: frame_id,mode,side,located,valid,x,y,z,raw_x,raw_y,raw_z,...
+    while (std::getline(in, line)) {
+      long long id = 0;
+      char mode[16] = {}, side[16] = {};
+      int located = 0, valid = 0;
+      double x, y, z, rx, ry, rz;
+      if (std::sscanf(line.c_str(), "%lld,%15[^,],%15[^,],%d,%d,%lf,%lf,%lf,%lf,%lf,%lf", &id, mode, side,
+                      &located, &valid, &x, &y, &z, &rx, &ry, &rz) == 11 &&
+          valid)
+        errors_of(id, {rx, ry, rz}, reference);
+    }
+  }
+  ASSERT_GT(reference.mm.size(), 20u) << replay.output;
+
+  const LiveRun full = track_live("full", "");
+  const Errors full_e = check_run(full);
+  EXPECT_EQ(full.report.region_changes, 0);
+  EXPECT_EQ(full.report.windowed_pairs, 0);
+
+  const LiveRun roi = track_live("roi", "--roi-margin 16");
+  const Errors roi_e = check_run(roi);
+  // Windows while the face is held, the full frame again after it leaves (once per loop at least).
+  EXPECT_GT(roi.report.windowed_pairs, 0) << roi.output;
+  EXPECT_LT(roi.report.windowed_pairs, roi.report.paired) << roi.output;
+  EXPECT_GE(roi.report.roi_full_returns, 2) << roi.output;
+  EXPECT_GT(roi.report.region_changes, 0) << roi.output;
+
+  std::printf(
+      "median |pose - truth|: replay %.1f mm (%zu poses), live %.1f mm (%zu), live with regions %.1f mm "
+      "(%zu)\n",
+      reference.median(), reference.mm.size(), full_e.median(), full_e.mm.size(), roi_e.median(),
+      roi_e.mm.size());
+  // Poses live, with or without regions, as close to the truth as the replay's (a frame dropped here
+  // and there changes the tracker's history, so not bit for bit).
+  EXPECT_GT(full_e.mm.size(), 50u) << full.output;
+  EXPECT_GT(roi_e.mm.size(), 50u) << roi.output;
+  EXPECT_LE(full_e.median(), reference.median() + 5.0);
+  EXPECT_LE(roi_e.median(), reference.median() + 5.0);
+}
+
+}  // namespace
+}  // namespace headtrack::capture
