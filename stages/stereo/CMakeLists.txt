@@ -1,1 +1,1 @@
-target_sources(headtrack_stages PRIVATE stereo_matcher.cpp triangulation.cpp)
+target_sources(headtrack_stages PRIVATE plane_refine.cpp stereo_matcher.cpp triangulation.cpp)

@@ -34,6 +34,8 @@ const char* to_string(Subpixel method) {
       return "parabola";
     case Subpixel::Equiangular:
       return "equiangular";
+    case Subpixel::Plane:
+      return "plane";
   }
   return "?";
 }
@@ -69,15 +71,55 @@ StereoMatcher::StereoMatcher(const MatcherConfig& config, const kernels::Table& 
   if (!(config.uniqueness >= 0 && config.uniqueness < 1)) {
     throw std::invalid_argument("stereo matcher: uniqueness must be in [0, 1)");
   }
+  const PlaneRefineConfig& pc = config.plane;
+  if (pc.max_iterations < 1 || !(pc.max_step > 0) || !(pc.max_slope >= 0) || !(pc.intensity_weight >= 0) ||
+      !(pc.gradient_weight >= 0) || !(pc.intensity_weight + pc.gradient_weight > 0) || pc.gradient_cap < 1 ||
+      pc.gradient_cap > 127) {
+    throw std::invalid_argument(
+        "stereo matcher: plane refinement needs max_iterations >= 1, max_step > 0, max_slope >= 0, "
+        "non-negative weights not both 0, and gradient_cap in [1, 127]");
+  }
   const int64_t range = static_cast<int64_t>(config.max_disparity) - config.min_disparity + 1;
   if (range > 65536) throw std::invalid_argument("stereo matcher: the disparity range is over 65536 pixels");
   costs_.resize(static_cast<size_t>(range));
+  const cv::Size max_window(config.max_window_width, config.max_window_height);
+  grad_margin_ = refine_margin(config.plane, max_window);
+  grad_window_.create(max_window, CV_8UC1);
+  grad_other_.create(max_window.height, max_window.width + 2 * grad_margin_, CV_8UC1);
 }
 
 Match StereoMatcher::match_around(const cv::Mat& left, const cv::Mat& right, Side tracked,
                                   const cv::Rect& window, double predicted, int margin) {
   const int centre = static_cast<int>(std::lround(predicted));
   return match(left, right, tracked, window, centre - margin, centre + margin);
+}
+
+double StereoMatcher::refine(const cv::Mat& tracked_img, const cv::Mat& other, Side tracked,
+                             const cv::Rect& window, Match& m, double start) {
+  // The intensity rows as they are; the gradient images of the window and of the other image's rows
+  // around the integer match, as far as the image goes (the refinement fails, and the start is kept,
+  // where it would sample outside).
+  const int sign = tracked == Side::Left ? -1 : 1;
+  const int match_x = window.x + sign * m.integer_disparity;  // the match's left edge
+  const int x0 = std::max(0, match_x - grad_margin_);
+  const int x1 = std::min(other.cols, match_x + window.width + grad_margin_);
+  cv::Mat win = grad_window_(cv::Rect(0, 0, window.width, window.height));
+  cv::Mat strip = grad_other_(cv::Rect(0, 0, x1 - x0, window.height));
+  const PlaneRefineConfig& pc = config_.plane;
+  RefineSignal signals[kMaxSignals];
+  int n = 0;
+  if (pc.intensity_weight > 0) {
+    signals[n++] = {tracked_img.rowRange(window.y, window.y + window.height), window.x,
+                    other.rowRange(window.y, window.y + window.height), window.x, pc.intensity_weight};
+  }
+  if (pc.gradient_weight > 0) {
+    xsobel_clipped(tracked_img, window, pc.gradient_cap, win);
+    xsobel_clipped(other, cv::Rect(x0, window.y, x1 - x0, window.height), pc.gradient_cap, strip);
+    signals[n++] = {win, 0, strip, window.x - x0, pc.gradient_weight};
+  }
+  const PlaneRefineResult r = refine_plane(signals, n, window.size(), sign, m.integer_disparity, start, pc);
+  m.plane_fit = r.ok;
+  return r.ok ? r.disparity : start;
 }
 
 Match StereoMatcher::match(const cv::Mat& left, const cv::Mat& right, Side tracked, const cv::Rect& window,
@@ -159,6 +201,9 @@ Match StereoMatcher::match(const cv::Mat& left, const cv::Mat& right, Side track
         break;
       case Subpixel::Equiangular:
         d += equiangular(cm, c0, cp);
+        break;
+      case Subpixel::Plane:
+        d = refine(ref_img, other, tracked, window, m, d + equiangular(cm, c0, cp));
         break;
     }
   }

@@ -15,22 +15,27 @@
 #include <vector>
 
 #include "headtrack/kernels/kernels.hpp"
+#include "stereo/plane_refine.hpp"
 
 namespace headtrack::stereo {
 
 enum class Side { Left, Right };
 
 // How the integer minimum of the SAD curve is refined to a sub-pixel disparity. Equiangular is the
-// default: on synthetic sub-pixel shifts its worst error is 0.02-0.03 px against the parabola's 0.11
-// (tests/stereo), and on the Middlebury face windows its median error is lower than the parabola's
-// on venus, teddy and the right views (the parabola wins on tsukuba's integer ground truth and,
-// by 0.013 px, on cones). A gradient (Lucas-Kanade) refinement and an SAD search on resampled blocks
-// were tried and dropped: neither beat it on all four pairs, and resampling blurs, which biases SAD.
+// default: on synthetic sub-pixel shifts its worst error is 0.02-0.03 px against the parabola's 0.11,
+// and on the Middlebury face windows (tests/stereo) it meets the 0.25 px goal on all four pairs at
+// about 1 us a match. Plane costs a few hundred times more (a Gauss-Newton fit over the window) and
+// is the most accurate where the surface is a plane (teddy, planar supports: 0.010 px against
+// equiangular's 0.041 and StereoBM's 0.023), but not on curved ones or against rounded ground truth,
+// where it gains nothing (bench/RESULTS.md, stereo section).
 enum class Subpixel {
-  None,        // the integer minimum
-  Parabola,    // parabola through the three SADs around the minimum (suits SSD-like, smooth costs)
-  Equiangular  // two lines of opposite slope through them (Shimizu & Okutomi 2001; suits SAD, whose
-               // curve is V-shaped near its minimum; also what cv::StereoBM does)
+  None,         // the integer minimum
+  Parabola,     // parabola through the three SADs around the minimum (suits SSD-like, smooth costs)
+  Equiangular,  // two lines of opposite slope through them (Shimizu & Okutomi 2001; suits SAD, whose
+                // curve is V-shaped near its minimum; also what cv::StereoBM does)
+  Plane  // from the equiangular estimate, Gauss-Newton on the interpolated SSD of the intensity and the
+         // gradient, the disparity a plane over the window (plane_refine.hpp); equiangular where it
+         // does not converge
 };
 
 const char* to_string(Subpixel method);
@@ -45,6 +50,7 @@ struct MatcherConfig {
   int min_disparity = 0;
   int max_disparity = 64;
   Subpixel subpixel = Subpixel::Equiangular;
+  PlaneRefineConfig plane;  // Subpixel::Plane's iterations and bounds
   // Flat windows: the tracked window's mean |horizontal gradient| (grey levels per pixel) below this
   // is rejected: SAD has nothing to lock on.
   double min_texture = 2.0;
@@ -76,6 +82,7 @@ struct Match {
   double cost_percent = 100;  // best_sad / (w h 255) * 100: the thesis's confidence, 0 is perfect
   double uniqueness = 0;      // 1 - best_sad / second_sad: 0 ambiguous, 1 unique
   double texture = 0;         // the tracked window's mean |horizontal gradient|
+  bool plane_fit = false;     // Subpixel::Plane converged (false: the equiangular estimate is used)
   int searched_min = 0;       // the range actually searched after clipping
   int searched_max = -1;
 };
@@ -105,9 +112,17 @@ class StereoMatcher {
   const uint32_t* last_costs() const { return costs_.data(); }
 
  private:
+  // Subpixel::Plane: the refined disparity, or `start` where the refinement does not converge.
+  double refine(const cv::Mat& tracked_img, const cv::Mat& other, Side tracked, const cv::Rect& window,
+                Match& m, double start);
+
   MatcherConfig config_;
   const kernels::Table* kernels_;
   std::vector<uint32_t> costs_;
+  // Subpixel::Plane's signals, sized at construction: the tracked window's gradient image and the
+  // other image's around the match (the window plus refine_margin on each side).
+  cv::Mat grad_window_, grad_other_;
+  int grad_margin_ = 0;
 };
 
 }  // namespace headtrack::stereo

@@ -49,6 +49,17 @@ cv::Mat render(const Texture& t, cv::Size size, double shift) {
   return img;
 }
 
+// An image whose pixel x shows T(x + shift + slope (x - centre)): against render(t, size, 0) a
+// surface with disparity shift + slope (x - centre) at pixel x (positive offset: the right image of a
+// pair whose left image is T, negative: the left image of a pair whose right image is T).
+cv::Mat render_slanted(const Texture& t, cv::Size size, double shift, double slope, double centre) {
+  cv::Mat img(size, CV_8UC1);
+  for (int y = 0; y < size.height; ++y)
+    for (int x = 0; x < size.width; ++x)
+      img.at<uint8_t>(y, x) = cv::saturate_cast<uint8_t>(t(x + shift + slope * (x - centre), y));
+  return img;
+}
+
 MatcherConfig config(Subpixel method = Subpixel::Equiangular) {
   MatcherConfig c;
   c.max_window_width = 48;
@@ -234,10 +245,66 @@ TEST(StereoMatcher, PaddedStridesGiveTheSameMatch) {
   }
 }
 
+// On a slanted surface a fixed window has no exact match: the fits of three integer costs give a
+// texture-weighted average of the window's disparities, the plane refinement the centre's.
+TEST(StereoMatcher, PlaneRefinementFollowsASlantedSurface) {
+  const Texture tex(test::seed() + 7);
+  const double centre = kWindow.x + 0.5 * (kWindow.width - 1);
+  const cv::Mat flat = render(tex, kSize, 0);
+  StereoMatcher plane(config(Subpixel::Plane)), equi(config(Subpixel::Equiangular));
+  double worst_plane = 0, worst_equi = 0;
+  for (Side side : {Side::Left, Side::Right}) {
+    for (int k = 0; k <= 8; ++k) {
+      const double d = 15 + k / 8.0, slope = 0.05;
+      // Tracking the right image: right(x) = T(x + d(x)). The left: left(x) = T(x - d(x)).
+      const cv::Mat slanted = render_slanted(tex, kSize, side == Side::Right ? d : -d,
+                                             side == Side::Right ? slope : -slope, centre);
+      const cv::Mat& left = side == Side::Left ? slanted : flat;
+      const cv::Mat& right = side == Side::Left ? flat : slanted;
+      const Match p = plane.match(left, right, side, kWindow);
+      const Match e = equi.match(left, right, side, kWindow);
+      ASSERT_TRUE(p.ok() && e.ok()) << to_string(p.reject) << ", " << to_string(e.reject);
+      EXPECT_TRUE(p.plane_fit);
+      EXPECT_FALSE(e.plane_fit);
+      worst_plane = std::max(worst_plane, std::abs(p.disparity - d));
+      worst_equi = std::max(worst_equi, std::abs(e.disparity - d));
+    }
+  }
+  std::printf(
+      "[stereo] slanted surface (0.05 px/px), worst |err| at the centre: plane %.4f, equiangular %.4f px\n",
+      worst_plane, worst_equi);
+  EXPECT_LT(worst_plane, 0.03);
+  EXPECT_LT(worst_plane, worst_equi);
+}
+
+// Where the refinement would sample outside the image the equiangular estimate stands.
+TEST(StereoMatcher, PlaneRefinementFallsBackAtTheImageBorder) {
+  const Texture tex(test::seed() + 8);
+  const cv::Mat left = render(tex, kSize, 0);
+  const cv::Mat right = render(tex, kSize, 5.3);
+  StereoMatcher plane(config(Subpixel::Plane)), equi(config(Subpixel::Equiangular));
+  // Left tracking at x = 6: the match starts at x - 5.3 = 0.7, too near the edge to interpolate.
+  const cv::Rect border(6, 50, 48, 80);
+  const Match p = plane.match(left, right, Side::Left, border);
+  const Match e = equi.match(left, right, Side::Left, border);
+  ASSERT_TRUE(p.ok()) << to_string(p.reject);
+  EXPECT_FALSE(p.plane_fit);
+  EXPECT_EQ(p.disparity, e.disparity);
+  // Inside, on a fronto-parallel surface, it is as exact as the equiangular fit.
+  const Match inside = plane.match(left, right, Side::Left, kWindow);
+  ASSERT_TRUE(inside.ok());
+  EXPECT_TRUE(inside.plane_fit);
+  EXPECT_NEAR(inside.disparity, 5.3, 0.03);
+}
+
 TEST(StereoMatcher, RejectsBadArguments) {
   MatcherConfig bad = config();
   bad.max_disparity = -1;
   EXPECT_THROW(StereoMatcher{bad}, std::invalid_argument);
+  MatcherConfig no_signal = config(Subpixel::Plane);
+  no_signal.plane.intensity_weight = 0;
+  no_signal.plane.gradient_weight = 0;
+  EXPECT_THROW(StereoMatcher{no_signal}, std::invalid_argument);
   StereoMatcher matcher(config());
   const cv::Mat a(kSize, CV_8UC1, cv::Scalar(0)), b(cv::Size(100, 100), CV_8UC1, cv::Scalar(0));
   const cv::Mat c(kSize, CV_8UC3, cv::Scalar(0));
