@@ -51,6 +51,60 @@ std::optional<double> ratio(int num, int den) {
   return static_cast<double>(num) / den;
 }
 
+// Static precision as the thesis measures it (5.3.9): each mark's displacement from the reference
+// mark, the tracker's against the truth's (evaluation.hpp).
+void ruler_precision(Evaluation& e) {
+  if (e.marks.size() < 2) return;
+  Vec3 centre{};
+  for (int a = 0; a < 3; ++a) {
+    std::vector<double> v;
+    for (const StaticMark& m : e.marks) v.push_back(m.truth_mm[a]);
+    centre[a] = median(v);
+  }
+  size_t ref = 0;
+  double best = std::numeric_limits<double>::infinity();
+  for (size_t i = 0; i < e.marks.size(); ++i) {
+    const Vec3& t = e.marks[i].truth_mm;
+    const double d = std::hypot(t[0] - centre[0], t[1] - centre[1], t[2] - centre[2]);
+    if (d < best) {
+      best = d;
+      ref = i;
+    }
+  }
+  // The origin: the median absolute error of every mark at the reference position (a ruler that
+  // returns to its centre, as ruler-xyz does once per axis, gives several; one glitch among them then
+  // does not move the origin of all the others).
+  std::vector<size_t> at_ref;
+  for (size_t i = 0; i < e.marks.size(); ++i) {
+    const Vec3& t = e.marks[i].truth_mm;
+    const Vec3& r = e.marks[ref].truth_mm;
+    if (std::hypot(t[0] - r[0], t[1] - r[1], t[2] - r[2]) <= kSamePositionMm) at_ref.push_back(i);
+  }
+  Vec3 origin{};
+  for (int a = 0; a < 3; ++a) {
+    std::vector<double> v;
+    for (size_t i : at_ref) v.push_back(e.marks[i].mean_error_mm[a]);
+    origin[a] = median(v);
+  }
+  e.reference_mark = ref;
+  e.reference_marks = static_cast<int>(at_ref.size());
+  Vec3 worst{};
+  double norm = 0;
+  for (size_t i = 0; i < e.marks.size(); ++i) {
+    StaticMark& m = e.marks[i];
+    Vec3 d{};
+    // mean error = mean smoothed - truth, so the displacement error is the difference of mean errors.
+    for (int a = 0; a < 3; ++a) d[a] = m.mean_error_mm[a] - origin[a];
+    m.ruler_error_mm = d;
+    if (std::find(at_ref.begin(), at_ref.end(), i) != at_ref.end()) continue;
+    for (int a = 0; a < 3; ++a) worst[a] = std::max(worst[a], std::abs(d[a]));
+    norm = std::max(norm, std::hypot(d[0], d[1], d[2]));
+  }
+  if (at_ref.size() == e.marks.size()) return;  // every mark at the origin: no displacement measured
+  e.worst_precision_mm = worst;
+  e.worst_precision_norm_mm = norm;
+}
+
 }  // namespace
 
 const char* to_string(Lock l) {
@@ -208,6 +262,7 @@ Evaluation evaluate(const Truth& truth, const std::vector<track::Pose>& poses, L
     e.worst_static_jitter_mm = jitter;
     e.worst_static_error_norm_mm = norm;
   }
+  ruler_precision(e);
 
   // Moving segments: maximal runs of consecutive frames in no static run.
   std::array<std::vector<double>, 3> dev;

@@ -23,9 +23,20 @@
 //    constant (within 1e-3 mm). The first `settle_frames` frames of each are skipped (the median of
 //    the last four positions needs 3 frames to leave the old position, the tracker one or two to move
 //    its window); a segment with fewer than `min_static_frames` measured frames left is not reported.
-//  Static precision (5.3.9), per segment ("mark"): the truth position, n measured frames, and the mean
-//    of (smoothed - truth) per axis. Worst error: max over marks of |mean error| per axis, and of its
-//    Euclidean norm.
+//  Absolute error, per segment ("mark"): the truth position, n measured frames, and the mean of
+//    (smoothed - truth) per axis. Worst: max over marks of |mean error| per axis, and of its norm.
+//  Static precision (5.3.9), the thesis's definition: the tracker's output at each ruler mark compared
+//    with the ruler, after the coordinate centre has been moved onto the head at the reference mark
+//    (the thesis re-calibrates so that the dummy at the sweet spot reads (0, 0, 0), then moves it in
+//    10 cm steps and compares). Reference mark: of the measured marks, the one nearest (Euclidean) to
+//    the per-axis median of their truth positions (the centre of the ruler), the earliest on a tie.
+//    Every mark at that same truth position is a reference mark; the origin is the per-axis median of
+//    their absolute errors. Per mark: (mean smoothed - truth) - origin, i.e. the tracker's
+//    displacement from the origin minus the ruler's, per axis; worst: max over the marks that are not
+//    reference marks of |that| per axis, and of its norm. Needs a measured mark away from the
+//    reference position (with one position there is no ruler displacement; the absolute error still is).
+//    A constant offset between the reported head point and the truth's face centre cancels here; a
+//    wrong scale or a position-dependent error does not.
 //  Static jitter (5.3.7), per segment: max over its measured frames of |smoothed - mean(smoothed)| per
 //    axis; worst: max over marks.
 //  Dynamic jitter (5.3.8), on moving segments (maximal runs of frames that are in no static segment,
@@ -67,8 +78,9 @@ using Vec3 = std::array<double, 3>;
 struct StaticMark {
   int64_t first_frame = 0, last_frame = 0;  // the segment, settling frames included
   Vec3 truth_mm{};
-  int n = 0;  // measured frames after settling
-  Vec3 mean_error_mm{};
+  int n = 0;                           // measured frames after settling
+  Vec3 mean_error_mm{};                // absolute: mean smoothed - truth
+  std::optional<Vec3> ruler_error_mm;  // 5.3.9: displacement from the reference mark vs the ruler's
   Vec3 jitter_mm{};
 };
 
@@ -94,6 +106,10 @@ struct Evaluation {
   std::vector<StaticMark> marks;
   std::optional<Vec3> worst_static_error_mm, worst_static_jitter_mm;
   std::optional<double> worst_static_error_norm_mm;
+  std::optional<size_t> reference_mark;    // index into marks: the ruler's origin (5.3.9)
+  int reference_marks = 0;                 // how many marks are at the reference position
+  std::optional<Vec3> worst_precision_mm;  // 5.3.9, over the marks other than the reference
+  std::optional<double> worst_precision_norm_mm;
   int moving_segments = 0, dynamic_n = 0;
   std::optional<Vec3> dynamic_max_mm, dynamic_p95_mm;
   RigInfo rig;

@@ -6,8 +6,13 @@
 //    "rates": {"tracker_performance", "correct_lock", "wrong_face", "non_face"},   (fractions 0..1)
 //    "time_to_first_lock": {"first_visible_frame", "first_lock_frame", "frames", "seconds"},
 //    "static": {"marks": [{"first_frame", "last_frame", "truth_mm": [x,y,z], "n",
-//                          "mean_error_mm": [x,y,z], "jitter_mm": [x,y,z]}],
-//               "worst_error_mm": [x,y,z], "worst_error_norm_mm", "worst_jitter_mm": [x,y,z]},
+//                          "mean_error_mm": [x,y,z] (absolute), "ruler_error_mm": [x,y,z] (5.3.9),
+//                          "jitter_mm": [x,y,z]}],
+//               "worst_error_mm": [x,y,z], "worst_error_norm_mm" (absolute),
+//               "reference_mark" (index of the first), "reference_marks" (how many at its position),
+//               "precision_mm": [x,y,z], "precision_norm_mm" (5.3.9, the
+//               ruler displacements from the reference mark; null with fewer than 2 marks),
+//               "worst_jitter_mm": [x,y,z]},
 //    "dynamic": {"segments", "n", "max_mm": [x,y,z], "p95_mm": [x,y,z]},
 //    "resolution": {"focal_px", "baseline_mm",
 //                   "at": [{"z_mm", "xy_mm_per_px", "z_mm_per_px_disparity"}] (min, median, max depth),
@@ -72,14 +77,16 @@ std::string format_json(const Evaluation& e) {
     const StaticMark& m = e.marks[i];
     j += fmt::format(
         "{}\n    {{\"first_frame\": {}, \"last_frame\": {}, \"truth_mm\": {}, \"n\": {}, \"mean_error_mm\": "
-        "{}, "
-        "\"jitter_mm\": {}}}",
+        "{}, \"ruler_error_mm\": {}, \"jitter_mm\": {}}}",
         i == 0 ? "" : ",", m.first_frame, m.last_frame, arr(m.truth_mm), m.n, arr(m.mean_error_mm),
-        arr(m.jitter_mm));
+        opt_arr(m.ruler_error_mm), arr(m.jitter_mm));
   }
   j += fmt::format(
-      "{}],\n    \"worst_error_mm\": {}, \"worst_error_norm_mm\": {}, \"worst_jitter_mm\": {}}},\n",
+      "{}],\n    \"worst_error_mm\": {}, \"worst_error_norm_mm\": {}, \"reference_mark\": {}, "
+      "\"reference_marks\": {}, \"precision_mm\": {}, \"precision_norm_mm\": {}, \"worst_jitter_mm\": "
+      "{}}},\n",
       e.marks.empty() ? "" : "\n  ", opt_arr(e.worst_static_error_mm), opt(e.worst_static_error_norm_mm),
+      opt(e.reference_mark), e.reference_marks, opt_arr(e.worst_precision_mm), opt(e.worst_precision_norm_mm),
       opt_arr(e.worst_static_jitter_mm));
   j += fmt::format("  \"dynamic\": {{\"segments\": {}, \"n\": {}, \"max_mm\": {}, \"p95_mm\": {}}},\n",
                    e.moving_segments, e.dynamic_n, opt_arr(e.dynamic_max_mm), opt_arr(e.dynamic_p95_mm));
@@ -126,19 +133,38 @@ std::string format_table(const Evaluation& e) {
   } else {
     t += "time to first lock        never\n";
   }
-  t += fmt::format("static precision (5.3.9) and jitter (5.3.7), settling skip {} frames:\n",
-                   e.config.settle_frames);
+  t += fmt::format(
+      "static marks, settling skip {} frames: absolute error (mean smoothed - truth), static precision "
+      "(5.3.9: displacement from the reference mark * vs the ruler's) and jitter (5.3.7):\n",
+      e.config.settle_frames);
   if (e.marks.empty()) {
     t += "  no static segment\n";
   } else {
-    t += "  frames        truth x,y,z mm             n   mean error x,y,z mm        jitter x,y,z mm\n";
-    for (const StaticMark& m : e.marks) {
-      t += fmt::format("  {:>5}-{:<5} {:7.1f} {:7.1f} {:7.1f} {:4}  {}  {}\n", m.first_frame, m.last_frame,
-                       m.truth_mm[0], m.truth_mm[1], m.truth_mm[2], m.n, mm3(m.mean_error_mm),
+    t += "  frames        truth x,y,z mm             n   absolute error x,y,z mm    vs ruler x,y,z mm"
+         "          jitter x,y,z mm\n";
+    for (size_t i = 0; i < e.marks.size(); ++i) {
+      const StaticMark& m = e.marks[i];
+      const std::string ruler = m.ruler_error_mm ? mm3(*m.ruler_error_mm) : fmt::format("{:>26}", "-");
+      t += fmt::format("  {:>5}-{:<5} {:7.1f} {:7.1f} {:7.1f} {:4}  {}  {}{} {}\n", m.first_frame,
+                       m.last_frame, m.truth_mm[0], m.truth_mm[1], m.truth_mm[2], m.n, mm3(m.mean_error_mm),
+                       ruler,
+                       e.reference_mark && e.marks[*e.reference_mark].truth_mm == m.truth_mm ? "*" : " ",
                        mm3(m.jitter_mm));
     }
-    t += fmt::format("  worst |error| {} (norm {:.2f}), worst jitter {}\n", mm3(*e.worst_static_error_mm),
-                     *e.worst_static_error_norm_mm, mm3(*e.worst_static_jitter_mm));
+    t += fmt::format("  absolute error, worst |error| {} (norm {:.2f})\n", mm3(*e.worst_static_error_mm),
+                     *e.worst_static_error_norm_mm);
+    if (e.worst_precision_mm) {
+      const StaticMark& r = e.marks[*e.reference_mark];
+      t += fmt::format(
+          "  static precision (5.3.9), origin: the median error of the {} mark(s) * at {:.1f},{:.1f},{:.1f} "
+          "mm\n    worst |error| vs the ruler {} (norm {:.2f})\n",
+          e.reference_marks, r.truth_mm[0], r.truth_mm[1], r.truth_mm[2], mm3(*e.worst_precision_mm),
+          *e.worst_precision_norm_mm);
+    } else {
+      t += "  static precision (5.3.9): not measured, no mark away from the reference position (it is the "
+           "ruler displacement from a reference mark)\n";
+    }
+    t += fmt::format("  static jitter, worst {}\n", mm3(*e.worst_static_jitter_mm));
   }
   t += fmt::format("dynamic jitter (5.3.8), deviation from the running median of {} frames:\n",
                    e.config.median_window);

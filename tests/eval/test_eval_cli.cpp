@@ -53,10 +53,13 @@ TEST(EvalCli, TableAndJsonWithTheFaceBoxFallback) {
   ASSERT_EQ(json.status, 0) << json.output;
   EXPECT_NE(json.output.find("\"schema\": \"headtrack-eval/1\""), std::string::npos) << json.output;
   EXPECT_NE(json.output.find("\"tracker_performance\": 1,"), std::string::npos) << json.output;
-  // One static mark over frames 0..11, 10 frames after settling, error (1, 0, 2), no jitter.
-  EXPECT_NE(json.output.find("\"n\": 10, \"mean_error_mm\": [1, 0, 2], \"jitter_mm\": [0, 0, 0]"),
+  // One static mark over frames 0..11, 10 frames after settling, error (1, 0, 2), no jitter; one mark
+  // is no ruler: no static precision (5.3.9).
+  EXPECT_NE(json.output.find("\"n\": 10, \"mean_error_mm\": [1, 0, 2], \"ruler_error_mm\": null, "
+                             "\"jitter_mm\": [0, 0, 0]"),
             std::string::npos)
       << json.output;
+  EXPECT_NE(json.output.find("\"precision_mm\": null"), std::string::npos) << json.output;
   EXPECT_NE(json.output.find("\"median_mm\": 2,"), std::string::npos) << json.output;
 }
 

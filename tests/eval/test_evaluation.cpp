@@ -141,9 +141,51 @@ TEST(Eval, StaticPrecisionAndJitterPerMark) {
   EXPECT_NEAR(*e.worst_static_error_norm_mm, std::sqrt(9.25), 1e-9);
   EXPECT_NEAR((*e.worst_static_jitter_mm)[0], 1, 1e-9);
   EXPECT_FALSE(e.dynamic_max_mm);  // every frame is in a static segment
+  // Two positions: the median position's nearest mark is the first (ties: the earliest), the origin.
+  ASSERT_TRUE(e.reference_mark);
+  EXPECT_EQ(*e.reference_mark, 0u);
+  ASSERT_TRUE(e.worst_precision_mm);
+  EXPECT_NEAR((*e.worst_precision_mm)[0], 4, 1e-9);  // the tracker moved 96 mm for the ruler's 100
+  EXPECT_NEAR((*e.worst_precision_mm)[2], 0, 1e-9);  // the constant z offset cancels
+  EXPECT_NEAR((*e.marks[1].ruler_error_mm)[0], -4, 1e-9);
   // Too few frames after settling: not reported.
   c.min_static_frames = 9;
   EXPECT_TRUE(evaluate(t, poses, nullptr, c).marks.empty());
+}
+
+// The thesis's static precision (5.3.9): displacements from the origin mark against the ruler's. A ruler
+// that comes back to its centre gives several origin marks; the median of their errors is the origin,
+// so one glitch at the centre does not move the other marks' figures.
+TEST(Eval, StaticPrecisionIsTheRulerDisplacementFromTheCentre) {
+  Truth t;
+  t.rig = test_rig();
+  std::vector<track::Pose> poses;
+  // Marks of 5 frames: x = 0, -100, 0, +100, 0; the tracker reads 5 mm too far right everywhere, except
+  // at +100 (+3 mm: a 2 mm scale error) and at the second centre mark (a 20 mm glitch).
+  const double truth_x[] = {0, -100, 0, 100, 0};
+  const double error_x[] = {5, 5, 25, 3, 5};
+  for (int f = 0; f < 25; ++f) {
+    const int k = f / 5;
+    t.frames[f].push_back(target_row(f, {truth_x[k], 0, 1000}));
+    poses.push_back(pose(f, true, {truth_x[k] + error_x[k], 1, 1000}, true));
+  }
+  EvalConfig c;
+  c.settle_frames = 0;
+  const Evaluation e = evaluate(t, poses, nullptr, c);
+  ASSERT_EQ(e.marks.size(), 5u);
+  ASSERT_TRUE(e.reference_mark);
+  EXPECT_EQ(*e.reference_mark, 0u);
+  EXPECT_EQ(e.reference_marks, 3);
+  ASSERT_TRUE(e.worst_precision_mm);
+  EXPECT_NEAR((*e.worst_precision_mm)[0], 2, 1e-9);  // the glitch at a centre mark is not counted
+  EXPECT_NEAR((*e.worst_precision_mm)[1], 0, 1e-9);  // the constant y offset cancels
+  EXPECT_NEAR((*e.marks[1].ruler_error_mm)[0], 0, 1e-9);
+  EXPECT_NEAR((*e.marks[3].ruler_error_mm)[0], -2, 1e-9);
+  EXPECT_NEAR((*e.marks[2].ruler_error_mm)[0], 20, 1e-9);
+  EXPECT_NEAR((*e.worst_static_error_mm)[0], 25, 1e-9);  // the absolute error sees everything
+  const std::string table = format_table(e);
+  EXPECT_NE(table.find("static precision (5.3.9)"), std::string::npos) << table;
+  EXPECT_NE(format_json(e).find("\"reference_marks\": 3"), std::string::npos);
 }
 
 TEST(Eval, DynamicJitterResolutionAndDepthError) {
