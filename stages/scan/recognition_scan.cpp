@@ -55,13 +55,18 @@ bool RecognitionScan::tested(cv::Point centre) const {
   return valid_.contains(centre) && cell(centre).tested == generation_;
 }
 
-uint32_t RecognitionScan::sad_at(const cv::Mat& image, cv::Point p, const net::SomBank& bank) {
+uint32_t RecognitionScan::sad_at(const cv::Mat& image, cv::Point p, const net::SomBank& bank,
+                                 uint32_t bound) {
   Cell& c = cell(p);
-  if (c.tested == generation_) return c.sad;
-  const kernels::Winner w = scorer_.score(image, p, bank);
+  if (c.tested == generation_ && (c.exact || c.sad >= bound)) return c.sad;
+  const kernels::Winner w = scorer_.score_below(image, p, bank, bound);
   c.tested = generation_;
   c.sad = w.sad;
-  if (w.sad < best_.sad) {
+  c.exact = w.index != UINT32_MAX;
+  // A window left at a lower bound is at or over a SAD already scored (the bound is the climb's
+  // current SAD + 1 or the best so far), so it cannot be the best, nor change which of equal SADs
+  // was scored first.
+  if (c.exact && w.sad < best_.sad) {
     best_ = w;
     best_pos_ = p;
   }
@@ -72,7 +77,7 @@ void RecognitionScan::refine_around(const cv::Mat& image, const net::SomBank& ba
   for (int dy = -yo_; dy <= yo_; ++dy) {
     for (int dx = -xo_; dx <= xo_; ++dx) {
       const cv::Point q{m.x + dx, m.y + dy};
-      if (valid_.contains(q)) sad_at(image, q, bank);
+      if (valid_.contains(q)) sad_at(image, q, bank, bound(best_.sad));  // only a better window matters
     }
   }
 }
@@ -87,6 +92,8 @@ ScanResult RecognitionScan::scan(const cv::Mat& image, const net::SomBank& recog
   tops_.clear();
   best_ = {};
   best_pos_ = {-1, -1};
+  stats_ = {};
+  bounded_ = params.order == SeedOrder::kBestFirst && params.bounded;
   scorer_.reset_evaluations();
   if (valid_.empty() || recognizer.empty()) return {};
 
@@ -153,7 +160,8 @@ RecognitionScan::Scored RecognitionScan::climb(const cv::Mat& image, const net::
     for (const cv::Point& d : neighbours) {
       const cv::Point q = p + d;
       if (!valid_.contains(q) || cell(q).pushed == generation_) continue;
-      const uint32_t sad = sad_at(image, q, bank);
+      // Only "at or under save" matters: a neighbour over it is left at a lower bound.
+      const uint32_t sad = sad_at(image, q, bank, bound(save == UINT32_MAX ? save : save + 1));
       if (sad > save) continue;
       cell(q).pushed = generation_;
       stack_.push_back(q);
@@ -197,29 +205,6 @@ void RecognitionScan::scan_best_first(const cv::Mat& image, const net::SomBank& 
                                       const RecognitionParams& params) {
   const int xs = 3 * xo_;
   const int ys = 3 * yo_;
-  if (params.coarse_blur > 0) {
-    const double sx = params.coarse_blur * xo_;
-    const double sy = params.coarse_blur * yo_;
-    const net::SomBank& coarse = coarse_bank(bank, sx, sy);
-    // Into a view of the buffer sized for the largest image: no reallocation from level to level.
-    if (blurred_.cols < image.cols || blurred_.rows < image.rows) {
-      blurred_.create(std::max(blurred_.rows, image.rows), std::max(blurred_.cols, image.cols), CV_8UC1);
-    }
-    cv::Mat blurred = blurred_(cv::Rect(0, 0, image.cols, image.rows));
-    cv::GaussianBlur(image, blurred, cv::Size(), sx, sy, cv::BORDER_REPLICATE);
-    for (int y = valid_.y; y < valid_.y + valid_.height; y += ys) {
-      for (int x = valid_.x; x < valid_.x + valid_.width; x += xs) {
-        seeds_.push_back({{x, y}, scorer_.score(blurred, {x, y}, coarse).sad});
-      }
-    }
-  } else {
-    for (int y = valid_.y; y < valid_.y + valid_.height; y += ys) {
-      for (int x = valid_.x; x < valid_.x + valid_.width; x += xs) {
-        const uint32_t sad = sad_at(image, {x, y}, bank);
-        if (sad <= threshold) seeds_.push_back({{x, y}, sad});
-      }
-    }
-  }
   // Best first; equal SADs in raster order, so the result does not depend on the sort's algorithm.
   const auto better = [](const Scored& a, const Scored& b) {
     if (a.sad != b.sad) return a.sad < b.sad;
@@ -230,7 +215,45 @@ void RecognitionScan::scan_best_first(const cv::Mat& image, const net::SomBank& 
       static_cast<size_t>((valid_.width + xs - 1) / xs) * static_cast<size_t>((valid_.height + ys - 1) / ys);
   const auto wanted =
       static_cast<size_t>(std::ceil(std::clamp(params.seed_fraction, 0.0, 1.0) * static_cast<double>(grid)));
-  const size_t nseeds = std::min(seeds_.size(), std::max<size_t>(wanted, 1));
+  const size_t nseeds_wanted = std::max<size_t>(wanted, 1);
+  if (params.coarse_blur > 0) {
+    const double sx = params.coarse_blur * xo_;
+    const double sy = params.coarse_blur * yo_;
+    const net::SomBank& coarse = coarse_bank(bank, sx, sy);
+    // Into a view of the buffer sized for the largest image: no reallocation from level to level.
+    if (blurred_.cols < image.cols || blurred_.rows < image.rows) {
+      blurred_.create(std::max(blurred_.rows, image.rows), std::max(blurred_.cols, image.cols), CV_8UC1);
+    }
+    cv::Mat blurred = blurred_(cv::Rect(0, 0, image.cols, image.rows));
+    cv::GaussianBlur(image, blurred, cv::Size(), sx, sy, cv::BORDER_REPLICATE);
+    // Only the best nseeds_wanted centres climb: seeds_ is a heap of the best so far, its worst on
+    // top, and a centre (later in raster order, so it loses ties) enters only strictly under that
+    // worst SAD, so it is scored against it as a bound. The same seeds as sorting the whole grid.
+    for (int y = valid_.y; y < valid_.y + valid_.height; y += ys) {
+      for (int x = valid_.x; x < valid_.x + valid_.width; x += xs) {
+        const bool full = seeds_.size() == nseeds_wanted;
+        const kernels::Winner w =
+            scorer_.score_below(blurred, {x, y}, coarse, bound(full ? seeds_.front().sad : UINT32_MAX));
+        if (w.index == UINT32_MAX || (full && w.sad >= seeds_.front().sad)) continue;
+        if (full) {
+          std::pop_heap(seeds_.begin(), seeds_.end(), better);
+          seeds_.back() = {{x, y}, w.sad};
+        } else {
+          seeds_.push_back({{x, y}, w.sad});
+        }
+        std::push_heap(seeds_.begin(), seeds_.end(), better);
+      }
+    }
+  } else {
+    for (int y = valid_.y; y < valid_.y + valid_.height; y += ys) {
+      for (int x = valid_.x; x < valid_.x + valid_.width; x += xs) {
+        const uint32_t sad = sad_at(image, {x, y}, bank);
+        if (sad <= threshold) seeds_.push_back({{x, y}, sad});
+      }
+    }
+  }
+  const size_t nseeds = std::min(seeds_.size(), nseeds_wanted);
+  stats_.coarse = scorer_.evaluations();
   std::partial_sort(seeds_.begin(), seeds_.begin() + static_cast<ptrdiff_t>(nseeds), seeds_.end(), better);
   for (size_t i = 0; i < nseeds; ++i) {
     if (cell(seeds_[i].p).pushed == generation_) continue;  // an earlier climb went through it
@@ -240,12 +263,14 @@ void RecognitionScan::scan_best_first(const cv::Mat& image, const net::SomBank& 
         params.coarse_blur > 0 ? Scored{seeds_[i].p, sad_at(image, seeds_[i].p, bank)} : seeds_[i];
     tops_.push_back(climb(image, bank, seed));
   }
+  stats_.climb = scorer_.evaluations() - stats_.coarse;
   const auto nrefine = std::min(tops_.size(), static_cast<size_t>(std::max(params.refine, 0)));
   std::partial_sort(tops_.begin(), tops_.begin() + static_cast<ptrdiff_t>(nrefine), tops_.end(), better);
   for (size_t i = 0; i < nrefine; ++i) {
     maxima_.push_back(tops_[i].p);
     refine_around(image, bank, tops_[i].p);
   }
+  stats_.refine = scorer_.evaluations() - stats_.coarse - stats_.climb;
 }
 
 ExhaustiveScan::ExhaustiveScan(int w, int h, const kernels::Table& kernels) : scorer_(w, h, kernels) {}

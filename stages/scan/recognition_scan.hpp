@@ -28,6 +28,12 @@
 // "Better" is strictly lower SAD throughout: of equal windows the first one scored is kept. The pixel
 // searches skip centres already scored (their SAD is known and was compared with the best), so they
 // cost nothing where the searches of two maxima overlap.
+// Bounds (kBestFirst; our change, for speed, the scan's path unchanged): most evaluations only answer a
+// yes/no question, so they are scored against a bound (WindowScorer::score_below) that lets the bank
+// search drop vectors early: a climb's neighbour only matters at or under the climb's current SAD, a
+// refinement window only under the best so far, a coarse centre only under the worst of the best
+// seed_fraction so far. A centre left at a lower bound is scored again if a later climb asks with a
+// higher bound. The positions, SADs and winners found are those of the unbounded scan.
 // Flags are generation stamps (no clearing per scan); every buffer is sized at construction for the
 // largest image, so a scan allocates nothing of its own unless it is given a larger image than
 // announced or a new bank (whose blurred copy is built once). OpenCV's GaussianBlur of the coarse pass
@@ -58,6 +64,15 @@ inline int offset_y(int h) {
 
 enum class SeedOrder { kThesis, kBestFirst };
 
+// Where a kBestFirst scan's evaluations went (all zero for kThesis): the coarse grid, the climbs
+// (their seeds included) and the pixel-by-pixel refinement. A window scored again with a higher
+// bound (see RecognitionScan::sad_at) counts again.
+struct ScanStats {
+  uint64_t coarse = 0;
+  uint64_t climb = 0;
+  uint64_t refine = 0;
+};
+
 struct RecognitionParams {
   // The recognition threshold in the thesis's units (0 % perfect, 100 % accepts every window): only
   // windows at or under it can be found.
@@ -73,6 +88,9 @@ struct RecognitionParams {
   // Gaussian of sigma coarse_blur * (x_offset, y_offset), which widens the face's basin to the grid
   // step; 0 ranks the seeds by their own SAD (then only seeds at or under the threshold climb).
   double coarse_blur = 1.0;
+  // kBestFirst: score the yes/no evaluations against bounds (see above). false: every evaluation
+  // scores the whole bank (the same result, more work: for tests and benchmarks to compare).
+  bool bounded = true;
 };
 
 class RecognitionScan {
@@ -87,6 +105,7 @@ class RecognitionScan {
   // What the last scan did, for tests and for drawing the thesis's Figure 5.3.
   bool tested(cv::Point centre) const;
   const std::vector<cv::Point>& local_maxima() const { return maxima_; }
+  const ScanStats& stats() const { return stats_; }
 
   int width() const { return scorer_.width(); }
   int height() const { return scorer_.height(); }
@@ -95,7 +114,8 @@ class RecognitionScan {
   struct Cell {
     uint32_t tested = 0;  // generation of the scan that scored this centre
     uint32_t pushed = 0;  // generation of the scan that pushed it on a climb's stack
-    uint32_t sad = 0;
+    uint32_t sad = 0;     // the SAD when `exact`, else a lower bound on it
+    bool exact = false;
   };
   struct Scored {
     cv::Point p;
@@ -107,8 +127,9 @@ class RecognitionScan {
   const Cell& cell(cv::Point p) const {
     return cells_[static_cast<size_t>(p.y) * cols_ + static_cast<size_t>(p.x)];
   }
-  // The SAD at p: scored (and flagged) the first time, read back after.
-  uint32_t sad_at(const cv::Mat& image, cv::Point p, const net::SomBank& bank);
+  // The SAD at p when it is under `bound`, else a value at or over `bound` (a lower bound): scored
+  // (and flagged) the first time, read back after unless only a lower bound under `bound` is known.
+  uint32_t sad_at(const cv::Mat& image, cv::Point p, const net::SomBank& bank, uint32_t bound = UINT32_MAX);
   void scan_thesis(const cv::Mat& image, const net::SomBank& bank, uint32_t threshold);
   const net::SomBank& coarse_bank(const net::SomBank& bank, double sx, double sy);
   void scan_best_first(const cv::Mat& image, const net::SomBank& bank, uint32_t threshold,
@@ -116,6 +137,8 @@ class RecognitionScan {
   // Climbs from `seed` (already scored); returns the climb's top.
   Scored climb(const cv::Mat& image, const net::SomBank& bank, Scored seed);
   void refine_around(const cv::Mat& image, const net::SomBank& bank, cv::Point m);
+  // `bound`, or no bound when the scan is unbounded.
+  uint32_t bound(uint32_t b) const { return bounded_ ? b : UINT32_MAX; }
 
   WindowScorer scorer_;
   std::vector<Cell> cells_;
@@ -133,6 +156,8 @@ class RecognitionScan {
   std::unique_ptr<net::SomBank> coarse_bank_;
   uint64_t coarse_fingerprint_ = 0;
   double coarse_sx_ = 0, coarse_sy_ = 0;
+  ScanStats stats_;
+  bool bounded_ = false;  // this scan's RecognitionParams::bounded (kBestFirst)
   // The best of the current scan.
   cv::Point best_pos_;
   kernels::Winner best_;

@@ -40,6 +40,21 @@ class WindowScorer {
   }
   const uint8_t* last_window() const { return window_.data(); }
 
+  // score() for a caller that only needs the winner when its SAD is under `bound` (a climb asks
+  // whether a neighbour is at or under its current SAD; the refinement whether a window beats the
+  // best so far). The same winner as score() (ties to the lowest index) when that winner's SAD is
+  // under `bound`; otherwise {UINT32_MAX, L} with bound <= L <= the winner's SAD: a lower bound, often
+  // well over `bound` (the smallest partial SAD at which a vector was dropped). Vectors
+  // are skipped by the byte-sum bound and dropped after the first chunk whose partial SAD reaches
+  // `bound`, so a window far worse than the bound reads a fraction of the bank. Counts one evaluation.
+  kernels::Winner score_below(const cv::Mat& image, cv::Point centre, const net::SomBank& bank,
+                              uint32_t bound) {
+    gather(image, centre, window_.data());
+    ++evaluations_;
+    return winner_below(window_.data(), bank, bound);
+  }
+  kernels::Winner winner_below(const uint8_t* query, const net::SomBank& bank, uint32_t bound) const;
+
   uint64_t evaluations() const { return evaluations_; }
   void reset_evaluations() { evaluations_ = 0; }
 
@@ -54,6 +69,7 @@ class WindowScorer {
   size_t len_;
   const kernels::Table* kernels_;
   std::vector<uint8_t> window_;
+  std::vector<uint8_t> zeros_;  // length() zero bytes: SAD against them is the window's byte sum
   uint64_t evaluations_ = 0;
 };
 

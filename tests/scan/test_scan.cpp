@@ -133,6 +133,102 @@ TEST(RecognitionScan, FindsAPastedFaceLikeTheExhaustiveScan) {
   }
 }
 
+// A bank of `n` noisy variants of one window: vectors close to each other, as a trained bank's are.
+net::SomBank variant_bank(const WindowScorer& scorer, const cv::Mat& img, cv::Point centre, int n,
+                          std::mt19937_64& rng) {
+  net::SomBank bank(kW, kH);
+  std::vector<uint8_t> base(bank.length()), v(bank.length());
+  scorer.gather(img, centre, base.data());
+  std::normal_distribution<double> noise(0.0, 12.0);
+  for (int i = 0; i < n; ++i) {
+    for (size_t k = 0; k < v.size(); ++k) v[k] = cv::saturate_cast<uint8_t>(base[k] + noise(rng));
+    bank.push_back(v.data());
+  }
+  return bank;
+}
+
+TEST(WindowScorer, WinnerBelowIsTheKernelWinnerUnderTheBound) {
+  std::mt19937_64 rng(test::seed());
+  WindowScorer scorer(kW, kH);
+  const cv::Mat img = texture({160, 120}, 2.0, rng);
+  const net::SomBank bank = variant_bank(scorer, img, {80, 60}, 40, rng);
+  std::vector<uint8_t> q(bank.length());
+  int under = 0;
+  for (int t = 0; t < 60; ++t) {
+    // Windows near the bank's (small SADs, close together) and far from it.
+    const cv::Point c(kW / 2 + static_cast<int>(rng() % (160 - kW)),
+                      kH / 2 + static_cast<int>(rng() % (120 - kH)));
+    scorer.gather(img, t % 3 == 0 ? cv::Point(80, 60) : c, q.data());
+    const kernels::Winner want = bank.winner(q.data(), scorer.kernels());
+    ASSERT_NE(want.index, UINT32_MAX);
+    for (uint32_t bound : {0u, want.sad / 2, want.sad, want.sad + 1, want.sad * 2, UINT32_MAX}) {
+      const kernels::Winner got = scorer.winner_below(q.data(), bank, bound);
+      if (want.sad < bound) {
+        EXPECT_EQ(got, want) << "trial " << t << " bound " << bound;
+        ++under;
+      } else {
+        // A lower bound on the winner's SAD, at or over the bound.
+        EXPECT_EQ(got.index, UINT32_MAX) << "trial " << t << " bound " << bound;
+        EXPECT_GE(got.sad, bound);
+        EXPECT_LE(got.sad, want.sad);
+      }
+    }
+  }
+  EXPECT_GT(under, 60);
+  // Ties go to the lowest index, as in the kernel: a bank of two equal vectors.
+  net::SomBank twins(kW, kH);
+  scorer.gather(img, {50, 50}, q.data());
+  twins.push_back(q.data());
+  twins.push_back(q.data());
+  scorer.gather(img, {52, 51}, q.data());
+  const kernels::Winner w = scorer.winner_below(q.data(), twins, UINT32_MAX - 1);
+  EXPECT_EQ(w.index, 0u);
+  EXPECT_EQ(w, twins.winner(q.data(), scorer.kernels()));
+}
+
+TEST(RecognitionScan, BoundedScanFindsWhatTheUnboundedOneFinds) {
+  std::mt19937_64 rng(test::seed());
+  RecognitionScan scan(kW, kH, {200, 160});
+  WindowScorer scorer(kW, kH);
+  cv::Mat reference(160, 200, CV_8UC1, cv::Scalar(128));
+  paste_face(reference, {100, 80});
+  const net::SomBank bank = variant_bank(scorer, reference, {100, 80}, 24, rng);
+  RecognitionParams unbounded;
+  unbounded.bounded = false;
+  uint64_t evaluations = 0, evaluations_unbounded = 0;
+  for (int t = 0; t < 12; ++t) {
+    cv::Mat img = texture({200, 160}, 2.0, rng);
+    paste_face(
+        img, {kW + static_cast<int>(rng() % (200 - 2 * kW)), kH + static_cast<int>(rng() % (160 - 2 * kH))});
+    for (double blur : {1.0, 0.0}) {
+      RecognitionParams p;
+      p.coarse_blur = blur;
+      unbounded.coarse_blur = blur;
+      const ScanResult b = scan.scan(img, bank, unbounded);
+      const std::vector<cv::Point> maxima_b = scan.local_maxima();
+      const ScanStats stats_b = scan.stats();
+      const ScanResult a = scan.scan(img, bank, p);
+      EXPECT_EQ(a.position, b.position) << "trial " << t << " blur " << blur;
+      EXPECT_EQ(a.sad, b.sad);
+      EXPECT_EQ(a.index, b.index);
+      EXPECT_EQ(a.found, b.found);
+      EXPECT_EQ(scan.local_maxima(), maxima_b);
+      // The coarse grid and the refinement score each centre once either way; a climb may score a
+      // centre again with a higher bound.
+      EXPECT_EQ(scan.stats().coarse, stats_b.coarse);
+      EXPECT_EQ(scan.stats().refine, stats_b.refine);
+      EXPECT_GE(scan.stats().climb, stats_b.climb);
+      EXPECT_EQ(a.evaluations, scan.stats().coarse + scan.stats().climb + scan.stats().refine);
+      evaluations += a.evaluations;
+      evaluations_unbounded += b.evaluations;
+    }
+  }
+  EXPECT_GT(evaluations_unbounded, 0u);
+  // Rescoring stays rare (on these banks of near-equal vectors the dropped vectors' partial SADs sit
+  // close to the bound, the worst case for the lower bounds kept: measured about +10 %).
+  EXPECT_LT(evaluations, evaluations_unbounded * 5 / 4);
+}
+
 TEST(RecognitionScan, ThresholdAndEmptyCases) {
   std::mt19937_64 rng(test::seed());
   RecognitionScan seeded(kW, kH, {120, 100});

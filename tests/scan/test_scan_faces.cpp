@@ -107,6 +107,9 @@ TEST(RecognitionScanFaces, FindsTheExhaustiveBestWithFarFewerEvaluations) {
   RecognitionParams sharp;
   sharp.coarse_blur = 0;
   tallies.push_back({"best-first, sharp grid", sharp});
+  RecognitionParams unbounded;
+  unbounded.bounded = false;
+  tallies.push_back({"best-first, unbounded", unbounded});
   const int frames = 120;
   int exhaustive_on_target = 0;
   uint64_t exhaustive_evals = 0;
@@ -125,8 +128,15 @@ TEST(RecognitionScanFaces, FindsTheExhaustiveBestWithFarFewerEvaluations) {
     ASSERT_TRUE(b.found);
     exhaustive_evals += b.evaluations;
     exhaustive_on_target += near_truth(b.position);
+    ScanResult default_result;
     for (Tally& t : tallies) {
       const ScanResult a = seeded.scan(scene.image, recognizer, t.params);
+      if (&t == &tallies.front()) default_result = a;
+      if (!t.params.bounded) {  // the bounds change the work, never the result
+        EXPECT_EQ(a.position, default_result.position) << "frame " << f;
+        EXPECT_EQ(a.sad, default_result.sad) << "frame " << f;
+        EXPECT_EQ(a.index, default_result.index) << "frame " << f;
+      }
       ASSERT_TRUE(a.found);
       t.evaluations += a.evaluations;
       t.worst = std::max(t.worst, a.evaluations);
