@@ -227,10 +227,14 @@ void run_case(benchmark::State& state, const Case& c) {
   c.run(state, *m);
 }
 
-// Keeps the median (or the single run) of each benchmark, in seconds.
+// Keeps the median (or the single run) of each benchmark, in seconds: wall clock (what the goal is
+// about) and the benchmark thread's CPU time (what a loaded machine inflates least).
 class CollectingReporter : public benchmark::ConsoleReporter {
  public:
-  std::map<std::string, double> seconds;
+  struct Times {
+    double wall = 0, cpu = 0;
+  };
+  std::map<std::string, Times> seconds;
   int repetitions = 1;
 
   void ReportRuns(const std::vector<Run>& runs) override {
@@ -241,7 +245,7 @@ class CollectingReporter : public benchmark::ConsoleReporter {
       const bool single = r.run_type == Run::RT_Iteration && repetitions <= 1;
       if (!median && !single) continue;
       // Manual time, reported per iteration in the benchmark's unit (ms).
-      seconds[r.run_name.function_name] = r.GetAdjustedRealTime() / 1e3;
+      seconds[r.run_name.function_name] = {r.GetAdjustedRealTime() / 1e3, r.GetAdjustedCPUTime() / 1e3};
     }
   }
 };
@@ -261,17 +265,19 @@ std::string results_table(const CollectingReporter& rep, int repetitions, const 
   t += fmt::format(
       "The README's training recording (simulated: the franck.mp4 video person on the training trajectory "
       "in front of Middlebury cones, {} frames, 320x240), trained as `headtrack train` does; wall-clock "
-      "medians of {} repetitions. Goal: at most {:.0f} s; thesis: under {:.0f} s (2 minutes).\n\n",
+      "medians of {} repetitions (CPU ms: the benchmark thread's CPU time, median). Goal: at most {:.0f} s; "
+      "thesis: under {:.0f} s (2 minutes).\n\n",
       kFrames, repetitions, kGoalSeconds, kThesisSeconds);
-  t += "| benchmark | what | median s | goal 5 s / median | thesis 120 s / median |\n";
-  t += "|---|---|---:|---:|---:|\n";
+  t += "| benchmark | what | median ms | CPU ms | goal 5 s / median | thesis 120 s / median |\n";
+  t += "|---|---|---:|---:|---:|---:|\n";
   for (const Case& c : cases()) {
     auto it = rep.seconds.find(c.name);
     if (it == rep.seconds.end()) continue;
-    const double s = it->second;
+    const double s = it->second.wall;
     const std::string ratios =
         c.whole ? fmt::format("{:.2f} | {:.0f}", kGoalSeconds / s, kThesisSeconds / s) : std::string("- | -");
-    t += fmt::format("| {} | {} | {:.3f} | {} |\n", c.name, c.what, s, ratios);
+    t += fmt::format("| {} | {} | {:.1f} | {:.1f} | {} |\n", c.name, c.what, 1e3 * s, 1e3 * it->second.cpu,
+                     ratios);
   }
   return t;
 }
