@@ -11,5 +11,8 @@ set_source_files_properties(src/ref.cpp PROPERTIES COMPILE_OPTIONS "-fno-tree-ve
 headtrack_isa_source(src/avx2.cpp avx2)
 headtrack_isa_source(src/avx512.cpp avx512)
 target_include_directories(headtrack_kernels PUBLIC include PRIVATE src)
+# No fused multiply-adds anywhere in the kernels: the float kernels (som_update) give the reference's
+# bits at every level.
+target_compile_options(headtrack_kernels PRIVATE -ffp-contract=off)
 target_link_libraries(headtrack_kernels PRIVATE headtrack_warnings)
 add_library(headtrack::kernels ALIAS headtrack_kernels)

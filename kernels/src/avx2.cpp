@@ -265,4 +265,30 @@ void shade_row(const uint8_t* in, const uint8_t* black, const uint16_t* gain, ui
   if (i < n) sse2::shade_row(in + i, black + i, gain + i, out + i, n - i);
 }
 
+uint32_t som_update(float* w, const uint8_t* x, float rate, size_t n, uint8_t* bytes) {
+  // Same operations in the same order as the reference (no FMA: the kernels build with
+  // -ffp-contract=off), eight weights at a time.
+  const __m256 vr = _mm256_set1_ps(rate), half = _mm256_set1_ps(0.5f);
+  const __m256 lo = _mm256_setzero_ps(), hi = _mm256_set1_ps(255.f);
+  __m256i acc = _mm256_setzero_si256();
+  size_t i = 0;
+  for (; i + 8 <= n; i += 8) {
+    const __m128i xb = _mm_loadl_epi64(reinterpret_cast<const __m128i*>(x + i));
+    const __m256 xf = _mm256_cvtepi32_ps(_mm256_cvtepu8_epi32(xb));
+    const __m256 wv = _mm256_loadu_ps(w + i);
+    const __m256 wn = _mm256_add_ps(wv, _mm256_mul_ps(vr, _mm256_sub_ps(xf, wv)));
+    _mm256_storeu_ps(w + i, wn);
+    const __m256i b = _mm256_cvttps_epi32(_mm256_min_ps(_mm256_max_ps(_mm256_add_ps(wn, half), lo), hi));
+    acc = _mm256_add_epi32(acc, b);
+    // 8 int32 in [0, 255] -> 8 bytes.
+    const __m128i b16 = _mm_packus_epi32(_mm256_castsi256_si128(b), _mm256_extracti128_si256(b, 1));
+    _mm_storel_epi64(reinterpret_cast<__m128i*>(bytes + i), _mm_packus_epi16(b16, b16));
+  }
+  __m128i s = _mm_add_epi32(_mm256_castsi256_si128(acc), _mm256_extracti128_si256(acc, 1));
+  s = _mm_add_epi32(s, _mm_shuffle_epi32(s, 0x4E));
+  s = _mm_add_epi32(s, _mm_shuffle_epi32(s, 0xB1));
+  const uint32_t head = static_cast<uint32_t>(_mm_cvtsi128_si32(s));
+  return head + (i < n ? ref::som_update(w + i, x + i, rate, n - i, bytes + i) : 0u);
+}
+
 }  // namespace headtrack::kernels::avx2

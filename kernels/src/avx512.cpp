@@ -141,4 +141,28 @@ void shade_row(const uint8_t* in, const uint8_t* black, const uint16_t* gain, ui
   }
 }
 
+uint32_t som_update(float* w, const uint8_t* x, float rate, size_t n, uint8_t* bytes) {
+  // Sixteen weights at a time; the explicitly rounded forms are never contracted into a fused
+  // multiply-add, whatever the flags, so the bits are the reference's.
+  constexpr int kRound = _MM_FROUND_TO_NEAREST_INT | _MM_FROUND_NO_EXC;
+  const __m512 vr = _mm512_set1_ps(rate), half = _mm512_set1_ps(0.5f);
+  const __m512 lo = _mm512_setzero_ps(), hi = _mm512_set1_ps(255.f);
+  __m512i acc = _mm512_setzero_si512();
+  size_t i = 0;
+  for (; i + 16 <= n; i += 16) {
+    const __m128i xb = _mm_loadu_si128(reinterpret_cast<const __m128i*>(x + i));
+    const __m512 xf = _mm512_cvtepi32_ps(_mm512_cvtepu8_epi32(xb));
+    const __m512 wv = _mm512_loadu_ps(w + i);
+    const __m512 d = _mm512_sub_round_ps(xf, wv, kRound);
+    const __m512 wn = _mm512_add_round_ps(wv, _mm512_mul_round_ps(vr, d, kRound), kRound);
+    _mm512_storeu_ps(w + i, wn);
+    const __m512 r = _mm512_add_round_ps(wn, half, kRound);
+    const __m512i b = _mm512_cvttps_epi32(_mm512_min_ps(_mm512_max_ps(r, lo), hi));
+    acc = _mm512_add_epi32(acc, b);
+    _mm_storeu_si128(reinterpret_cast<__m128i*>(bytes + i), _mm512_cvtepi32_epi8(b));
+  }
+  const auto head = static_cast<uint32_t>(_mm512_reduce_add_epi32(acc));
+  return head + (i < n ? ref::som_update(w + i, x + i, rate, n - i, bytes + i) : 0u);
+}
+
 }  // namespace headtrack::kernels::avx512

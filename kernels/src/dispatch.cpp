@@ -7,31 +7,38 @@
 namespace headtrack::kernels {
 namespace {
 
-#define HEADTRACK_TABLE_NO_GATHER(ns, name)                                                        \
-  Table {                                                                                          \
-    ns::sad, ns::bank_winner, ns::bank_sads, ns::block_sad, ns::sad_run, nullptr, ns::shade_row, { \
-      name, name, name, name, name, "", name                                                       \
-    }                                                                                              \
+#define HEADTRACK_TABLE_NO_GATHER(ns, name)                                                                 \
+  Table {                                                                                                   \
+    ns::sad, ns::bank_winner, ns::bank_sads, ns::block_sad, ns::sad_run, nullptr, ns::shade_row, nullptr, { \
+      name, name, name, name, name, "", name, ""                                                            \
+    }                                                                                                       \
   }
 
-#define HEADTRACK_TABLE(ns, name)                                                                     \
-  Table {                                                                                             \
-    ns::sad, ns::bank_winner, ns::bank_sads, ns::block_sad, ns::sad_run, ns::gather, ns::shade_row, { \
-      name, name, name, name, name, name, name                                                        \
-    }                                                                                                 \
+#define HEADTRACK_TABLE(ns, name)                                                                            \
+  Table {                                                                                                    \
+    ns::sad, ns::bank_winner, ns::bank_sads, ns::block_sad, ns::sad_run, ns::gather, ns::shade_row, nullptr, \
+    {                                                                                                        \
+      name, name, name, name, name, name, name, ""                                                           \
+    }                                                                                                        \
   }
+
+Table with_som_update(Table t, SomUpdateFn fn, const char* name) {
+  t.som_update = fn;
+  t.names.som_update = name;
+  return t;
+}
 
 Table make_variants(CpuLevel level) {
   switch (level) {
     case CpuLevel::kScalar:
-      return HEADTRACK_TABLE(ref, "scalar");
+      return with_som_update(HEADTRACK_TABLE(ref, "scalar"), ref::som_update, "scalar");
     case CpuLevel::kSse2:
-      return HEADTRACK_TABLE(sse2, "sse2");
+      return HEADTRACK_TABLE(sse2, "sse2");  // no SOM update of its own: the scalar loop serves
     case CpuLevel::kAvx2:
-      return HEADTRACK_TABLE(avx2, "avx2");
+      return with_som_update(HEADTRACK_TABLE(avx2, "avx2"), avx2::som_update, "avx2");
     case CpuLevel::kAvx512: {
       // No gather of its own: masked stores of short spans lost to AVX2's overlapping moves.
-      Table t = HEADTRACK_TABLE_NO_GATHER(avx512, "avx512");
+      Table t = with_som_update(HEADTRACK_TABLE_NO_GATHER(avx512, "avx512"), avx512::som_update, "avx512");
       t.sad_run = nullptr;  // avx512::sad_run forwards to the AVX2 run
       t.names.sad_run = "";
       return t;
@@ -60,6 +67,7 @@ Table make_table(CpuLevel level) {
     take(t.sad_run, t.names.sad_run, v.sad_run, v.names.sad_run);
     take(t.gather, t.names.gather, v.gather, v.names.gather);
     take(t.shade_row, t.names.shade_row, v.shade_row, v.names.shade_row);
+    take(t.som_update, t.names.som_update, v.som_update, v.names.som_update);
   }
   return t;
 }

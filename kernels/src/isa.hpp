@@ -13,7 +13,8 @@
   void sad_run(const uint8_t* ref, ptrdiff_t ref_stride, const uint8_t* tgt, ptrdiff_t tgt_stride, int w, \
                int h, int n, uint32_t* out);                                                              \
   void gather(const uint8_t* window, ptrdiff_t stride, const Span* spans, size_t nspans, uint8_t* out);   \
-  void shade_row(const uint8_t* in, const uint8_t* black, const uint16_t* gain, uint8_t* out, size_t n);
+  void shade_row(const uint8_t* in, const uint8_t* black, const uint16_t* gain, uint8_t* out, size_t n);  \
+  uint32_t som_update(float* w, const uint8_t* x, float rate, size_t n, uint8_t* bytes);
 
 namespace headtrack::kernels {
 namespace ref {

@@ -77,4 +77,14 @@ void shade_row(const uint8_t* in, const uint8_t* black, const uint16_t* gain, ui
   }
 }
 
+uint32_t som_update(float* w, const uint8_t* x, float rate, size_t n, uint8_t* bytes) {
+  uint32_t sum = 0;
+  for (size_t i = 0; i < n; ++i) {
+    w[i] += rate * (static_cast<float>(x[i]) - w[i]);
+    bytes[i] = weight_to_byte(w[i]);
+    sum += bytes[i];
+  }
+  return sum;
+}
+
 }  // namespace headtrack::kernels::ref

@@ -35,6 +35,7 @@ TEST(Cpu, TablesAreCompleteAndClampedToHardware) {
     EXPECT_NE(t.sad_run, nullptr);
     EXPECT_NE(t.gather, nullptr);
     EXPECT_NE(t.shade_row, nullptr);
+    EXPECT_NE(t.som_update, nullptr);
     if (l > hardware_level()) {
       EXPECT_EQ(&t, &table_for(hardware_level()));
     }

@@ -363,5 +363,44 @@ TEST_F(Kernels, ShadeRowMatchesBruteForceWithSaturation) {
   }
 }
 
+// The SOM step must give the scalar reference's bits at every level (floats included: a seed trains the
+// same map on any machine), write nothing past its vectors, and return the sum of the bytes written.
+TEST_F(Kernels, SomUpdateGivesTheReferenceBitsAndTheByteSum) {
+  const SomUpdateFn ref = variants_of(CpuLevel::kScalar).som_update;
+  ASSERT_NE(ref, nullptr);
+  for (CpuLevel level : levels()) {
+    const SomUpdateFn fn = variants_of(level).som_update;
+    if (fn == nullptr) continue;  // a level without its own variant uses the one below (test_cpu)
+    for (size_t n : {0, 1, 7, 8, 9, 15, 16, 17, 31, 33, 64, 513, 3016}) {
+      for (float rate : {0.f, 0.01f, 0.37f, 0.5f, 1.f}) {
+        std::vector<float> w(n);
+        std::vector<uint8_t> x(n);
+        for (size_t i = 0; i < n; ++i) {
+          w[i] = static_cast<float>(rng() % 25600) / 100.f - 0.4f;  // a little outside [0, 255] too
+          x[i] = static_cast<uint8_t>(rng());
+        }
+        std::vector<float> w_ref = w, w_got = w;
+        std::vector<uint8_t> b_ref(n + 64, 0x5a), b_got(n + 64, 0x5a);
+        const uint32_t s_ref = ref(w_ref.data(), x.data(), rate, n, b_ref.data() + 32);
+        const uint32_t s_got = fn(w_got.data(), x.data(), rate, n, b_got.data() + 32);
+        uint32_t sum = 0;
+        for (size_t i = 0; i < n; ++i) {
+          ASSERT_EQ(std::memcmp(&w_ref[i], &w_got[i], sizeof(float)), 0)
+              << name(level) << " n=" << n << " rate=" << rate << " i=" << i;
+          ASSERT_EQ(b_got[32 + i], b_ref[32 + i]) << name(level) << " n=" << n << " i=" << i;
+          ASSERT_EQ(b_ref[32 + i], weight_to_byte(w_ref[i]));
+          sum += b_ref[32 + i];
+        }
+        for (size_t i = 0; i < 32; ++i) {
+          ASSERT_EQ(b_got[i], 0x5a);
+          ASSERT_EQ(b_got[32 + n + i], 0x5a) << name(level) << " wrote past the vector, n=" << n;
+        }
+        EXPECT_EQ(s_ref, sum);
+        EXPECT_EQ(s_got, sum) << name(level) << " n=" << n;
+      }
+    }
+  }
+}
+
 }  // namespace
 }  // namespace headtrack::kernels

@@ -70,6 +70,20 @@ using GatherFn = void (*)(const uint8_t* window, ptrdiff_t stride, const Span* s
 using ShadeRowFn = void (*)(const uint8_t* in, const uint8_t* black, const uint16_t* gain, uint8_t* out,
                             size_t n);
 
+// One step of Kohonen SOM training (thesis eq. 6.6): a weight vector moved towards a training vector,
+// and its bytes for the winner search rewritten in the same pass; returns the sum of the bytes.
+//   w[i] = w[i] + rate * (x[i] - w[i])   in float: a multiply, then an add, never fused
+//   bytes[i] = weight_to_byte(w[i])
+// Every variant gives the scalar reference's bits (the kernels are compiled without contraction of
+// multiply-adds and do the same operations in the same order), so a seed trains the same map anywhere.
+using SomUpdateFn = uint32_t (*)(float* w, const uint8_t* x, float rate, size_t n, uint8_t* bytes);
+
+// A weight rounded to a byte: trunc(clamp(v + 0.5, 0, 255)).
+inline uint8_t weight_to_byte(float v) {
+  const float r = v + 0.5f;
+  return static_cast<uint8_t>(r < 0.f ? 0.f : (r > 255.f ? 255.f : r));
+}
+
 struct Table {
   SadFn sad = nullptr;
   BankWinnerFn bank_winner = nullptr;
@@ -78,6 +92,7 @@ struct Table {
   SadRunFn sad_run = nullptr;
   GatherFn gather = nullptr;
   ShadeRowFn shade_row = nullptr;
+  SomUpdateFn som_update = nullptr;
 
   // The variant chosen for each kernel ("scalar", "sse2", "avx2", "avx512"): a level keeps the variant
   // of the level below for a kernel where its own does not beat it.
@@ -89,6 +104,7 @@ struct Table {
     const char* sad_run = "";
     const char* gather = "";
     const char* shade_row = "";
+    const char* som_update = "";
   } names;
 };
 
