@@ -2,7 +2,9 @@
 #  - stages/ never includes oneTBB, nor Aravis (stages/capture/aravis/ excepted), nor engine/ headers;
 #  - oneTBB flow-graph headers and graph wiring (make_edge) appear only under engine/flow/;
 #  - Aravis is included only under stages/capture/aravis/;
-#  - kernels/ depends on nothing but the standard library.
+#  - kernels/ depends on nothing but the standard library;
+#  - SIMD (intrinsics headers, target attributes or pragmas) lives only in kernels/src/ and bench/'s
+#    ceiling files, each ISA in its own file compiled with its own flags and dispatched at run time.
 # Usage: cmake -DROOT=<source tree> -P check_architecture.cmake   (fails listing every violation)
 if(NOT ROOT)
   message(FATAL_ERROR "ROOT is not set")
@@ -51,6 +53,13 @@ foreach(f ${files})
          AND header MATCHES "(/|\\.h$|\\.hpp$)" AND NOT header MATCHES "^[a-z0-9_]+intrin\\.h$|^cpuid\\.h$|^[a-z_]+\\.hpp$")
         list(APPEND violations "${where}: kernels/ depends only on the standard library (${header})")
       endif()
+      if(header MATCHES "^[a-z0-9_]+intrin\\.h$" AND NOT f MATCHES "^kernels/src/|^bench/ceiling")
+        list(APPEND violations "${where}: SIMD intrinsics (${header}) belong in kernels/src/, one ISA per file")
+      endif()
+    endif()
+    if(line MATCHES "__attribute__[ \t]*\\(\\([ \t]*target|#[ \t]*pragma[ \t]+GCC[ \t]+target"
+       AND NOT f MATCHES "^kernels/src/|^bench/ceiling")
+      list(APPEND violations "${where}: per-function ISA targets belong in kernels/src/ (ISA files with flags)")
     endif()
     if(line MATCHES "make_edge" AND NOT f MATCHES "^engine/flow/")
       list(APPEND violations "${where}: graph wiring (make_edge) lives only in engine/flow/")

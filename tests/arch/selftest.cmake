@@ -11,7 +11,10 @@ foreach(expected "stages/track/uses_tbb.cpp:3: stages/ must not include oneTBB"
                  "apps/wires_graph.cpp:2: Aravis"
                  "apps/wires_graph.cpp:6: graph wiring"
                  "kernels/uses_opencv.cpp:3: kernels/ depends only on the standard library"
-                 "7 violation")
+                 "kernels/uses_opencv.cpp:2: SIMD intrinsics"
+                 "stages/net/simd.cpp:2: SIMD intrinsics"
+                 "stages/net/simd.cpp:4: per-function ISA targets"
+                 "10 violation")
   string(FIND "${err}" "${expected}" at)
   if(at EQUAL -1)
     message(FATAL_ERROR "the architecture check did not report '${expected}':\n${err}")
