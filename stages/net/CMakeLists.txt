@@ -1,1 +1,1 @@
-target_sources(headtrack_stages PRIVATE som_bank.cpp training.cpp bank_image.cpp som_update.cpp)
+target_sources(headtrack_stages PRIVATE som_bank.cpp training.cpp bank_image.cpp)

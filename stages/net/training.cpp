@@ -5,8 +5,6 @@
 #include <stdexcept>
 #include <vector>
 
-#include "net/som_update.hpp"
-
 namespace headtrack::net {
 
 SomBank train_recognizer(const SomBank& training) {
@@ -75,7 +73,6 @@ SomBank train_som(const SomBank& training, size_t k, const SomParams& params, ui
   const double sigma_end = std::min(params.sigma_end, sigma_start);
   std::vector<size_t> order(n);
   for (size_t i = 0; i < n; ++i) order[i] = i;
-  const kernels::CpuLevel level = kernels::active_level();
 
   for (int e = 0; e < params.epochs; ++e) {
     const double t = params.epochs == 1 ? 1.0 : static_cast<double>(e) / (params.epochs - 1);
@@ -94,7 +91,7 @@ SomBank train_som(const SomBank& training, size_t k, const SomParams& params, ui
         const auto rate = static_cast<float>(alpha * std::exp(-d * d / (2 * sigma * sigma)));
         float* w = weights.data() + static_cast<size_t>(j) * len;
         rounded.rewrite(static_cast<size_t>(j),
-                        [&](uint8_t* bytes) { return som_update(w, x, rate, len, bytes, level); });
+                        [&](uint8_t* bytes) { return kernels.som_update(w, x, rate, len, bytes); });
       }
     }
   }
@@ -120,7 +117,7 @@ SomBank train_som(const SomBank& training, size_t k, const SomParams& params, ui
       rounded.rewrite(j, [&](uint8_t* bytes) {
         uint32_t sum = 0;
         for (size_t i = 0; i < len; ++i) {
-          bytes[i] = weight_to_byte(static_cast<float>(a[i] / count));
+          bytes[i] = kernels::weight_to_byte(static_cast<float>(a[i] / count));
           sum += bytes[i];
         }
         return sum;

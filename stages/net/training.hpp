@@ -23,7 +23,8 @@ SomBank train_recognizer(const SomBank& training);
 // - `epochs` passes over the training set, each in a seeded random order; the learning rate alpha and
 //   the neighbourhood width sigma decay geometrically from the first to the last epoch;
 // - the winner is found by SAD against the weights rounded to bytes (the metric the bank is used with,
-//   and the fast bank kernel); weights are updated in floating point; the neighbourhood is cut off at
+//   and the fast bank kernel); weights are updated in floating point (kernels::Table::som_update, which
+//   also rewrites the bytes and their sum in the same pass); the neighbourhood is cut off at
 //   3 sigma where its weight is under 1.2 %;
 // - a convergence phase after the epochs (centroid_passes): each vector becomes the mean of the
 //   training vectors it wins.

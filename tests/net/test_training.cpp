@@ -65,10 +65,25 @@ TEST(TrainSom, SameMapsAsTheFirstImplementation) {
   EXPECT_EQ(digest(train_som(set, 64, {}, 3)), 0x30f199c07dadce78ull);
   EXPECT_EQ(digest(train_som(set, 8, {}, 3)), 0xdf3c055a96bbf7d3ull);
   for (kernels::CpuLevel level : kernels::kAllLevels) {
-    if (level > kernels::hardware_level()) continue;
+    // table_for clamps a level to the hardware; every level's som_update and bank_winner run here.
     EXPECT_EQ(digest(train_som(set, 8, {}, 3, kernels::table_for(level))), 0xdf3c055a96bbf7d3ull)
         << kernels::level_name(level);
   }
+}
+
+// The update step train_som runs (kernels::Table::som_update; its variants are checked bit for bit
+// in tests/kernels) is eq. 6.6 with the weights rounded half up to bytes.
+TEST(TrainSom, UpdateStepIsTheKohonenRule) {
+  float w[3] = {10.f, 200.f, 100.f};
+  const uint8_t x[3] = {20, 100, 100};
+  uint8_t b[3];
+  const uint32_t s = kernels::table_for(kernels::CpuLevel::kScalar).som_update(w, x, 0.25f, 3, b);
+  EXPECT_FLOAT_EQ(w[0], 12.5f);
+  EXPECT_FLOAT_EQ(w[1], 175.f);
+  EXPECT_FLOAT_EQ(w[2], 100.f);
+  EXPECT_EQ(b[0], 13);  // 12.5 rounds half up
+  EXPECT_EQ(b[1], 175);
+  EXPECT_EQ(s, 13u + 175u + 100u);
 }
 
 TEST(TrainRecognizer, AveragesConsecutivePairsRoundingHalfUp) {
