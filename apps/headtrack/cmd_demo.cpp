@@ -16,6 +16,7 @@
 #include <cstdlib>
 #include <cstring>
 #include <filesystem>
+#include <future>
 #include <map>
 #include <optional>
 #include <string>
@@ -241,13 +242,25 @@ class Steps {
   TerminalProgress progress_;
 };
 
-void simulate(const sim::Scene& scene, const fs::path& out, Steps& steps) {
+// The three recordings: the empty rig and the test recording on a second thread while the training
+// recording is rendered here (each recording is independent; the simulator is most of the demo's time).
+void simulate_all(const DemoScenes& scenes, const fs::path& out, Steps& steps) {
+  const sim::Scene training = scenes.training(), empty = scenes.empty(), test = scenes.test();
+  auto others = std::async(std::launch::async, [&] {
+    sim::SimulationOptions so;
+    so.out = out / "empty";
+    sim::write_simulation(empty, so);
+    so.out = out / "test";
+    sim::write_simulation(test, so);
+  });
   sim::SimulationOptions so;
-  so.out = out;
+  so.out = out / "train";
   so.progress = [&](int64_t done, int64_t total) {
-    steps.progress().show(fmt::format("  simulate {}: {}/{} frames", out.filename().string(), done, total));
+    steps.progress().show(fmt::format("  simulate train: {}/{} frames", done, total));
   };
-  sim::write_simulation(scene, so);
+  sim::write_simulation(training, so);
+  steps.progress().show("  simulate empty and test ...");
+  others.get();
 }
 
 // The median 3D distance (mm) between the smoothed position and the truth over the correct locks with a
@@ -325,9 +338,7 @@ void run_demo(const DemoArgs& a) {
   steps.begin(fmt::format("simulate: training ({} frames), empty rig ({}), test with {} other people ({})",
                           sizes.train, sizes.empty, a.others, sizes.test));
   const DemoScenes scenes(material, a);
-  simulate(scenes.training(), out / "train", steps);
-  simulate(scenes.empty(), out / "empty", steps);
-  simulate(scenes.test(), out / "test", steps);
+  simulate_all(scenes, out, steps);
   const double sim_s = steps.end();
 
   const fs::path profiles = out / "profiles";
