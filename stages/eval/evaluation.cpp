@@ -29,6 +29,16 @@ bool in_box(const TruthRow& r, track::Side side, const cv::Point2d& c) {
   return fraction > 0 && std::abs(c.x - centre.x) <= r.face_w / 2 && std::abs(c.y - centre.y) <= r.face_h / 2;
 }
 
+// The target's whole face box lies inside both images (pixel centres at integers: the image spans
+// [-0.5, size - 0.5]).
+bool face_inside(const TruthRow& r, const RigInfo& rig) {
+  auto inside = [&](const cv::Point2d& c) {
+    return c.x - r.face_w / 2 >= -0.5 && c.x + r.face_w / 2 <= rig.width - 0.5 &&
+           c.y - r.face_h / 2 >= -0.5 && c.y + r.face_h / 2 <= rig.height - 0.5;
+  };
+  return inside(r.left) && inside(r.right);
+}
+
 Lock classify(const track::Pose* p, const std::vector<TruthRow>& rows, LabelLookup* labels) {
   if (p == nullptr || !p->located || p->side == track::Side::kNone) return Lock::kNotLocated;
   if (labels != nullptr) {
@@ -88,8 +98,9 @@ void ruler_precision(Evaluation& e) {
   }
   e.reference_mark = ref;
   e.reference_marks = static_cast<int>(at_ref.size());
-  Vec3 worst{};
-  double norm = 0;
+  Vec3 worst{}, worst_any{};
+  double norm = 0, norm_any = 0;
+  bool any_inside = false;
   for (size_t i = 0; i < e.marks.size(); ++i) {
     StaticMark& m = e.marks[i];
     Vec3 d{};
@@ -97,10 +108,17 @@ void ruler_precision(Evaluation& e) {
     for (int a = 0; a < 3; ++a) d[a] = m.mean_error_mm[a] - origin[a];
     m.ruler_error_mm = d;
     if (std::find(at_ref.begin(), at_ref.end(), i) != at_ref.end()) continue;
+    for (int a = 0; a < 3; ++a) worst_any[a] = std::max(worst_any[a], std::abs(d[a]));
+    norm_any = std::max(norm_any, std::hypot(d[0], d[1], d[2]));
+    if (!m.face_inside) continue;
+    any_inside = true;
     for (int a = 0; a < 3; ++a) worst[a] = std::max(worst[a], std::abs(d[a]));
     norm = std::max(norm, std::hypot(d[0], d[1], d[2]));
   }
   if (at_ref.size() == e.marks.size()) return;  // every mark at the origin: no displacement measured
+  e.worst_precision_any_mm = worst_any;
+  e.worst_precision_any_norm_mm = norm_any;
+  if (!any_inside) return;
   e.worst_precision_mm = worst;
   e.worst_precision_norm_mm = norm;
 }
@@ -234,6 +252,7 @@ Evaluation evaluate(const Truth& truth, const std::vector<track::Pose>& poses, L
     mark.first_frame = frame_ids[a];
     mark.last_frame = frame_ids[b - 1];
     mark.truth_mm = vec(target[a]->position_mm);
+    mark.face_inside = face_inside(*target[a], truth.rig);
     mark.n = static_cast<int>(m.size());
     Vec3 mean{};
     for (size_t i : m) {

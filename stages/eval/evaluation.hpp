@@ -35,6 +35,9 @@
 //    displacement from the origin minus the ruler's, per axis; worst: max over the marks that are not
 //    reference marks of |that| per axis, and of its norm. Needs a measured mark away from the
 //    reference position (with one position there is no ruler displacement; the absolute error still is).
+//    The worst is over the marks where the target's whole face box is inside both images (the thesis
+//    measures inside the cameras' combined field of view; a face cut by the image border cannot be
+//    centred in a face window); the worst over every mark is reported beside it.
 //    A constant offset between the reported head point and the truth's face centre cancels here; a
 //    wrong scale or a position-dependent error does not.
 //  Static jitter (5.3.7), per segment: max over its measured frames of |smoothed - mean(smoothed)| per
@@ -82,6 +85,7 @@ struct StaticMark {
   Vec3 mean_error_mm{};                // absolute: mean smoothed - truth
   std::optional<Vec3> ruler_error_mm;  // 5.3.9: displacement from the reference mark vs the ruler's
   Vec3 jitter_mm{};
+  bool face_inside = true;  // the target's whole face box is inside both images at this mark
 };
 
 struct DepthError {
@@ -106,8 +110,10 @@ struct Evaluation {
   std::vector<StaticMark> marks;
   std::optional<Vec3> worst_static_error_mm, worst_static_jitter_mm;
   std::optional<double> worst_static_error_norm_mm;
-  std::optional<size_t> reference_mark;    // index into marks: the ruler's origin (5.3.9)
-  int reference_marks = 0;                 // how many marks are at the reference position
+  std::optional<size_t> reference_mark;        // index into marks: the ruler's origin (5.3.9)
+  int reference_marks = 0;                     // how many marks are at the reference position
+  std::optional<Vec3> worst_precision_any_mm;  // 5.3.9 over every mark, faces cut by the border too
+  std::optional<double> worst_precision_any_norm_mm;
   std::optional<Vec3> worst_precision_mm;  // 5.3.9, over the marks other than the reference
   std::optional<double> worst_precision_norm_mm;
   int moving_segments = 0, dynamic_n = 0;

@@ -7,11 +7,14 @@
 //    "time_to_first_lock": {"first_visible_frame", "first_lock_frame", "frames", "seconds"},
 //    "static": {"marks": [{"first_frame", "last_frame", "truth_mm": [x,y,z], "n",
 //                          "mean_error_mm": [x,y,z] (absolute), "ruler_error_mm": [x,y,z] (5.3.9),
-//                          "jitter_mm": [x,y,z]}],
+//                          "jitter_mm": [x,y,z],
+//                          "face_inside" (the whole face box inside both images)}],
 //               "worst_error_mm": [x,y,z], "worst_error_norm_mm" (absolute),
 //               "reference_mark" (index of the first), "reference_marks" (how many at its position),
+//               "precision_any_mm", "precision_any_norm_mm" (every mark),
 //               "precision_mm": [x,y,z], "precision_norm_mm" (5.3.9, the
-//               ruler displacements from the reference mark; null with fewer than 2 marks),
+//               ruler displacements from the reference mark, over the marks whose face is inside
+//               both images; null without such a mark away from the reference position),
 //               "worst_jitter_mm": [x,y,z]},
 //    "dynamic": {"segments", "n", "max_mm": [x,y,z], "p95_mm": [x,y,z]},
 //    "resolution": {"focal_px", "baseline_mm",
@@ -77,16 +80,19 @@ std::string format_json(const Evaluation& e) {
     const StaticMark& m = e.marks[i];
     j += fmt::format(
         "{}\n    {{\"first_frame\": {}, \"last_frame\": {}, \"truth_mm\": {}, \"n\": {}, \"mean_error_mm\": "
-        "{}, \"ruler_error_mm\": {}, \"jitter_mm\": {}}}",
+        "{}, \"ruler_error_mm\": {}, \"jitter_mm\": {}, "
+        "\"face_inside\": {}}}",
         i == 0 ? "" : ",", m.first_frame, m.last_frame, arr(m.truth_mm), m.n, arr(m.mean_error_mm),
-        opt_arr(m.ruler_error_mm), arr(m.jitter_mm));
+        opt_arr(m.ruler_error_mm), arr(m.jitter_mm), m.face_inside);
   }
   j += fmt::format(
       "{}],\n    \"worst_error_mm\": {}, \"worst_error_norm_mm\": {}, \"reference_mark\": {}, "
-      "\"reference_marks\": {}, \"precision_mm\": {}, \"precision_norm_mm\": {}, \"worst_jitter_mm\": "
+      "\"reference_marks\": {}, \"precision_any_mm\": {}, \"precision_any_norm_mm\": {}, \"precision_mm\": "
+      "{}, \"precision_norm_mm\": {}, \"worst_jitter_mm\": "
       "{}}},\n",
       e.marks.empty() ? "" : "\n  ", opt_arr(e.worst_static_error_mm), opt(e.worst_static_error_norm_mm),
-      opt(e.reference_mark), e.reference_marks, opt_arr(e.worst_precision_mm), opt(e.worst_precision_norm_mm),
+      opt(e.reference_mark), e.reference_marks, opt_arr(e.worst_precision_any_mm),
+      opt(e.worst_precision_any_norm_mm), opt_arr(e.worst_precision_mm), opt(e.worst_precision_norm_mm),
       opt_arr(e.worst_static_jitter_mm));
   j += fmt::format("  \"dynamic\": {{\"segments\": {}, \"n\": {}, \"max_mm\": {}, \"p95_mm\": {}}},\n",
                    e.moving_segments, e.dynamic_n, opt_arr(e.dynamic_max_mm), opt_arr(e.dynamic_p95_mm));
@@ -145,11 +151,11 @@ std::string format_table(const Evaluation& e) {
     for (size_t i = 0; i < e.marks.size(); ++i) {
       const StaticMark& m = e.marks[i];
       const std::string ruler = m.ruler_error_mm ? mm3(*m.ruler_error_mm) : fmt::format("{:>26}", "-");
-      t += fmt::format("  {:>5}-{:<5} {:7.1f} {:7.1f} {:7.1f} {:4}  {}  {}{} {}\n", m.first_frame,
+      t += fmt::format("  {:>5}-{:<5} {:7.1f} {:7.1f} {:7.1f} {:4}  {}  {}{} {}{}\n", m.first_frame,
                        m.last_frame, m.truth_mm[0], m.truth_mm[1], m.truth_mm[2], m.n, mm3(m.mean_error_mm),
                        ruler,
                        e.reference_mark && e.marks[*e.reference_mark].truth_mm == m.truth_mm ? "*" : " ",
-                       mm3(m.jitter_mm));
+                       mm3(m.jitter_mm), m.face_inside ? "" : "  face cut by the image border");
     }
     t += fmt::format("  absolute error, worst |error| {} (norm {:.2f})\n", mm3(*e.worst_static_error_mm),
                      *e.worst_static_error_norm_mm);
@@ -157,9 +163,11 @@ std::string format_table(const Evaluation& e) {
       const StaticMark& r = e.marks[*e.reference_mark];
       t += fmt::format(
           "  static precision (5.3.9), origin: the median error of the {} mark(s) * at {:.1f},{:.1f},{:.1f} "
-          "mm\n    worst |error| vs the ruler {} (norm {:.2f})\n",
+          "mm\n    worst |error| vs the ruler {} (norm {:.2f}), marks with the whole face in view\n",
           e.reference_marks, r.truth_mm[0], r.truth_mm[1], r.truth_mm[2], mm3(*e.worst_precision_mm),
           *e.worst_precision_norm_mm);
+      t += fmt::format("    worst |error| vs the ruler {} (norm {:.2f}), every mark\n",
+                       mm3(*e.worst_precision_any_mm), *e.worst_precision_any_norm_mm);
     } else {
       t += "  static precision (5.3.9): not measured, no mark away from the reference position (it is the "
            "ruler displacement from a reference mark)\n";

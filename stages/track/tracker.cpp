@@ -43,6 +43,7 @@ constexpr Field kFields[] = {
     {"recognition_threshold", &TrackerConfig::recognition_threshold, nullptr, nullptr, 0, 100},
     {"detection_threshold", &TrackerConfig::detection_threshold, nullptr, nullptr, 0, 100},
     {"background_test", nullptr, nullptr, &TrackerConfig::background_test, 0, 1},
+    {"recognize_on_loss", nullptr, nullptr, &TrackerConfig::recognize_on_loss, 0, 1},
     {"min_depth_mm", &TrackerConfig::min_depth_mm, nullptr, nullptr, 50, 100000},
     {"max_depth_mm", &TrackerConfig::max_depth_mm, nullptr, nullptr, 50, 100000},
     {"disparity_margin", nullptr, &TrackerConfig::disparity_margin, nullptr, 1, 256},
@@ -201,6 +202,30 @@ void Tracker::reset() {
   lose();
 }
 
+bool Tracker::lock_on(Pose& pose, const SideCandidate& l, const SideCandidate& r) {
+  // Arbitration (5.2 (7)): the better confidence; the left side on a tie.
+  const SideCandidate* chosen = nullptr;
+  Side s = Side::kNone;
+  if (l.found && (!r.found || l.sad <= r.sad)) {
+    chosen = &l;
+    s = Side::kLeft;
+  } else if (r.found) {
+    chosen = &r;
+    s = Side::kRight;
+  }
+  if (chosen == nullptr) return false;
+  mode_ = Mode::kTrack;
+  tracked_ = s;
+  level_ = chosen->level;
+  position_.reset();
+  disparity_.reset();
+  smoother_.reset();
+  current_ = chosen->position;
+  position_.update(cv::Point2d(current_));
+  pose.confidence = chosen->confidence;
+  return true;
+}
+
 Pose Tracker::finish(int64_t frame_id, const ImagePyramid& left, const ImagePyramid& right,
                      const SideCandidate* l, const SideCandidate* r) {
   Pose pose;
@@ -210,26 +235,7 @@ Pose Tracker::finish(int64_t frame_id, const ImagePyramid& left, const ImagePyra
     if (l == nullptr || r == nullptr)
       throw std::invalid_argument("tracker: recognition results of both sides needed");
     pose.evaluations = l->evaluations + r->evaluations;
-    // Arbitration (5.2 (7)): the better confidence; the left side on a tie.
-    const SideCandidate* chosen = nullptr;
-    Side s = Side::kNone;
-    if (l->found && (!r->found || l->sad <= r->sad)) {
-      chosen = l;
-      s = Side::kLeft;
-    } else if (r->found) {
-      chosen = r;
-      s = Side::kRight;
-    }
-    if (chosen == nullptr) return pose;
-    mode_ = Mode::kTrack;
-    tracked_ = s;
-    level_ = chosen->level;
-    position_.reset();
-    disparity_.reset();
-    smoother_.reset();
-    current_ = chosen->position;
-    position_.update(cv::Point2d(current_));
-    pose.confidence = chosen->confidence;
+    if (!lock_on(pose, *l, *r)) return pose;
   } else {
     SideState& st = side(tracked_);
     const cv::Mat& img = (tracked_ == Side::kLeft ? left : right).level[level_];
@@ -240,11 +246,20 @@ Pose Tracker::finish(int64_t frame_id, const ImagePyramid& left, const ImagePyra
     pose.evaluations = res.detector_evaluations + res.tracker_evaluations;
     if (!res.found) {
       lose();
-      return pose;
+      if (!config_.recognize_on_loss) return pose;
+      // The face left the predicted window (a jump larger than w/2, or a fast move): recognize it in
+      // this same frame rather than report it lost and wait for the next. Serial here, in the graph
+      // too, so both runners give the same poses.
+      const SideCandidate lc = recognize(Side::kLeft, left);
+      const SideCandidate rc = recognize(Side::kRight, right);
+      pose.evaluations += lc.evaluations + rc.evaluations;
+      pose.mode = Mode::kRecognize;
+      if (!lock_on(pose, lc, rc)) return pose;
+    } else {
+      current_ = res.position;
+      position_.update(cv::Point2d(current_));
+      pose.confidence = res.tracker_confidence;
     }
-    current_ = res.position;
-    position_.update(cv::Point2d(current_));
-    pose.confidence = res.tracker_confidence;
   }
   pose.located = true;
   pose.side = tracked_;

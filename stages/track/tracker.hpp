@@ -9,8 +9,9 @@
 //   recognize(kLeft) and recognize(kRight) may run at the same time (the engine runs them in parallel).
 // TRACK (5.2 (8)-(10)): the detector every w/10, h/10 in the 2w x 2h window around the predicted
 //   position on the tracked side and level, then the tracking net pixel by pixel within +-w/10, +-h/10;
-//   above the detection threshold the track is lost and the next frame recognizes again. The
-//   prediction is next = current + (current - previous).
+//   above the detection threshold the track is lost and the same frame is recognized again (both sides,
+//   serially inside finish(); recognize_on_loss, the thesis waits for the next frame). The prediction
+//   is next = current + (current - previous).
 // Then (5.2 (11), (12)): the face window, scaled to level 0, is matched in the other image along the
 //   same rows (around the predicted disparity while tracking), triangulated through Q, and smoothed by
 //   the median of the last four positions.
@@ -45,6 +46,7 @@ struct TrackerConfig {
   double recognition_threshold = 9.0;  // a recognizer window at or under it is the user
   double detection_threshold = 10.0;   // a detector window over it loses the track
   bool background_test = true;         // when a background snapshot exists
+  bool recognize_on_loss = true;       // a frame that loses the track is recognized again at once
   double min_depth_mm = 600;           // the stereo search range, as depths
   double max_depth_mm = 4000;
   int disparity_margin = 8;  // +- pixels around the predicted disparity while tracking
@@ -116,6 +118,8 @@ class Tracker {
   SideState& side(Side s);
   void locate_3d(Pose& pose, const ImagePyramid& left, const ImagePyramid& right, bool tracking);
   void lose();
+  // Arbitration between the two sides' recognitions; on a lock, TRACK mode from this frame on.
+  bool lock_on(Pose& pose, const SideCandidate& l, const SideCandidate& r);
 
   const Profile& profile_;
   TrackerConfig config_;

@@ -160,31 +160,40 @@ TEST(Eval, StaticPrecisionIsTheRulerDisplacementFromTheCentre) {
   Truth t;
   t.rig = test_rig();
   std::vector<track::Pose> poses;
-  // Marks of 5 frames: x = 0, -100, 0, +100, 0; the tracker reads 5 mm too far right everywhere, except
-  // at +100 (+3 mm: a 2 mm scale error) and at the second centre mark (a 20 mm glitch).
-  const double truth_x[] = {0, -100, 0, 100, 0};
-  const double error_x[] = {5, 5, 25, 3, 5};
-  for (int f = 0; f < 25; ++f) {
+  // Marks of 5 frames: x = 0, -100, 0, +100, 0, +200; the tracker reads 5 mm too far right everywhere,
+  // except at +100 (+3 mm: a 2 mm scale error), at the second centre mark (a 20 mm glitch) and at +200,
+  // where the face is cut by the image border (35 mm).
+  const double truth_x[] = {0, -100, 0, 100, 0, 200};
+  const double error_x[] = {5, 5, 25, 3, 5, 35};
+  for (int f = 0; f < 30; ++f) {
     const int k = f / 5;
-    t.frames[f].push_back(target_row(f, {truth_x[k], 0, 1000}));
-    poses.push_back(pose(f, true, {truth_x[k] + error_x[k], 1, 1000}, true));
+    TruthRow row = target_row(f, {truth_x[k], 0, 1000});
+    if (k == 5) row.left.x = 310;  // the 40 px face box reaches past x = 319.5
+    t.frames[f].push_back(row);
+    track::Pose p = pose(f, true, {truth_x[k] + error_x[k], 1, 1000}, true);
+    p.centre = row.left;  // a correct lock by the face-box fallback
+    poses.push_back(p);
   }
   EvalConfig c;
   c.settle_frames = 0;
   const Evaluation e = evaluate(t, poses, nullptr, c);
-  ASSERT_EQ(e.marks.size(), 5u);
+  ASSERT_EQ(e.marks.size(), 6u);
   ASSERT_TRUE(e.reference_mark);
-  EXPECT_EQ(*e.reference_mark, 0u);
+  EXPECT_EQ(*e.reference_mark, 0u);  // the median x of the marks is 0
   EXPECT_EQ(e.reference_marks, 3);
+  EXPECT_FALSE(e.marks[5].face_inside);
   ASSERT_TRUE(e.worst_precision_mm);
-  EXPECT_NEAR((*e.worst_precision_mm)[0], 2, 1e-9);  // the glitch at a centre mark is not counted
+  EXPECT_NEAR((*e.worst_precision_mm)[0], 2, 1e-9);  // neither the centre glitch nor the cut face
   EXPECT_NEAR((*e.worst_precision_mm)[1], 0, 1e-9);  // the constant y offset cancels
+  ASSERT_TRUE(e.worst_precision_any_mm);
+  EXPECT_NEAR((*e.worst_precision_any_mm)[0], 30, 1e-9);  // every mark away from the centre
   EXPECT_NEAR((*e.marks[1].ruler_error_mm)[0], 0, 1e-9);
   EXPECT_NEAR((*e.marks[3].ruler_error_mm)[0], -2, 1e-9);
   EXPECT_NEAR((*e.marks[2].ruler_error_mm)[0], 20, 1e-9);
-  EXPECT_NEAR((*e.worst_static_error_mm)[0], 25, 1e-9);  // the absolute error sees everything
+  EXPECT_NEAR((*e.worst_static_error_mm)[0], 35, 1e-9);  // the absolute error sees everything
   const std::string table = format_table(e);
   EXPECT_NE(table.find("static precision (5.3.9)"), std::string::npos) << table;
+  EXPECT_NE(table.find("face cut by the image border"), std::string::npos) << table;
   EXPECT_NE(format_json(e).find("\"reference_marks\": 3"), std::string::npos);
 }
 
