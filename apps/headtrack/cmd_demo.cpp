@@ -352,9 +352,10 @@ void run_demo(const DemoArgs& a) {
     opt.frames = sizes.train;
     opt.seed = a.seed;
     opt.left = track::parse_ellipse(sim::first_target_ellipse(out / "train"));
-    const track::Profile p = track::train_user(*source, rig, opt, [&](int done, int total, const char* what) {
+    track::Profile p = track::train_user(*source, rig, opt, [&](int done, int total, const char* what) {
       steps.progress().show(fmt::format("  {} {}/{}", what, done, total));
     });
+    p.trained_from = "recording:" + (final_out / "train").string();  // where it is once in place
     track::save_profile(profiles, p);
     fmt::print("  face {}x{}, recognizer confidence median {:.2f} %\n", p.face.width, p.face.height,
                p.recognizer_confidence_median);
@@ -388,7 +389,7 @@ void run_demo(const DemoArgs& a) {
   uc.headtrack = headtrack_at;
   engine::output::PoseOutput udp(uc);
   engine::LatencyLogOptions lo;
-  lo.source = source->describe();
+  lo.source = "recording:" + (final_out / "test").string();  // where it is once in place
   engine::LatencyLogWriter latency(out / "latency.csv", lo);
   track::PoseCsvWriter csv(out / "poses.csv");
   int64_t valid = 0;
