@@ -31,6 +31,7 @@ struct FakeCamerasOptions {
   std::string only;  // "", "left" or "right"
   double lost_packet_ratio = 0;
   bool without_mono8 = false;
+  int realtime_priority = 0;
   int64_t max_frames = 2000;
 };
 
@@ -48,6 +49,7 @@ void run_fake_cameras(const FakeCamerasOptions& o) {
   fo.fps = o.fps;
   fo.lost_packet_ratio = o.lost_packet_ratio;
   fo.without_mono8 = o.without_mono8;
+  fo.realtime_priority = o.realtime_priority;
 
   // Signals before the cameras start, so an early SIGTERM still ends in a clean exit.
   const InterruptGuard interrupts;
@@ -110,6 +112,11 @@ void add_fake_cameras_command(CLI::App& app) {
       ->check(CLI::Range(0.0, 1.0));
   cmd->add_flag("--without-mono8", opts->without_mono8,
                 "Describe cameras that do not offer Mono8 (to see a client refuse them)");
+  cmd->add_option(
+         "--realtime", opts->realtime_priority,
+         "Run each camera's thread SCHED_FIFO at this priority (1-99; needs root): steadier frame pacing "
+         "on a busy machine")
+      ->check(CLI::Range(1, 99));
   cmd->add_option("--max-frames", opts->max_frames, "Load at most this many frames of the recording")
       ->check(CLI::PositiveNumber)
       ->capture_default_str();

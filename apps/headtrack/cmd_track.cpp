@@ -6,6 +6,7 @@
 
 #include <atomic>
 
+#include "capture/camera_source.hpp"
 #include "capture/capture_types.hpp"
 #include "capture/roi_feedback.hpp"
 #include "cli.hpp"
@@ -37,6 +38,7 @@ struct TrackArgs {
   int threads = 0;      // the graph's worker threads (0: every core)
   int64_t frames = -1;
   double fps = 0;                       // cameras: their rate (0: the capture default)
+  int realtime = 0;                     // cameras: SCHED_FIFO priority of the stream threads (0: normal)
   int roi_margin = -1;                  // >= 0: region-of-interest feedback with this margin (cameras)
   std::string camera_clock = "camera";  // or "realtime": camera timestamps are this host's CLOCK_REALTIME
 };
@@ -98,9 +100,17 @@ void print_capture_report(const capture::CaptureStats& s) {
 void run_track(const TrackArgs& a) {
   const track::TrackerConfig config =
       a.config.empty() ? track::TrackerConfig{} : track::load_tracker_config(a.config);
-  io::SourceOptions so;
-  so.fps = a.fps;
-  auto source = io::open_source(a.input, so);
+  std::unique_ptr<io::FrameSource> source;
+  if (capture::is_camera_spec(a.input)) {
+    capture::CaptureOptions co;
+    if (a.fps > 0) co.fps = a.fps;
+    co.realtime_priority = a.realtime;
+    source = capture::open_camera_source(a.input, co);
+  } else {
+    io::SourceOptions so;
+    so.fps = a.fps;
+    source = io::open_source(a.input, so);
+  }
   const bool live = source->frame_count() < 0;
 #if defined(HEADTRACK_HAVE_ARAVIS)
   auto* camera = dynamic_cast<capture::AravisSource*>(source.get());

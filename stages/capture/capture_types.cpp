@@ -56,6 +56,8 @@ const char* drop_reason_name(DropReason reason) {
       return "stale";
     case DropReason::kPartnerLost:
       return "partner_lost";
+    case DropReason::kStartup:
+      return "startup";
     case DropReason::kCount:
       break;
   }

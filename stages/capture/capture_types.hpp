@@ -39,6 +39,10 @@ struct CaptureOptions {
   int lost_after_ms = 500;       // a camera silent this long is counted as lost and reopened
   int reconnect_every_ms = 250;  // how often a lost camera is looked for again
   bool packet_resend = false;    // GigE packet resend requests (off: a frame with a hole is dropped)
+  // > 0: each camera's Aravis stream thread (which receives the packets) runs SCHED_FIFO at this
+  // priority, so a busy machine does not delay frames in the socket (needs root or CAP_SYS_NICE; a
+  // refusal is reported in CameraStats::last_error, and the thread runs at normal priority).
+  int realtime_priority = 0;
 };
 
 // Why a frame taken from a camera was not returned as (half of) a good pair.
@@ -48,6 +52,10 @@ enum class DropReason {
   kUnpaired,     // no frame of the other camera within max_skew_ns of its timestamp
   kStale,        // a newer pair was already waiting (live capture drops at the head)
   kPartnerLost,  // the other camera was disconnected
+  // The first frame a camera sends after its acquisition (re)starts. Seen with two fake cameras under
+  // load: that frame of the right camera sometimes held the left camera's image, whole, with a good
+  // status (2 of ~60 runs of the capture tests at load 15); never a later frame.
+  kStartup,
   kCount,
 };
 const char* drop_reason_name(DropReason reason);

@@ -197,4 +197,38 @@ inline int which_frame(int side, const cv::Mat& frame, const cv::Rect& roi) {
   return -1;
 }
 
+// Why `frame` (roi: the window it holds) is not frame `expected` of `side`, in words: how many rows
+// of the window match it, are all 0, or match the same row of another frame (which ones).
+inline std::string describe_mismatch(int side, const cv::Mat& frame, const cv::Rect& roi, int expected) {
+  if (frame.size() != kSize || frame.type() != CV_8UC1 || expected < 0) return "not comparable";
+  int same = 0, zero = 0, other = 0, none = 0;
+  std::string others;
+  for (int y = roi.y; y < roi.br().y; ++y) {
+    const cv::Mat row = frame(cv::Rect(roi.x, y, roi.width, 1));
+    if (cv::norm(row, expected_frame(side, expected)(cv::Rect(roi.x, y, roi.width, 1)), cv::NORM_INF) == 0) {
+      ++same;
+      continue;
+    }
+    if (cv::countNonZero(row) == 0) {
+      ++zero;
+      continue;
+    }
+    int match = -1;
+    for (int s = 0; s < 2 && match < 0; ++s)
+      for (int i = 0; i < kFrames && match < 0; ++i)
+        if (cv::norm(row, expected_frame(s, i)(cv::Rect(roi.x, y, roi.width, 1)), cv::NORM_INF) == 0)
+          match = s * 100 + i;
+    if (match >= 0) {
+      ++other;
+      if (others.size() < 200) others += " row" + std::to_string(y) + "=" + std::to_string(match);
+    } else {
+      ++none;
+    }
+  }
+  return "rows like frame " + std::to_string(expected) + ": " + std::to_string(same) +
+         ", all 0: " + std::to_string(zero) +
+         ", like another frame (side*100+index): " + std::to_string(other) + others +
+         ", like none: " + std::to_string(none);
+}
+
 }  // namespace headtrack::capture::test

@@ -78,7 +78,11 @@ class LiveCapture : public ::testing::Test {
       const int il = which_frame(0, l, src.last_pair().left_roi);
       const int ir = which_frame(1, r, src.last_pair().right_roi);
       EXPECT_GE(il, 0) << "pair " << info.frame_id << ": left is no frame of the recording";
-      EXPECT_EQ(il, ir) << "pair " << info.frame_id << " mixes two frames";
+      EXPECT_EQ(il, ir) << "pair " << info.frame_id << " mixes two frames; left: "
+                        << describe_mismatch(0, l, src.last_pair().left_roi, std::max(il, ir))
+                        << "; right: " << describe_mismatch(1, r, src.last_pair().right_roi, std::max(il, ir))
+                        << "; camera frames " << src.last_pair().left_camera_frame << ", "
+                        << src.last_pair().right_camera_frame;
       EXPECT_LE(std::llabs(info.left_timestamp_ns - info.right_timestamp_ns),
                 static_cast<int64_t>(0.5e9 / kFps));
       indices.push_back(il);

@@ -2,6 +2,8 @@
 
 #include <arpa/inet.h>
 #include <arv.h>
+#include <pthread.h>
+#include <sched.h>
 
 #include <algorithm>
 #include <chrono>
@@ -106,6 +108,22 @@ std::string resolve_camera(const std::string& name, std::string& address) {
                     (seen.empty() ? std::string("no camera") : seen) + ")");
 }
 
+// SCHED_FIFO at `priority` for the calling thread; false if refused.
+bool make_realtime(int priority) {
+  sched_param p{};
+  p.sched_priority = priority;
+  return pthread_setschedparam(pthread_self(), SCHED_FIFO, &p) == 0;
+}
+
+// Runs on the stream thread. Only its start is used (to raise its priority); it returns at once for
+// every buffer, so the thread still only receives, pushes and pops.
+extern "C" void on_stream_event(void* user_data, ArvStreamCallbackType type, ArvBuffer*) {
+  if (type != ARV_STREAM_CALLBACK_TYPE_INIT) return;
+  auto* priority = static_cast<std::atomic<int>*>(user_data);
+  const int wanted = priority->load();
+  if (wanted > 0 && !make_realtime(wanted)) priority->store(-wanted);  // refused: reported by the reader
+}
+
 extern "C" void on_control_lost(ArvDevice*, gpointer flag) {
   // Runs on Aravis's heartbeat thread: only raise the flag, poll() does the rest.
   static_cast<std::atomic<bool>*>(flag)->store(true);
@@ -177,10 +195,12 @@ struct AravisSource::Camera {
   ArvStream* stream = nullptr;
   gulong lost_handler = 0;
   std::atomic<bool> control_lost{false};
-  int64_t last_buffer_ns = 0;   // last buffer popped (or start of streaming)
-  int64_t last_attempt_ns = 0;  // last attempt to (re)open
-  cv::Rect roi;                 // wanted region, empty: full frame
-  cv::Size full;                // full frame of the camera as it reports it
+  int skip_frames = 0;                  // frames still to drop as kStartup after acquisition (re)started
+  std::atomic<int> stream_priority{0};  // the stream thread's SCHED_FIFO priority; < 0: it was refused
+  int64_t last_buffer_ns = 0;           // last buffer popped (or start of streaming)
+  int64_t last_attempt_ns = 0;          // last attempt to (re)open
+  cv::Rect roi;                         // wanted region, empty: full frame
+  cv::Size full;                        // full frame of the camera as it reports it
   CameraStats* stats = nullptr;
   Janitor* reaper = nullptr;  // closes a dead camera's objects off the reading thread
   std::shared_ptr<ProbeSlot> probe = std::make_shared<ProbeSlot>();
@@ -312,7 +332,9 @@ struct AravisSource::Camera {
                          static_cast<size_t>(full.width) * static_cast<size_t>(full.height));
     set_region(r);
 
-    stream = arv_camera_create_stream(camera, nullptr, nullptr, &e);
+    stream_priority.store(o.realtime_priority);
+    stream = o.realtime_priority > 0 ? arv_camera_create_stream(camera, on_stream_event, &stream_priority, &e)
+                                     : arv_camera_create_stream(camera, nullptr, nullptr, &e);
     if (stream == nullptr) {
       std::string m = e != nullptr ? e->message : "unknown error";
       g_clear_error(&e);
@@ -331,6 +353,7 @@ struct AravisSource::Camera {
     arv_camera_start_acquisition(camera, &e);
     check(e, "refuses to start acquisition");
     last_buffer_ns = steady_ns();
+    skip_frames = 1;
   }
 
   // Sets the region (widened to the camera's increments) and remembers what the camera took.
@@ -498,6 +521,12 @@ void AravisSource::take_buffer(Camera& cam, Side side, void* raw, int64_t now_ns
   cam.last_buffer_ns = now_ns;
   cam.stats->received++;
   const ArvBufferStatus status = arv_buffer_get_status(buffer);
+  if (status == ARV_BUFFER_STATUS_SUCCESS && cam.skip_frames > 0) {
+    cam.skip_frames--;
+    count_drop(DropReason::kStartup);
+    arv_stream_push_buffer(cam.stream, buffer);
+    return;
+  }
   if (status != ARV_BUFFER_STATUS_SUCCESS) {
     cam.stats->incomplete++;
     cam.stats->incomplete_by_status[status_name(status)]++;
@@ -564,6 +593,9 @@ void AravisSource::service_connections(int64_t now_ns) {
   for (int i = 0; i < n_cameras(); ++i) {
     Camera& c = *cams_[i];
     if (c.connected()) {
+      if (c.stream_priority.load() < 0 && c.stats->last_error.empty())
+        c.stats->last_error = "its stream thread was refused SCHED_FIFO priority " +
+                              std::to_string(-c.stream_priority.load()) + " (needs root or CAP_SYS_NICE)";
       if (c.control_lost.load())
         mark_lost(static_cast<Side>(i), "control channel lost");
       else if (now_ns - c.last_buffer_ns > lost_after)
@@ -826,6 +858,7 @@ void AravisSource::set_roi(Side side, const cv::Rect& roi) {
     arv_camera_start_acquisition(c.camera, &e);
     check(e, "cannot restart acquisition after changing the region");
     c.last_buffer_ns = steady_ns();
+    c.skip_frames = 1;
     trigger_outstanding_ = false;
     stats_.region_changes++;
   } catch (const CameraError& e) {

@@ -2,6 +2,8 @@
 
 #include <arpa/inet.h>
 #include <arv.h>
+#include <pthread.h>
+#include <sched.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -64,10 +66,23 @@ struct FakeCamera::Impl {
   ArvFakeCamera* fake = nullptr;
   std::atomic<int64_t> sent{0};
   uint64_t triggered = 0;  // frames sent in software-trigger mode (the fake camera's thread only)
+  int realtime_priority = 0;
+  bool priority_set = false;  // the fake camera's thread only
 
   // Runs on the fake camera's thread for every frame it sends, before the packets go out.
   static void fill(ArvBuffer* buffer, void* data, guint32, guint32, ArvPixelFormat pixel_format) {
     auto* self = static_cast<Impl*>(data);
+    if (!self->priority_set) {
+      // The camera's thread paces the frames: raised once, on its first frame (it is Aravis's thread).
+      self->priority_set = true;
+      if (self->realtime_priority > 0) {
+        sched_param p{};
+        p.sched_priority = self->realtime_priority;
+        if (pthread_setschedparam(pthread_self(), SCHED_FIFO, &p) != 0)
+          std::fprintf(stderr, "fake camera %s: SCHED_FIFO priority %d refused (needs root)\n",
+                       self->address.c_str(), self->realtime_priority);
+      }
+    }
     const auto& loop = *self->frames;
     const size_t n = loop.size();
     size_t index = 0;
@@ -124,6 +139,7 @@ FakeCamera::FakeCamera(FrameLoop frames, const std::string& address, const std::
   s.frames = std::move(frames);
   s.address = address;
   s.serial = serial;
+  s.realtime_priority = options.realtime_priority;
   const cv::Size size = s.frames->front().size();
 
   if (options.without_mono8) s.genicam_file = write_genicam_without_mono8();

@@ -26,6 +26,7 @@ namespace headtrack::capture {
 struct FakeCameraOptions {
   double fps = 200;              // the camera's frame rate until a client sets one (at most 1000)
   double lost_packet_ratio = 0;  // fraction of stream packets (leader, data, trailer) not sent, 0..1
+  int realtime_priority = 0;   // > 0: the camera's thread runs SCHED_FIFO at this priority (steadier pacing)
   bool without_mono8 = false;  // describe a camera without Mono8 (a fault for tests: clients must refuse it)
 };
 
