@@ -40,6 +40,27 @@ void goal(const std::string& what, double measured, double goal_value, bool at_l
              met ? "MET" : fmt::format("MISSED by {:.3f} {}", std::abs(measured - goal_value), unit));
 }
 
+// The thesis's static precision (5.3.9: each ruler mark's displacement from the centre mark against the
+// ruler's), over the marks with the whole face in view, and the absolute error beside it.
+void print_static_precision(const eval::Evaluation& e) {
+  if (e.worst_precision_mm) {
+    for (int a = 0; a < 3; ++a) {
+      goal(fmt::format("static precision (5.3.9, vs the ruler) axis {}", "xyz"[a]),
+           (*e.worst_precision_mm)[a], 5, false, "mm");
+    }
+    fmt::print(
+        "static precision over every mark, faces cut by the image border too: {:.2f} {:.2f} {:.2f} mm\n",
+        (*e.worst_precision_any_mm)[0], (*e.worst_precision_any_mm)[1], (*e.worst_precision_any_mm)[2]);
+  } else {
+    fmt::print("GOAL static precision (5.3.9): NOT MEASURED (no measured mark away from the centre)\n");
+  }
+  if (e.worst_static_error_mm) {
+    fmt::print("absolute error (mean smoothed - truth), worst mark: {:.2f} {:.2f} {:.2f} mm over {} marks\n",
+               (*e.worst_static_error_mm)[0], (*e.worst_static_error_mm)[1], (*e.worst_static_error_mm)[2],
+               e.marks.size());
+  }
+}
+
 class E2eTracking : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
@@ -113,17 +134,21 @@ TEST_F(E2eTracking, SweepWithThreeOtherPeople) {
   goal("wrong-face lock", 100 * *e.wrong_face_rate, 1, false, "%");
   if (e.dynamic_max_mm) {
     goal("dynamic jitter x (max)", (*e.dynamic_max_mm)[0], 8, false, "mm");
+    goal("dynamic jitter y (max)", (*e.dynamic_max_mm)[1], 8, false, "mm");
     goal("dynamic jitter z (max)", (*e.dynamic_max_mm)[2], 8, false, "mm");
   }
-  // What the tracker reaches on this recording (measured 2026-12-13: 9.33 % correct of 150 visible
-  // frames, wrong face 1.33 %, first lock after 64 frames, dynamic jitter x 60.5 mm over 3 frames,
-  // depth error median 0.93 mm over 3 frames): floors with a margin, far from the goals above.
-  EXPECT_GE(*e.tracker_performance, 0.05);
-  EXPECT_LE(*e.wrong_face_rate, 0.04);
+  // Measured 2026-12-13 (after the training fix): 98.0 % correct of 150 visible frames (147, none
+  // wrong), first lock at once, dynamic jitter max x 6.65, y 2.94, z 2.17 mm (p95 2.44, 1.57, 0.75)
+  // over 85 measured frames, depth error median 1.20 mm. Floors with a margin.
+  EXPECT_GE(*e.tracker_performance, 0.90);
+  EXPECT_LE(*e.wrong_face_rate, 0.01);
   ASSERT_TRUE(e.time_to_lock_frames) << "the target was never locked";
-  EXPECT_LE(*e.time_to_lock_frames, 100);
-  if (e.depth.n > 0) EXPECT_LE(e.depth.median_mm, 10);
-  if (e.dynamic_max_mm) EXPECT_LE((*e.dynamic_max_mm)[0], 120);
+  EXPECT_LE(*e.time_to_lock_frames, 10);
+  if (e.depth.n > 0) {
+    EXPECT_LE(e.depth.median_mm, 5);
+  }
+  ASSERT_TRUE(e.dynamic_max_mm) << "no moving frame measured";
+  EXPECT_LE((*e.dynamic_max_mm)[0], 10);
 }
 
 TEST_F(E2eTracking, RulerXyz) {
@@ -131,15 +156,11 @@ TEST_F(E2eTracking, RulerXyz) {
       "ruler",
       "--target video:300 --trajectory ruler-xyz --background middlebury:teddy --frames 230 --seed 9");
   ASSERT_EQ(e.frames, 230);
-  if (e.worst_static_error_mm) {
-    for (int a = 0; a < 3; ++a)
-      goal(fmt::format("static precision axis {}", "xyz"[a]), (*e.worst_static_error_mm)[a], 5, false, "mm");
-  }
-  // Measured 2026-12-13: 3 correct locks of 190 visible frames (1.58 %), none with enough valid
-  // frames after settling to report a mark (goal: every mark within 5 mm); depth error median 0.61 mm
-  // over 2 frames.
-  if (!e.worst_static_error_mm)
-    fmt::print("GOAL static precision: NOT MEASURED (no mark with valid correct locks)\n");
+  goal("correct lock where the target is visible", 100 * *e.tracker_performance, 97, true, "%");
+  print_static_precision(e);
+  // The video person is not still at a mark (the video plays on), and its truth is a silhouette
+  // estimate. Measured 2026-12-13: 89.5 % correct of 190 visible frames, no wrong face, 8 marks,
+  // static precision x 5.7, y 2.6, z 5.4 mm. Asserted: what is solid.
   EXPECT_GE(e.correct, 2);
   EXPECT_EQ(e.wrong_face, 0);  // nobody else in view
   if (e.depth.n > 0) EXPECT_LE(e.depth.median_mm, 10);
@@ -170,19 +191,21 @@ TEST_F(E2eTracking, DummyRulerXyz) {
       "d");
   ASSERT_EQ(e.frames, 230);
   goal("correct lock where the target is visible", 100 * *e.tracker_performance, 97, true, "%");
-  // Measured 2026-12-13 (thresholds 9 % / 10 %): the dummy is lost at each 10 cm jump of the ruler and
-  // mostly not recognized again at the next mark: 15.8 % correct locks, no mark measured after the
-  // settling skip. Asserted: what is reached, and no wrong face (nobody else is in view).
-  EXPECT_GE(*e.tracker_performance, 0.12);
+  goal("correct-lock rate (of located visible frames)", 100 * *e.correct_lock_rate, 97, true, "%");
+  print_static_precision(e);
+  // Measured 2026-12-13 (training anchored on the user's centre, re-recognition in the frame that
+  // loses the track): 94.7 % of the 190 visible frames correct, 100 % of the located ones; the 10
+  // frames missed are the y = -300 mm mark, where the face is cut by the top of the image (truth
+  // counts the target visible while its centre is in view). Static precision over the 15 marks with
+  // the whole face in view: x 1.8, y 4.2, z 4.7 mm. Asserted with a margin.
+  EXPECT_GE(*e.tracker_performance, 0.90);
+  EXPECT_GE(*e.correct_lock_rate, 0.97);
   EXPECT_EQ(e.wrong_face, 0);
-  if (e.worst_static_error_mm) {
-    for (int a = 0; a < 3; ++a) {
-      goal(fmt::format("static precision axis {} (worst mark)", "xyz"[a]), (*e.worst_static_error_mm)[a], 5,
-           false, "mm");
-    }
-  } else {
-    fmt::print("GOAL static precision on the ruler: NOT MEASURED (no mark with valid correct locks)\n");
-  }
+  EXPECT_GE(e.marks.size(), 12u) << "ruler marks measured";
+  ASSERT_TRUE(e.worst_precision_mm) << "no static precision measured";
+  for (int a = 0; a < 3; ++a)
+    EXPECT_LE((*e.worst_precision_mm)[a], 7) << "axis "
+                                             << "xyz"[a];
 }
 
 TEST_F(E2eTracking, DummyStaticOffCentre) {
@@ -193,19 +216,21 @@ TEST_F(E2eTracking, DummyStaticOffCentre) {
   ASSERT_EQ(e.frames, 60);
   ASSERT_EQ(e.marks.size(), 1u) << "the static segment was not measured";
   for (int a = 0; a < 3; ++a) {
-    goal(fmt::format("static precision axis {}", "xyz"[a]), std::abs(e.marks[0].mean_error_mm[a]), 5, false,
-         "mm");
+    goal(fmt::format("absolute error (one position) axis {}", "xyz"[a]),
+         std::abs(e.marks[0].mean_error_mm[a]), 5, false, "mm");
     goal(fmt::format("static jitter axis {}", "xyz"[a]), e.marks[0].jitter_mm[a], a == 2 ? 1.5 : 1, false,
          "mm");
   }
   goal("correct lock where the target is visible", 100 * *e.tracker_performance, 97, true, "%");
-  // Measured 2026-12-13: 100 % correct locks, mean error x -9.16, y +12.72, z +0.67 mm, jitter x 11.21
-  // (one jump of the window), y 0.01, z 0.29 mm; depth error median 0.67 mm.
+  // One position, so no ruler displacement (5.3.9): the absolute error is the figure here. Measured
+  // 2026-12-13 after the training fix (the windows taken at the user's centre, not at the head
+  // tracker's refinement of it, and kept on the face): 100 % correct locks, error x -2.5, y +0.8,
+  // z +0.5 mm (before: +13.2, +12.7, +0.5), jitter 0.02 / 0.01 / 0.14 mm.
   EXPECT_GE(*e.tracker_performance, 0.97);
-  EXPECT_LE(std::abs(e.marks[0].mean_error_mm[0]), 14);
-  EXPECT_LE(std::abs(e.marks[0].mean_error_mm[1]), 18);
-  EXPECT_LE(std::abs(e.marks[0].mean_error_mm[2]), 5);
-  EXPECT_LE(e.marks[0].jitter_mm[0], 20);
+  for (int a = 0; a < 3; ++a)
+    EXPECT_LE(std::abs(e.marks[0].mean_error_mm[a]), 5) << "axis "
+                                                        << "xyz"[a];
+  EXPECT_LE(e.marks[0].jitter_mm[0], 1);
   EXPECT_LE(e.marks[0].jitter_mm[1], 1);
   EXPECT_LE(e.marks[0].jitter_mm[2], 1.5);
   EXPECT_LE(e.depth.median_mm, 5);
