@@ -15,22 +15,28 @@
 #include <fmt/format.h>
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <cstdlib>
+#include <ctime>
 #include <filesystem>
 #include <fstream>
 #include <map>
 #include <memory>
 #include <opencv2/imgcodecs.hpp>
+#include <optional>
 #include <sstream>
 #include <stdexcept>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "engine/flow/bodies.hpp"
 #include "engine/flow/graph_runner.hpp"
 #include "engine/flow/memory_source.hpp"
 #include "profiling/machine.hpp"
+#include "scan/background_test.hpp"
+#include "scan/recognition_scan.hpp"
 #include "sim/simulation.hpp"
 #include "track/profile.hpp"
 #include "track/rig.hpp"
@@ -69,11 +75,27 @@ fs::path write_blob_face(const fs::path& dir) {
 
 // One image size's material: the test recording in memory, the rig and the trained profile.
 struct Material {
-  std::unique_ptr<engine::flow::MemorySource> frames;
+  std::unique_ptr<engine::flow::MemorySource> frames;    // sweep-x: the target leaves the view at both ends
+  std::unique_ptr<engine::flow::MemorySource> tracking;  // the target stays in view (in_view_csv)
   std::unique_ptr<track::Rig> rig;
   track::Profile profile;
   std::string target;
 };
+
+// The tracking recording's trajectory: a closed loop around the sweet spot (baseline/2, 0, 1540 mm),
+// +-120 mm in x, +-40 mm in y, +-80 mm in depth, well inside both cameras' views (the face never leaves
+// them), at most about 4 mm a frame at 30 fps.
+void write_in_view_csv(const fs::path& file, int frames) {
+  std::ofstream out(file);
+  out << "frame,x_mm,y_mm,z_mm\n";
+  const double pi = 3.14159265358979323846;
+  for (int f = 0; f < frames; ++f) {
+    const double t = 2 * pi * f / frames;
+    out << fmt::format("{},{:.2f},{:.2f},{:.2f}\n", f, 150 + 120 * std::sin(t), 40 * std::sin(2 * t),
+                       1540 + 80 * std::sin(t + 1.0));
+  }
+  if (!out.flush()) throw std::runtime_error(file.string() + ": cannot write");
+}
 
 fs::path g_work;
 std::map<int, Material> g_material;  // by width
@@ -108,6 +130,12 @@ Material& material(int width) {
                  "--trajectory sweep-x --frames 200 --seed 2");
     fs::rename(dir / "test.part", dir / "test");
   }
+  if (!fs::exists(dir / "in_view")) {
+    write_in_view_csv(dir / "in_view.csv", 200);
+    run_or_throw(bin + " simulate --out " + q(dir / "in_view.part") + test_target + size +
+                 "--trajectory csv:" + q(dir / "in_view.csv") + " --frames 200 --seed 3");
+    fs::rename(dir / "in_view.part", dir / "in_view");
+  }
   if (!fs::exists(dir / "profiles" / "bench")) {
     run_or_throw(bin + " train --input " + q(dir / "train") + " --user bench --profiles " +
                  q(dir / "profiles") + " --frames 512 --ellipse-left " +
@@ -115,98 +143,299 @@ Material& material(int width) {
   }
   auto file = io::open_source((dir / "test").string());
   m.frames = std::make_unique<engine::flow::MemorySource>(*file);
+  auto in_view = io::open_source((dir / "in_view").string());
+  m.tracking = std::make_unique<engine::flow::MemorySource>(*in_view);
+  // Both recordings come from one simulated rig (same size, baseline, field of view): one calibration.
+  if (in_view->size() != file->size()) throw std::runtime_error("bench_pipeline: recordings of two sizes");
   m.rig = std::make_unique<track::Rig>(
       track::open_rig((dir / "test").string(), file->size(), std::nullopt, std::nullopt));
   m.profile = track::load_profile(dir / "profiles", "bench", m.rig->id);
   return g_material.emplace(width, std::move(m)).first->second;
 }
 
+// --scan-profile: where a recognition frame's time goes. For the first `frames` frames of the
+// recording, both sides' pyramids (the rig's front ends) and, per side and level, the recognition
+// scan as the tracker runs it (its default parameters, threshold 0 %: never found, so every level is
+// scanned as in recognition mode), bounded and unbounded, and the background test's cost (one
+// window gather pair and SAD per accepted window: timed on the level's best position). Prints
+// evaluations per part (coarse grid, climbs, refinement) and the median CPU time per scan.
+// This thread's CPU time: on a shared machine, less disturbed by the other programs than wall time.
+double thread_cpu_us() {
+  timespec ts{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+  return static_cast<double>(ts.tv_sec) * 1e6 + static_cast<double>(ts.tv_nsec) / 1e3;
+}
+
+void scan_profile(int width, int frames, int repetitions) {
+  Material& m = material(width);
+  engine::flow::MemorySource& src = *m.frames;
+  src.rewind();
+  struct Side {
+    const char* name;
+    track::CameraFrontEnd* fe;
+    const net::SomBank* bank;
+    std::vector<track::ImagePyramid> pyramids;
+  };
+  std::vector<Side> sides = {{"left", m.rig->left.get(), &m.profile.left.recognizer, {}},
+                             {"right", m.rig->right.get(), &m.profile.right.recognizer, {}}};
+  cv::Mat l, r;
+  io::FrameInfo info;
+  for (int f = 0; f < frames && src.read(l, r, info); ++f) {
+    for (Side& s : sides) {
+      track::ImagePyramid p;
+      s.fe->process(s.name[0] == 'l' ? l : r, p);
+      for (cv::Mat& lv : p.level) lv = lv.clone();  // own the pixels (level 0 may be a header)
+      s.pyramids.push_back(std::move(p));
+    }
+  }
+  src.rewind();
+  const cv::Size face = m.profile.face;
+  fmt::print(
+      "scan profile {}x{}, face {}x{}, recognizer bank {} vectors of {} bytes, {} frames, "
+      "median of {} passes\n",
+      width, width * 3 / 4, face.width, face.height, m.profile.left.recognizer.count(),
+      m.profile.left.recognizer.length(), sides[0].pyramids.size(), repetitions);
+  fmt::print(
+      "| side | level | image | coarse | climbs | refine | evaluations | unbounded | exhaustive | CPU "
+      "us/scan bounded | "
+      "us/scan unbounded | us/evaluation (unbounded) "
+      "|\n|---|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n");
+  double total_bounded = 0, total_unbounded = 0;
+  for (Side& s : sides) {
+    for (int lv = 0; lv < track::kLevels; ++lv) {
+      const cv::Size size = s.pyramids[0].level[static_cast<size_t>(lv)].size();
+      scan::RecognitionScan scan(face.width, face.height, size);
+      double t[2] = {0, 0};
+      scan::ScanStats st;
+      uint64_t evals[2] = {0, 0};
+      for (int bounded = 0; bounded < 2; ++bounded) {
+        scan::RecognitionParams params;
+        params.threshold_percent = 0.0;
+        params.bounded = bounded == 1;
+        std::vector<double> times;
+        for (int rep = 0; rep < repetitions; ++rep) {
+          st = {};
+          evals[bounded] = 0;
+          const double t0 = thread_cpu_us();
+          for (const track::ImagePyramid& p : s.pyramids) {
+            const scan::ScanResult res = scan.scan(p.level[static_cast<size_t>(lv)], *s.bank, params);
+            evals[bounded] += res.evaluations;
+            st.coarse += scan.stats().coarse;
+            st.climb += scan.stats().climb;
+            st.refine += scan.stats().refine;
+          }
+          times.push_back((thread_cpu_us() - t0) / static_cast<double>(s.pyramids.size()));
+        }
+        std::sort(times.begin(), times.end());
+        t[bounded] = times[times.size() / 2];
+      }
+      const double n = static_cast<double>(s.pyramids.size());
+      const scan::WindowScorer scorer(face.width, face.height);
+      const cv::Rect valid = scorer.centres(size);
+      fmt::print(
+          "| {} | {} | {}x{} | {:.0f} | {:.0f} | {:.0f} | {:.0f} | {:.0f} | {} | {:.0f} | {:.0f} | {:.2f} "
+          "|\n",
+          s.name, lv, size.width, size.height, static_cast<double>(st.coarse) / n,
+          static_cast<double>(st.climb) / n, static_cast<double>(st.refine) / n,
+          static_cast<double>(evals[1]) / n, static_cast<double>(evals[0]) / n, valid.area(), t[1], t[0],
+          t[0] / (static_cast<double>(evals[0]) / n));
+      total_bounded += t[1];
+      total_unbounded += t[0];
+    }
+  }
+  // The background test: one gather pair and one SAD at the accepted window of each level.
+  scan::BackgroundTest bg(sides[0].pyramids[0].level[0], face.width, face.height);
+  const cv::Point centre(width / 2, width * 3 / 8);
+  const double t0 = thread_cpu_us();
+  uint64_t sink = 0;
+  for (int i = 0; i < 10000; ++i)
+    sink += bg.background_sad(sides[0].pyramids[static_cast<size_t>(i) % sides[0].pyramids.size()].level[0],
+                              centre);
+  const double bg_us = (thread_cpu_us() - t0) / 1e4;
+  fmt::print(
+      "recognition scans of one frame (both sides, {} levels): {:.0f} us bounded, {:.0f} us unbounded "
+      "({:.2f}x); background test {:.2f} us a window (checksum {})\n",
+      track::kLevels, total_bounded, total_unbounded, total_unbounded / total_bounded, bg_us, sink % 10);
+}
+
 enum class Runner { serial, graph };
+// tracking: the in-view recording, frames before the first lock (the warm-up) left out of every
+// figure; mixed: the sweep-x recording, every frame (recognition before the lock and after each exit);
+// recognition: the sweep-x recording with a 0 % recognition threshold (never found: every frame
+// scans both sides over every level).
+enum class Mode { tracking, mixed, recognition };
+
+const char* to_string(Mode m) {
+  return m == Mode::tracking ? "tracking" : m == Mode::mixed ? "mixed" : "recognition";
+}
 
 struct Case {
   int width;
-  bool recognition;
+  Mode mode;
   Runner runner;
   int tokens;
-  int repeat;  // passes over the 200 frames per iteration
+  int repeat;           // passes over the 200 frames per iteration, each with a fresh tracker
+  double pace_fps = 0;  // > 0: frames delivered at this camera rate (PacedSource), graph in live mode
 };
+
+// A camera at `fps` over a recording in memory: frame k is due at start + k / fps (start: the first
+// read). A read before the next frame is due sleeps until it is; a read that comes late gets the
+// newest frame already due and skips the older ones (a camera keeps only its latest frame), counted.
+// Only the engine's public FrameSource interface: the runners are the ones `headtrack track` uses.
+class PacedSource : public io::FrameSource {
+ public:
+  PacedSource(engine::flow::MemorySource& in, double fps)
+      : in_(in), period_ns_(static_cast<int64_t>(std::llround(1e9 / fps))), fps_(fps) {}
+  cv::Size size() const override { return in_.size(); }
+  double fps() const override { return fps_; }
+  int64_t frame_count() const override { return in_.frame_count(); }
+  std::string describe() const override { return fmt::format("paced:{}@{}", in_.describe(), fps_); }
+  bool read(cv::Mat& left, cv::Mat& right, io::FrameInfo& info) override {
+    const int64_t now = engine::steady_now_ns();
+    if (start_ns_ < 0) start_ns_ = now;
+    const int64_t newest_due = (now - start_ns_) / period_ns_;
+    for (; next_ < newest_due; ++next_, ++skipped_) {
+      if (!in_.read(left, right, info)) return false;
+    }
+    const int64_t due = start_ns_ + next_ * period_ns_;
+    if (due > now) std::this_thread::sleep_for(std::chrono::nanoseconds(due - now));
+    ++next_;
+    return in_.read(left, right, info);
+  }
+  int64_t skipped() const { return skipped_; }
+
+ private:
+  engine::flow::MemorySource& in_;
+  int64_t period_ns_;
+  double fps_;
+  int64_t start_ns_ = -1;
+  int64_t next_ = 0;
+  int64_t skipped_ = 0;
+};
+
+// Nearest rank, in microseconds.
+double percentile_us(const std::vector<int64_t>& sorted, double p) {
+  if (sorted.empty()) return 0.0;
+  const size_t i =
+      std::min(sorted.size() - 1, static_cast<size_t>(std::ceil(p * static_cast<double>(sorted.size()))) - 1);
+  return static_cast<double>(sorted[i]) / 1e3;
+}
 
 void bm_pipeline(benchmark::State& state, Case c) {
   Material& m = material(c.width);
   track::TrackerConfig config;
-  if (c.recognition) config.recognition_threshold = 0.0;
-  engine::flow::MemorySource& frames = *m.frames;
-  const int64_t per_iteration = frames.loaded() * c.repeat;
-  std::vector<int64_t> latency;
-  latency.reserve(static_cast<size_t>(per_iteration));
-  int64_t tracked = 0, total = 0, frames_done = 0;
+  if (c.mode == Mode::recognition) config.recognition_threshold = 0.0;
+  engine::flow::MemorySource& frames = c.mode == Mode::tracking ? *m.tracking : *m.frames;
+  struct Sample {
+    int64_t latency_ns, output_ns;
+    bool track;
+  };
+  std::vector<Sample> samples;
+  samples.reserve(static_cast<size_t>(frames.loaded()));
+  int64_t tracked = 0, total = 0, frames_done = 0, warmup = 0, lost = 0, passes = 0;
   double seconds = 0;
   std::vector<int64_t> all_latency, track_latency;
-  track_latency.reserve(static_cast<size_t>(per_iteration) * 8);
   for (auto _ : state) {
-    track::Tracker tracker(m.profile, config, m.rig->rectification.Q, frames.size());
-    latency.clear();
-    engine::flow::Outputs out;
-    out.on_pose = [&](const engine::flow::FrameWork& w) {
-      latency.push_back(w.record.output_ns - w.record.arrival_ns);
-      if (w.pose.mode == track::Mode::kTrack) track_latency.push_back(latency.back());
-      tracked += w.pose.mode == track::Mode::kTrack;
-      ++total;
-    };
-    int64_t done = 0;
     double s = 0;
     for (int pass = 0; pass < c.repeat; ++pass) {
+      // A fresh tracker per pass: the recording's last frame does not continue into its first.
+      track::Tracker tracker(m.profile, config, m.rig->rectification.Q, frames.size());
+      samples.clear();
+      engine::flow::Outputs out;
+      out.on_pose = [&](const engine::flow::FrameWork& w) {
+        samples.push_back({w.record.output_ns - w.record.arrival_ns, w.record.output_ns,
+                           w.pose.mode == track::Mode::kTrack});
+      };
       frames.rewind();
+      std::optional<PacedSource> paced;
+      if (c.pace_fps > 0) paced.emplace(frames, c.pace_fps);
+      io::FrameSource& src = paced ? static_cast<io::FrameSource&>(*paced) : frames;
+      engine::flow::RunStats st;
       if (c.runner == Runner::serial) {
-        const auto st = engine::flow::run_serial(frames, *m.rig, tracker, out);
-        done += st.frames;
-        s += st.seconds;
+        st = engine::flow::run_serial(src, *m.rig, tracker, out);
       } else {
         engine::flow::GraphOptions o;
         o.tokens = c.tokens;
-        const auto st = engine::flow::run_graph(frames, *m.rig, tracker, out, o);
-        done += st.frames;
+        if (paced) {
+          // A camera: a frame that finds no free token is dropped at the head. The capture node sleeps
+          // in read() between frames on one of the arena's threads (oneTBB caps the arena at the
+          // core count here, so no extra thread can be added for it).
+          o.run_mode = engine::RunMode::live;
+        }
+        const auto gs = engine::flow::run_graph(src, *m.rig, tracker, out, o);
+        st = gs;
+        lost += gs.dropped_total();
+      }
+      if (paced) lost += paced->skipped();
+      // Tracking: from the first frame in TRACK on (the warm-up before it is stated, not measured).
+      size_t first = 0;
+      if (c.mode == Mode::tracking) {
+        while (first < samples.size() && !samples[first].track) ++first;
+      }
+      warmup += static_cast<int64_t>(first);
+      ++passes;
+      for (size_t i = first; i < samples.size(); ++i) {
+        all_latency.push_back(samples[i].latency_ns);
+        if (samples[i].track) track_latency.push_back(samples[i].latency_ns);
+        tracked += samples[i].track;
+        ++total;
+      }
+      if (c.mode == Mode::tracking || c.pace_fps > 0) {
+        // Throughput after the warm-up: frames out between the first tracked frame's output and the
+        // last one's.
+        if (samples.size() > first + 1) {
+          frames_done += static_cast<int64_t>(samples.size() - first - 1);
+          const double span = static_cast<double>(samples.back().output_ns - samples[first].output_ns) / 1e9;
+          seconds += span;
+          s += span;
+        }
+      } else {
+        frames_done += st.frames;
+        seconds += st.seconds;
         s += st.seconds;
       }
     }
     state.SetIterationTime(s);
-    frames_done += done;
-    seconds += s;
-    all_latency.insert(all_latency.end(), latency.begin(), latency.end());
   }
   std::sort(all_latency.begin(), all_latency.end());
   std::sort(track_latency.begin(), track_latency.end());
-  // Nearest rank, in microseconds.
-  auto pct_of = [](const std::vector<int64_t>& v, double p) {
-    if (v.empty()) return 0.0;
-    const size_t i =
-        std::min(v.size() - 1, static_cast<size_t>(std::ceil(p * static_cast<double>(v.size()))) - 1);
-    return static_cast<double>(v[i]) / 1e3;
-  };
-  auto pct = [&](double p) { return pct_of(all_latency, p); };
-  state.counters["p99_track_us"] = pct_of(track_latency, 0.99);
+  state.counters["p99_track_us"] = percentile_us(track_latency, 0.99);
   state.counters["fps"] = seconds > 0 ? static_cast<double>(frames_done) / seconds : 0;
-  state.counters["p50_us"] = pct(0.50);
-  state.counters["p99_us"] = pct(0.99);
+  state.counters["p50_us"] = percentile_us(all_latency, 0.50);
+  state.counters["p99_us"] = percentile_us(all_latency, 0.99);
+  state.counters["p999_us"] = percentile_us(all_latency, 0.999);
   state.counters["track_share"] = total > 0 ? static_cast<double>(tracked) / static_cast<double>(total) : 0;
+  state.counters["warmup"] = passes > 0 ? static_cast<double>(warmup) / static_cast<double>(passes) : 0;
+  state.counters["lost"] = passes > 0 ? static_cast<double>(lost) / static_cast<double>(passes) : 0;
   state.SetItemsProcessed(frames_done);
 }
 
+std::string runner_name(const Case& c) {
+  return c.runner == Runner::serial ? "serial" : fmt::format("graph_tokens{}", c.tokens);
+}
+
 std::string case_name(const Case& c) {
-  return fmt::format("pipeline/{}x{}/{}/{}", c.width, c.width * 3 / 4,
-                     c.recognition ? "recognition" : "tracking",
-                     c.runner == Runner::serial ? "serial" : fmt::format("graph_tokens{}", c.tokens));
+  const std::string pace = c.pace_fps > 0 ? fmt::format("/paced{:.0f}", c.pace_fps) : "";
+  return fmt::format("pipeline/{}x{}/{}{}/{}", c.width, c.width * 3 / 4, to_string(c.mode), pace,
+                     runner_name(c));
 }
 
 std::vector<Case> cases() {
   std::vector<Case> cs;
   for (int width : {320, 640}) {
-    for (bool recognition : {false, true}) {
-      // Recognition is ~100x slower per frame: fewer passes.
-      const int repeat = recognition ? 1 : (width == 320 ? 10 : 4);
-      cs.push_back({width, recognition, Runner::serial, 0, repeat});
-      for (int tokens : {1, 2, 4}) cs.push_back({width, recognition, Runner::graph, tokens, repeat});
+    for (Mode mode : {Mode::tracking, Mode::mixed, Mode::recognition}) {
+      // Recognition is ~50x slower per frame: fewer passes.
+      const int repeat = mode == Mode::recognition ? 1 : (width == 320 ? 5 : 2);
+      cs.push_back({width, mode, Runner::serial, 0, repeat});
+      for (int tokens : {1, 2, 4}) cs.push_back({width, mode, Runner::graph, tokens, repeat});
     }
+  }
+  // Tracking at a camera's rate (the latency of a frame that finds the pipeline idle, no queueing
+  // behind the replay head): 1000 fps at 320x240, 500 fps at 640x480 (the goals' rates).
+  for (int width : {320, 640}) {
+    const double rate = width == 320 ? 1000 : 500;
+    cs.push_back({width, Mode::tracking, Runner::serial, 0, 2, rate});
+    for (int tokens : {1, 2, 4}) cs.push_back({width, Mode::tracking, Runner::graph, tokens, 2, rate});
   }
   return cs;
 }
@@ -215,7 +444,7 @@ std::vector<Case> cases() {
 class CollectingReporter : public benchmark::ConsoleReporter {
  public:
   struct Row {
-    double fps = 0, p50 = 0, p99 = 0, p99_track = 0, track_share = 0;
+    double fps = 0, p50 = 0, p99 = 0, p999 = 0, p99_track = 0, track_share = 0, warmup = 0, lost = 0;
   };
   std::map<std::string, Row> rows;
   int repetitions = 1;
@@ -237,6 +466,9 @@ class CollectingReporter : public benchmark::ConsoleReporter {
       row.p99 = get("p99_us");
       row.p99_track = get("p99_track_us");
       row.track_share = get("track_share");
+      row.p999 = get("p999_us");
+      row.warmup = get("warmup");
+      row.lost = get("lost");
       rows[name] = row;
     }
   }
@@ -247,19 +479,24 @@ std::string results_table(const CollectingReporter& rep, int repetitions) {
   t += "## Pipeline (bench/bench_pipeline)\n\n";
   t += fmt::format("Machine: {}\n\n", profiling::describe_machine());
   t += fmt::format(
-      "Replay of a simulated 200-frame sweep-x recording ({}), preloaded in memory; medians of {} "
-      "repetitions. Throughput in frames per second; latency per frame from arrival (capture) to output, "
-      "from the latency records, in microseconds; the graph's latency includes waiting behind the frames "
-      "in flight (tokens). Recognition mode: recognition threshold 0 % (every frame runs both recognizers "
-      "over every level). Thesis (320x240, 2004): 100 fps tracking, 9.2 fps recognition, 9 ms "
-      "processing.\n\n",
+      "Replay of simulated 200-frame recordings ({}), preloaded in memory; medians of {} repetitions, each "
+      "of several passes with a fresh tracker. **tracking**: a recording where the target stays in view "
+      "(a closed loop +-120 mm around the sweet spot); the frames before the first lock (warm-up, column "
+      "`warm-up`, frames per pass) are left out of every figure, throughput included (frames out between "
+      "the first tracked frame's output and the last's). **mixed**: the sweep-x recording, where the "
+      "target leaves the view at both ends, every frame counted (recognition before the lock and after "
+      "each exit). **recognition**: sweep-x with a 0 % recognition threshold (every frame runs both "
+      "recognizers over every level). Latency per frame from arrival (capture) to output, from the latency "
+      "records, in microseconds. Replay admits a frame as soon as a token is free, so with more than one "
+      "token a frame's latency includes waiting behind the frames in flight. Thesis (320x240, 2004): 100 "
+      "fps tracking, 9.2 fps recognition, 9 ms processing.\n\n",
       g_material.empty() ? "" : g_material.begin()->second.target, repetitions);
   t += "| size | mode | runner | fps | x serial | x thesis fps | p50 us | p99 us | p99 us, frames in TRACK | "
-       "thesis 9 ms / p50 | share in TRACK |\n";
-  t += "|---|---|---|---:|---:|---:|---:|---:|---:|---:|---:|\n";
+       "thesis 9 ms / p50 | share in TRACK | warm-up |\n";
+  t += "|---|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n";
+  std::string paced;
   for (const Case& c : cases()) {
-    const std::string name = case_name(c);
-    auto it = rep.rows.find(name);
+    auto it = rep.rows.find(case_name(c));
     if (it == rep.rows.end()) continue;
     Case sc = c;
     sc.runner = Runner::serial;
@@ -267,14 +504,37 @@ std::string results_table(const CollectingReporter& rep, int repetitions) {
     auto s = rep.rows.find(case_name(sc));
     const double serial_fps = s == rep.rows.end() ? 0 : s->second.fps;
     const auto& r = it->second;
-    const double thesis_fps = c.recognition ? 9.2 : 100.0;
+    const std::string runner =
+        c.runner == Runner::serial ? "serial" : fmt::format("graph, {} tokens", c.tokens);
+    const std::string p99_track = r.track_share > 0 ? fmt::format("{:.0f}", r.p99_track) : std::string("-");
+    if (c.pace_fps > 0) {
+      paced += fmt::format(
+          "| {}x{} | {:.0f} | {} | {:.0f} | {:.0f} | {:.0f} | {:.0f} | {} | {:.2f} | {:.1f} | {:.1f} |\n",
+          c.width, c.width * 3 / 4, c.pace_fps, runner, r.fps, r.p50, r.p99, r.p999, p99_track, r.track_share,
+          r.warmup, r.lost);
+      continue;
+    }
+    const double thesis_fps = c.mode == Mode::recognition ? 9.2 : 100.0;
     t += fmt::format(
-        "| {}x{} | {} | {} | {:.0f} | {:.2f} | {:.1f} | {:.0f} | {:.0f} | {} | {:.1f} | {:.2f} |\n", c.width,
-        c.width * 3 / 4, c.recognition ? "recognition" : "tracking",
-        c.runner == Runner::serial ? "serial" : fmt::format("graph, {} tokens", c.tokens), r.fps,
-        serial_fps > 0 ? r.fps / serial_fps : 0.0, r.fps / thesis_fps, r.p50, r.p99,
-        r.track_share > 0 ? fmt::format("{:.0f}", r.p99_track) : std::string("-"),
-        r.p50 > 0 ? 9000.0 / r.p50 : 0.0, r.track_share);
+        "| {}x{} | {} | {} | {:.0f} | {:.2f} | {:.1f} | {:.0f} | {:.0f} | {} | {:.1f} | {:.2f} | {} |\n",
+        c.width, c.width * 3 / 4, to_string(c.mode), runner, r.fps, serial_fps > 0 ? r.fps / serial_fps : 0.0,
+        r.fps / thesis_fps, r.p50, r.p99, p99_track, r.p50 > 0 ? 9000.0 / r.p50 : 0.0, r.track_share,
+        c.mode == Mode::tracking ? fmt::format("{:.1f}", r.warmup) : std::string("-"));
+  }
+  if (!paced.empty()) {
+    t +=
+        "\nPaced replay (tracking recording, warm-up left out): the frames are delivered at a camera's rate "
+        "(frame k due k / rate after the first read; a late read gets the newest due frame, the older ones "
+        "are lost) and the graph runs in live mode (a frame that finds no free token is dropped at the head; "
+        "the capture node sleeping in read() on one of the arena's threads between frames), so a frame's "
+        "latency is "
+        "its processing with no queue of replayed frames ahead of it. `lost`: frames per pass skipped by "
+        "the source or dropped at the head.\n\n";
+    t += "| size | rate fps | runner | fps | p50 us | p99 us | p99.9 us | p99 us, frames in TRACK | share in "
+         "TRACK "
+         "| warm-up | lost |\n";
+    t += "|---|---:|---|---:|---:|---:|---:|---:|---:|---:|---:|\n";
+    t += paced;
   }
   return t;
 }
@@ -308,6 +568,7 @@ void write_results(const fs::path& file, const std::string& table) {
 
 int main(int argc, char** argv) {
   std::string results;
+  int scan_width = 0;
   std::vector<char*> args;
   g_work = fs::temp_directory_path() / "headtrack-bench-pipeline";
   for (int i = 0; i < argc; ++i) {
@@ -316,9 +577,20 @@ int main(int argc, char** argv) {
       results = a.substr(10);
     } else if (a.rfind("--work=", 0) == 0) {
       g_work = a.substr(7);
+    } else if (a.rfind("--scan-profile=", 0) == 0) {
+      scan_width = std::stoi(a.substr(15));
     } else {
       args.push_back(argv[i]);
     }
+  }
+  if (scan_width > 0) {
+    try {
+      scan_profile(scan_width, 20, 3);
+    } catch (const std::exception& e) {
+      fmt::print(stderr, "bench_pipeline: {}\n", e.what());
+      return 1;
+    }
+    return 0;
   }
   int n = static_cast<int>(args.size());
   for (const Case& c : cases()) {

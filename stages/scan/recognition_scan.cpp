@@ -63,9 +63,8 @@ uint32_t RecognitionScan::sad_at(const cv::Mat& image, cv::Point p, const net::S
   c.tested = generation_;
   c.sad = w.sad;
   c.exact = w.index != UINT32_MAX;
-  // A window left at a lower bound is at or over a SAD already scored (the bound is the climb's
-  // current SAD + 1 or the best so far), so it cannot be the best, nor change which of equal SADs
-  // was scored first.
+  // A window left at a lower bound is at or over the best so far (the refinement's bound), so it
+  // cannot be the best, nor change which of equal SADs was scored first.
   if (c.exact && w.sad < best_.sad) {
     best_ = w;
     best_pos_ = p;
@@ -160,8 +159,10 @@ RecognitionScan::Scored RecognitionScan::climb(const cv::Mat& image, const net::
     for (const cv::Point& d : neighbours) {
       const cv::Point q = p + d;
       if (!valid_.contains(q) || cell(q).pushed == generation_) continue;
-      // Only "at or under save" matters: a neighbour over it is left at a lower bound.
-      const uint32_t sad = sad_at(image, q, bank, bound(save == UINT32_MAX ? save : save + 1));
+      // Scored in full: bounding a neighbour at save + 1 left so many centres at a lower bound that
+      // later climbs (with a higher save) had to score them again, and cost more than it saved
+      // (bench_pipeline --scan-profile: 0.92x against 1.14x with the climbs unbounded).
+      const uint32_t sad = sad_at(image, q, bank);
       if (sad > save) continue;
       cell(q).pushed = generation_;
       stack_.push_back(q);
@@ -172,18 +173,26 @@ RecognitionScan::Scored RecognitionScan::climb(const cv::Mat& image, const net::
   return top;
 }
 
-const net::SomBank& RecognitionScan::coarse_bank(const net::SomBank& bank, double sx, double sy) {
+const net::SomBank& RecognitionScan::coarse_bank(const net::SomBank& bank, double sx, double sy,
+                                                 int vectors) {
   // A fingerprint of the bank: its address, size and vector sums (cheap, and a retrained bank has other
   // sums); the blurred copy is rebuilt only when it changes.
   uint64_t fp = reinterpret_cast<uintptr_t>(bank.data().data()) ^ (bank.count() << 48);
   for (size_t i = 0; i < bank.count(); ++i) fp = fp * 0x100000001B3ull ^ bank.sum(i);
-  if (coarse_bank_ && coarse_fingerprint_ == fp && coarse_sx_ == sx && coarse_sy_ == sy) return *coarse_bank_;
+  if (coarse_bank_ && coarse_fingerprint_ == fp && coarse_sx_ == sx && coarse_sy_ == sy &&
+      coarse_vectors_ == vectors)
+    return *coarse_bank_;
+  // Every step-th vector: a SOM bank is in map order, so neighbours are alike and an even subsample
+  // spans the map.
+  const size_t step = vectors > 0 ? std::max<size_t>(1, (bank.count() + static_cast<size_t>(vectors) - 1) /
+                                                            static_cast<size_t>(vectors))
+                                  : 1;
   const int w = bank.width();
   const int h = bank.height();
   coarse_bank_ = std::make_unique<net::SomBank>(w, h, bank.count());
   cv::Mat tile(h, w, CV_8UC1), blurred;
   std::vector<uint8_t> v(bank.length());
-  for (size_t i = 0; i < bank.count(); ++i) {
+  for (size_t i = 0; i < bank.count(); i += step) {
     // Outside the ellipse the tile takes the vector's mean, so the blur does not pull its rim to black.
     tile.setTo(cv::Scalar(static_cast<double>(bank.sum(i)) / static_cast<double>(bank.length())));
     const uint8_t* src = bank.vector(i);
@@ -197,6 +206,7 @@ const net::SomBank& RecognitionScan::coarse_bank(const net::SomBank& bank, doubl
   }
   coarse_fingerprint_ = fp;
   coarse_sx_ = sx;
+  coarse_vectors_ = vectors;
   coarse_sy_ = sy;
   return *coarse_bank_;
 }
@@ -219,7 +229,7 @@ void RecognitionScan::scan_best_first(const cv::Mat& image, const net::SomBank& 
   if (params.coarse_blur > 0) {
     const double sx = params.coarse_blur * xo_;
     const double sy = params.coarse_blur * yo_;
-    const net::SomBank& coarse = coarse_bank(bank, sx, sy);
+    const net::SomBank& coarse = coarse_bank(bank, sx, sy, params.coarse_vectors);
     // Into a view of the buffer sized for the largest image: no reallocation from level to level.
     if (blurred_.cols < image.cols || blurred_.rows < image.rows) {
       blurred_.create(std::max(blurred_.rows, image.rows), std::max(blurred_.cols, image.cols), CV_8UC1);

@@ -28,12 +28,12 @@
 // "Better" is strictly lower SAD throughout: of equal windows the first one scored is kept. The pixel
 // searches skip centres already scored (their SAD is known and was compared with the best), so they
 // cost nothing where the searches of two maxima overlap.
-// Bounds (kBestFirst; our change, for speed, the scan's path unchanged): most evaluations only answer a
-// yes/no question, so they are scored against a bound (WindowScorer::score_below) that lets the bank
-// search drop vectors early: a climb's neighbour only matters at or under the climb's current SAD, a
-// refinement window only under the best so far, a coarse centre only under the worst of the best
-// seed_fraction so far. A centre left at a lower bound is scored again if a later climb asks with a
-// higher bound. The positions, SADs and winners found are those of the unbounded scan.
+// Bounds (kBestFirst; our change, for speed, the scan's path unchanged): where only "better than x"
+// matters an evaluation is scored against x as a bound (WindowScorer::score_below), which lets the bank
+// search drop vectors early: a refinement window only matters under the best so far, a coarse centre
+// only under the worst of the best seed_fraction kept so far. The climbs score in full (a climb's
+// neighbour bounded at its save + 1 had to be scored again by later climbs with a higher save: slower
+// in all). The positions, SADs and winners found are those of the unbounded scan.
 // Flags are generation stamps (no clearing per scan); every buffer is sized at construction for the
 // largest image, so a scan allocates nothing of its own unless it is given a larger image than
 // announced or a new bank (whose blurred copy is built once). OpenCV's GaussianBlur of the coarse pass
@@ -65,8 +65,7 @@ inline int offset_y(int h) {
 enum class SeedOrder { kThesis, kBestFirst };
 
 // Where a kBestFirst scan's evaluations went (all zero for kThesis): the coarse grid, the climbs
-// (their seeds included) and the pixel-by-pixel refinement. A window scored again with a higher
-// bound (see RecognitionScan::sad_at) counts again.
+// (their seeds included) and the pixel-by-pixel refinement.
 struct ScanStats {
   uint64_t coarse = 0;
   uint64_t climb = 0;
@@ -88,6 +87,11 @@ struct RecognitionParams {
   // Gaussian of sigma coarse_blur * (x_offset, y_offset), which widens the face's basin to the grid
   // step; 0 ranks the seeds by their own SAD (then only seeds at or under the threshold climb).
   double coarse_blur = 1.0;
+  // kBestFirst with coarse_blur > 0: the coarse grid ranks its centres against every k-th vector of
+  // the blurred bank, about this many (0: all of them): ranking needs no exact winner, and the grid
+  // is then 8x cheaper with a 256-vector bank. Measured in tests/scan (120 real-face frames): the same
+  // hit rate as all 256 (100 %, seed 232358919).
+  int coarse_vectors = 32;
   // kBestFirst: score the yes/no evaluations against bounds (see above). false: every evaluation
   // scores the whole bank (the same result, more work: for tests and benchmarks to compare).
   bool bounded = true;
@@ -131,7 +135,7 @@ class RecognitionScan {
   // (and flagged) the first time, read back after unless only a lower bound under `bound` is known.
   uint32_t sad_at(const cv::Mat& image, cv::Point p, const net::SomBank& bank, uint32_t bound = UINT32_MAX);
   void scan_thesis(const cv::Mat& image, const net::SomBank& bank, uint32_t threshold);
-  const net::SomBank& coarse_bank(const net::SomBank& bank, double sx, double sy);
+  const net::SomBank& coarse_bank(const net::SomBank& bank, double sx, double sy, int vectors);
   void scan_best_first(const cv::Mat& image, const net::SomBank& bank, uint32_t threshold,
                        const RecognitionParams& p);
   // Climbs from `seed` (already scored); returns the climb's top.
@@ -156,6 +160,7 @@ class RecognitionScan {
   std::unique_ptr<net::SomBank> coarse_bank_;
   uint64_t coarse_fingerprint_ = 0;
   double coarse_sx_ = 0, coarse_sy_ = 0;
+  int coarse_vectors_ = 0;
   ScanStats stats_;
   bool bounded_ = false;  // this scan's RecognitionParams::bounded (kBestFirst)
   // The best of the current scan.

@@ -213,20 +213,17 @@ TEST(RecognitionScan, BoundedScanFindsWhatTheUnboundedOneFinds) {
       EXPECT_EQ(a.index, b.index);
       EXPECT_EQ(a.found, b.found);
       EXPECT_EQ(scan.local_maxima(), maxima_b);
-      // The coarse grid and the refinement score each centre once either way; a climb may score a
-      // centre again with a higher bound.
+      // The bounds change what an evaluation reads of the bank, never which centres are scored.
       EXPECT_EQ(scan.stats().coarse, stats_b.coarse);
+      EXPECT_EQ(scan.stats().climb, stats_b.climb);
       EXPECT_EQ(scan.stats().refine, stats_b.refine);
-      EXPECT_GE(scan.stats().climb, stats_b.climb);
       EXPECT_EQ(a.evaluations, scan.stats().coarse + scan.stats().climb + scan.stats().refine);
       evaluations += a.evaluations;
       evaluations_unbounded += b.evaluations;
     }
   }
   EXPECT_GT(evaluations_unbounded, 0u);
-  // Rescoring stays rare (on these banks of near-equal vectors the dropped vectors' partial SADs sit
-  // close to the bound, the worst case for the lower bounds kept: measured about +10 %).
-  EXPECT_LT(evaluations, evaluations_unbounded * 5 / 4);
+  EXPECT_EQ(evaluations, evaluations_unbounded);
 }
 
 TEST(RecognitionScan, ThresholdAndEmptyCases) {

@@ -107,6 +107,9 @@ TEST(RecognitionScanFaces, FindsTheExhaustiveBestWithFarFewerEvaluations) {
   RecognitionParams sharp;
   sharp.coarse_blur = 0;
   tallies.push_back({"best-first, sharp grid", sharp});
+  RecognitionParams coarse_all;
+  coarse_all.coarse_vectors = 0;
+  tallies.push_back({"best-first, coarse all", coarse_all});
   RecognitionParams unbounded;
   unbounded.bounded = false;
   tallies.push_back({"best-first, unbounded", unbounded});
