@@ -260,6 +260,11 @@ void add_track_command(CLI::App& app) {
   cmd->add_option("--fps", a->fps, "Frame rate the cameras are set to (aravis inputs; default 200)")
       ->check(CLI::Range(0.1, 100000.0));
   cmd->add_option(
+         "--realtime", a->realtime,
+         "Cameras: run the threads that receive their packets SCHED_FIFO at this priority (1-99; needs "
+         "root)")
+      ->check(CLI::Range(1, 99));
+  cmd->add_option(
          "--roi-margin", a->roi_margin,
          "Region-of-interest feedback (aravis:LEFT,RIGHT): while tracking, the cameras read only the "
          "area around the predicted face plus this margin in pixels; the full frame when the face is lost")
