@@ -232,7 +232,9 @@ class Steps {
   TerminalProgress& progress() { return progress_; }
   double end() {
     const double s = seconds_since(start_);
-    progress_.show(fmt::format("  done in {:.1f} s", s), true);
+    progress_.show("", true);  // clears the progress line on a terminal
+    fmt::print("  done in {:.1f} s\n", s);
+    std::fflush(stdout);
     return s;
   }
 
@@ -357,6 +359,7 @@ void run_demo(const DemoArgs& a) {
     });
     p.trained_from = "recording:" + (final_out / "train").string();  // where it is once in place
     track::save_profile(profiles, p);
+    steps.progress().show("", true);
     fmt::print("  face {}x{}, recognizer confidence median {:.2f} %\n", p.face.width, p.face.height,
                p.recognizer_confidence_median);
     train_s = steps.end();
