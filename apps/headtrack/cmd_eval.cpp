@@ -29,7 +29,11 @@ Measures (thesis 5.3), over the frames of truth.csv (a frame without a pose coun
   measured frames: correct locks with a valid 3D position. Static segments: runs of >= 2 frames with
     a constant truth position; the first --settle frames are skipped (the median of 4 needs 3 frames,
     the tracker 1-2 to move its window); fewer than --min-static measured frames: not reported.
-  static precision (5.3.9), per mark: truth xyz, n, mean(smoothed - truth) per axis; worst |error|
+  absolute error per mark: truth xyz, n, mean(smoothed - truth) per axis
+  static precision (5.3.9): each mark's error minus the origin (the median error of the marks at the
+    ruler's centre, the marks' median truth position), i.e. the tracker's displacement against the
+    ruler's; the worst is over marks whose face box is inside both images, and the worst over every
+    mark is shown beside it
   static jitter (5.3.7), per mark: max |smoothed - mean(smoothed)| per axis
   dynamic jitter (5.3.8): on moving segments, e = smoothed - truth; |e - running median of e| (centred,
     --median-window measured frames; a running median because the smoother's lag changes with the
