@@ -44,7 +44,8 @@ Measures (thesis 5.3), over the frames of truth.csv (a frame without a pose coun
   depth error: median and p95 (nearest rank) of |z - truth z|, smoothed and raw
 --json: schema "headtrack-eval/1" (stages/eval/report.cpp): schema, classification, config, frames,
   frames_without_pose, target_visible_frames, located_frames, counts{}, rates{} (fractions),
-  time_to_first_lock{}, static{marks[], worst_error_mm, worst_error_norm_mm, worst_jitter_mm},
+  time_to_first_lock{}, static{marks[], reference_marks, precision_mm, precision_any_mm, worst_error_mm,
+  worst_jitter_mm, ...},
   dynamic{segments, n, max_mm, p95_mm}, resolution{focal_px, baseline_mm, at[], smallest_step_mm},
   depth_error{n, median_mm, p95_mm, raw_median_mm, raw_p95_mm}; a measure without data is null.)";
 
