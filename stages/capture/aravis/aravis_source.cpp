@@ -521,11 +521,15 @@ void AravisSource::take_buffer(Camera& cam, Side side, void* raw, int64_t now_ns
   cam.last_buffer_ns = now_ns;
   cam.stats->received++;
   const ArvBufferStatus status = arv_buffer_get_status(buffer);
-  if (status == ARV_BUFFER_STATUS_SUCCESS && cam.skip_frames > 0) {
+  // The first buffer after a (re)start is never returned, whatever its status (so two triggered
+  // cameras skip the same trigger's answer); a bad one is counted as incomplete below.
+  if (cam.skip_frames > 0) {
     cam.skip_frames--;
-    count_drop(DropReason::kStartup);
-    arv_stream_push_buffer(cam.stream, buffer);
-    return;
+    if (status == ARV_BUFFER_STATUS_SUCCESS) {
+      count_drop(DropReason::kStartup);
+      arv_stream_push_buffer(cam.stream, buffer);
+      return;
+    }
   }
   if (status != ARV_BUFFER_STATUS_SUCCESS) {
     cam.stats->incomplete++;
