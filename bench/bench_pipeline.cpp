@@ -35,6 +35,7 @@
 #include "engine/flow/graph_runner.hpp"
 #include "engine/flow/memory_source.hpp"
 #include "profiling/machine.hpp"
+#include "results_section.hpp"
 #include "scan/background_test.hpp"
 #include "scan/recognition_scan.hpp"
 #include "sim/simulation.hpp"
@@ -539,31 +540,6 @@ std::string results_table(const CollectingReporter& rep, int repetitions) {
   return t;
 }
 
-void write_results(const fs::path& file, const std::string& table) {
-  const std::string begin = "<!-- bench-pipeline:begin -->", end = "<!-- bench-pipeline:end -->";
-  std::string text;
-  if (fs::exists(file)) {
-    std::ifstream in(file);
-    text.assign(std::istreambuf_iterator<char>(in), {});
-  }
-  const std::string section = begin + "\n" + table + end;
-  const auto b = text.find(begin), e = text.find(end);
-  if (b != std::string::npos && e != std::string::npos && e > b) {
-    text.replace(b, e + end.size() - b, section);
-  } else {
-    if (!text.empty() && text.back() != '\n') text += '\n';
-    if (!text.empty()) text += '\n';
-    text += section + "\n";
-  }
-  const fs::path tmp = file.string() + ".tmp";
-  {
-    std::ofstream out(tmp);
-    out << text;
-    if (!out.flush()) throw std::runtime_error(tmp.string() + ": cannot write");
-  }
-  fs::rename(tmp, file);
-}
-
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -611,7 +587,7 @@ int main(int argc, char** argv) {
   try {
     benchmark::RunSpecifiedBenchmarks(&rep);
     if (!results.empty()) {
-      write_results(results, results_table(rep, repetitions));
+      headtrack::bench::write_results_section(results, "bench-pipeline", results_table(rep, repetitions));
       fmt::print("wrote {}\n", results);
     }
   } catch (const std::exception& e) {

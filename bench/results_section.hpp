@@ -1,7 +1,7 @@
 // One writer of the marked sections of bench/RESULTS.md: each benchmark program owns the text between
 // `<!-- NAME:begin -->` and `<!-- NAME:end -->` and replaces it (or appends the section), keeping the
 // rest of the file; the file is replaced whole through a temporary (io::write_file_atomically).
-// (bench_pipeline and `headtrack bench-kernels` keep their own copies of this for now.)
+// Used by bench_pipeline, bench_training and `headtrack bench-kernels`.
 #pragma once
 
 #include <filesystem>

@@ -1,50 +1,15 @@
 // `headtrack bench-kernels`: runs the kernel microbenchmarks once and prints the table of ratios.
 #include <fmt/format.h>
 
-#include <fstream>
-#include <sstream>
-
 #include "cli.hpp"
 #include "headtrack/kernels/cpu.hpp"
 #include "io/atomic_file.hpp"
 #include "kernel_benchmarks.hpp"
 #include "profiling/machine.hpp"
 #include "report.hpp"
+#include "results_section.hpp"
 
 namespace headtrack::app {
-namespace {
-
-constexpr std::string_view kBegin = "<!-- bench-kernels:begin -->";
-constexpr std::string_view kEnd = "<!-- bench-kernels:end -->";
-
-// Replaces the bench-kernels section of a results file (or appends it), keeping everything else.
-void update_results(const std::filesystem::path& path, const std::string& section) {
-  std::string old;
-  if (std::filesystem::exists(path)) {
-    std::ifstream in(path, std::ios::binary);
-    if (!in) throw Error("cannot read " + path.string());
-    std::ostringstream ss;
-    ss << in.rdbuf();
-    old = ss.str();
-  }
-  const std::string block = std::string(kBegin) + "\n" + section + std::string(kEnd) + "\n";
-  const auto b = old.find(kBegin);
-  const auto e = old.find(kEnd);
-  std::string updated;
-  if (b != std::string::npos && e != std::string::npos && e > b) {
-    updated = old.substr(0, b) + block +
-              old.substr(e + kEnd.size() + (old.compare(e + kEnd.size(), 1, "\n") == 0 ? 1 : 0));
-  } else if (b != std::string::npos || e != std::string::npos) {
-    throw Error(path.string() + ": has only one of the markers " + std::string(kBegin) + " and " +
-                std::string(kEnd));
-  } else {
-    updated = old.empty() ? "# Benchmark results\n\n" + block : old + "\n" + block;
-  }
-  io::write_file_atomically(path, updated);
-}
-
-}  // namespace
-
 namespace {
 
 void add_bench_kernels_command(CLI::App& app) {
@@ -80,7 +45,7 @@ void add_bench_kernels_command(CLI::App& app) {
         machine, kernels::level_name(kernels::active_level()), opts->repetitions);
     fmt::print("\n{}{}", head, table);
     if (!results->empty()) {
-      update_results(*results, head + table + "\n");
+      bench::write_results_section(*results, "bench-kernels", head + table + "\n");
       fmt::print("\nWrote the table into {}\n", *results);
     }
   });
