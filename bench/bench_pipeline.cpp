@@ -38,6 +38,7 @@
 #include "results_section.hpp"
 #include "scan/background_test.hpp"
 #include "scan/recognition_scan.hpp"
+#include "sim/blob_face.hpp"
 #include "sim/simulation.hpp"
 #include "track/profile.hpp"
 #include "track/rig.hpp"
@@ -55,23 +56,6 @@ std::string q(const fs::path& p) {
 void run_or_throw(const std::string& command) {
   const std::string c = command + " > /dev/null 2>&1";
   if (std::system(c.c_str()) != 0) throw std::runtime_error("bench_pipeline: failed: " + command);
-}
-
-fs::path write_blob_face(const fs::path& dir) {
-  cv::Mat img(120, 100, CV_8U);
-  cv::RNG rng(7);
-  rng.fill(img, cv::RNG::UNIFORM, 10, 40);
-  for (int y = 0; y < img.rows; ++y) {
-    for (int x = 0; x < img.cols; ++x) {
-      const double r2 = (x - 49.5) * (x - 49.5) + (y - 59.5) * (y - 59.5);
-      const double v =
-          200.0 * std::exp(-r2 / (2 * 12.0 * 12.0)) + 15.0 * std::sin(x * 0.7) * std::cos(y * 0.5);
-      if (v > 1) img.at<uchar>(y, x) = cv::saturate_cast<uchar>(v + 20);
-    }
-  }
-  const fs::path file = dir / "blob_face.png";
-  cv::imwrite(file.string(), img);
-  return file;
 }
 
 // One image size's material: the test recording in memory, the rig and the trained profile.
@@ -118,7 +102,7 @@ Material& material(int width) {
     test_target = " --data " + q(data) + " --target video:600";
     m.target = "the franck.mp4 face (shared data)";
   } else {
-    train_target = test_target = " --target image:" + write_blob_face(dir).string() + "@0,0,100,120";
+    train_target = test_target = " --target image:" + sim::write_blob_face(dir).string() + "@0,0,100,120";
     m.target = "a synthetic blob face (no shared data)";
   }
   if (!fs::exists(dir / "train")) {

@@ -21,10 +21,10 @@
 #include <sstream>
 #include <thread>
 
-#include "../flow/blob_face.hpp"
 #include "engine/output/packets.hpp"
 #include "live_test_util.hpp"
 #include "profiling/latency_log.hpp"
+#include "sim/blob_face.hpp"
 #include "sim/simulation.hpp"
 
 namespace headtrack::capture {
@@ -155,7 +155,7 @@ class LiveTrack : public ::testing::Test {
     if (!netns_->ok()) return;
     const fs::path d = dir_->path();
     const std::string face =
-        " --target image:" + headtrack::test::write_blob_face(d).string() + "@0,0,100,120 --noise 1";
+        " --target image:" + headtrack::sim::write_blob_face(d).string() + "@0,0,100,120 --noise 1";
     const auto run = [](const std::string& cmd) {
       const auto r = headtrack::test::run_command(cmd + " 2>&1");
       EXPECT_EQ(r.status, 0) << cmd << "\n" << r.output;
@@ -331,9 +331,11 @@ TEST_F(LiveTrack, TracksServedCamerasAgainstTruthWithAndWithoutRegionsOfInterest
       reference.median(), reference.mm.size(), full_e.median(), full_e.mm.size(), roi_e.median(),
       roi_e.mm.size());
   // Poses live, with or without regions, as close to the truth as the replay's (a frame dropped here
-  // and there changes the tracker's history, so not bit for bit).
-  EXPECT_GT(full_e.mm.size(), 50u) << full.output;
-  EXPECT_GT(roi_e.mm.size(), 50u) << roi.output;
+  // and there changes the tracker's history, so not bit for bit). On a loaded 2-core machine most pairs
+  // can be dropped at the head (counted, checked above: 494 of 600 once, with builds running beside it),
+  // so the floor is what a median needs, not a throughput.
+  EXPECT_GT(full_e.mm.size(), 20u) << full.output;
+  EXPECT_GT(roi_e.mm.size(), 20u) << roi.output;
   EXPECT_LE(full_e.median(), reference.median() + 5.0);
   EXPECT_LE(roi_e.median(), reference.median() + 5.0);
 }

@@ -163,7 +163,9 @@ TEST_F(E2eTracking, RulerXyz) {
   // static precision x 5.7, y 2.6, z 5.4 mm. Asserted: what is solid.
   EXPECT_GE(e.correct, 2);
   EXPECT_EQ(e.wrong_face, 0);  // nobody else in view
-  if (e.depth.n > 0) EXPECT_LE(e.depth.median_mm, 10);
+  if (e.depth.n > 0) {
+    EXPECT_LE(e.depth.median_mm, 10);
+  }
 }
 
 TEST_F(E2eTracking, Static) {

@@ -15,12 +15,12 @@
 #include <set>
 #include <sstream>
 
-#include "blob_face.hpp"
 #include "engine/core/latency_log.hpp"
 #include "engine/flow/bodies.hpp"
 #include "engine/flow/graph_runner.hpp"
 #include "engine/flow/memory_source.hpp"
 #include "profiling/latency_log.hpp"
+#include "sim/blob_face.hpp"
 #include "sim/simulation.hpp"
 #include "support/test_support.hpp"
 #include "track/profile.hpp"
@@ -42,7 +42,7 @@ class GraphRunner : public ::testing::Test {
   static void SetUpTestSuite() {
     dir_ = new test::TempDir();
     const fs::path root = dir_->path();
-    const std::string face = test::write_blob_face(root).string() + "@0,0,100,120";
+    const std::string face = sim::write_blob_face(root).string() + "@0,0,100,120";
     auto sim = [&](const std::string& name, const std::string& args) {
       const auto r = test::run_command(q(test::headtrack_binary()) + " simulate --out " + q(root / name) +
                                        " --target image:" + face + " --noise 1 " + args);

@@ -244,7 +244,9 @@ TEST(RecognitionScan, ThresholdAndEmptyCases) {
     EXPECT_FALSE(none.found);
     EXPECT_GT(none.evaluations, 0u);
     // The thesis's order climbs only from seeds under the threshold: none here.
-    if (order == SeedOrder::kThesis) EXPECT_TRUE(seeded.local_maxima().empty());
+    if (order == SeedOrder::kThesis) {
+      EXPECT_TRUE(seeded.local_maxima().empty());
+    }
   }
   EXPECT_FALSE(exhaustive.scan(img, bank, 0.0).found);
   // With the face in, a threshold above its coarse samples finds it exactly.

@@ -82,6 +82,7 @@ std::vector<int> training_views(int test_view) {
 }
 
 struct Tally {
+  Tally(const char* n, const RecognitionParams& p) : name(n), params(p) {}
   const char* name;
   RecognitionParams params;
   int hits = 0;

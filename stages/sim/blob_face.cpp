@@ -1,17 +1,12 @@
-// A Gaussian-blob "face" over a random texture, for simulated recordings that need no shared data
-// (the flow-graph tests and the live-camera tracking test).
-#pragma once
+#include "sim/blob_face.hpp"
 
 #include <cmath>
-#include <filesystem>
 #include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
 
-namespace headtrack::test {
+namespace headtrack::sim {
 
-// Writes DIR/blob_face.png (100 x 120) and returns its path; the simulator takes it as
-// "--target image:PATH@0,0,100,120".
-inline std::filesystem::path write_blob_face(const std::filesystem::path& dir) {
+std::filesystem::path write_blob_face(const std::filesystem::path& dir) {
   cv::Mat img(120, 100, CV_8U);
   cv::RNG rng(7);
   rng.fill(img, cv::RNG::UNIFORM, 10, 40);
@@ -28,4 +23,4 @@ inline std::filesystem::path write_blob_face(const std::filesystem::path& dir) {
   return file;
 }
 
-}  // namespace headtrack::test
+}  // namespace headtrack::sim
