@@ -189,8 +189,14 @@ GraphStats run_graph(io::FrameSource& source, track::Rig& rig, track::Tracker& t
       track_frame_parallel(tracker, s->w);
       return s;
     });
-    // Serial and fed by the serial tracker, so in order too. The slot goes back to the pool before the
-    // token: the capture node then always finds a free slot (replay).
+    // A serial node's successors are not fed in its processing order: when a body ends, oneTBB spawns
+    // the next queued input's task before it puts the result to the successors, so another thread can
+    // finish frame n+1's tracker body and reach the output first (seen: a poses file with frame 11
+    // after 13). The tracker's state stays right (its bodies run one at a time, in order); the
+    // outputs are put back in admission order here.
+    fg::sequencer_node<Slot*> out_order(g, [](Slot* const& s) { return static_cast<std::size_t>(s->seq); });
+    // Serial and fed in order. The slot goes back to the pool before the token: the capture node then
+    // always finds a free slot (replay).
     fg::function_node<Slot*, fg::continue_msg> output_node(g, fg::serial, [&](Slot* s) {
       output(outputs, s->w);
       ++stats.frames;
@@ -214,7 +220,8 @@ GraphStats run_graph(io::FrameSource& source, track::Rig& rig, track::Tracker& t
     fg::make_edge(right_node, fg::input_port<1>(join));
     fg::make_edge(join, in_order);
     fg::make_edge(in_order, tracker_node);
-    fg::make_edge(tracker_node, output_node);
+    fg::make_edge(tracker_node, out_order);
+    fg::make_edge(out_order, output_node);
 
     capture_node.activate();
     g.wait_for_all();
