@@ -22,7 +22,6 @@ struct FrameWork {
   track::ImagePyramid left, right;    // rectified level 0 and its reductions
   io::FrameInfo info;
   LatencyRecord record;
-  track::SideCandidate cand_left, cand_right;
   track::Pose pose;
 };
 

@@ -2,7 +2,7 @@
 
 #include <oneapi/tbb/flow_graph.h>
 #include <oneapi/tbb/info.h>
-#include <oneapi/tbb/parallel_invoke.h>
+#include <oneapi/tbb/parallel_for.h>
 #include <oneapi/tbb/task_arena.h>
 
 #include <chrono>
@@ -37,20 +37,6 @@ std::array<const uint8_t*, 6> own_buffers(const FrameWork& w) {
 }
 
 using Pair = std::tuple<Slot*, Slot*>;
-
-// The tracker's part of one frame: as track_frame() (bodies.cpp), with the two recognizers of
-// RECOGNIZE mode run in parallel (they touch separate state, tracker.hpp).
-void track_frame_parallel(track::Tracker& tracker, FrameWork& w) {
-  ScopedStage s(w.record, Stage::tracker);
-  if (tracker.mode() == track::Mode::kRecognize) {
-    oneapi::tbb::parallel_invoke([&] { w.cand_left = tracker.recognize(track::Side::kLeft, w.left); },
-                                 [&] { w.cand_right = tracker.recognize(track::Side::kRight, w.right); });
-    w.pose = tracker.finish(w.info.frame_id, w.left, w.right, &w.cand_left, &w.cand_right);
-  } else {
-    w.pose = tracker.finish(w.info.frame_id, w.left, w.right, nullptr, nullptr);
-  }
-  w.record.mode = w.pose.mode == track::Mode::kTrack ? Mode::track : Mode::recognize;
-}
 
 // The head of the graph: reads frames and admits them into free slots. Called by the input_node only,
 // one call at a time.
@@ -156,6 +142,15 @@ GraphStats run_graph(io::FrameSource& source, track::Rig& rig, track::Tracker& t
   oneapi::tbb::task_arena arena(options.threads > 0 ? options.threads
                                                     : oneapi::tbb::info::default_concurrency());
   stats.threads = arena.max_concurrency();
+  // A recognition frame's six scans (two sides, three levels) on the arena's threads; the tracker
+  // combines them in a fixed order, so the poses are the serial runner's. Restored on every way out.
+  tracker.set_task_runner([](int n, const std::function<void(int)>& task) {
+    oneapi::tbb::parallel_for(0, n, [&](int i) { task(i); });
+  });
+  struct RestoreRunner {
+    track::Tracker& t;
+    ~RestoreRunner() { t.set_task_runner({}); }
+  } restore{tracker};
   const auto start = std::chrono::steady_clock::now();
   arena.execute([&] {
     fg::graph g;
@@ -186,7 +181,7 @@ GraphStats run_graph(io::FrameSource& source, track::Rig& rig, track::Tracker& t
         g, [](const Pair& p) { return static_cast<std::size_t>(std::get<0>(p)->seq); });
     fg::function_node<Pair, Slot*> tracker_node(g, fg::serial, [&](const Pair& p) {
       Slot* s = std::get<0>(p);
-      track_frame_parallel(tracker, s->w);
+      track_frame(tracker, s->w);
       return s;
     });
     // A serial node's successors are not fed in its processing order: when a body ends, oneTBB spawns

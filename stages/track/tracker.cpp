@@ -165,28 +165,52 @@ Tracker::SideState& Tracker::side(Side s) {
   return s == Side::kRight ? *right_ : *left_;
 }
 
-SideCandidate Tracker::recognize(Side s, const ImagePyramid& image) {
-  SideState& st = side(s);
-  SideCandidate best;
+void Tracker::set_task_runner(TaskRunner run) {
+  run_ = std::move(run);
+}
+
+void Tracker::recognize(const ImagePyramid& left, const ImagePyramid& right, SideCandidate& l,
+                        SideCandidate& r) {
   scan::RecognitionParams params;
   params.threshold_percent = config_.recognition_threshold;
-  for (int l = 0; l < kLevels; ++l) {
-    const cv::Mat& img = image.level[l];
-    if (img.cols < profile_.face.width || img.rows < profile_.face.height) continue;
-    const scan::ScanResult r = st.scans[l]->scan(img, st.nets->recognizer, params);
-    best.evaluations += r.evaluations;
-    if (!r.found || r.sad >= best.sad) continue;
-    if (!st.backgrounds.empty() && !st.backgrounds[l]->is_face(img, r.position, r.sad)) {
-      best.background_rejected = true;
-      continue;
-    }
-    best.found = true;
-    best.level = l;
-    best.position = r.position;
-    best.sad = r.sad;
-    best.confidence = r.confidence;
+  const auto image = [&](int side, int level) -> const cv::Mat& {
+    return (side == 0 ? left : right).level[static_cast<size_t>(level)];
+  };
+  std::array<scan::ScanResult, 2 * kLevels> results{};
+  const auto task = [&](int i) {
+    const int s = i / kLevels, lv = i % kLevels;
+    const cv::Mat& img = image(s, lv);
+    if (img.cols < profile_.face.width || img.rows < profile_.face.height) return;
+    SideState& st = side(s == 0 ? Side::kLeft : Side::kRight);
+    results[static_cast<size_t>(i)] =
+        st.scans[static_cast<size_t>(lv)]->scan(img, st.nets->recognizer, params);
+  };
+  if (run_) {
+    run_(2 * kLevels, task);
+  } else {
+    for (int i = 0; i < 2 * kLevels; ++i) task(i);
   }
-  return best;
+  for (int s = 0; s < 2; ++s) {
+    SideState& st = side(s == 0 ? Side::kLeft : Side::kRight);
+    SideCandidate& best = s == 0 ? l : r;
+    best = {};
+    for (int lv = 0; lv < kLevels; ++lv) {
+      const scan::ScanResult& res = results[static_cast<size_t>(s * kLevels + lv)];
+      best.evaluations += res.evaluations;
+      if (!res.found || res.sad >= best.sad) continue;
+      const cv::Mat& img = image(s, lv);
+      if (!st.backgrounds.empty() &&
+          !st.backgrounds[static_cast<size_t>(lv)]->is_face(img, res.position, res.sad)) {
+        best.background_rejected = true;
+        continue;
+      }
+      best.found = true;
+      best.level = lv;
+      best.position = res.position;
+      best.sad = res.sad;
+      best.confidence = res.confidence;
+    }
+  }
 }
 
 void Tracker::lose() {
@@ -226,16 +250,15 @@ bool Tracker::lock_on(Pose& pose, const SideCandidate& l, const SideCandidate& r
   return true;
 }
 
-Pose Tracker::finish(int64_t frame_id, const ImagePyramid& left, const ImagePyramid& right,
-                     const SideCandidate* l, const SideCandidate* r) {
+Pose Tracker::process(int64_t frame_id, const ImagePyramid& left, const ImagePyramid& right) {
   Pose pose;
   pose.frame_id = frame_id;
   pose.mode = mode_;
   if (mode_ == Mode::kRecognize) {
-    if (l == nullptr || r == nullptr)
-      throw std::invalid_argument("tracker: recognition results of both sides needed");
-    pose.evaluations = l->evaluations + r->evaluations;
-    if (!lock_on(pose, *l, *r)) return pose;
+    SideCandidate l, r;
+    recognize(left, right, l, r);
+    pose.evaluations = l.evaluations + r.evaluations;
+    if (!lock_on(pose, l, r)) return pose;
   } else {
     SideState& st = side(tracked_);
     const cv::Mat& img = (tracked_ == Side::kLeft ? left : right).level[level_];
@@ -248,10 +271,9 @@ Pose Tracker::finish(int64_t frame_id, const ImagePyramid& left, const ImagePyra
       lose();
       if (!config_.recognize_on_loss) return pose;
       // The face left the predicted window (a jump larger than w/2, or a fast move): recognize it in
-      // this same frame rather than report it lost and wait for the next. Serial here, in the graph
-      // too, so both runners give the same poses.
-      const SideCandidate lc = recognize(Side::kLeft, left);
-      const SideCandidate rc = recognize(Side::kRight, right);
+      // this same frame rather than report it lost and wait for the next.
+      SideCandidate lc, rc;
+      recognize(left, right, lc, rc);
       pose.evaluations += lc.evaluations + rc.evaluations;
       pose.mode = Mode::kRecognize;
       if (!lock_on(pose, lc, rc)) return pose;
@@ -297,15 +319,6 @@ void Tracker::locate_3d(Pose& pose, const ImagePyramid& left, const ImagePyramid
   pose.raw_mm = *p;
   pose.smoothed_mm = smoother_.push(*p);
   disparity_.update(m.disparity);
-}
-
-Pose Tracker::process(int64_t frame_id, const ImagePyramid& left, const ImagePyramid& right) {
-  if (mode_ == Mode::kRecognize) {
-    const SideCandidate l = recognize(Side::kLeft, left);
-    const SideCandidate r = recognize(Side::kRight, right);
-    return finish(frame_id, left, right, &l, &r);
-  }
-  return finish(frame_id, left, right, nullptr, nullptr);
 }
 
 }  // namespace headtrack::track

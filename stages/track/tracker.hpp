@@ -5,12 +5,14 @@
 //   hill-climbing scan; a side's best window counts only at or under the recognition threshold and,
 //   with a background snapshot, only if it is closer to the recognizer than to the background at the
 //   same place (the background test). Arbitration: the side with the better (lower) confidence is
-//   tracked; with neither, recognition goes on next frame. The two sides touch separate state, so
-//   recognize(kLeft) and recognize(kRight) may run at the same time (the engine runs them in parallel).
+//   tracked; with neither, recognition goes on next frame. The scans of each (side, level) touch
+//   separate state: a frame's six scans are independent tasks, run by the tracker's TaskRunner (in
+//   order by default; the engine runs them on its threads), then combined in level order, so the
+//   result does not depend on how they ran.
 // TRACK (5.2 (8)-(10)): the detector every w/10, h/10 in the 2w x 2h window around the predicted
 //   position on the tracked side and level, then the tracking net pixel by pixel within +-w/10, +-h/10;
 //   above the detection threshold the track is lost and the same frame is recognized again (both sides,
-//   serially inside finish(); recognize_on_loss, the thesis waits for the next frame). The prediction
+//   through the same TaskRunner; recognize_on_loss, the thesis waits for the next frame). The prediction
 //   is next = current + (current - previous).
 // Then (5.2 (11), (12)): the face window, scaled to level 0, is matched in the other image along the
 //   same rows (around the predicted disparity while tracking), triangulated through Q, and smoothed by
@@ -19,6 +21,7 @@
 
 #include <cstdint>
 #include <filesystem>
+#include <functional>
 #include <memory>
 #include <optional>
 #include <string>
@@ -86,6 +89,10 @@ struct Pose {
   uint64_t evaluations = 0;  // network windows scored this frame
 };
 
+// Runs task(0) to task(n - 1) and returns when every one has finished; they may run at the same time
+// and in any order. The tracker's default runs them in order on the calling thread.
+using TaskRunner = std::function<void(int n, const std::function<void(int)>& task)>;
+
 class Tracker {
  public:
   // q: the rectification's disparity-to-depth matrix. image: the level-0 size of both cameras.
@@ -99,15 +106,10 @@ class Tracker {
   Mode mode() const { return mode_; }
   const TrackerConfig& config() const { return config_; }
 
-  // RECOGNIZE mode: the recognition of one side over every level (touches that side's state only).
-  SideCandidate recognize(Side side, const ImagePyramid& image);
+  // Who runs a frame's recognition scans (see TaskRunner); an empty one restores the default.
+  void set_task_runner(TaskRunner run);
 
-  // The rest of the frame. In RECOGNIZE mode `left` and `right` are the two sides' recognize()
-  // results of this frame; in TRACK mode they are ignored (pass nullptr).
-  Pose finish(int64_t frame_id, const ImagePyramid& left, const ImagePyramid& right, const SideCandidate* l,
-              const SideCandidate* r);
-
-  // recognize() on both sides if needed, then finish(): the serial runner.
+  // One frame: recognition of both sides in RECOGNIZE mode, the search in TRACK mode, then stereo.
   Pose process(int64_t frame_id, const ImagePyramid& left, const ImagePyramid& right);
 
   // Forgets the track (mode back to RECOGNIZE).
@@ -116,6 +118,9 @@ class Tracker {
  private:
   struct SideState;
   SideState& side(Side s);
+  // Both sides' recognition over every level: the (side, level) scans as tasks, then each side's best
+  // in level order (ties to the lower level; the background test on a window that would be best).
+  void recognize(const ImagePyramid& left, const ImagePyramid& right, SideCandidate& l, SideCandidate& r);
   void locate_3d(Pose& pose, const ImagePyramid& left, const ImagePyramid& right, bool tracking);
   void lose();
   // Arbitration between the two sides' recognitions; on a lock, TRACK mode from this frame on.
@@ -126,6 +131,7 @@ class Tracker {
   cv::Size image_;
   const kernels::Table* kernels_;
   std::unique_ptr<SideState> left_, right_;
+  TaskRunner run_;
   stereo::StereoMatcher matcher_;
   stereo::Triangulator triangulator_;
   pyramid::Pyramid pyramid_;
