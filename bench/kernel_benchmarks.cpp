@@ -129,12 +129,13 @@ void register_bank(k::CpuLevel level) {
         [fn = v.bank_winner](benchmark::State& st) {
           const Data& d = data();
           const k::BankView bank = d.view(true);
-          const k::Winner want = k::variants_of(k::CpuLevel::kScalar).bank_winner(d.query.data(), bank);
-          if (!(fn(d.query.data(), bank) == want)) {
+          const k::Winner want =
+              k::variants_of(k::CpuLevel::kScalar).bank_winner(d.query.data(), bank, UINT32_MAX);
+          if (!(fn(d.query.data(), bank, UINT32_MAX) == want)) {
             st.SkipWithError("winner differs from the scalar reference");
             return;
           }
-          for (auto _ : st) benchmark::DoNotOptimize(fn(d.query.data(), bank));
+          for (auto _ : st) benchmark::DoNotOptimize(fn(d.query.data(), bank, UINT32_MAX));
           // Nominal bytes: the whole bank, though pruning skips most of it.
           st.SetBytesProcessed(static_cast<int64_t>(st.iterations() * d.bank.size()));
         });
@@ -178,7 +179,8 @@ void register_bank_opencv() {
       }
       return best;
     };
-    if (!(run() == k::variants_of(k::CpuLevel::kScalar).bank_winner(d.query.data(), d.view(false)))) {
+    if (!(run() ==
+          k::variants_of(k::CpuLevel::kScalar).bank_winner(d.query.data(), d.view(false), UINT32_MAX))) {
       st.SkipWithError("winner differs from the scalar reference");
       return;
     }

@@ -21,8 +21,8 @@ namespace headtrack::kernels::generic {
 // each only when strictly below it. The result is the exhaustive winner with ties to the lowest index,
 // whatever was pruned.
 template <class Ops>
-inline Winner bank_winner(const uint8_t* query, const BankView& bank) {
-  Winner best;
+inline Winner bank_winner(const uint8_t* query, const BankView& bank, uint32_t bound) {
+  Winner best{UINT32_MAX, bound};
   const uint32_t qsum = bank.sums != nullptr ? Ops::sum(query, bank.len) : 0;
   size_t group[4];
   size_t i = 0;
@@ -32,8 +32,8 @@ inline Winner bank_winner(const uint8_t* query, const BankView& bank) {
     for (; i < bank.count && g < 4; ++i) {
       if (bank.sums != nullptr) {
         const uint32_t s = bank.sums[i];
-        const uint32_t bound = s > qsum ? s - qsum : qsum - s;
-        if (bound >= best.sad) continue;
+        const uint32_t lower = s > qsum ? s - qsum : qsum - s;
+        if (lower >= best.sad) continue;
       }
       group[g++] = i;
     }

@@ -6,7 +6,7 @@
 
 #define HEADTRACK_DECLARE_KERNELS                                                                         \
   uint32_t sad(const uint8_t* a, const uint8_t* b, size_t n);                                             \
-  Winner bank_winner(const uint8_t* query, const BankView& bank);                                         \
+  Winner bank_winner(const uint8_t* query, const BankView& bank, uint32_t bound);                         \
   void bank_sads(const uint8_t* query, const BankView& bank, uint32_t* out);                              \
   uint32_t block_sad(const uint8_t* a, ptrdiff_t a_stride, const uint8_t* b, ptrdiff_t b_stride, int w,   \
                      int h);                                                                              \

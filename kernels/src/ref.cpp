@@ -15,15 +15,15 @@ uint32_t sad(const uint8_t* a, const uint8_t* b, size_t n) {
   return sum;
 }
 
-Winner bank_winner(const uint8_t* query, const BankView& bank) {
+Winner bank_winner(const uint8_t* query, const BankView& bank, uint32_t bound) {
   assert(bank.stride >= bank.len || bank.count <= 1);
-  Winner best;
+  Winner best{UINT32_MAX, bound};
   const uint32_t qsum = bank.sums != nullptr ? byte_sum(query, bank.len) : 0;
   for (size_t i = 0; i < bank.count; ++i) {
     if (bank.sums != nullptr) {
       const uint32_t s = bank.sums[i];
-      const uint32_t bound = s > qsum ? s - qsum : qsum - s;
-      if (bound >= best.sad) continue;  // cannot beat (ties go to the lower index already held)
+      const uint32_t lower = s > qsum ? s - qsum : qsum - s;
+      if (lower >= best.sad) continue;  // cannot beat (ties go to the lower index already held)
     }
     const uint8_t* v = bank.data + i * bank.stride;
     uint32_t partial = 0;

@@ -112,8 +112,8 @@ uint32_t sad(const uint8_t* a, const uint8_t* b, size_t n) {
   return sad_impl(a, b, n);
 }
 
-Winner bank_winner(const uint8_t* query, const BankView& bank) {
-  return generic::bank_winner<Ops>(query, bank);
+Winner bank_winner(const uint8_t* query, const BankView& bank, uint32_t bound) {
+  return generic::bank_winner<Ops>(query, bank, bound);
 }
 
 void bank_sads(const uint8_t* query, const BankView& bank, uint32_t* out) {

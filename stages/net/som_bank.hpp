@@ -60,7 +60,7 @@ class SomBank {
 
   // The closest vector by SAD (lowest index on ties); {UINT32_MAX, UINT32_MAX} for an empty bank.
   kernels::Winner winner(const uint8_t* query, const kernels::Table& k = kernels::active()) const {
-    return k.bank_winner(query, view());
+    return k.bank_winner(query, view(), UINT32_MAX);
   }
 
   double confidence(uint32_t sad) const { return confidence_percent(sad, len_); }

@@ -36,17 +36,17 @@ class WindowScorer {
   kernels::Winner score(const cv::Mat& image, cv::Point centre, const net::SomBank& bank) {
     gather(image, centre, window_.data());
     ++evaluations_;
-    return kernels_->bank_winner(window_.data(), bank.view());
+    return kernels_->bank_winner(window_.data(), bank.view(), UINT32_MAX);
   }
   const uint8_t* last_window() const { return window_.data(); }
 
-  // score() for a caller that only needs the winner when its SAD is under `bound` (a climb asks
-  // whether a neighbour is at or under its current SAD; the refinement whether a window beats the
-  // best so far). The same winner as score() (ties to the lowest index) when that winner's SAD is
-  // under `bound`; otherwise {UINT32_MAX, L} with bound <= L <= the winner's SAD: a lower bound, often
-  // well over `bound` (the smallest partial SAD at which a vector was dropped). Vectors
-  // are skipped by the byte-sum bound and dropped after the first chunk whose partial SAD reaches
-  // `bound`, so a window far worse than the bound reads a fraction of the bank. Counts one evaluation.
+  // score() for a caller that only needs the winner when its SAD is under `bound` (the refinement asks
+  // whether a window beats the best so far, the coarse grid whether it beats the worst seed kept, the
+  // detector whether it beats the best centre). The same winner as score() (ties to the lowest index)
+  // when that winner's SAD is under `bound`; otherwise {UINT32_MAX, bound}: a lower bound on the
+  // winner's SAD. The kernel prunes against the bound from the first vector on (byte-sum bound, then
+  // partial SADs chunk by chunk), so a window far worse than the bound reads a fraction of the bank.
+  // Counts one evaluation.
   kernels::Winner score_below(const cv::Mat& image, cv::Point centre, const net::SomBank& bank,
                               uint32_t bound) {
     gather(image, centre, window_.data());
@@ -69,7 +69,6 @@ class WindowScorer {
   size_t len_;
   const kernels::Table* kernels_;
   std::vector<uint8_t> window_;
-  std::vector<uint8_t> zeros_;  // length() zero bytes: SAD against them is the window's byte sum
   uint64_t evaluations_ = 0;
 };
 

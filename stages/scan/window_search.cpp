@@ -20,18 +20,27 @@ SearchResult WindowSearch::search(const cv::Mat& image, cv::Point predicted, con
   const int kx = (w / 2) / xo;
   const int ky = (h / 2) / yo;
 
-  // 1. Detector grid.
+  // 1. Detector grid: the best centre, the first in raster order among equal SADs. The prediction's
+  // own centre is scored first, so its SAD bounds the others from the start (the face is usually near
+  // it): a centre before the best in raster order wins a tie, so it is scored under best + 1, one
+  // after it under best. The same centre and SAD as scoring every centre in full, in raster order.
   scorer_.reset_evaluations();
   kernels::Winner best;
+  const auto before = [](cv::Point a, cv::Point b) { return a.y != b.y ? a.y < b.y : a.x < b.x; };
+  if (valid.contains(predicted)) {
+    best = scorer_.score(image, predicted, detector);
+    r.detected = predicted;
+  }
   for (int j = -ky; j <= ky; ++j) {
     for (int i = -kx; i <= kx; ++i) {
       const cv::Point p{predicted.x + i * xo, predicted.y + j * yo};
-      if (!valid.contains(p)) continue;
-      const kernels::Winner win = scorer_.score(image, p, detector);
-      if (win.sad < best.sad) {
-        best = win;
-        r.detected = p;
-      }
+      if (!valid.contains(p) || p == predicted) continue;
+      const bool wins_tie = r.detected.x < 0 || before(p, r.detected);
+      const uint32_t bound = best.sad == UINT32_MAX ? UINT32_MAX : best.sad + (wins_tie ? 1 : 0);
+      const kernels::Winner win = scorer_.score_below(image, p, detector, bound);
+      if (win.index == UINT32_MAX) continue;
+      best = win;
+      r.detected = p;
     }
   }
   r.detector_evaluations = scorer_.evaluations();
@@ -49,8 +58,8 @@ SearchResult WindowSearch::search(const cv::Mat& image, cv::Point predicted, con
     for (int dx = -xo; dx <= xo; ++dx) {
       const cv::Point q{r.detected.x + dx, r.detected.y + dy};
       if ((dx == 0 && dy == 0) || !valid.contains(q)) continue;
-      const kernels::Winner win = scorer_.score(image, q, tracker);
-      if (win.sad < tbest.sad) {
+      const kernels::Winner win = scorer_.score_below(image, q, tracker, tbest.sad);  // only a better one
+      if (win.index != UINT32_MAX) {
         tbest = win;
         r.position = q;
       }

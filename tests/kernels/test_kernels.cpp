@@ -152,10 +152,19 @@ TEST_F(Kernels, BankWinnerEqualsBruteForceTiesToLowestIndex) {
           }
           const Winner want = brute_winner(q.data(), bank);
           for (bool sums : {false, true}) {
-            ASSERT_EQ(v.bank_winner(q.data(), bank.view(sums)), want)
+            ASSERT_EQ(v.bank_winner(q.data(), bank.view(sums), UINT32_MAX), want)
                 << name(level) << " count=" << count << " len=" << len << " stride=" << bank.stride
                 << " sums=" << sums;
-            ASSERT_EQ(table_for(level).bank_winner(q.data(), bank.view(sums)), want) << name(level);
+            ASSERT_EQ(table_for(level).bank_winner(q.data(), bank.view(sums), UINT32_MAX), want)
+                << name(level);
+            // Under a bound: the same winner when its SAD is under it, else {none, bound}; the
+            // bound at the winner's SAD itself must miss (strictly under).
+            for (uint32_t bound : {0u, want.sad / 2, want.sad, want.sad + 1, want.sad + 1000}) {
+              const Winner expect = want.sad < bound ? want : Winner{UINT32_MAX, bound};
+              ASSERT_EQ(v.bank_winner(q.data(), bank.view(sums), bound), expect)
+                  << name(level) << " count=" << count << " len=" << len << " bound=" << bound
+                  << " sums=" << sums;
+            }
           }
         }
       }
@@ -170,7 +179,7 @@ TEST_F(Kernels, BankWinnerAllEqualPicksFirstAndWorstCaseIsExact) {
     Bank same = make_bank(64, 3016, 3016, rng, Fill::kZero);
     std::vector<uint8_t> q(3016, 255);
     for (bool sums : {false, true}) {
-      EXPECT_EQ(v.bank_winner(q.data(), same.view(sums)), (Winner{0, 255u * 3016}))
+      EXPECT_EQ(v.bank_winner(q.data(), same.view(sums), UINT32_MAX), (Winner{0, 255u * 3016}))
           << name(level) << " sums=" << sums;
     }
     // Checkerboard against its inverse: maximal SAD everywhere except one planted exact match.
@@ -179,10 +188,12 @@ TEST_F(Kernels, BankWinnerAllEqualPicksFirstAndWorstCaseIsExact) {
     fill(cq.data(), cq.size(), Fill::kChecker, rng);
     std::memcpy(checker.data.data() + 17 * 3840, cq.data(), 3840);
     checker.sums[17] = byte_sum(cq.data(), 3840);
-    EXPECT_EQ(v.bank_winner(cq.data(), checker.view(true)), (Winner{17, 0})) << name(level);
+    EXPECT_EQ(v.bank_winner(cq.data(), checker.view(true), UINT32_MAX), (Winner{17, 0})) << name(level);
+    EXPECT_EQ(v.bank_winner(cq.data(), checker.view(true), 1), (Winner{17, 0})) << name(level);
     // Empty bank.
     const BankView empty{nullptr, 0, 16, 16, nullptr};
-    EXPECT_EQ(v.bank_winner(q.data(), empty), Winner{}) << name(level);
+    EXPECT_EQ(v.bank_winner(q.data(), empty, UINT32_MAX), Winner{}) << name(level);
+    EXPECT_EQ(v.bank_winner(q.data(), empty, 7), (Winner{UINT32_MAX, 7})) << name(level);
   }
 }
 

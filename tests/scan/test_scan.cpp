@@ -324,5 +324,73 @@ TEST(WindowSearch, RefindsAFaceMovedByAFewPixels) {
   EXPECT_EQ(r.position, cv::Point(20, 25));
 }
 
+// The search as the thesis states it: every detector centre scored in full in raster order (the first
+// of equal SADs kept), then every tracker position, the detector's best first.
+SearchResult reference_search(WindowScorer& scorer, const cv::Mat& img, cv::Point predicted,
+                              const net::SomBank& detector, const net::SomBank& tracker, double threshold) {
+  SearchResult r;
+  const cv::Rect valid = scorer.centres(img.size());
+  const int xo = offset_x(kW), yo = offset_y(kH);
+  kernels::Winner best;
+  for (int j = -((kH / 2) / yo); j <= (kH / 2) / yo; ++j)
+    for (int i = -((kW / 2) / xo); i <= (kW / 2) / xo; ++i) {
+      const cv::Point p{predicted.x + i * xo, predicted.y + j * yo};
+      if (!valid.contains(p)) continue;
+      const kernels::Winner w = scorer.score(img, p, detector);
+      if (w.sad < best.sad) {
+        best = w;
+        r.detected = p;
+      }
+    }
+  r.detector_sad = best.sad;
+  r.found = r.detected.x >= 0 && best.sad <= net::sad_for_confidence(threshold, scorer.length());
+  if (!r.found) return r;
+  kernels::Winner tbest = scorer.score(img, r.detected, tracker);
+  r.position = r.detected;
+  for (int dy = -yo; dy <= yo; ++dy)
+    for (int dx = -xo; dx <= xo; ++dx) {
+      const cv::Point q{r.detected.x + dx, r.detected.y + dy};
+      if ((dx == 0 && dy == 0) || !valid.contains(q)) continue;
+      const kernels::Winner w = scorer.score(img, q, tracker);
+      if (w.sad < tbest.sad) {
+        tbest = w;
+        r.position = q;
+      }
+    }
+  r.tracker_sad = tbest.sad;
+  return r;
+}
+
+TEST(WindowSearch, BoundedSearchEqualsTheFullRasterSearchTiesIncluded) {
+  std::mt19937_64 rng(test::seed());
+  WindowSearch search(kW, kH);
+  WindowScorer scorer(kW, kH);
+  cv::Mat face(120, 160, CV_8UC1, cv::Scalar(128));
+  paste_face(face, {80, 60});
+  const net::SomBank detector = variant_bank(scorer, face, {80, 60}, 16, rng);
+  const net::SomBank tracker = variant_bank(scorer, face, {80, 60}, 8, rng);
+  const int xo = offset_x(kW), yo = offset_y(kH);
+  for (int t = 0; t < 40; ++t) {
+    cv::Mat img = texture({200, 160}, 2.0, rng);
+    const cv::Point p(40 + static_cast<int>(rng() % 120), 40 + static_cast<int>(rng() % 80));
+    if (t % 4 != 3)
+      paste_face(img, p + cv::Point(static_cast<int>(rng() % 13) - 6, static_cast<int>(rng() % 13) - 6));
+    if (t % 4 == 1) img.setTo(cv::Scalar(100));  // every centre ties: the first in raster order wins
+    if (t % 4 == 2) {
+      // Flat but for one face after the prediction in raster order: the centres before it tie.
+      img.setTo(cv::Scalar(128));
+      paste_face(img, p + cv::Point(2 * xo, 2 * yo));
+    }
+    const SearchResult want = reference_search(scorer, img, p, detector, tracker, 100.0);
+    const SearchResult got = search.search(img, p, detector, tracker, 100.0);
+    ASSERT_EQ(got.found, want.found) << "trial " << t;
+    EXPECT_EQ(got.detected, want.detected) << "trial " << t;
+    EXPECT_EQ(got.detector_sad, want.detector_sad) << "trial " << t;
+    if (!want.found) continue;
+    EXPECT_EQ(got.position, want.position) << "trial " << t;
+    EXPECT_EQ(got.tracker_sad, want.tracker_sad) << "trial " << t;
+  }
+}
+
 }  // namespace
 }  // namespace headtrack::scan

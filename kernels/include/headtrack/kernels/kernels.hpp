@@ -37,9 +37,12 @@ struct Winner {
   friend bool operator==(const Winner&, const Winner&) = default;
 };
 
-// The vector of the bank closest to the query by SAD. Tie rule: the lowest index wins among equal
-// SADs. Exact: partial-distance elimination and the sum bound only skip vectors that cannot win.
-using BankWinnerFn = Winner (*)(const uint8_t* query, const BankView& bank);
+// The vector of the bank closest to the query by SAD, among those whose SAD is under `bound`
+// (UINT32_MAX: the whole bank). Tie rule: the lowest index wins among equal SADs. Exact:
+// partial-distance elimination and the sum bound only skip vectors that cannot win, and a bound
+// starts the pruning at once (a caller that only needs a window better than one it has). When no
+// vector is under the bound: {UINT32_MAX, bound} (an empty bank: Winner{} with UINT32_MAX).
+using BankWinnerFn = Winner (*)(const uint8_t* query, const BankView& bank, uint32_t bound);
 
 // Every SAD of the query against the bank, no pruning: out[i] = SAD(query, vector i).
 using BankSadsFn = void (*)(const uint8_t* query, const BankView& bank, uint32_t* out);
