@@ -67,8 +67,10 @@ void run_fake_cameras(const FakeCamerasOptions& o) {
   const cv::Size size = left->front().size();
   for (size_t i = 0; i < cameras.size(); ++i)
     fmt::print(
-        "{} camera: serial {} at {} ({}x{} Mono8, {} fps until a client sets a rate, {} frames looping)\n",
-        sides[i], cameras[i]->serial(), cameras[i]->address(), size.width, size.height, o.fps, left->size());
+        "{} camera: serial {} at {} ({}x{} Mono8, {} fps until a client sets a rate, {} frames looping at {} "
+        "fps)\n",
+        sides[i], cameras[i]->serial(), cameras[i]->address(), size.width, size.height, o.fps, left->size(),
+        o.fps);
   if (o.only.empty())
     fmt::print(
         "open them with: headtrack track --input aravis:{},{}   or arv-viewer-0.8 (in this network "
@@ -94,7 +96,9 @@ void add_fake_cameras_command(CLI::App& app) {
   cmd->add_option("--recording", opts->recording,
                   "Recording folder (or any --input spelling) to serve, looping")
       ->required();
-  cmd->add_option("--fps", opts->fps, "Frame rate of each camera until a client sets its own (at most 1000)")
+  cmd->add_option("--fps", opts->fps,
+                  "The recording's frame rate: each camera's rate until a client sets its own (0.1 to 1000; "
+                  "at any rate a camera sends the recording's frame of that moment, timestamp / (1/fps))")
       ->check(CLI::Range(0.1, 1000.0));
   cmd->add_option("--left-address", opts->left_address, "IPv4 address of the left camera")
       ->capture_default_str();

@@ -8,6 +8,7 @@
 
 #include <algorithm>
 #include <atomic>
+#include <cmath>
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
@@ -67,7 +68,8 @@ struct FakeCamera::Impl {
   std::atomic<int64_t> sent{0};
   uint64_t triggered = 0;  // frames sent in software-trigger mode (the fake camera's thread only)
   int realtime_priority = 0;
-  bool priority_set = false;  // the fake camera's thread only
+  bool priority_set = false;         // the fake camera's thread only
+  uint64_t recording_period_ns = 0;  // 1 / FakeCameraOptions::fps: one recording frame
 
   // Runs on the fake camera's thread for every frame it sends, before the packets go out.
   static void fill(ArvBuffer* buffer, void* data, guint32, guint32, ArvPixelFormat pixel_format) {
@@ -90,15 +92,16 @@ struct FakeCamera::Impl {
       index = static_cast<size_t>(self->triggered++ % n);
     } else {
       // The fake camera stamps a frame when it fills it, a little after its frame slot began (later
-      // still on a busy machine). Stamp it with the start of its slot instead, as a camera stamps the
-      // start of exposure: two cameras then give one slot one timestamp and one frame index.
+      // still on a busy machine). Stamp it with the start of its slot (of the period the client set)
+      // instead, as a camera stamps the start of exposure: two cameras then give one slot one
+      // timestamp and one frame index. The frame is the recording's at that moment of world time.
       guint32 period_us = 0;
       arv_fake_camera_read_register(self->fake, ARV_FAKE_CAMERA_REGISTER_ACQUISITION_FRAME_PERIOD_US,
                                     &period_us);
       const uint64_t period_ns = uint64_t{std::max<guint32>(period_us, 1)} * 1000;
-      const uint64_t slot = arv_buffer_get_timestamp(buffer) / period_ns;
-      arv_buffer_set_timestamp(buffer, slot * period_ns);
-      index = static_cast<size_t>(slot % n);
+      const uint64_t start = arv_buffer_get_timestamp(buffer) / period_ns * period_ns;
+      arv_buffer_set_timestamp(buffer, start);
+      index = static_cast<size_t>((start / self->recording_period_ns) % n);
     }
     const cv::Mat& frame = loop[index];
     const int x = arv_buffer_get_image_x(buffer), y = arv_buffer_get_image_y(buffer);
@@ -140,6 +143,7 @@ FakeCamera::FakeCamera(FrameLoop frames, const std::string& address, const std::
   s.address = address;
   s.serial = serial;
   s.realtime_priority = options.realtime_priority;
+  s.recording_period_ns = static_cast<uint64_t>(std::llround(1e9 / options.fps));
   const cv::Size size = s.frames->front().size();
 
   if (options.without_mono8) s.genicam_file = write_genicam_without_mono8();
@@ -164,7 +168,7 @@ FakeCamera::FakeCamera(FrameLoop frames, const std::string& address, const std::
   arv_fake_camera_write_register(s.fake, ARV_FAKE_CAMERA_REGISTER_WIDTH, w);
   arv_fake_camera_write_register(s.fake, ARV_FAKE_CAMERA_REGISTER_HEIGHT, h);
   arv_fake_camera_write_register(s.fake, ARV_FAKE_CAMERA_REGISTER_ACQUISITION_FRAME_PERIOD_US,
-                                 static_cast<guint32>(1e6 / options.fps + 0.5));
+                                 static_cast<guint32>(std::lround(1e6 / options.fps)));
   if (options.without_mono8)
     arv_fake_camera_write_register(s.fake, ARV_FAKE_CAMERA_REGISTER_PIXEL_FORMAT, kMono16);
   // In trigger mode the fake camera looks for a trigger once per 1/frequency: answer within 1 ms.

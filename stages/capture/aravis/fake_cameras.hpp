@@ -6,12 +6,19 @@
 // frames' size, Mono8; a client may set a region of interest, the frame rate, exposure and gain as on
 // a real camera.
 //
-// Which frame a camera sends: free-running, time is cut into slots of one frame period (CLOCK_REALTIME,
-// the clock Aravis's fake camera uses); the frame sent in slot k carries the timestamp k * period and
-// is frame k mod N of the loop. Two cameras, even in two processes, thus send the same frame with the
-// same timestamp in the same slot, and a client that pairs them by timestamp gets matching halves.
-// With TriggerMode=On (software trigger) the n-th triggered frame is frame n of the loop, stamped when
-// it is sent.
+// Which frame a camera sends: free-running, time is cut into slots of the camera's present frame period
+// (CLOCK_REALTIME, the clock Aravis's fake camera uses); the frame sent in the slot that starts at t
+// carries the timestamp t and is frame (t / recording period) mod N of the loop, the recording period
+// being 1 / FakeCameraOptions::fps (the recording's own rate) whatever rate the client set. So the
+// recording plays in world time: a client that raises the rate samples the same world more often
+// (recording frames repeat), and a timestamp always names a recording frame (t / recording period).
+// Two cameras, even in two processes, send the same frame with the same timestamp in the same slot, and
+// a client that pairs them by timestamp gets matching halves. With TriggerMode=On (software trigger)
+// the n-th triggered frame is frame n of the loop, stamped when it is sent.
+//
+// Frame rate range: Aravis's fake camera describes AcquisitionFramePeriod as 1000 us to 10 s, i.e.
+// 0.1 to 1000 fps, fixed: it does not model a sensor readout limit, so a smaller region of interest
+// does not raise its upper bound (as a real camera's would); it only means fewer packets per frame.
 #pragma once
 
 #include <memory>
@@ -24,7 +31,9 @@
 namespace headtrack::capture {
 
 struct FakeCameraOptions {
-  double fps = 200;              // the camera's frame rate until a client sets one (at most 1000)
+  // The recording's frame rate: which frame a timestamp names, and the camera's rate until a client
+  // sets one (at most 1000).
+  double fps = 200;
   double lost_packet_ratio = 0;  // fraction of stream packets (leader, data, trailer) not sent, 0..1
   int realtime_priority = 0;   // > 0: the camera's thread runs SCHED_FIFO at this priority (steadier pacing)
   bool without_mono8 = false;  // describe a camera without Mono8 (a fault for tests: clients must refuse it)
