@@ -1,10 +1,15 @@
 // `headtrack track`: the tracker over any source, poses to a CSV file and UDP (thesis chapter 5).
 // Live cameras (aravis:LEFT,RIGHT) run the graph in live mode (a frame that finds the graph full is
-// dropped at the head), optionally with region-of-interest feedback (--roi-margin), until --frames or
-// Ctrl-C; the end report says what became of every frame the cameras delivered.
+// dropped at the head), optionally with region-of-interest feedback (--roi-margin) and a higher frame
+// rate while a region is held (--roi-fps), until --frames or Ctrl-C; the end report says what became of
+// every frame the cameras delivered and how many pairs were read at which rate.
 #include <fmt/format.h>
 
+#include <unistd.h>
+
+#include <algorithm>
 #include <atomic>
+#include <cstdio>
 
 #include "capture/camera_source.hpp"
 #include "capture/capture_types.hpp"
@@ -40,6 +45,7 @@ struct TrackArgs {
   double fps = 0;                       // cameras: their rate (0: the capture default)
   int realtime = 0;                     // cameras: SCHED_FIFO priority of the stream threads (0: normal)
   int roi_margin = -1;                  // >= 0: region-of-interest feedback with this margin (cameras)
+  double roi_fps = -1;                  // >= 0 given: the cameras' rate while a region is held (0: fps)
   std::string camera_clock = "camera";  // or "realtime": camera timestamps are this host's CLOCK_REALTIME
 };
 
@@ -90,6 +96,13 @@ void print_capture_report(const capture::CaptureStats& s) {
              s.cameras[0].received, s.cameras[1].received, s.paired, s.dropped_total(), by_reason, s.waiting);
   fmt::print("capture: {} region changes, {} pairs read through a region of interest\n", s.region_changes,
              s.windowed_pairs);
+  // The rates both cameras ran at and the pairs read at each (by the regions their halves were read
+  // through).
+  for (const auto& r : s.rates)
+    fmt::print("capture: at {:g} fps (cameras took {:g} / {:g}): {} pairs, set {} times\n", r.asked,
+               r.taken[0], r.taken[1], r.pairs, r.times_set);
+  fmt::print("capture: {} frame rate changes, {} pairs read across a change\n", s.rate_changes,
+             s.rate_unknown);
   for (const auto& c : s.cameras)
     if (c.disconnects > 0 || !c.last_error.empty())
       fmt::print("camera {}: {} disconnects, {} reconnects{}\n", c.name, c.disconnects, c.reconnects,
@@ -101,11 +114,24 @@ void run_track(const TrackArgs& a) {
   const track::TrackerConfig config =
       a.config.empty() ? track::TrackerConfig{} : track::load_tracker_config(a.config);
   std::unique_ptr<io::FrameSource> source;
+  if (a.roi_fps >= 0 && a.roi_margin < 0)
+    throw Error(
+        "--roi-fps needs --roi-margin: the region rate is the cameras' rate while they read a region "
+        "of interest");
   if (capture::is_camera_spec(a.input)) {
     capture::CaptureOptions co;
     if (a.fps > 0) co.fps = a.fps;
     co.realtime_priority = a.realtime;
-    source = capture::open_camera_source(a.input, co);
+    co.roi_fps = std::max(0.0, a.roi_fps);
+    co.log = [](const std::string& line) {
+      // Each change of frame rate, once, on its own line (above the progress line, if one is drawn).
+      std::fprintf(stderr, "%s%s\n", ::isatty(STDERR_FILENO) != 0 ? "\r\x1b[K" : "", line.c_str());
+    };
+    try {
+      source = capture::open_camera_source(a.input, co);
+    } catch (const capture::RegionRateError& e) {
+      throw Error(std::string("--roi-fps ") + fmt::format("{:g}", a.roi_fps) + ": " + e.what());
+    }
   } else {
     io::SourceOptions so;
     so.fps = a.fps;
@@ -269,6 +295,11 @@ void add_track_command(CLI::App& app) {
          "Region-of-interest feedback (aravis:LEFT,RIGHT): while tracking, the cameras read only the "
          "area around the predicted face plus this margin in pixels; the full frame when the face is lost")
       ->check(CLI::Range(0, 100000));
+  cmd->add_option(
+         "--roi-fps", a->roi_fps,
+         "With --roi-margin: the cameras' frame rate while they read a region (at most what each camera "
+         "allows at its region, the lower of the two; the --fps rate again at the full frame); 0: keep --fps")
+      ->check(CLI::Range(0.0, 100000.0));
   cmd->add_option(
          "--camera-clock", a->camera_clock,
          "camera: the cameras' timestamps are on their own clock; realtime: on this host's wall clock "

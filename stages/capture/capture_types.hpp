@@ -4,9 +4,13 @@
 
 #include <array>
 #include <cstdint>
+#include <functional>
 #include <map>
 #include <opencv2/core.hpp>
 #include <string>
+#include <vector>
+
+#include "io/frame_source.hpp"
 
 namespace headtrack::capture {
 
@@ -43,6 +47,25 @@ struct CaptureOptions {
   // priority, so a busy machine does not delay frames in the socket (needs root or CAP_SYS_NICE; a
   // refusal is reported in CameraStats::last_error, and the thread runs at normal priority).
   int realtime_priority = 0;
+  // > 0: the frame rate while either camera reads a region of interest smaller than its frame (thesis
+  // 7.2: a smaller readout, a higher rate). At each change of region both cameras are set to
+  // min(roi_fps, each camera's frame-rate upper bound read after its region was set), the same rate on
+  // both (pairing by timestamp needs it); back to `fps` when both read the full frame again. 0: `fps`
+  // always. Free-running pairs only; refused (RegionRateError) if a camera cannot run that fast even at
+  // its smallest region. With exposure_us 0 the exposure is then half the region rate's period, in both
+  // modes (it stays fixed, so the images keep their brightness).
+  double roi_fps = 0;
+  // Where the source says what it did, one line each time (today: each change of frame rate, with the
+  // rate asked and what each camera took). Called on the reading thread; empty: nothing is said.
+  std::function<void(const std::string&)> log;
+};
+
+// CaptureOptions::roi_fps refused: negative, for cameras that cannot hold regions (side by side,
+// software trigger), or outside the rates a camera accepts at its smallest region. The message names
+// the camera and its range.
+class RegionRateError : public io::InputError {
+ public:
+  using io::InputError::InputError;
 };
 
 // Why a frame taken from a camera was not returned as (half of) a good pair.
@@ -81,6 +104,20 @@ struct CaptureStats {
   int64_t waiting = 0;
   int64_t region_changes = 0;  // regions of interest applied (each camera counts once)
   int64_t windowed_pairs = 0;  // pairs returned with a half read through a region smaller than the frame
+  // The frame rates the cameras were set to, in the order first set (the first: the full-frame rate
+  // at the start), and the pairs read at each. A pair's rate is that of the newest setting whose
+  // regions its two halves were read through (each buffer carries its region; a rate only changes
+  // with the regions, CaptureOptions::roi_fps), so frames still in flight at a change count for the
+  // setting they were read with.
+  struct RateSetting {
+    double asked = 0;               // the rate asked of both cameras
+    std::array<double, 2> taken{};  // what each camera said it runs at (the last time it was set)
+    int64_t times_set = 0;          // how often both cameras were set to it (the start included)
+    int64_t pairs = 0;              // pairs returned whose halves were read at this rate
+  };
+  std::vector<RateSetting> rates;
+  int64_t rate_changes = 0;  // changes of the cameras' rate after the start
+  int64_t rate_unknown = 0;  // pairs whose halves' regions match no recent setting (read across a change)
   int64_t dropped_total() const;
   int64_t dropped_for(DropReason r) const { return dropped[static_cast<size_t>(r)]; }
 };

@@ -8,6 +8,7 @@
 // `max_pending` frames waiting for a partner; beyond that its oldest is dropped as kUnpaired.
 #pragma once
 
+#include <array>
 #include <cstdint>
 #include <deque>
 #include <optional>
@@ -25,9 +26,9 @@ struct StampedFrame {
 };
 
 struct DroppedFrame {
-  Side side;
+  Side side = Side::kLeft;
   StampedFrame frame;
-  DropReason reason;
+  DropReason reason = DropReason::kUnpaired;
 };
 
 struct FramePair {
@@ -47,14 +48,17 @@ class TimestampPairer {
   // Empties one side (its camera was lost), every frame dropped with `reason`.
   void clear(Side side, DropReason reason, std::vector<DroppedFrame>& dropped);
   size_t pending(Side side) const { return queue(side).size(); }
+  // For frames pushed from now on and those waiting (the cameras' rate changed: half the new period).
+  void set_max_skew(int64_t max_skew_ns) { max_skew_ns_ = max_skew_ns; }
+  int64_t max_skew() const { return max_skew_ns_; }
 
  private:
-  std::deque<StampedFrame>& queue(Side s) { return queues_[static_cast<int>(s)]; }
-  const std::deque<StampedFrame>& queue(Side s) const { return queues_[static_cast<int>(s)]; }
+  std::deque<StampedFrame>& queue(Side s) { return queues_[static_cast<size_t>(s)]; }
+  const std::deque<StampedFrame>& queue(Side s) const { return queues_[static_cast<size_t>(s)]; }
 
   int64_t max_skew_ns_;
   size_t max_pending_;
-  std::deque<StampedFrame> queues_[2];
+  std::array<std::deque<StampedFrame>, 2> queues_;
 };
 
 }  // namespace headtrack::capture

@@ -292,6 +292,109 @@ TEST_F(LiveCapture, RegionFeedbackWindowsBothCamerasAndReturnsToTheFullFrame) {
   EXPECT_EQ(feedback.stats().full_frame_returns, 1);
 }
 
+// A region rate (CaptureOptions::roi_fps): while a region is held both cameras run at it, as the pairs'
+// camera timestamps show, and the recording still plays in world time (a timestamp names the frame
+// timestamp / recording period); the full frame brings the full-frame rate back.
+TEST_F(LiveCapture, RegionRateRaisesBothCamerasWhileARegionIsHeld) {
+  auto cams = serve({}, "region-rate.log");
+  CaptureOptions o = options();
+  o.roi_fps = 1000;  // the fake camera's highest rate: a period of 1000 us
+  std::vector<std::string> logged;
+  o.log = [&logged](const std::string& line) { logged.push_back(line); };
+  auto src = open_aravis("aravis:127.0.0.1,127.0.0.2", o);
+  EXPECT_EQ(src->current_fps(), kFps);
+  read_checked(*src, 5);
+
+  constexpr int64_t kRecordingPeriodNs = static_cast<int64_t>(1e9 / kFps);
+  const cv::Rect full({0, 0}, kSize);
+  // Pairs until `left_roi` takes effect, then `n` more: each checked against the frame its timestamp
+  // names. Returns how many timestamps lie off the full-frame rate's 5 ms grid.
+  const auto read_at = [&](const cv::Rect& left_roi, int n) {
+    cv::Mat l, r;
+    io::FrameInfo info;
+    int off_grid = 0, got = 0;
+    for (int k = 0; k < 200 && got < n; ++k) {
+      if (src->poll(l, r, info, 3000) != AravisSource::PollResult::kPair) {
+        ADD_FAILURE() << "no pair within 3 s";
+        break;
+      }
+      const auto& pi = src->last_pair();
+      if (pi.left_roi != left_roi) {
+        EXPECT_EQ(got, 0) << "the old region came back";
+        continue;
+      }
+      ++got;
+      const int il = which_frame(0, l, pi.left_roi), ir = which_frame(1, r, pi.right_roi);
+      EXPECT_GE(il, 0);
+      EXPECT_EQ(il, ir) << "pair " << info.frame_id;
+      EXPECT_EQ(info.left_timestamp_ns, info.right_timestamp_ns) << "one slot, one timestamp";
+      EXPECT_EQ(info.left_timestamp_ns % 1'000'000, 0) << "the start of a 1 ms slot";
+      EXPECT_EQ(il, static_cast<int>((info.left_timestamp_ns / kRecordingPeriodNs) % kFrames))
+          << "the frame of the recording at that moment";
+      off_grid += info.left_timestamp_ns % kRecordingPeriodNs != 0;
+    }
+    EXPECT_EQ(got, n) << "the region never took effect";
+    return off_grid;
+  };
+
+  // A window on the left camera only: both cameras change rate (pairing needs one rate).
+  const cv::Rect roi(16, 8, 40, 30);
+  src->set_roi(Side::kLeft, roi);
+  EXPECT_EQ(src->current_fps(), 1000);
+  auto s = src->stats();
+  ASSERT_EQ(s.rates.size(), 2u);
+  EXPECT_EQ(s.rates[1].asked, 1000);
+  EXPECT_NEAR(s.rates[1].taken[0], 1000, 1e-6);
+  EXPECT_NEAR(s.rates[1].taken[1], 1000, 1e-6);
+  EXPECT_EQ(s.rate_changes, 1);
+  ASSERT_EQ(logged.size(), 1u);
+  EXPECT_THAT(logged[0], HasSubstr("1000 fps asked"));
+  EXPECT_THAT(logged[0], HasSubstr("took 1000 / 1000 fps"));
+  // At 200 fps every timestamp lies on the 5 ms grid; at 1000 fps four in five lie off it, whichever
+  // pairs a slow reader keeps.
+  const int off_grid = read_at(roi, 30);
+  EXPECT_GE(off_grid, 10) << "the cameras did not run faster";
+
+  src->clear_roi(Side::kLeft);
+  EXPECT_EQ(src->current_fps(), kFps);
+  EXPECT_EQ(read_at(full, 20), 0) << "a timestamp off the full-frame rate's grid after the return";
+  s = src->stats();
+  EXPECT_EQ(s.rate_changes, 2);
+  EXPECT_EQ(s.rates[0].times_set, 2);
+  ASSERT_EQ(logged.size(), 2u);
+  EXPECT_THAT(logged[1], HasSubstr("200 fps asked (full frame)"));
+  // Every pair counted at the rate it was read at, by the regions its halves carry.
+  int64_t by_rate = s.rate_unknown;
+  for (const auto& r : s.rates) by_rate += r.pairs;
+  EXPECT_EQ(by_rate, s.paired);
+  EXPECT_GE(s.rates[1].pairs, 30);
+  EXPECT_GE(s.rates[0].pairs, 25);
+}
+
+TEST_F(LiveCapture, ARefusedRegionRateIsAClearErrorAtStart) {
+  auto cams = serve({}, "region-rate-refused.log");
+  CaptureOptions o = options();
+  o.roi_fps = 1500;  // above the fake camera's 1000 fps, even at its smallest region
+  try {
+    open_aravis("aravis:127.0.0.1,127.0.0.2", o);
+    ADD_FAILURE() << "a region rate of 1500 fps was accepted";
+  } catch (const RegionRateError& e) {
+    EXPECT_THAT(e.what(), HasSubstr("camera '127.0.0.1'"));
+    EXPECT_THAT(e.what(), HasSubstr("1500 fps"));
+    EXPECT_THAT(e.what(), HasSubstr("1000 fps"));
+  }
+  o.roi_fps = -5;
+  EXPECT_THROW(open_aravis("aravis:127.0.0.1,127.0.0.2", o), RegionRateError);
+  o.roi_fps = 400;
+  o.trigger = TriggerMode::kSoftware;
+  EXPECT_THROW(open_aravis("aravis:127.0.0.1,127.0.0.2", o), RegionRateError);
+  // The cameras are free again: the same options with a rate they take open them.
+  o.trigger = TriggerMode::kFreeRunning;
+  auto src = open_aravis("aravis:127.0.0.1,127.0.0.2", o);
+  EXPECT_EQ(src->current_fps(), kFps);
+  read_checked(*src, 5);
+}
+
 TEST_F(LiveCapture, LostPacketsMakeIncompleteFramesThatAreNeverReturned) {
   auto cams = serve({"--lost-packet-ratio", "0.03"}, "lossy.log");
   auto src = open_aravis("aravis:127.0.0.1,127.0.0.2", options());

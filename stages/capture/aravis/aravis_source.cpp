@@ -32,6 +32,11 @@ class CameraError : public std::runtime_error {
  public:
   using std::runtime_error::runtime_error;
 };
+// The camera cannot run at CaptureOptions::roi_fps, even at its smallest region.
+class RegionRateRefused : public CameraError {
+ public:
+  using CameraError::CameraError;
+};
 
 // Throws CameraError("WHAT: aravis message") if `error` is set, and frees it.
 void check(GError*& error, const std::string& what) {
@@ -200,6 +205,8 @@ struct AravisSource::Camera {
   int64_t last_buffer_ns = 0;           // last buffer popped (or start of streaming)
   int64_t last_attempt_ns = 0;          // last attempt to (re)open
   cv::Rect roi;                         // wanted region, empty: full frame
+  double rate = 0;                      // the frame rate it said it runs at, the last time it was set
+  double asked_rate = 0;                // the frame rate last asked of it
   cv::Size full;                        // full frame of the camera as it reports it
   CameraStats* stats = nullptr;
   Janitor* reaper = nullptr;  // closes a dead camera's objects off the reading thread
@@ -265,6 +272,22 @@ struct AravisSource::Camera {
 
     // The frame rate (set it before the trigger: setting a rate may switch triggers off).
     if (!arv_camera_is_frame_rate_available(camera, nullptr)) throw CameraError("has no frame rate control");
+    if (o.roi_fps > 0) {
+      // The region rate must be possible at some region: the highest rate is at the smallest one.
+      arv_camera_set_region(camera, 0, 0, wmin, hmin, &e);
+      check(e, "refuses its smallest region " + std::to_string(wmin) + "x" + std::to_string(hmin));
+      double slo = 0, shi = 0;
+      arv_camera_get_frame_rate_bounds(camera, &slo, &shi, &e);
+      check(e, "cannot read its frame rate range");
+      if (o.roi_fps < slo || o.roi_fps > shi)
+        throw RegionRateRefused("refuses the region frame rate " + fmt_num(o.roi_fps) +
+                                " fps (its range is " + fmt_num(slo) + " to " + fmt_num(shi) +
+                                " fps even at its smallest region, " + std::to_string(wmin) + "x" +
+                                std::to_string(hmin) + ")");
+    }
+    // The full-frame rate is checked against the bounds at the full frame.
+    arv_camera_set_region(camera, 0, 0, full.width, full.height, &e);
+    check(e, "cannot read its full frame");
     double lo = 0, hi = 0;
     arv_camera_get_frame_rate_bounds(camera, &lo, &hi, &e);
     check(e, "cannot read its frame rate range");
@@ -276,6 +299,8 @@ struct AravisSource::Camera {
     const double got = arv_camera_get_frame_rate(camera, nullptr);
     if (std::abs(got - o.fps) > 0.01 * o.fps)
       throw CameraError(fmt_rate("refuses", o.fps) + " (it runs at " + fmt_num(got) + " fps)");
+    rate = got;
+    asked_rate = o.fps;
 
     // Exposure and gain fixed, automatic control off (thesis 4.2.2).
     if (arv_camera_is_exposure_auto_available(camera, nullptr)) {
@@ -288,7 +313,8 @@ struct AravisSource::Camera {
       check(e, "cannot read its exposure range");
       double exposure = o.exposure_us;
       if (exposure <= 0) {
-        exposure = std::clamp(0.5e6 / o.fps, emin, emax);
+        // Half the shortest period the camera will run at: fixed whatever the region.
+        exposure = std::clamp(0.5e6 / std::max(o.fps, o.roi_fps), emin, emax);
       } else if (exposure < emin || exposure > emax) {
         throw CameraError("refuses exposure " + fmt_num(exposure) + " us (its range is " + fmt_num(emin) +
                           " to " + fmt_num(emax) + " us)");
@@ -375,6 +401,25 @@ struct AravisSource::Camera {
     roi = cv::Rect(gx, gy, gw, gh);
   }
 
+  // The highest frame rate it accepts with its present region.
+  double rate_upper_bound() const {
+    GError* e = nullptr;
+    double lo = 0, hi = 0;
+    arv_camera_get_frame_rate_bounds(camera, &lo, &hi, &e);
+    check(e, "cannot read its frame rate range");
+    return hi;
+  }
+
+  // Sets the frame rate (acquisition stopped) and remembers what it took.
+  void set_rate(double fps) {
+    GError* e = nullptr;
+    arv_camera_set_frame_rate(camera, fps, &e);
+    check(e, fmt_rate("refuses", fps));
+    asked_rate = fps;
+    rate = arv_camera_get_frame_rate(camera, &e);
+    check(e, "cannot read its frame rate back");
+  }
+
   // Closes the stream (freeing its buffers) and the camera. `alive`: also stop acquisition first (a
   // dead camera would only make that wait for its timeouts).
   // (A camera that may be dead is handed to the reaper, in that order: stream, then camera.)
@@ -409,6 +454,17 @@ struct AravisSource::Camera {
 AravisSource::AravisSource(const CameraSpec& spec, const CaptureOptions& options)
     : spec_(spec), options_(options), pairer_(0, static_cast<size_t>(std::max(2, options.buffers / 2))) {
   if (options_.fps <= 0) throw io::InputError("camera input: the frame rate must be positive");
+  if (!(options_.roi_fps >= 0))
+    throw RegionRateError("camera input: the region frame rate must be 0 (off) or positive, not " +
+                          Camera::fmt_num(options_.roi_fps));
+  if (options_.roi_fps > 0 && spec.layout == CameraSpec::Layout::kSideBySide)
+    throw RegionRateError(
+        "camera '" + spec.left +
+        "': a side-by-side camera has no per-side region of interest, so no region frame rate");
+  if (options_.roi_fps > 0 && options_.trigger == TriggerMode::kSoftware)
+    throw RegionRateError(
+        "camera input: a region frame rate needs free-running cameras (with the software trigger the reads "
+        "set the pace)");
   reaper_ = std::make_unique<Janitor>();
   prober_ = std::make_unique<Janitor>();
   const std::string names[2] = {spec.left, spec.right};
@@ -423,6 +479,9 @@ AravisSource::AravisSource(const CameraSpec& spec, const CaptureOptions& options
     Camera& c = *cams_[i];
     try {
       c.open(options_);
+    } catch (const RegionRateRefused& e) {
+      for (int j = 0; j < n_cameras(); ++j) cams_[j]->close(true);
+      throw RegionRateError("camera '" + c.name + "': " + e.what());
     } catch (const CameraError& e) {
       for (int j = 0; j < n_cameras(); ++j) cams_[j]->close(true);
       throw io::InputError("camera '" + c.name + "': " + e.what());
@@ -449,6 +508,12 @@ AravisSource::AravisSource(const CameraSpec& spec, const CaptureOptions& options
   const int64_t period_ns = static_cast<int64_t>(1e9 / options_.fps);
   pairer_ = TimestampPairer(options_.max_skew_ns > 0 ? options_.max_skew_ns : period_ns / 2,
                             static_cast<size_t>(std::max(2, options_.buffers / 2)));
+  CaptureStats::RateSetting start;
+  start.asked = options_.fps;
+  for (int i = 0; i < n_cameras(); ++i) start.taken[static_cast<size_t>(i)] = cams_[i]->rate;
+  start.times_set = 1;
+  stats_.rates.push_back(start);
+  settings_.push_back({roi(Side::kLeft), n_cameras() == 2 ? roi(Side::kRight) : cv::Rect(), 0});
 }
 
 AravisSource::~AravisSource() {
@@ -473,6 +538,9 @@ cv::Size AravisSource::size() const {
 }
 double AravisSource::fps() const {
   return fps_;
+}
+double AravisSource::current_fps() const {
+  return stats_.rates[rate_index_].asked;
 }
 
 std::string AravisSource::describe() const {
@@ -506,7 +574,7 @@ void AravisSource::count_drop(DropReason reason, int64_t n) {
 void AravisSource::give_back(const std::vector<DroppedFrame>& dropped) {
   for (const auto& d : dropped) {
     count_drop(d.reason);
-    auto* buffer = reinterpret_cast<ArvBuffer*>(d.frame.handle);
+    auto* buffer = reinterpret_cast<ArvBuffer*>(d.frame.handle);  // NOLINT(performance-no-int-to-ptr)
     Camera& c = *cams_[static_cast<int>(d.side)];
     if (c.stream != nullptr)
       arv_stream_push_buffer(c.stream, buffer);
@@ -659,6 +727,13 @@ void AravisSource::service_connections(int64_t now_ns) {
       c.stats->last_error = e.what();
     }
     c.last_attempt_ns = steady_ns();
+    if (c.connected() && options_.roi_fps > 0) {
+      // It came back at the full-frame rate with its region: both cameras to the rate that calls for.
+      bool stopped[2] = {false, false};
+      set_rate(stopped);
+      restart(stopped);
+      note_setting();
+    }
   }
 }
 
@@ -716,7 +791,7 @@ bool copy_region(ArvBuffer* buffer, cv::Mat& out, cv::Size full, int half, cv::R
   if (half >= 0) {
     if (x != 0 || y != 0 || w != 2 * full.width || h != full.height) return false;
     region = cv::Rect(0, 0, full.width, full.height);
-    src_x = static_cast<size_t>(half * full.width);
+    src_x = static_cast<size_t>(half) * static_cast<size_t>(full.width);
   } else {
     region = cv::Rect(x, y, w, h);
     if ((region & cv::Rect({0, 0}, full)) != region) return false;
@@ -732,8 +807,9 @@ bool copy_region(ArvBuffer* buffer, cv::Mat& out, cv::Size full, int half, cv::R
 }  // namespace
 
 bool AravisSource::deliver_pair(const FramePair& pair, cv::Mat& left, cv::Mat& right, io::FrameInfo& info) {
-  auto* lb = reinterpret_cast<ArvBuffer*>(pair.left.handle);
-  auto* rb = reinterpret_cast<ArvBuffer*>(pair.right.handle);
+  // The pairer holds the buffers as opaque handles (it is tested without Aravis).
+  auto* lb = reinterpret_cast<ArvBuffer*>(pair.left.handle);   // NOLINT(performance-no-int-to-ptr)
+  auto* rb = reinterpret_cast<ArvBuffer*>(pair.right.handle);  // NOLINT(performance-no-int-to-ptr)
   CapturedPairInfo pi;
   const bool ok = copy_region(lb, left, frame_size_, -1, pi.left_roi) &&
                   copy_region(rb, right, frame_size_, -1, pi.right_roi);
@@ -750,6 +826,7 @@ bool AravisSource::deliver_pair(const FramePair& pair, cv::Mat& left, cv::Mat& r
     stats_.paired++;
     const cv::Rect full({0, 0}, frame_size_);
     if (pi.left_roi != full || pi.right_roi != full) stats_.windowed_pairs++;
+    count_pair_rate(pi);
   } else {
     count_drop(DropReason::kBadFormat, 2);
   }
@@ -773,6 +850,7 @@ bool AravisSource::deliver_side_by_side(void* raw, cv::Mat& left, cv::Mat& right
     pi.ready_steady_ns = steady_ns();
     last_pair_ = pi;
     stats_.paired++;
+    stats_.rates[rate_index_].pairs++;  // one camera, no regions: its rate never changes
   } else {
     count_drop(DropReason::kBadFormat);
   }
@@ -794,10 +872,7 @@ AravisSource::PollResult AravisSource::poll_until(cv::Mat& left, cv::Mat& right,
 
   // The tracker asked for other regions: applied here, the one thread that talks to the cameras.
   if (feedback_ != nullptr) {
-    if (const auto regions = feedback_->take()) {
-      if (regions->left != roi(Side::kLeft)) set_roi(Side::kLeft, regions->left);
-      if (regions->right != roi(Side::kRight)) set_roi(Side::kRight, regions->right);
-    }
+    if (const auto regions = feedback_->take()) set_rois(regions->left, regions->right);
   }
 
   while (!stop_.load()) {
@@ -840,35 +915,155 @@ void AravisSource::set_roi(Side side, const cv::Rect& roi) {
   if (spec_.layout == CameraSpec::Layout::kSideBySide)
     throw io::InputError("camera '" + spec_.left +
                          "': a side-by-side camera has no per-side region of interest");
-  Camera& c = *cams_[static_cast<int>(side)];
-  const char* which = side == Side::kLeft ? "left" : "right";
-  if (roi.width <= 0 || roi.height <= 0 || (roi & cv::Rect({0, 0}, frame_size_)) != roi)
-    throw io::InputError("camera '" + c.name + "': region of interest " + std::to_string(roi.width) + "x" +
-                         std::to_string(roi.height) + "+" + std::to_string(roi.x) + "+" +
-                         std::to_string(roi.y) + " of the " + which + " camera is not inside its " +
-                         std::to_string(frame_size_.width) + "x" + std::to_string(frame_size_.height) +
-                         " frame");
-  if (!c.connected()) {  // applied when it comes back
-    c.roi = roi;
-    return;
+  cv::Rect wanted[2] = {this->roi(Side::kLeft), this->roi(Side::kRight)};
+  wanted[static_cast<int>(side)] = roi;
+  set_rois(wanted[0], wanted[1]);
+}
+
+void AravisSource::set_rois(const cv::Rect& left, const cv::Rect& right) {
+  if (spec_.layout == CameraSpec::Layout::kSideBySide)
+    throw io::InputError("camera '" + spec_.left +
+                         "': a side-by-side camera has no per-side region of interest");
+  const cv::Rect wanted[2] = {left, right};
+  for (int i = 0; i < 2; ++i) {
+    const cv::Rect& r = wanted[i];
+    if (r.width <= 0 || r.height <= 0 || (r & cv::Rect({0, 0}, frame_size_)) != r)
+      throw io::InputError("camera '" + cams_[i]->name + "': region of interest " + std::to_string(r.width) +
+                           "x" + std::to_string(r.height) + "+" + std::to_string(r.x) + "+" +
+                           std::to_string(r.y) + " of the " + (i == 0 ? "left" : "right") +
+                           " camera is not inside its " + std::to_string(frame_size_.width) + "x" +
+                           std::to_string(frame_size_.height) + " frame");
   }
-  try {
-    GError* e = nullptr;
-    // Width and height are locked while a camera streams: stop, change, start. Frames already
-    // taken keep the region they were read with (each buffer carries it).
-    arv_camera_stop_acquisition(c.camera, &e);
-    check(e, "cannot stop acquisition to change the region");
-    c.set_region(roi);
-    arv_camera_start_acquisition(c.camera, &e);
-    check(e, "cannot restart acquisition after changing the region");
-    c.last_buffer_ns = steady_ns();
-    c.skip_frames = 1;
-    trigger_outstanding_ = false;
-    stats_.region_changes++;
-  } catch (const CameraError& e) {
-    c.roi = roi;
-    mark_lost(side, e.what());
+  apply_regions(wanted);
+}
+
+void AravisSource::apply_regions(const cv::Rect (&wanted)[2]) {
+  bool stopped[2] = {false, false};
+  bool changed = false;
+  for (int i = 0; i < 2; ++i) {
+    Camera& c = *cams_[i];
+    const auto side = static_cast<Side>(i);
+    if (wanted[i] == roi(side)) continue;
+    changed = true;
+    if (!c.connected()) {  // applied when it comes back
+      c.roi = wanted[i];
+      continue;
+    }
+    try {
+      GError* e = nullptr;
+      // Width and height are locked while a camera streams: stop, change, start. Frames already
+      // taken keep the region they were read with (each buffer carries it).
+      arv_camera_stop_acquisition(c.camera, &e);
+      check(e, "cannot stop acquisition to change the region");
+      stopped[i] = true;
+      c.set_region(wanted[i]);
+      stats_.region_changes++;
+    } catch (const CameraError& e) {
+      c.roi = wanted[i];
+      stopped[i] = false;
+      mark_lost(side, e.what());
+    }
   }
+  if (!changed) return;
+  set_rate(stopped);
+  restart(stopped);
+  note_setting();
+}
+
+void AravisSource::note_setting() {
+  settings_.push_back({roi(Side::kLeft), roi(Side::kRight), rate_index_});
+  while (settings_.size() > 16) settings_.pop_front();
+}
+
+void AravisSource::set_rate(bool (&stopped)[2]) {
+  if (options_.roi_fps <= 0) return;  // the full-frame rate throughout
+  const cv::Rect full({0, 0}, frame_size_);
+  const bool windowed = roi(Side::kLeft) != full || roi(Side::kRight) != full;
+  double asked = options_.fps;
+  double bound[2] = {0, 0};
+  if (windowed) {
+    asked = options_.roi_fps;
+    for (int i = 0; i < 2; ++i) {
+      Camera& c = *cams_[i];
+      if (!c.connected()) continue;
+      try {
+        bound[i] = c.rate_upper_bound();  // read after its region was set
+        asked = std::min(asked, bound[i]);
+      } catch (const CameraError& e) {
+        stopped[i] = false;
+        mark_lost(static_cast<Side>(i), e.what());
+      }
+    }
+  }
+  bool set_any = false;
+  for (int i = 0; i < 2; ++i) {
+    Camera& c = *cams_[i];
+    if (!c.connected() || c.asked_rate == asked) continue;
+    try {
+      if (!stopped[i]) {
+        GError* e = nullptr;
+        arv_camera_stop_acquisition(c.camera, &e);
+        check(e, "cannot stop acquisition to change the frame rate");
+        stopped[i] = true;
+      }
+      c.set_rate(asked);
+      set_any = true;
+    } catch (const CameraError& e) {
+      stopped[i] = false;
+      mark_lost(static_cast<Side>(i), e.what());
+    }
+  }
+  if (!set_any) return;
+
+  // One entry per rate asked; the last values each camera took.
+  auto& rates = stats_.rates;
+  size_t index = 0;
+  while (index < rates.size() && rates[index].asked != asked) ++index;
+  if (index == rates.size()) rates.push_back({asked, {}, 0, 0});
+  auto& entry = rates[index];
+  for (int i = 0; i < 2; ++i)
+    if (cams_[i]->connected()) entry.taken[static_cast<size_t>(i)] = cams_[i]->rate;
+  entry.times_set++;
+  if (index != rate_index_) stats_.rate_changes++;
+  rate_index_ = index;
+  if (options_.max_skew_ns <= 0) pairer_.set_max_skew(static_cast<int64_t>(0.5e9 / asked));
+
+  if (options_.log) {
+    std::string why = windowed ? "region rate " + Camera::fmt_num(options_.roi_fps) + " fps" : "full frame";
+    if (windowed)
+      why += ", upper bounds at the new regions " + Camera::fmt_num(bound[0]) + " / " +
+             Camera::fmt_num(bound[1]) + " fps";
+    options_.log("capture: frame rate " + Camera::fmt_num(asked) + " fps asked (" + why + "), cameras took " +
+                 Camera::fmt_num(cams_[0]->rate) + " / " + Camera::fmt_num(cams_[1]->rate) + " fps");
+  }
+}
+
+void AravisSource::restart(bool (&stopped)[2]) {
+  for (int i = 0; i < 2; ++i) {
+    Camera& c = *cams_[i];
+    if (!stopped[i] || !c.connected()) continue;
+    try {
+      GError* e = nullptr;
+      arv_camera_start_acquisition(c.camera, &e);
+      check(e, "cannot restart acquisition after changing the region");
+      c.last_buffer_ns = steady_ns();
+      c.skip_frames = 1;
+      trigger_outstanding_ = false;
+    } catch (const CameraError& e) {
+      mark_lost(static_cast<Side>(i), e.what());
+    }
+    stopped[i] = false;
+  }
+}
+
+void AravisSource::count_pair_rate(const CapturedPairInfo& pi) {
+  for (auto it = settings_.rbegin(); it != settings_.rend(); ++it) {
+    if (it->left == pi.left_roi && it->right == pi.right_roi) {
+      stats_.rates[it->rate].pairs++;
+      return;
+    }
+  }
+  stats_.rate_unknown++;
 }
 
 std::unique_ptr<AravisSource> open_aravis(const std::string& spec, const CaptureOptions& options) {

@@ -27,9 +27,17 @@
 // last_pair() says which window each half holds. With set_region_feedback(), the regions a
 // RoiFeedback hands over (the tracker's face window, roi_feedback.hpp) are applied to both cameras at
 // the start of each read, on the reading thread.
+//
+// Frame rate with a region (CaptureOptions::roi_fps): a change of region stops the cameras it
+// concerns, sets their regions, reads each camera's frame-rate upper bound at its new region (a real
+// camera raises it as the readout shrinks), sets both cameras to min(roi_fps, both bounds) while either
+// reads a window, or back to CaptureOptions::fps when both read the full frame, and starts them again.
+// Both cameras always run at one rate (the pairing tolerance follows it: half its period), each change
+// is logged once (CaptureOptions::log) and counted in CaptureStats::rates.
 #pragma once
 
 #include <atomic>
+#include <deque>
 #include <memory>
 #include <string>
 #include <vector>
@@ -68,8 +76,13 @@ class AravisSource : public io::FrameSource {
   // stopped and started again around the change). Throws io::InputError if it does not lie inside
   // the frame, or for a side-by-side camera. The camera may widen it to its size increments.
   void set_roi(Side side, const cv::Rect& roi);
+  // Both cameras' regions in one change (each camera stopped at most once; the frame rate follows).
+  void set_rois(const cv::Rect& left, const cv::Rect& right);
   void clear_roi(Side side) { set_roi(side, cv::Rect({0, 0}, size())); }
   cv::Rect roi(Side side) const;
+  // The rate both cameras were last set to (CaptureOptions::fps, or the region rate while a region is
+  // held and CaptureOptions::roi_fps is set).
+  double current_fps() const;
   // Borrowed, may be nullptr (no feedback); it must outlive the reads. Not for side-by-side cameras.
   void set_region_feedback(RoiFeedback* feedback);
 
@@ -88,6 +101,11 @@ class AravisSource : public io::FrameSource {
   bool deliver_side_by_side(void* buffer, cv::Mat& left, cv::Mat& right, io::FrameInfo& info);
   void trigger_if_due(int64_t now_ns);
   void count_drop(DropReason reason, int64_t n = 1);
+  void apply_regions(const cv::Rect (&wanted)[2]);
+  void set_rate(bool (&stopped)[2]);
+  void restart(bool (&stopped)[2]);
+  void note_setting();
+  void count_pair_rate(const CapturedPairInfo& pi);
   int n_cameras() const;
 
   CameraSpec spec_;
@@ -106,6 +124,14 @@ class AravisSource : public io::FrameSource {
   bool trigger_outstanding_ = false;
   int64_t last_poll_end_ns_ = 0;
   RoiFeedback* feedback_ = nullptr;
+  size_t rate_index_ = 0;  // stats_.rates entry the cameras run at now
+  // Recent settings, newest last: the regions both cameras read and the rate (stats_.rates index)
+  // they ran at, so a pair read through given regions counts for the rate it was read at.
+  struct Setting {
+    cv::Rect left, right;
+    size_t rate = 0;
+  };
+  std::deque<Setting> settings_;
   void* newest_sbs_ = nullptr;  // side by side: the newest good frame (an ArvBuffer) not yet returned
   std::atomic<bool> stop_{false};
 };
