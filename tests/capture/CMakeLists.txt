@@ -10,9 +10,10 @@ if(HEADTRACK_WITH_ARAVIS)
 endif()
 if(HEADTRACK_WITH_ARAVIS)
   # Live tracking end to end: fake cameras at 200 fps -> headtrack track -> UDP, poses against truth,
-  # with and without regions of interest (about a minute; skips without root).
+  # without regions of interest, with them, and with them at a higher frame rate (--roi-fps) (about a
+  # minute; skips without root).
   headtrack_add_test(test_live_track SOURCES test_live_track.cpp
-                     LIBS headtrack::stages headtrack::engine headtrack::profiling opencv_imgcodecs
+                     LIBS headtrack::stages headtrack::engine headtrack::profiling opencv_imgcodecs GTest::gmock
                      LABELS "integration;slow" TIMEOUT 170)
   target_compile_definitions(test_live_track PRIVATE HEADTRACK_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
   add_dependencies(test_live_track headtrack)

@@ -6,8 +6,12 @@
 // Every pair read is processed or dropped with its reason, and every camera frame is paired, dropped
 // with its reason or still waiting: the counts add up. With --roi-margin, frames are read through a
 // window while the face is held, the poses stay as close to the truth, and the full frame comes back
-// when the face leaves (at the end of each loop of the recording).
+// when the face leaves (at the end of each loop of the recording). With --roi-fps as well, the cameras
+// run faster while a region is held (seen in the camera timestamps: the fake cameras stamp the start of
+// each slot of the rate set, and a timestamp names recording frame timestamp / recording period
+// whatever the rate), and at the full-frame rate again after the face is lost.
 #include <arpa/inet.h>
+#include <gmock/gmock.h>
 #include <gtest/gtest.h>
 #include <netinet/in.h>
 #include <sys/socket.h>
@@ -33,8 +37,10 @@ namespace {
 using namespace headtrack::capture::test;
 
 constexpr int kFps = 200;
-constexpr int64_t kPeriodNs = 1'000'000'000 / kFps;
-constexpr int kRecordingFrames = 120;
+constexpr int64_t kPeriodNs = 1'000'000'000 / kFps;  // the recording's period: the full-frame rate's
+constexpr int kRoiFps = 500;                         // the region rate of the --roi-fps run
+constexpr int64_t kRoiPeriodNs = 1'000'000'000 / kRoiFps;
+constexpr int kRecordingFrames = 140;
 constexpr int kLiveFrames = 600;  // pairs read per run: 5 loops of the recording
 
 std::string q(const fs::path& p) {
@@ -103,6 +109,8 @@ struct LiveReport {
   int64_t read = -1, processed = -1, dropped_at_head = -1;
   int64_t region_changes = -1, windowed_pairs = -1;
   int64_t roi_changes = -1, roi_full_returns = -1;
+  std::map<double, int64_t> pairs_at_rate;  // "capture: at R fps (...): N pairs"
+  int64_t rate_changes = -1, rate_unknown = -1;
 };
 
 LiveReport parse_report(const std::string& out) {
@@ -128,6 +136,13 @@ LiveReport parse_report(const std::string& out) {
                2) {
       r.region_changes = a;
       r.windowed_pairs = b;
+    } else if (double rate = 0; std::sscanf(line.c_str(), "capture: at %lf fps", &rate) == 1) {
+      const auto colon = line.find("): ");
+      if (colon != std::string::npos) r.pairs_at_rate[rate] = std::atoll(line.c_str() + colon + 3);
+    } else if (std::sscanf(line.c_str(), "capture: %lld frame rate changes, %lld pairs read across", &a,
+                           &b) == 2) {
+      r.rate_changes = a;
+      r.rate_unknown = b;
     } else if (std::sscanf(line.c_str(), "regions of interest: %lld changes, %lld back", &a, &b) == 2) {
       r.roi_changes = a;
       r.roi_full_returns = b;
@@ -153,18 +168,24 @@ class LiveTrack : public ::testing::Test {
     netns_ = new Netns();
     dir_ = new headtrack::test::TempDir();
     if (!netns_->ok()) return;
-    const fs::path d = dir_->path();
+    const fs::path& d = dir_->path();
     const std::string face =
         " --target image:" + headtrack::sim::write_blob_face(d).string() + "@0,0,100,120 --noise 1";
     const auto run = [](const std::string& cmd) {
-      const auto r = headtrack::test::run_command(cmd + " 2>&1");
+      auto r = headtrack::test::run_command(cmd + " 2>&1");
       EXPECT_EQ(r.status, 0) << cmd << "\n" << r.output;
       return r;
     };
     run(bin() + " simulate --out " + q(d / "train") + face + " --trajectory training --frames 128 --seed 1");
-    // The face crosses the view and leaves it at the end: every loop of the fake cameras loses it.
-    run(bin() + " simulate --out " + q(d / "exit") + face + " --trajectory exit-x --frames " +
-        std::to_string(kRecordingFrames) + " --fps " + std::to_string(kFps) + " --seed 3");
+    // The face moves across the view, then leaves both views (frames 91-139) until the loop starts
+    // again: every loop of the fake cameras loses it. (With exit-x it left only the left view, and the
+    // tracker could follow it in the right one and never let go.)
+    {
+      std::ofstream csv(d / "leave.csv");
+      csv << "frame,x_mm,y_mm,z_mm\n0,150,0,1540\n90,350,0,1540\n91,3000,0,1540\n139,3000,0,1540\n";
+    }
+    run(bin() + " simulate --out " + q(d / "exit") + face + " --trajectory csv:" + q(d / "leave.csv") +
+        " --frames " + std::to_string(kRecordingFrames) + " --fps " + std::to_string(kFps) + " --seed 3");
     run(bin() + " train --input " + q(d / "train") + " --user u --profiles " + q(d / "prof") +
         " --frames 128 --ellipse-left " + sim::first_target_ellipse(d / "train"));
     truth_ = new std::map<int64_t, sim::TruthRow>();
@@ -201,7 +222,7 @@ class LiveTrack : public ::testing::Test {
   // Serves the recording and tracks it live with `extra` arguments.
   static LiveRun track_live(const std::string& name, const std::string& extra) {
     LiveRun out;
-    const fs::path d = dir_->path();
+    const fs::path& d = dir_->path();
     Child cams({headtrack::test::headtrack_binary().string(), "fake-cameras", "--recording",
                 (d / "exit").string(), "--fps", std::to_string(kFps)},
                d / (name + "-cameras.log"));
@@ -224,8 +245,9 @@ class LiveTrack : public ::testing::Test {
     return out;
   }
 
-  // The checks both runs share; returns the errors against truth of the valid poses.
-  static Errors check_run(const LiveRun& run) {
+  // The checks every run shares; returns the errors against truth of the valid poses. `region_period_ns`:
+  // the cameras' period while a region is held (kPeriodNs without --roi-fps).
+  static Errors check_run(const LiveRun& run, int64_t region_period_ns = kPeriodNs) {
     const LiveReport& rep = run.report;
     // Every camera frame: paired, dropped with a reason, or waiting for its partner at the end.
     EXPECT_GT(rep.paired, 0) << run.output;
@@ -253,8 +275,10 @@ class LiveTrack : public ::testing::Test {
     for (const auto& p : run.packets) {
       EXPECT_GT(p.frame_id, last_id) << "packets in frame order";
       last_id = p.frame_id;
-      // The camera timestamp is the start of its period: it names the recording frame.
-      EXPECT_EQ(p.camera_ns % kPeriodNs, 0) << "frame " << p.frame_id;
+      // The camera timestamp is the start of its slot (of the rate the cameras ran at), and names the
+      // recording frame of that moment: timestamp / recording period.
+      EXPECT_TRUE(p.camera_ns % kPeriodNs == 0 || p.camera_ns % region_period_ns == 0)
+          << "frame " << p.frame_id;
       const int64_t frame = (p.camera_ns / kPeriodNs) % kRecordingFrames;
       if (p.valid) errors_of(frame, {p.raw_mm.x, p.raw_mm.y, p.raw_mm.z}, e);
     }
@@ -272,7 +296,7 @@ std::map<int64_t, sim::TruthRow>* LiveTrack::truth_ = nullptr;
 
 TEST_F(LiveTrack, TracksServedCamerasAgainstTruthWithAndWithoutRegionsOfInterest) {
   // The same recording tracked from its folder (every frame, in order): the reference accuracy.
-  const fs::path d = dir_->path();
+  const fs::path& d = dir_->path();
   const auto replay =
       headtrack::test::run_command(bin() + " track --input " + q(d / "exit") + " --user u --profiles " +
                                    q(d / "prof") + " --no-udp --poses " + q(d / "replay.csv") + " 2>&1");
@@ -305,9 +329,8 @@ TEST_F(LiveTrack, TracksServedCamerasAgainstTruthWithAndWithoutRegionsOfInterest
   // Windows while the face is held, the full frame again after it leaves (once per loop at least).
   EXPECT_GT(roi.report.windowed_pairs, 0) << roi.output;
   EXPECT_LT(roi.report.windowed_pairs, roi.report.paired) << roi.output;
-  // The full frame comes back whenever the tracker loses the face. The face leaves the left image at
-  // the end of each loop, but the tracker may follow it in the right image and across the loop's jump
-  // back (then it never lets go): the return itself is also checked in test_capture_live
+  // The full frame comes back whenever the tracker loses the face (it leaves both views at the end of
+  // each loop); the return itself is also checked in test_capture_live
   // (RegionFeedbackWindowsBothCamerasAndReturnsToTheFullFrame).
   long long processed = 0, located = 0;
   const auto at = roi.output.find("frames in ");
@@ -338,6 +361,68 @@ TEST_F(LiveTrack, TracksServedCamerasAgainstTruthWithAndWithoutRegionsOfInterest
   EXPECT_GT(roi_e.mm.size(), 20u) << roi.output;
   EXPECT_LE(full_e.median(), reference.median() + 5.0);
   EXPECT_LE(roi_e.median(), reference.median() + 5.0);
+
+  // Regions and a region rate: full frame 200 fps, 500 fps while a region is held.
+  const LiveRun fast = track_live("roi-fps", "--roi-margin 16 --roi-fps " + std::to_string(kRoiFps));
+  const Errors fast_e = check_run(fast, kRoiPeriodNs);
+  const LiveReport& rep = fast.report;
+  EXPECT_GT(rep.windowed_pairs, 0) << fast.output;
+  EXPECT_THAT(fast.output, ::testing::HasSubstr("capture: frame rate 500 fps asked (region rate 500 fps"));
+  // The rate each processed frame was read at, from its camera timestamp: on the 2 ms grid only -> 500
+  // fps, on the 5 ms grid only -> 200 fps (on both, every 10 ms: either).
+  int64_t at_region_rate = 0, at_full_rate = 0, full_after_region = 0;
+  for (const auto& p : fast.packets) {
+    const bool on2 = p.camera_ns % kRoiPeriodNs == 0, on5 = p.camera_ns % kPeriodNs == 0;
+    if (on2 && !on5) ++at_region_rate;
+    if (on5 && !on2) {
+      ++at_full_rate;
+      if (at_region_rate > 0) ++full_after_region;
+    }
+  }
+  std::printf("--roi-fps %d: %lld frames processed read at 500 fps, %lld at 200 fps (%lld after a region)\n",
+              kRoiFps, static_cast<long long>(at_region_rate), static_cast<long long>(at_full_rate),
+              static_cast<long long>(full_after_region));
+  EXPECT_GT(at_region_rate, 0) << "the cameras never ran faster while a region was held\n" << fast.output;
+  // The end report's pairs per rate: every pair read counted once, and no more frames read at a rate
+  // than the timestamps show.
+  ASSERT_EQ(rep.pairs_at_rate.count(kFps), 1u) << fast.output;
+  ASSERT_EQ(rep.pairs_at_rate.count(kRoiFps), 1u) << fast.output;
+  EXPECT_EQ(rep.pairs_at_rate.at(kFps) + rep.pairs_at_rate.at(kRoiFps) + rep.rate_unknown, rep.paired)
+      << fast.output;
+  EXPECT_LE(at_region_rate, rep.pairs_at_rate.at(kRoiFps) + rep.rate_unknown) << fast.output;
+  EXPECT_LE(at_full_rate, rep.pairs_at_rate.at(kFps) + rep.rate_unknown) << fast.output;
+  EXPECT_GE(rep.rate_changes, 1) << fast.output;
+  // After a loss of lock (600 pairs span at least 1.2 s of the recording, in which the face leaves
+  // both views at least twice), the full frame and its rate again.
+  EXPECT_GE(rep.roi_full_returns, 1) << fast.output;
+  EXPECT_GE(rep.rate_changes, 2) << fast.output;
+  EXPECT_GT(full_after_region, 0) << "the full-frame rate never came back after a region\n" << fast.output;
+  std::printf("live with regions at %d fps: median |pose - truth| %.1f mm (%zu)\n", kRoiFps, fast_e.median(),
+              fast_e.mm.size());
+  EXPECT_GT(fast_e.mm.size(), 20u) << fast.output;
+  EXPECT_LE(fast_e.median(), reference.median() + 5.0);
+}
+
+// --roi-fps: refused without --roi-margin, negative, or above what the cameras take, naming the flag.
+TEST_F(LiveTrack, RegionRateBadInputIsAClearError) {
+  const fs::path& d = dir_->path();
+  const std::string track = bin() + " track --input aravis:127.0.0.1,127.0.0.2 --calib " +
+                            q(d / "exit" / "calib.yml") + " --user u --profiles " + q(d / "prof") +
+                            " --no-udp --frames 10 ";
+  auto r = headtrack::test::run_command(track + "--roi-fps 400 2>&1");
+  EXPECT_NE(r.status, 0);
+  EXPECT_THAT(r.output, ::testing::HasSubstr("--roi-fps needs --roi-margin")) << r.output;
+  r = headtrack::test::run_command(track + "--roi-margin 16 --roi-fps -5 2>&1");
+  EXPECT_NE(r.status, 0);
+  EXPECT_THAT(r.output, ::testing::HasSubstr("--roi-fps")) << r.output;
+  Child cams({headtrack::test::headtrack_binary().string(), "fake-cameras", "--recording",
+              (d / "exit").string(), "--fps", std::to_string(kFps)},
+             d / "bad-rate-cameras.log");
+  ASSERT_TRUE(cams.wait_for("serving until interrupted", std::chrono::seconds(10))) << cams.output();
+  r = headtrack::test::run_command(track + "--roi-margin 16 --roi-fps 5000 2>&1");
+  EXPECT_EQ(r.status, 1);
+  EXPECT_THAT(r.output, ::testing::HasSubstr("--roi-fps 5000: camera '127.0.0.1'")) << r.output;
+  EXPECT_THAT(r.output, ::testing::HasSubstr("1000 fps")) << r.output;
 }
 
 }  // namespace
