@@ -31,6 +31,7 @@ struct FakeCamerasOptions {
   std::string only;  // "", "left" or "right"
   double lost_packet_ratio = 0;
   bool without_mono8 = false;
+  int line_time_us = 0;
   int realtime_priority = 0;
   int64_t max_frames = 2000;
 };
@@ -49,6 +50,7 @@ void run_fake_cameras(const FakeCamerasOptions& o) {
   fo.fps = o.fps;
   fo.lost_packet_ratio = o.lost_packet_ratio;
   fo.without_mono8 = o.without_mono8;
+  fo.line_time_us = o.line_time_us;
   fo.realtime_priority = o.realtime_priority;
 
   // Signals before the cameras start, so an early SIGTERM still ends in a clean exit.
@@ -116,6 +118,11 @@ void add_fake_cameras_command(CLI::App& app) {
       ->check(CLI::Range(0.0, 1.0));
   cmd->add_flag("--without-mono8", opts->without_mono8,
                 "Describe cameras that do not offer Mono8 (to see a client refuse them)");
+  cmd->add_option(
+         "--line-time-us", opts->line_time_us,
+         "Describe a sensor readout limit: the shortest frame period is max(1000 us, height x this), "
+         "so a client's upper frame rate rises as its region of interest gets shorter (1-10000)")
+      ->check(CLI::Range(1, 10000));
   cmd->add_option(
          "--realtime", opts->realtime_priority,
          "Run each camera's thread SCHED_FIFO at this priority (1-99; needs root): steadier frame pacing "

@@ -371,6 +371,50 @@ TEST_F(LiveCapture, RegionRateRaisesBothCamerasWhileARegionIsHeld) {
   EXPECT_GE(s.rates[0].pairs, 25);
 }
 
+// With a readout limit (fake-cameras --line-time-us: the shortest period is max(1000 us, Height x line
+// time)), a region's rate is capped by the bound the camera reports after its region was set, and both
+// cameras run at the lower of their two bounds.
+TEST_F(LiveCapture, RegionRateIsTheLowerOfBothCamerasBoundsAtTheirRegions) {
+  constexpr int kLineUs = 42;  // full frame: 96 x 42 = 4032 us, at most 248 fps
+  auto left = serve({"--only", "left", "--line-time-us", std::to_string(kLineUs)}, "readout-left.log");
+  auto right = serve({"--only", "right"}, "readout-right.log");
+  CaptureOptions o = options();
+  o.roi_fps = 1000;  // possible at the left camera's smallest region (1 row: 1000 us)
+  std::vector<std::string> logged;
+  o.log = [&logged](const std::string& line) { logged.push_back(line); };
+  auto src = open_aravis("aravis:127.0.0.1,127.0.0.2", o);
+  read_checked(*src, 5);
+
+  // 30 rows: the left camera's shortest period is 30 x 42 = 1260 us (793.65 fps), the right's 1000 us.
+  const cv::Rect left_roi(16, 8, 40, 30), right_roi(0, 8, kSize.width, 30);
+  src->set_rois(left_roi, right_roi);
+  const double expected = 1e6 / (30 * kLineUs);
+  EXPECT_NEAR(src->current_fps(), expected, 0.01);
+  const auto s = src->stats();
+  ASSERT_EQ(s.rates.size(), 2u);
+  EXPECT_NEAR(s.rates[1].taken[0], expected, 0.01);
+  EXPECT_NEAR(s.rates[1].taken[1], expected, 0.01) << "both cameras at the lower bound";
+  ASSERT_EQ(logged.size(), 1u);
+  EXPECT_THAT(logged[0], HasSubstr("upper bounds at the new regions 793.651 / 1000 fps"));
+  cv::Mat l, r;
+  io::FrameInfo info;
+  int windowed = 0;
+  for (int k = 0; k < 200 && windowed < 20; ++k) {
+    ASSERT_EQ(src->poll(l, r, info, 3000), AravisSource::PollResult::kPair);
+    if (src->last_pair().left_roi != left_roi) continue;
+    ++windowed;
+    EXPECT_EQ(info.left_timestamp_ns % (30 * kLineUs * 1000), 0) << "the start of a 1260 us slot";
+    EXPECT_EQ(which_frame(0, l, src->last_pair().left_roi), which_frame(1, r, src->last_pair().right_roi));
+  }
+  EXPECT_EQ(windowed, 20);
+  // A taller region lowers the left camera's bound (60 rows: 2520 us, 396.8 fps).
+  src->set_rois(cv::Rect(16, 8, 40, 60), cv::Rect(0, 8, kSize.width, 60));
+  EXPECT_NEAR(src->current_fps(), 1e6 / (60 * kLineUs), 0.01);
+  src->set_rois(cv::Rect({0, 0}, kSize), cv::Rect({0, 0}, kSize));
+  EXPECT_EQ(src->current_fps(), kFps);
+  EXPECT_EQ(src->stats().rate_changes, 3);
+}
+
 TEST_F(LiveCapture, ARefusedRegionRateIsAClearErrorAtStart) {
   auto cams = serve({}, "region-rate-refused.log");
   CaptureOptions o = options();

@@ -38,20 +38,42 @@ namespace {
 constexpr guint32 kMono8 = ARV_PIXEL_FORMAT_MONO_8;
 constexpr guint32 kMono16 = ARV_PIXEL_FORMAT_MONO_16;
 
-// The fake camera's own GenICam description without its Mono8 entry, written to a temporary file.
-std::string write_genicam_without_mono8() {
+// The fake camera's own GenICam description, changed as `o` asks, written to a temporary file:
+// without its Mono8 entry, and/or with a readout limit (AcquisitionFramePeriod's minimum
+// max(1000 us, Height x line time) instead of a fixed 1000 us).
+std::string write_genicam(const FakeCameraOptions& o, const std::string& serial) {
   ArvFakeCamera* probe = arv_fake_camera_new("PROBE");
   size_t size = 0;
   const char* xml = arv_fake_camera_get_genicam_xml(probe, &size);
   std::string text(xml, size);
   g_object_unref(probe);
-  const auto begin = text.find("<EnumEntry Name=\"Mono8\"");
-  const auto end = begin == std::string::npos ? std::string::npos : text.find("</EnumEntry>", begin);
-  if (end == std::string::npos)
-    throw io::InputError("the fake camera's GenICam description has no Mono8 entry to remove");
-  text.erase(begin, end + std::strlen("</EnumEntry>") - begin);
+  if (o.without_mono8) {
+    const auto begin = text.find("<EnumEntry Name=\"Mono8\"");
+    const auto end = begin == std::string::npos ? std::string::npos : text.find("</EnumEntry>", begin);
+    if (end == std::string::npos)
+      throw io::InputError("the fake camera's GenICam description has no Mono8 entry to remove");
+    text.erase(begin, end + std::strlen("</EnumEntry>") - begin);
+  }
+  if (o.line_time_us > 0) {
+    const std::string fixed_min = "<Min>1000</Min>";
+    const auto node = text.find("<Integer Name=\"AcquisitionFramePeriod\"");
+    const auto node_end = node == std::string::npos ? std::string::npos : text.find("</Integer>", node);
+    const auto min = node == std::string::npos ? std::string::npos : text.find(fixed_min, node);
+    const auto root_end = text.rfind("</RegisterDescription>");
+    if (node_end == std::string::npos || min == std::string::npos || min > node_end ||
+        root_end == std::string::npos)
+      throw io::InputError(
+          "the fake camera's GenICam description has no AcquisitionFramePeriod minimum of 1000 us to "
+          "replace");
+    text.replace(min, fixed_min.size(), "<pMin>HeadtrackFramePeriodMin</pMin>");
+    const std::string t = std::to_string(o.line_time_us);
+    text.insert(text.rfind("</RegisterDescription>"),
+                "<IntSwissKnife Name=\"HeadtrackFramePeriodMin\" NameSpace=\"Custom\">"
+                "<pVariable Name=\"H\">Height</pVariable><Formula>((H * " +
+                    t + ") &gt; 1000) ? (H * " + t + ") : 1000</Formula></IntSwissKnife>\n");
+  }
   const auto path = std::filesystem::temp_directory_path() /
-                    ("headtrack-fake-camera-no-mono8-" + std::to_string(::getpid()) + ".xml");
+                    ("headtrack-fake-camera-" + serial + "-" + std::to_string(::getpid()) + ".xml");
   std::ofstream(path, std::ios::binary) << text;
   return path.string();
 }
@@ -134,6 +156,9 @@ FakeCamera::FakeCamera(FrameLoop frames, const std::string& address, const std::
   if (!(options.fps > 0 && options.fps <= 1000))
     throw io::InputError("fake camera frame rate " + std::to_string(options.fps) +
                          " is outside 0 to 1000 fps");
+  if (options.line_time_us < 0 || options.line_time_us > 10000)
+    throw io::InputError("fake camera line time " + std::to_string(options.line_time_us) +
+                         " us is outside 0 to 10000 us");
   if (!(options.lost_packet_ratio >= 0 && options.lost_packet_ratio <= 1))
     throw io::InputError("lost packet ratio " + std::to_string(options.lost_packet_ratio) +
                          " is outside 0 to 1");
@@ -146,7 +171,7 @@ FakeCamera::FakeCamera(FrameLoop frames, const std::string& address, const std::
   s.recording_period_ns = static_cast<uint64_t>(std::llround(1e9 / options.fps));
   const cv::Size size = s.frames->front().size();
 
-  if (options.without_mono8) s.genicam_file = write_genicam_without_mono8();
+  if (options.without_mono8 || options.line_time_us > 0) s.genicam_file = write_genicam(options, serial);
   s.gv = s.genicam_file.empty()
              ? arv_gv_fake_camera_new(address.c_str(), serial.c_str())
              : arv_gv_fake_camera_new_full(address.c_str(), serial.c_str(), s.genicam_file.c_str());

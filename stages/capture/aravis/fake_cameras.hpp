@@ -19,6 +19,9 @@
 // Frame rate range: Aravis's fake camera describes AcquisitionFramePeriod as 1000 us to 10 s, i.e.
 // 0.1 to 1000 fps, fixed: it does not model a sensor readout limit, so a smaller region of interest
 // does not raise its upper bound (as a real camera's would); it only means fewer packets per frame.
+// FakeCameraOptions::line_time_us adds a simple one to the description clients read: the shortest
+// period becomes max(1000 us, Height x line time), so the upper bound rises as the region's height
+// shrinks. (The camera's own pacing follows whatever period a client sets.)
 #pragma once
 
 #include <memory>
@@ -37,6 +40,8 @@ struct FakeCameraOptions {
   double lost_packet_ratio = 0;  // fraction of stream packets (leader, data, trailer) not sent, 0..1
   int realtime_priority = 0;   // > 0: the camera's thread runs SCHED_FIFO at this priority (steadier pacing)
   bool without_mono8 = false;  // describe a camera without Mono8 (a fault for tests: clients must refuse it)
+  // > 0: describe a readout limit, the shortest frame period max(1000 us, Height x this) (0 to 10000 us)
+  int line_time_us = 0;
 };
 
 // The frames a camera serves, in memory: every frame of one side of a recording, looped.
