@@ -146,7 +146,8 @@ void RecognitionScan::scan_thesis(const cv::Mat& image, const net::SomBank& bank
   for (const cv::Point& m : maxima_) refine_around(image, bank, m);  // 3
 }
 
-RecognitionScan::Scored RecognitionScan::climb(const cv::Mat& image, const net::SomBank& bank, Scored seed) {
+RecognitionScan::Scored RecognitionScan::climb(const cv::Mat& image, const net::SomBank& bank, Scored seed,
+                                               bool sub) {
   const cv::Point neighbours[8] = {{-xo_, -yo_}, {0, -yo_},   {xo_, -yo_}, {-xo_, 0},
                                    {xo_, 0},     {-xo_, yo_}, {0, yo_},    {xo_, yo_}};
   cell(seed.p).pushed = generation_;
@@ -162,7 +163,7 @@ RecognitionScan::Scored RecognitionScan::climb(const cv::Mat& image, const net::
       // Scored in full: bounding a neighbour at save + 1 left so many centres at a lower bound that
       // later climbs (with a higher save) had to score them again, and cost more than it saved
       // (bench_pipeline --scan-profile: 0.92x against 1.14x with the climbs unbounded).
-      const uint32_t sad = sad_at(image, q, bank);
+      const uint32_t sad = sub ? climb_sad_at(image, q, bank) : sad_at(image, q, bank);
       if (sad > save) continue;
       cell(q).pushed = generation_;
       stack_.push_back(q);
@@ -173,15 +174,22 @@ RecognitionScan::Scored RecognitionScan::climb(const cv::Mat& image, const net::
   return top;
 }
 
-const net::SomBank& RecognitionScan::coarse_bank(const net::SomBank& bank, double sx, double sy,
-                                                 int vectors) {
+uint32_t RecognitionScan::climb_sad_at(const cv::Mat& image, cv::Point p, const net::SomBank& climb_bank) {
+  Cell& c = cell(p);
+  if (c.climbed == generation_) return c.climb_sad;
+  c.climbed = generation_;
+  c.climb_sad = scorer_.score(image, p, climb_bank).sad;
+  return c.climb_sad;
+}
+
+const net::SomBank& RecognitionScan::sub_bank(SubBank& cache, const net::SomBank& bank, double sx, double sy,
+                                              int vectors) {
   // A fingerprint of the bank: its address, size and vector sums (cheap, and a retrained bank has other
-  // sums); the blurred copy is rebuilt only when it changes.
+  // sums); the copy is rebuilt only when it changes.
   uint64_t fp = reinterpret_cast<uintptr_t>(bank.data().data()) ^ (bank.count() << 48);
   for (size_t i = 0; i < bank.count(); ++i) fp = fp * 0x100000001B3ull ^ bank.sum(i);
-  if (coarse_bank_ && coarse_fingerprint_ == fp && coarse_sx_ == sx && coarse_sy_ == sy &&
-      coarse_vectors_ == vectors)
-    return *coarse_bank_;
+  if (cache.bank && cache.fingerprint == fp && cache.sx == sx && cache.sy == sy && cache.vectors == vectors)
+    return *cache.bank;
   // Every step-th vector: a SOM bank is in map order, so neighbours are alike and an even subsample
   // spans the map.
   const size_t step = vectors > 0 ? std::max<size_t>(1, (bank.count() + static_cast<size_t>(vectors) - 1) /
@@ -189,10 +197,14 @@ const net::SomBank& RecognitionScan::coarse_bank(const net::SomBank& bank, doubl
                                   : 1;
   const int w = bank.width();
   const int h = bank.height();
-  coarse_bank_ = std::make_unique<net::SomBank>(w, h, bank.count());
+  cache.bank = std::make_unique<net::SomBank>(w, h, bank.count());
   cv::Mat tile(h, w, CV_8UC1), blurred;
   std::vector<uint8_t> v(bank.length());
   for (size_t i = 0; i < bank.count(); i += step) {
+    if (sx <= 0) {
+      cache.bank->push_back(bank.vector(i));
+      continue;
+    }
     // Outside the ellipse the tile takes the vector's mean, so the blur does not pull its rim to black.
     tile.setTo(cv::Scalar(static_cast<double>(bank.sum(i)) / static_cast<double>(bank.length())));
     const uint8_t* src = bank.vector(i);
@@ -202,13 +214,13 @@ const net::SomBank& RecognitionScan::coarse_bank(const net::SomBank& bank, doubl
     }
     cv::GaussianBlur(tile, blurred, cv::Size(), sx, sy, cv::BORDER_REPLICATE);
     scorer_.gather(blurred, {w / 2, h / 2}, v.data());
-    coarse_bank_->push_back(v.data());
+    cache.bank->push_back(v.data());
   }
-  coarse_fingerprint_ = fp;
-  coarse_sx_ = sx;
-  coarse_vectors_ = vectors;
-  coarse_sy_ = sy;
-  return *coarse_bank_;
+  cache.fingerprint = fp;
+  cache.sx = sx;
+  cache.sy = sy;
+  cache.vectors = vectors;
+  return *cache.bank;
 }
 
 void RecognitionScan::scan_best_first(const cv::Mat& image, const net::SomBank& bank, uint32_t threshold,
@@ -229,7 +241,7 @@ void RecognitionScan::scan_best_first(const cv::Mat& image, const net::SomBank& 
   if (params.coarse_blur > 0) {
     const double sx = params.coarse_blur * xo_;
     const double sy = params.coarse_blur * yo_;
-    const net::SomBank& coarse = coarse_bank(bank, sx, sy, params.coarse_vectors);
+    const net::SomBank& coarse = sub_bank(coarse_bank_, bank, sx, sy, params.coarse_vectors);
     // Into a view of the buffer sized for the largest image: no reallocation from level to level.
     if (blurred_.cols < image.cols || blurred_.rows < image.rows) {
       blurred_.create(std::max(blurred_.rows, image.rows), std::max(blurred_.cols, image.cols), CV_8UC1);
@@ -265,14 +277,21 @@ void RecognitionScan::scan_best_first(const cv::Mat& image, const net::SomBank& 
   const size_t nseeds = std::min(seeds_.size(), nseeds_wanted);
   stats_.coarse = scorer_.evaluations();
   std::partial_sort(seeds_.begin(), seeds_.begin() + static_cast<ptrdiff_t>(nseeds), seeds_.end(), better);
+  const bool sub = params.climb_vectors > 0;
+  const net::SomBank& climb_bank = sub ? sub_bank(climb_bank_, bank, 0, 0, params.climb_vectors) : bank;
   for (size_t i = 0; i < nseeds; ++i) {
     if (cell(seeds_[i].p).pushed == generation_) continue;  // an earlier climb went through it
-    // With the blurred grid the seed's own SAD is still to be scored (and climbs start from any
-    // seed: the threshold applies to what they find).
-    const Scored seed =
-        params.coarse_blur > 0 ? Scored{seeds_[i].p, sad_at(image, seeds_[i].p, bank)} : seeds_[i];
-    tops_.push_back(climb(image, bank, seed));
+    // With the blurred grid (or a climb bank) the seed's own SAD is still to be scored (and climbs
+    // start from any seed: the threshold applies to what they find).
+    const cv::Point p = seeds_[i].p;
+    const Scored seed = sub                      ? Scored{p, climb_sad_at(image, p, climb_bank)}
+                        : params.coarse_blur > 0 ? Scored{p, sad_at(image, p, bank)}
+                                                 : seeds_[i];
+    tops_.push_back(climb(image, climb_bank, seed, sub));
   }
+  // Tops found on the climb bank are ranked by their whole-bank SAD.
+  if (sub)
+    for (Scored& t : tops_) t.sad = sad_at(image, t.p, bank);
   stats_.climb = scorer_.evaluations() - stats_.coarse;
   const auto nrefine = std::min(tops_.size(), static_cast<size_t>(std::max(params.refine, 0)));
   std::partial_sort(tops_.begin(), tops_.begin() + static_cast<ptrdiff_t>(nrefine), tops_.end(), better);

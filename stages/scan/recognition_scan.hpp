@@ -34,6 +34,9 @@
 // only under the worst of the best seed_fraction kept so far. The climbs score in full (a climb's
 // neighbour bounded at its save + 1 had to be scored again by later climbs with a higher save: slower
 // in all). The positions, SADs and winners found are those of the unbounded scan.
+// Climb bank (kBestFirst; our change, for speed): the climbs score against an even subsample of the
+// recognizer (RecognitionParams::climb_vectors, 32 of 256 by default) with their own stored SADs; the
+// tops they reach are ranked by their whole-bank SAD and refined with the whole bank.
 // Flags are generation stamps (no clearing per scan); every buffer is sized at construction for the
 // largest image, so a scan allocates nothing of its own unless it is given a larger image than
 // announced or a new bank (whose blurred copy is built once). OpenCV's GaussianBlur of the coarse pass
@@ -92,6 +95,14 @@ struct RecognitionParams {
   // is then 8x cheaper with a 256-vector bank. Measured in tests/scan (120 real-face frames): the same
   // hit rate as all 256 (100 %, seed 232358919).
   int coarse_vectors = 32;
+  // kBestFirst: the climbs score against every k-th vector of the recognizer, about this many (0: all
+  // of them); the climbs' tops are then scored against the whole bank, ranked, and the best `refine`
+  // searched pixel by pixel with the whole bank, so the result is a whole-bank window. A climb only
+  // needs the way uphill, which a subsample of a SOM map (its neighbours are alike) shows as well.
+  // Measured in tests/scan (120 real-face frames, four seeds, same frames): 97.5-99.2 % hit rate
+  // against 98.3-100 % with all 256, the same share on the target face within 0.8 points; the scans
+  // of a recognition frame (bench_pipeline --scan-profile=320) about 1.9x cheaper.
+  int climb_vectors = 32;
   // kBestFirst: score the yes/no evaluations against bounds (see above). false: every evaluation
   // scores the whole bank (the same result, more work: for tests and benchmarks to compare).
   bool bounded = true;
@@ -120,6 +131,8 @@ class RecognitionScan {
     uint32_t pushed = 0;  // generation of the scan that pushed it on a climb's stack
     uint32_t sad = 0;     // the SAD when `exact`, else a lower bound on it
     bool exact = false;
+    uint32_t climbed = 0;    // generation of the scan that scored it against the climb bank
+    uint32_t climb_sad = 0;  // that SAD
   };
   struct Scored {
     cv::Point p;
@@ -135,11 +148,19 @@ class RecognitionScan {
   // (and flagged) the first time, read back after unless only a lower bound under `bound` is known.
   uint32_t sad_at(const cv::Mat& image, cv::Point p, const net::SomBank& bank, uint32_t bound = UINT32_MAX);
   void scan_thesis(const cv::Mat& image, const net::SomBank& bank, uint32_t threshold);
-  const net::SomBank& coarse_bank(const net::SomBank& bank, double sx, double sy, int vectors);
+  // Every k-th vector of `bank` (about `vectors`), blurred by (sx, sy) when sx > 0; built once per bank.
+  struct SubBank {
+    std::unique_ptr<net::SomBank> bank;
+    uint64_t fingerprint = 0;
+    double sx = 0, sy = 0;
+    int vectors = 0;
+  };
+  const net::SomBank& sub_bank(SubBank& cache, const net::SomBank& bank, double sx, double sy, int vectors);
+  uint32_t climb_sad_at(const cv::Mat& image, cv::Point p, const net::SomBank& climb_bank);
   void scan_best_first(const cv::Mat& image, const net::SomBank& bank, uint32_t threshold,
                        const RecognitionParams& p);
   // Climbs from `seed` (already scored); returns the climb's top.
-  Scored climb(const cv::Mat& image, const net::SomBank& bank, Scored seed);
+  Scored climb(const cv::Mat& image, const net::SomBank& bank, Scored seed, bool sub);
   void refine_around(const cv::Mat& image, const net::SomBank& bank, cv::Point m);
   // `bound`, or no bound when the scan is unbounded.
   uint32_t bound(uint32_t b) const { return bounded_ ? b : UINT32_MAX; }
@@ -157,10 +178,7 @@ class RecognitionScan {
   std::vector<Scored> tops_;
   // The blurred image and bank of the coarse grid (kBestFirst with coarse_blur > 0).
   cv::Mat blurred_;
-  std::unique_ptr<net::SomBank> coarse_bank_;
-  uint64_t coarse_fingerprint_ = 0;
-  double coarse_sx_ = 0, coarse_sy_ = 0;
-  int coarse_vectors_ = 0;
+  SubBank coarse_bank_, climb_bank_;
   ScanStats stats_;
   bool bounded_ = false;  // this scan's RecognitionParams::bounded (kBestFirst)
   // The best of the current scan.

@@ -111,6 +111,9 @@ TEST(RecognitionScanFaces, FindsTheExhaustiveBestWithFarFewerEvaluations) {
   RecognitionParams coarse_all;
   coarse_all.coarse_vectors = 0;
   tallies.push_back({"best-first, coarse all", coarse_all});
+  RecognitionParams climb_all;
+  climb_all.climb_vectors = 0;
+  tallies.push_back({"best-first, climb all", climb_all});
   RecognitionParams unbounded;
   unbounded.bounded = false;
   tallies.push_back({"best-first, unbounded", unbounded});
