@@ -494,6 +494,50 @@ TEST_F(LiveCapture, ACameraThatDisappearsIsReportedAndReconnected) {
   read_checked(*src, 10);
 }
 
+// A camera that comes back while a region is held is configured at the full-frame rate, then set to
+// the region rate its partner runs at.
+TEST_F(LiveCapture, AReconnectedCameraTakesTheRegionRateAgain) {
+  auto left = serve({"--only", "left"}, "rate-left1.log");
+  auto right = serve({"--only", "right"}, "rate-right.log");
+  CaptureOptions o = options();
+  o.roi_fps = 500;
+  o.lost_after_ms = 300;
+  o.reconnect_every_ms = 200;
+  auto src = open_aravis("aravis:127.0.0.1,127.0.0.2", o);
+  read_checked(*src, 5);
+  const cv::Rect left_roi(16, 8, 40, 30), right_roi(0, 8, kSize.width, 30);
+  src->set_rois(left_roi, right_roi);
+  EXPECT_EQ(src->current_fps(), 500);
+
+  left->stop(SIGKILL);
+  cv::Mat l, r;
+  io::FrameInfo info;
+  auto end = Clock::now() + std::chrono::seconds(10);
+  while (src->stats().cameras[0].connected && Clock::now() < end) src->poll(l, r, info, 100);
+  ASSERT_FALSE(src->stats().cameras[0].connected) << "the killed camera was never reported";
+  left = serve({"--only", "left"}, "rate-left2.log");
+  end = Clock::now() + std::chrono::seconds(15);
+  int windowed = 0, off_grid = 0;
+  while (windowed < 20 && Clock::now() < end) {
+    if (src->poll(l, r, info, 200) != AravisSource::PollResult::kPair) continue;
+    if (src->last_pair().left_roi != left_roi) continue;
+    ++windowed;
+    EXPECT_EQ(info.left_timestamp_ns, info.right_timestamp_ns);
+    EXPECT_EQ(info.left_timestamp_ns % 2'000'000, 0) << "the start of a 2 ms slot";
+    off_grid += info.left_timestamp_ns % 5'000'000 != 0;
+    EXPECT_EQ(which_frame(0, l, src->last_pair().left_roi), which_frame(1, r, src->last_pair().right_roi));
+  }
+  ASSERT_EQ(windowed, 20) << "no windowed pairs after the camera came back: "
+                          << src->stats().cameras[0].last_error;
+  EXPECT_GE(off_grid, 5) << "the cameras are not at 500 fps (at 200 fps every timestamp is on the 5 ms grid)";
+  const auto s = src->stats();
+  EXPECT_EQ(s.cameras[0].reconnects, 1);
+  EXPECT_EQ(src->current_fps(), 500);
+  ASSERT_EQ(s.rates.size(), 2u);
+  EXPECT_EQ(s.rates[1].times_set, 2) << "set again for the camera that came back";
+  EXPECT_NEAR(s.rates[1].taken[0], 500, 1e-6);
+}
+
 TEST_F(LiveCapture, AMissingCameraIsAClearErrorAtStart) {
   auto cams = serve({"--only", "left"}, "missing.log");
   try {
