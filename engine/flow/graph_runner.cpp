@@ -5,9 +5,16 @@
 #include <oneapi/tbb/parallel_for.h>
 #include <oneapi/tbb/task_arena.h>
 
+#include <pthread.h>
+#include <sched.h>
+
+#include <atomic>
 #include <chrono>
+#include <cstdio>
+#include <exception>
 #include <memory>
 #include <stdexcept>
+#include <thread>
 #include <tuple>
 #include <utility>
 #include <vector>
@@ -117,6 +124,20 @@ class Capture {
   bool done_ = false;
 };
 
+// A node body that records the first exception of the run before it cancels the graph, so the live
+// reader (outside the graph) stops too.
+template <class F>
+auto guarded(std::atomic<bool>& failed, F f) {
+  return [&failed, f](auto&&... args) {
+    try {
+      return f(std::forward<decltype(args)>(args)...);
+    } catch (...) {
+      failed.store(true);
+      throw;
+    }
+  };
+}
+
 }  // namespace
 
 GraphStats run_graph(io::FrameSource& source, track::Rig& rig, track::Tracker& tracker, Outputs& outputs,
@@ -151,27 +172,32 @@ GraphStats run_graph(io::FrameSource& source, track::Rig& rig, track::Tracker& t
     track::Tracker& t;
     ~RestoreRunner() { t.set_task_runner({}); }
   } restore{tracker};
+  std::atomic<bool> failed{false};
   const auto start = std::chrono::steady_clock::now();
   arena.execute([&] {
     fg::graph g;
 
+    // Replay: the input node reads a frame whenever the limiter lets one in. Live: a thread of its own
+    // (below) reads, outside the arena: it sleeps until the cameras deliver, and every arena thread
+    // stays free for the frames; an admitted frame enters through live_head.
     fg::input_node<Slot*> capture_node(g, [&](oneapi::tbb::flow_control& fc) -> Slot* {
       Slot* s = capture_head.next();
       if (s == nullptr) fc.stop();
       return s;
     });
+    fg::broadcast_node<Slot*> live_head(g);
     fg::limiter_node<Slot*> tokens(g, static_cast<std::size_t>(options.tokens));
 
     // Any number of frames' front ends at once: shade/rectify/reduce are const and write the slot's
     // buffers only.
-    fg::function_node<Slot*, Slot*> left_node(g, fg::unlimited, [&](Slot* s) {
-      front_end(fe_left, true, s->w);
-      return s;
-    });
-    fg::function_node<Slot*, Slot*> right_node(g, fg::unlimited, [&](Slot* s) {
-      front_end(fe_right, false, s->w);
-      return s;
-    });
+    fg::function_node<Slot*, Slot*> left_node(g, fg::unlimited, guarded(failed, [&](Slot* s) {
+                                                front_end(fe_left, true, s->w);
+                                                return s;
+                                              }));
+    fg::function_node<Slot*, Slot*> right_node(g, fg::unlimited, guarded(failed, [&](Slot* s) {
+                                                 front_end(fe_right, false, s->w);
+                                                 return s;
+                                               }));
 
     // Both halves of one frame, matched by admission number (never by arrival order).
     auto key = [](Slot* const& s) { return s->seq; };
@@ -179,11 +205,11 @@ GraphStats run_graph(io::FrameSource& source, track::Rig& rig, track::Tracker& t
     // The tracker is the graph's one loop: frames reach it in admission order.
     fg::sequencer_node<Pair> in_order(
         g, [](const Pair& p) { return static_cast<std::size_t>(std::get<0>(p)->seq); });
-    fg::function_node<Pair, Slot*> tracker_node(g, fg::serial, [&](const Pair& p) {
-      Slot* s = std::get<0>(p);
-      track_frame(tracker, s->w);
-      return s;
-    });
+    fg::function_node<Pair, Slot*> tracker_node(g, fg::serial, guarded(failed, [&](const Pair& p) {
+                                                  Slot* s = std::get<0>(p);
+                                                  track_frame(tracker, s->w);
+                                                  return s;
+                                                }));
     // A serial node's successors are not fed in its processing order: when a body ends, oneTBB spawns
     // the next queued input's task before it puts the result to the successors, so another thread can
     // finish frame n+1's tracker body and reach the output first (seen: a poses file with frame 11
@@ -192,15 +218,16 @@ GraphStats run_graph(io::FrameSource& source, track::Rig& rig, track::Tracker& t
     fg::sequencer_node<Slot*> out_order(g, [](Slot* const& s) { return static_cast<std::size_t>(s->seq); });
     // Serial and fed in order. The slot goes back to the pool before the token: the capture node then
     // always finds a free slot (replay).
-    fg::function_node<Slot*, fg::continue_msg> output_node(g, fg::serial, [&](Slot* s) {
-      output(outputs, s->w);
-      ++stats.frames;
-      const auto now = own_buffers(s->w);
-      if (s->uses > 1 && now != s->buffers) ++stats.buffer_reallocations;
-      s->buffers = now;
-      free_slots.try_push(s);
-      return fg::continue_msg();
-    });
+    fg::function_node<Slot*, fg::continue_msg> output_node(g, fg::serial, guarded(failed, [&](Slot* s) {
+                                                             output(outputs, s->w);
+                                                             ++stats.frames;
+                                                             const auto now = own_buffers(s->w);
+                                                             if (s->uses > 1 && now != s->buffers)
+                                                               ++stats.buffer_reallocations;
+                                                             s->buffers = now;
+                                                             free_slots.try_push(s);
+                                                             return fg::continue_msg();
+                                                           }));
 
     if (replay) {
       fg::make_edge(capture_node, tokens);
@@ -208,8 +235,8 @@ GraphStats run_graph(io::FrameSource& source, track::Rig& rig, track::Tracker& t
       fg::make_edge(tokens, right_node);
       fg::make_edge(output_node, tokens.decrementer());
     } else {
-      fg::make_edge(capture_node, left_node);
-      fg::make_edge(capture_node, right_node);
+      fg::make_edge(live_head, left_node);
+      fg::make_edge(live_head, right_node);
     }
     fg::make_edge(left_node, fg::input_port<0>(join));
     fg::make_edge(right_node, fg::input_port<1>(join));
@@ -218,8 +245,43 @@ GraphStats run_graph(io::FrameSource& source, track::Rig& rig, track::Tracker& t
     fg::make_edge(tracker_node, out_order);
     fg::make_edge(out_order, output_node);
 
-    capture_node.activate();
-    g.wait_for_all();
+    if (replay) {
+      capture_node.activate();
+      g.wait_for_all();
+      return;
+    }
+    // The reader holds the graph open (reserve_wait) until the source ends, max_frames, or a node
+    // failed; wait_for_all then returns once the frames in flight are out.
+    std::exception_ptr reader_error;
+    g.reserve_wait();
+    std::thread reader([&] {
+      if (options.capture_priority > 0) {
+        sched_param sp{};
+        sp.sched_priority = options.capture_priority;
+        if (pthread_setschedparam(pthread_self(), SCHED_FIFO, &sp) != 0)
+          std::fprintf(stderr,
+                       "graph runner: SCHED_FIFO priority %d refused for the reading thread (needs root)\n",
+                       options.capture_priority);
+      }
+      try {
+        while (!failed.load()) {
+          Slot* s = capture_head.next();
+          if (s == nullptr) break;
+          live_head.try_put(s);  // the front ends' tasks go to the graph's arena
+        }
+      } catch (...) {
+        reader_error = std::current_exception();
+      }
+      g.release_wait();
+    });
+    try {
+      g.wait_for_all();
+    } catch (...) {
+      reader.join();
+      throw;
+    }
+    reader.join();
+    if (reader_error) std::rethrow_exception(reader_error);
   });
   stats.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   if (outputs.latency != nullptr) stats.latency_lost = outputs.latency->lost();

@@ -1,13 +1,16 @@
 // The flow-graph runner (DESIGN.md, "The graph"): the one place that wires the oneTBB graph.
 //
-//   capture (input_node: admits frames, numbers them 0, 1, 2, ... after the point where drops happen)
-//     replay: [limiter_node, tokens] ──► every frame in order, nothing dropped
-//     live:   admits a frame only when a slot (token) is free, else drops it at the head (no_token)
+//   capture: admits frames, numbers them 0, 1, 2, ... after the point where drops happen
+//     replay: input_node ─► [limiter_node, tokens] ──► every frame in order, nothing dropped
+//     live:   a reading thread of its own, outside the arena (it sleeps in the cameras' read, and the
+//             arena's threads all stay free for frames), admits a frame only when a slot (token) is
+//             free, else drops it at the head (no_token); admitted frames enter at a broadcast_node
 //   ├─► left front end  (shading → rectify → pyramid) ─┐  in parallel, any number of frames at once
 //   └─► right front end                                ─┤
 //                                                       ▼  join_node, key_matching on the admission number
-//   sequencer_node (admission order) ─► tracker (serial; RECOGNIZE: left and right recognizers in
-//   parallel, then finish()) ─► output (serial, in order) ─► the slot back to the pool (+ the limiter)
+//   sequencer_node (admission order) ─► tracker (serial; RECOGNIZE: the six scans of both sides'
+//   levels in parallel) ─► sequencer_node ─► output (serial, in order) ─► the slot back to the pool
+//   (+ the limiter)
 //
 // The messages are pointers to pooled slots: a fixed pool of FrameWork (raw frames, shading scratch,
 // pyramids) sized to the tokens, allocated before the run; their images are reused frame after frame,
@@ -26,6 +29,9 @@ struct GraphOptions {
   RunMode run_mode = RunMode::replay;
   int tokens = 4;   // frames in flight at most (the slot pool's size); at least 1
   int threads = 0;  // worker threads of the graph's task arena; 0: oneTBB's default (every core)
+  // Live: the reading thread (its own, outside the arena) runs SCHED_FIFO at this priority (1-99;
+  // 0: normal). A refusal (no privilege) is reported on stderr and the run goes on.
+  int capture_priority = 0;
 };
 
 struct GraphStats : RunStats {

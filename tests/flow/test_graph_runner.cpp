@@ -14,6 +14,7 @@
 #include <opencv2/imgcodecs.hpp>
 #include <set>
 #include <sstream>
+#include <thread>
 
 #include "engine/core/latency_log.hpp"
 #include "engine/flow/bodies.hpp"
@@ -248,6 +249,52 @@ TEST_F(GraphRunner, LiveDropsAtTheHeadAreCountedWithTheirReason) {
   // Processed frames come out in frame order.
   for (size_t i = 1; i < live.poses.size(); ++i)
     EXPECT_LT(live.poses[i - 1].frame_id, live.poses[i].frame_id);
+}
+
+// A source that serves frames and then fails: at frame `throw_at` it throws InputError, or from frame
+// bad_at on hands out frames of the wrong size, which the front end rejects inside the graph (from on:
+// live mode may drop any one frame at the head). Paced like a camera when `period` is not zero, so
+// that a live graph is not handed all the frames at once.
+class FailingSource : public io::FrameSource {
+ public:
+  FailingSource(io::FrameSource& inner, int64_t throw_at, int64_t bad_at, std::chrono::microseconds period)
+      : inner_(inner), throw_at_(throw_at), bad_at_(bad_at), period_(period) {}
+  cv::Size size() const override { return inner_.size(); }
+  double fps() const override { return inner_.fps(); }
+  int64_t frame_count() const override { return -1; }
+  std::string describe() const override { return "failing:" + inner_.describe(); }
+  bool read(cv::Mat& left, cv::Mat& right, io::FrameInfo& info) override {
+    if (period_.count() > 0) std::this_thread::sleep_for(period_);
+    if (n_ == throw_at_) throw io::InputError("failing source: frame " + std::to_string(n_));
+    if (!inner_.read(left, right, info)) return false;
+    if (bad_at_ >= 0 && n_ >= bad_at_) left = cv::Mat(7, 5, CV_8UC1, cv::Scalar(0));
+    ++n_;
+    return true;
+  }
+
+ private:
+  io::FrameSource& inner_;
+  int64_t throw_at_, bad_at_;
+  std::chrono::microseconds period_;
+  int64_t n_ = 0;
+};
+
+TEST_F(GraphRunner, AFailureEndsTheRunWithItsErrorInReplayAndLive) {
+  for (const RunMode mode : {RunMode::replay, RunMode::live}) {
+    for (const bool in_node : {false, true}) {
+      SCOPED_TRACE(std::string(mode == RunMode::live ? "live" : "replay") +
+                   (in_node ? ", a bad frame in the graph" : ", the source throws"));
+      auto file = io::open_source((dir_->path() / "sweep").string());
+      MemorySource frames(*file);
+      FailingSource failing(frames, in_node ? -1 : 12, in_node ? 12 : -1,
+                            std::chrono::microseconds(mode == RunMode::live ? 2000 : 0));
+      GraphOptions o;
+      o.run_mode = mode;
+      o.tokens = 2;
+      o.threads = 2;
+      EXPECT_ANY_THROW(run("sweep", o, &failing));  // and returns: a hang fails by the test's timeout
+    }
+  }
 }
 
 TEST_F(GraphRunner, RejectsBadOptions) {
