@@ -342,9 +342,8 @@ void bm_pipeline(benchmark::State& state, Case c) {
         engine::flow::GraphOptions o;
         o.tokens = c.tokens;
         if (paced) {
-          // A camera: a frame that finds no free token is dropped at the head. The capture node sleeps
-          // in read() between frames on one of the arena's threads (oneTBB caps the arena at the
-          // core count here, so no extra thread can be added for it).
+          // A camera: a frame that finds no free token is dropped at the head. The reading thread (the
+          // graph's own, outside the arena) sleeps in read() between frames.
           o.run_mode = engine::RunMode::live;
         }
         const auto gs = engine::flow::run_graph(src, *m.rig, tracker, out, o);
@@ -352,10 +351,17 @@ void bm_pipeline(benchmark::State& state, Case c) {
         lost += gs.dropped_total();
       }
       if (paced) lost += paced->skipped();
-      // Tracking: from the first frame in TRACK on (the warm-up before it is stated, not measured).
+      // Tracking: from the first frame in TRACK on (the warm-up before it is stated, not measured), and
+      // after the frames that arrived while the warm-up's recognition frames were still in the graph
+      // (with more than one token they queued behind them: part of the warm-up too).
       size_t first = 0;
       if (c.mode == Mode::tracking) {
         while (first < samples.size() && !samples[first].track) ++first;
+        if (first > 0) {
+          const int64_t warm_end = samples[first - 1].output_ns;
+          while (first < samples.size() && samples[first].output_ns - samples[first].latency_ns < warm_end)
+            ++first;
+        }
       }
       warmup += static_cast<int64_t>(first);
       ++passes;
@@ -466,9 +472,11 @@ std::string results_table(const CollectingReporter& rep, int repetitions) {
   t += fmt::format(
       "Replay of simulated 200-frame recordings ({}), preloaded in memory; medians of {} repetitions, each "
       "of several passes with a fresh tracker. **tracking**: a recording where the target stays in view "
-      "(a closed loop +-120 mm around the sweet spot); the frames before the first lock (warm-up, column "
-      "`warm-up`, frames per pass) are left out of every figure, throughput included (frames out between "
-      "the first tracked frame's output and the last's). **mixed**: the sweep-x recording, where the "
+      "(a closed loop +-120 mm around the sweet spot); the frames before the first lock, and those that "
+      "arrived while the lock's recognition frames were still in the graph (queued behind them when more "
+      "than one token is in flight), are the warm-up (column `warm-up`, frames per pass), left out of every "
+      "figure, throughput included (frames out between the first measured frame's output and the last's). "
+      "**mixed**: the sweep-x recording, where the "
       "target leaves the view at both ends, every frame counted (recognition before the lock and after "
       "each exit). **recognition**: sweep-x with a 0 % recognition threshold (every frame runs both "
       "recognizers over every level). Latency per frame from arrival (capture) to output, from the latency "
@@ -511,8 +519,7 @@ std::string results_table(const CollectingReporter& rep, int repetitions) {
         "\nPaced replay (tracking recording, warm-up left out): the frames are delivered at a camera's rate "
         "(frame k due k / rate after the first read; a late read gets the newest due frame, the older ones "
         "are lost) and the graph runs in live mode (a frame that finds no free token is dropped at the head; "
-        "the capture node sleeping in read() on one of the arena's threads between frames), so a frame's "
-        "latency is "
+        "the reading thread, outside the arena, sleeps in read() between frames), so a frame's latency is "
         "its processing with no queue of replayed frames ahead of it. `lost`: frames per pass skipped by "
         "the source or dropped at the head.\n\n";
     t += "| size | rate fps | runner | fps | p50 us | p99 us | p99.9 us | p99 us, frames in TRACK | share in "
