@@ -20,6 +20,22 @@ cv::Rect outward(double x0, double y0, double x1, double y1) {
   return {ix0, iy0, std::max(0, ix1 - ix0), std::max(0, iy1 - iy0)};
 }
 
+bool fits(cv::Size outer, cv::Size inner) {
+  return inner.width <= outer.width && inner.height <= outer.height;
+}
+
+// A rectangle of `size` (which `need` fits in) containing `need`, centred on it where the frame allows.
+cv::Rect place_around(cv::Size size, const cv::Rect& need, cv::Size frame) {
+  const auto axis = [](int length, int need_begin, int need_length, int frame_length) {
+    const int centred = need_begin - (length - need_length) / 2;
+    const int lo = std::max(0, need_begin + need_length - length);  // still reaches the need's end
+    const int hi = std::min(need_begin, frame_length - length);     // still starts before the need
+    return std::clamp(centred, lo, std::max(lo, hi));
+  };
+  return {axis(size.width, need.x, need.width, frame.width),
+          axis(size.height, need.y, need.height, frame.height), size.width, size.height};
+}
+
 }  // namespace
 
 RectifiedToRaw::RectifiedToRaw(const cv::Mat& map_x, const cv::Mat& map_y) {
@@ -113,16 +129,33 @@ StereoRegions RoiPlanner::update(const FaceObservation& face) {
     current_ = full_frame();
     return current_;
   }
-  // (The full frame contains everything, but is not a region to keep while the face is held.)
-  if (current_ != full_frame() && contains(current_.left, need.left) && contains(current_.right, need.right))
-    return current_;
   const cv::Rect frame({0, 0}, options_.frame);
   const int m = options_.margin_px;
-  current_.left =
-      cv::Rect(need.left.x - m, need.left.y - m, need.left.width + 2 * m, need.left.height + 2 * m) & frame;
-  current_.right =
+  const StereoRegions fresh{
+      cv::Rect(need.left.x - m, need.left.y - m, need.left.width + 2 * m, need.left.height + 2 * m) & frame,
       cv::Rect(need.right.x - m, need.right.y - m, need.right.width + 2 * m, need.right.height + 2 * m) &
-      frame;
+          frame};
+  // (The full frame contains everything, but is not a region to keep while the face is held.)
+  if (current_ == full_frame()) {
+    current_ = fresh;
+    return current_;
+  }
+  const double ratio = std::max(1.0, options_.max_area_ratio);
+  const bool oversized = static_cast<double>(current_.left.area()) > ratio * fresh.left.area() ||
+                         static_cast<double>(current_.right.area()) > ratio * fresh.right.area();
+  if (oversized) {
+    current_ = fresh;
+    return current_;
+  }
+  if (contains(current_.left, need.left) && contains(current_.right, need.right)) return current_;
+  if (fits(current_.left.size(), need.left.size()) && fits(current_.right.size(), need.right.size())) {
+    // A move: the same sizes around the need. Both regions keep the same rows (the needs share theirs,
+    // and both regions have one height).
+    current_.left = place_around(current_.left.size(), need.left, options_.frame);
+    current_.right = place_around(current_.right.size(), need.right, options_.frame);
+    return current_;
+  }
+  current_ = fresh;
   return current_;
 }
 
@@ -134,10 +167,14 @@ void RoiFeedback::observe(const FaceObservation& face) {
   }
   const StereoRegions r = planner_.update(face);
   if (r == wanted_) return;
+  const StereoRegions full = planner_.full_frame();
+  if (r != full && wanted_ != full && r.left.size() == wanted_.left.size() &&
+      r.right.size() == wanted_.right.size())
+    ++stats_.moves;
   wanted_ = r;
   pending_ = r;
   ++stats_.changes;
-  if (r == planner_.full_frame()) ++stats_.full_frame_returns;
+  if (r == full) ++stats_.full_frame_returns;
 }
 
 std::optional<StereoRegions> RoiFeedback::take() {

@@ -13,9 +13,14 @@
 // it is known, else the tracker's whole depth range. Those rectangles are mapped back to raw camera pixels
 // (the rectifier's maps; identity for an ideal rig) and both cameras get the same vertical extent.
 //
-// Changing a camera's region stops and restarts its acquisition (a few frames lost), so the region
-// is kept while what the next frames need stays inside it, and is set anew (needed area + margin)
-// only when it would not.
+// Keeping and moving regions. A region is kept while what the next frames need stays inside it. When
+// the need leaves it but still fits in its size, the region MOVES: same width and height, new offsets,
+// placed around the need (centred, inside the frame). A camera can take a move while it streams
+// (OffsetX/OffsetY), whereas a new size stops and restarts its acquisition (about 100 ms without frames
+// on Aravis's fake cameras), so the size is set anew (needed area + margin) only when the need no longer
+// fits in it (the face grew, the disparity range widened), or when the region has become much larger than
+// a new one would be (RoiPlannerOptions::max_area_ratio: the face shrank, the disparity became known).
+// Both cameras keep the same rows throughout.
 #pragma once
 
 #include <cstdint>
@@ -61,6 +66,10 @@ struct RoiPlannerOptions {
   double min_disparity = 0;  // the tracker's disparity range (left x - right x, pixels)
   double max_disparity = 64;
   double disparity_margin = 16;  // around a known disparity (the tracker searches +-8 while tracking)
+  // A held region is set anew, smaller, once its area exceeds this many times the area a new region
+  // (needed area + margin) would have, on either camera (>= 1; a larger ratio: fewer restarts, larger
+  // readouts).
+  double max_area_ratio = 2.0;
 };
 
 class RoiPlanner {
@@ -94,6 +103,7 @@ class RoiFeedback {
   struct Stats {
     int64_t changes = 0;             // region changes handed to the cameras
     int64_t full_frame_returns = 0;  // of those, back to the full frame
+    int64_t moves = 0;               // of those, both regions the same sizes as before, at new places
   };
   Stats stats() const;
 

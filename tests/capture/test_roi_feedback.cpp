@@ -76,6 +76,71 @@ TEST(RoiPlanner, KeepsTheRegionWhileTheFaceStaysInsideAndMovesItWhenItWouldNot) 
   EXPECT_GT(moved.left.x, first.left.x);
 }
 
+// Once a region is held its size stays while the face fits in it: a change of place is a move (the
+// cameras take it while streaming), the regions still hold what the next frames need, on the same rows.
+TEST(RoiPlanner, MovesAHeldRegionWithoutChangingItsSize) {
+  RoiPlannerOptions o = options();
+  o.lead_frames = 3;  // the need's width follows the speed, which changes every frame
+  RoiPlanner p(o);
+  const StereoRegions first = p.update(face_at(170, 100, 80));
+  StereoRegions last = first;
+  int moves = 0;
+  double x = 170;
+  for (int k = 1; k <= 25; ++k) {  // 2 to 4 px a frame to the right, 1 px down, the disparity drifting
+    x += 2 + k % 3;
+    const double y = 100 + 1.0 * k, d = 80 + 0.2 * k;
+    const StereoRegions r = p.update(face_at(x, y, d));
+    EXPECT_EQ(r.left.size(), first.left.size()) << "frame " << k;
+    EXPECT_EQ(r.right.size(), first.right.size()) << "frame " << k;
+    EXPECT_EQ(r.left.y, r.right.y) << "frame " << k;
+    EXPECT_TRUE(contains(cv::Rect({0, 0}, kFrame), r.left) && contains(cv::Rect({0, 0}, kFrame), r.right));
+    // What the frame needs (lead_frames 0): the face +- 1.5 windows; the right image shifted by 80 +- 16
+    // and the disparity's change.
+    EXPECT_TRUE(contains(
+        r.left, cv::Rect(cv::Point(static_cast<int>(x) - 60, static_cast<int>(y) - 72), cv::Size(120, 144))))
+        << "frame " << k << ": " << r.left;
+    EXPECT_TRUE(
+        contains(r.right, cv::Rect(cv::Point(static_cast<int>(x - 60 - d - 16), static_cast<int>(y) - 72),
+                                   cv::Size(120 + 32, 144))))
+        << "frame " << k << ": " << r.right;
+    moves += r != last;
+    last = r;
+  }
+  EXPECT_GE(moves, 2) << "the face crossed " << 25 * 3 << " px";
+  EXPECT_GT(last.left.x, first.left.x);
+}
+
+TEST(RoiPlanner, SetsANewSizeWhenTheFaceNoLongerFitsOrTheRegionIsFarTooLarge) {
+  RoiPlanner p(options());
+  const StereoRegions first = p.update(face_at(200, 120, 80));
+  FaceObservation bigger = face_at(200, 120, 80);
+  bigger.window = {64, 72};  // needs 192 x 216 in the left image: more than the held region
+  const StereoRegions grown = p.update(bigger);
+  EXPECT_GT(grown.left.width, first.left.width);
+  EXPECT_GT(grown.left.height, first.left.height);
+  EXPECT_TRUE(contains(grown.left, cv::Rect(200 - 96, 120 - 108, 192, 216)));
+  EXPECT_EQ(grown.left.y, grown.right.y);
+  EXPECT_EQ(grown.left.height, grown.right.height);
+  // A slightly smaller face keeps the size.
+  FaceObservation smaller = bigger;
+  smaller.window = {58, 66};
+  EXPECT_EQ(p.update(smaller), grown);
+  // The first face again: the held region has more than twice the area a new one would, so it shrinks.
+  ASSERT_GT(grown.left.area(), 2 * first.left.area());
+  const StereoRegions shrunk = p.update(face_at(200, 120, 80));
+  EXPECT_EQ(shrunk, first) << "the region a new face there gets";
+}
+
+TEST(RoiPlanner, AMoveToTheFrameEdgeKeepsTheSizeInsideTheFrame) {
+  RoiPlanner p(options());
+  const StereoRegions first = p.update(face_at(160, 120, 80));
+  const StereoRegions r = p.update(face_at(250, 90, 80));  // the left window's need reaches x 310
+  EXPECT_EQ(r.left.size(), first.left.size());
+  EXPECT_LE(r.left.br().x, kFrame.width);
+  EXPECT_TRUE(contains(r.left, cv::Rect(250 - 60, 90 - 72, 120, 144)));
+  EXPECT_EQ(r.left.y, r.right.y);
+}
+
 TEST(RoiPlanner, LooksAheadAlongTheFacesMotion) {
   RoiPlannerOptions o = options();
   o.lead_frames = 5;
@@ -136,6 +201,16 @@ TEST(RoiFeedback, HandsEachChangeOverOnce) {
   EXPECT_EQ(back->left, cv::Rect({0, 0}, kFrame));
   EXPECT_EQ(fb.stats().changes, 2);
   EXPECT_EQ(fb.stats().full_frame_returns, 1);
+  EXPECT_EQ(fb.stats().moves, 0);
+  fb.observe(face_at(200, 120, 80));
+  ASSERT_TRUE(fb.take());
+  fb.observe(face_at(240, 120, 80));  // outside the region, fits its size: a move
+  const auto moved = fb.take();
+  ASSERT_TRUE(moved);
+  EXPECT_EQ(moved->left.size(), r->left.size());
+  EXPECT_NE(moved->left.x, r->left.x);
+  EXPECT_EQ(fb.stats().changes, 4);
+  EXPECT_EQ(fb.stats().moves, 1);
 }
 
 }  // namespace
