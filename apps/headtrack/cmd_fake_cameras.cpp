@@ -32,6 +32,7 @@ struct FakeCamerasOptions {
   double lost_packet_ratio = 0;
   bool without_mono8 = false;
   int line_time_us = 0;
+  bool lock_offsets = false;
   int realtime_priority = 0;
   int64_t max_frames = 2000;
 };
@@ -51,6 +52,7 @@ void run_fake_cameras(const FakeCamerasOptions& o) {
   fo.lost_packet_ratio = o.lost_packet_ratio;
   fo.without_mono8 = o.without_mono8;
   fo.line_time_us = o.line_time_us;
+  fo.offsets_locked_while_streaming = o.lock_offsets;
   fo.realtime_priority = o.realtime_priority;
 
   // Signals before the cameras start, so an early SIGTERM still ends in a clean exit.
@@ -123,6 +125,9 @@ void add_fake_cameras_command(CLI::App& app) {
          "Describe a sensor readout limit: the shortest frame period is max(1000 us, height x this), "
          "so a client's upper frame rate rises as its region of interest gets shorter (1-10000)")
       ->check(CLI::Range(1, 10000));
+  cmd->add_flag("--lock-offsets", opts->lock_offsets,
+                "Describe OffsetX/OffsetY as locked while the cameras acquire (as on some real cameras): a "
+                "client must stop acquisition to move its region of interest");
   cmd->add_option(
          "--realtime", opts->realtime_priority,
          "Run each camera's thread SCHED_FIFO at this priority (1-99; needs root): steadier frame pacing "

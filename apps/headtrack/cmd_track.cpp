@@ -96,6 +96,10 @@ void print_capture_report(const capture::CaptureStats& s) {
              s.cameras[0].received, s.cameras[1].received, s.paired, s.dropped_total(), by_reason, s.waiting);
   fmt::print("capture: {} region changes, {} pairs read through a region of interest\n", s.region_changes,
              s.windowed_pairs);
+  // A move (same size, new offsets) is written while the camera streams; the other changes, and changes
+  // of frame rate, stop and restart it.
+  fmt::print("capture: {} region moves while streaming, {} acquisition restarts (each camera counted)\n",
+             s.region_moves, s.restarts);
   // The rates both cameras ran at and the pairs read at each (by the regions their halves were read
   // through).
   for (const auto& r : s.rates)
@@ -257,8 +261,8 @@ void run_track(const TrackArgs& a) {
 #endif
   if (roi) {
     const auto rs = roi->stats();
-    fmt::print("regions of interest: {} changes, {} back to the full frame\n", rs.changes,
-               rs.full_frame_returns);
+    fmt::print("regions of interest: {} changes, {} back to the full frame, {} moves (both sizes kept)\n",
+               rs.changes, rs.full_frame_returns, rs.moves);
   }
 }
 
@@ -293,7 +297,9 @@ void add_track_command(CLI::App& app) {
   cmd->add_option(
          "--roi-margin", a->roi_margin,
          "Region-of-interest feedback (aravis:LEFT,RIGHT): while tracking, the cameras read only the "
-         "area around the predicted face plus this margin in pixels; the full frame when the face is lost")
+         "area around the predicted face plus this margin in pixels; the full frame when the face is lost. "
+         "A region keeps its size while the face fits in it and moves with it (written while the cameras "
+         "stream, where they allow it); a new size restarts their acquisition")
       ->check(CLI::Range(0, 100000));
   cmd->add_option(
          "--roi-fps", a->roi_fps,

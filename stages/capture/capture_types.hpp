@@ -103,6 +103,12 @@ struct CaptureStats {
   // by both cameras = 2 * paired + dropped_total() + waiting (side by side: paired + dropped + waiting).
   int64_t waiting = 0;
   int64_t region_changes = 0;  // regions of interest applied (each camera counts once)
+  // Of those, moves applied while the camera streamed (the same width and height, new OffsetX/OffsetY
+  // written during acquisition: no frame lost); the others stopped and restarted the camera.
+  int64_t region_moves = 0;
+  // Times a camera's acquisition was stopped and started again for a change of region or of frame rate
+  // (each camera counts once; the first frame after each is dropped as kStartup). Reconnects not included.
+  int64_t restarts = 0;
   int64_t windowed_pairs = 0;  // pairs returned with a half read through a region smaller than the frame
   // The frame rates the cameras were set to, in the order first set (the first: the full-frame rate
   // at the start), and the pairs read at each. A pair's rate is that of the newest setting whose

@@ -292,6 +292,152 @@ TEST_F(LiveCapture, RegionFeedbackWindowsBothCamerasAndReturnsToTheFullFrame) {
   EXPECT_EQ(feedback.stats().full_frame_returns, 1);
 }
 
+// Reads pairs until both halves carry regions of the sizes `want` has at want's places (at most
+// `max_pairs`), checking every half against the recording frame its timestamp names (the fake cameras
+// send frame timestamp / recording period), whatever region it carries. Returns the pairs' timestamps
+// (the last one the first read fully through `want`), and counts in `mixed` the pairs whose halves were
+// read through regions of two settings (one camera already moved, the other not yet).
+std::vector<int64_t> read_until_regions(AravisSource& src, const StereoRegions& want, int max_pairs,
+                                        int* mixed = nullptr) {
+  std::vector<int64_t> stamps;
+  cv::Mat l, r;
+  io::FrameInfo info;
+  constexpr int64_t kRecordingPeriodNs = static_cast<int64_t>(1e9 / kFps);
+  for (int k = 0; k < max_pairs; ++k) {
+    if (src.poll(l, r, info, 3000) != AravisSource::PollResult::kPair) {
+      ADD_FAILURE() << "no pair within 3 s";
+      break;
+    }
+    const auto& pi = src.last_pair();
+    const int at = static_cast<int>((info.left_timestamp_ns / kRecordingPeriodNs) % kFrames);
+    EXPECT_EQ(info.left_timestamp_ns, info.right_timestamp_ns) << "pair " << info.frame_id;
+    EXPECT_EQ(which_frame(0, l, pi.left_roi), at)
+        << "pair " << info.frame_id << ", left through " << pi.left_roi << ": "
+        << describe_mismatch(0, l, pi.left_roi, at);
+    EXPECT_EQ(which_frame(1, r, pi.right_roi), at)
+        << "pair " << info.frame_id << ", right through " << pi.right_roi << ": "
+        << describe_mismatch(1, r, pi.right_roi, at);
+    stamps.push_back(info.left_timestamp_ns);
+    const bool left_new = pi.left_roi == want.left, right_new = pi.right_roi == want.right;
+    if (left_new && right_new) return stamps;
+    if (mixed != nullptr && left_new != right_new) ++*mixed;
+  }
+  ADD_FAILURE() << "the regions " << want.left << " / " << want.right << " never took effect";
+  return stamps;
+}
+
+int64_t realtime_ns() {
+  return std::chrono::duration_cast<std::chrono::nanoseconds>(
+             std::chrono::system_clock::now().time_since_epoch())
+      .count();
+}
+
+// A region that only moves (same width and height, new offsets) is written while the cameras stream:
+// no restart, no startup drop, no frame lost, and the frames after the move carry the new offsets and the
+// recording's pixels there at their moment. A new size still stops and restarts both cameras.
+TEST_F(LiveCapture, ARegionMoveIsAppliedWhileStreamingWithoutLosingFrames) {
+  auto cams = serve({}, "move.log");
+  auto src = open_aravis("aravis:127.0.0.1,127.0.0.2", options());
+  read_checked(*src, 5);
+  const StereoRegions a{cv::Rect(16, 8, 40, 30), cv::Rect(4, 8, 40, 30)};
+  src->set_rois(a.left, a.right);  // from the full frame: a new size
+  auto s = src->stats();
+  EXPECT_EQ(s.restarts, 2);
+  EXPECT_EQ(s.region_moves, 0);
+  read_until_regions(*src, a, 60);
+  read_checked(*src, 10);
+
+  constexpr int64_t kPeriodNs = static_cast<int64_t>(1e9 / kFps);
+  const StereoRegions b{cv::Rect(60, 40, 40, 30), cv::Rect(48, 40, 40, 30)};
+  for (int round = 0; round < 2; ++round) {  // there and back
+    const StereoRegions& to = round == 0 ? b : a;
+    const auto before = src->stats();
+    cv::Mat l, r;
+    io::FrameInfo info;
+    ASSERT_EQ(src->poll(l, r, info, 3000), AravisSource::PollResult::kPair);
+    const int64_t stamp_before = info.left_timestamp_ns;
+    const int64_t asked_at = realtime_ns();
+    const auto t0 = Clock::now();
+    src->set_rois(to.left, to.right);
+    const double call_ms = std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
+    s = src->stats();
+    EXPECT_EQ(s.region_moves, before.region_moves + 2) << "both cameras moved while streaming";
+    EXPECT_EQ(s.region_changes, before.region_changes + 2);
+    EXPECT_EQ(s.restarts, before.restarts) << "a move restarted a camera";
+    EXPECT_EQ(src->roi(Side::kLeft), to.left);
+    EXPECT_EQ(src->roi(Side::kRight), to.right);
+    int mixed = 0;
+    const auto stamps = read_until_regions(*src, to, 40, &mixed);
+    ASSERT_FALSE(stamps.empty());
+    // Every camera slot from the last pair before the move to the first one through the new regions was
+    // read as a pair (at most one lost per camera: two slots).
+    const int64_t slots = (stamps.back() - stamp_before) / kPeriodNs;
+    const int64_t lost = slots - static_cast<int64_t>(stamps.size());
+    std::printf(
+        "move %d: set_rois %.2f ms, %zu pairs to the first through the new regions (%d with one half "
+        "moved), %lld slots lost, first new frame %.1f ms after the call\n",
+        round, call_ms, stamps.size(), mixed, static_cast<long long>(lost),
+        static_cast<double>(stamps.back() - asked_at) / 1e6);
+    EXPECT_LE(lost, 2) << "frames lost across the move";
+    // The next frames the cameras filled carry the new offsets (a restart would take ~100 ms).
+    EXPECT_LE(stamps.back() - asked_at, 4 * kPeriodNs) << "the move took effect late";
+    const auto after = read_checked(*src, 20);
+    EXPECT_EQ(after.size(), 20u);
+    EXPECT_EQ(src->last_pair().left_roi, to.left);
+    EXPECT_EQ(src->last_pair().right_roi, to.right);
+    s = src->stats();
+    EXPECT_EQ(s.dropped_for(DropReason::kStartup), before.dropped_for(DropReason::kStartup))
+        << "a startup drop: a camera was restarted";
+  }
+
+  // A new size: stop, set, start on both cameras.
+  const auto before = src->stats();
+  const StereoRegions c{cv::Rect(60, 40, 50, 30), cv::Rect(48, 40, 50, 30)};
+  src->set_rois(c.left, c.right);
+  s = src->stats();
+  EXPECT_EQ(s.restarts, before.restarts + 2);
+  EXPECT_EQ(s.region_moves, before.region_moves);
+  read_until_regions(*src, c, 60);
+  read_checked(*src, 5);
+  EXPECT_EQ(src->stats().dropped_for(DropReason::kStartup), before.dropped_for(DropReason::kStartup) + 2)
+      << "each restarted camera's first frame";
+}
+
+// A camera whose offsets are locked while it acquires (fake-cameras --lock-offsets, as on some real
+// cameras) gets its moves with acquisition stopped and restarted, says so once and remembers it; its
+// partner still moves while streaming, and every pair is right whatever regions its halves carry.
+TEST_F(LiveCapture, ACameraWithOffsetsLockedWhileStreamingMovesWithARestart) {
+  auto left = serve({"--only", "left", "--lock-offsets"}, "locked-left.log");
+  auto right = serve({"--only", "right"}, "locked-right.log");
+  CaptureOptions o = options();
+  std::vector<std::string> logged;
+  o.log = [&logged](const std::string& line) { logged.push_back(line); };
+  auto src = open_aravis("aravis:127.0.0.1,127.0.0.2", o);
+  read_checked(*src, 5);
+  const StereoRegions a{cv::Rect(16, 8, 40, 30), cv::Rect(4, 8, 40, 30)};
+  src->set_rois(a.left, a.right);
+  read_until_regions(*src, a, 60);
+  EXPECT_TRUE(logged.empty());
+  const auto before = src->stats();
+  const StereoRegions b{cv::Rect(60, 40, 40, 30), cv::Rect(48, 40, 40, 30)};
+  src->set_rois(b.left, b.right);
+  auto s = src->stats();
+  EXPECT_EQ(s.region_moves, before.region_moves + 1) << "the right camera moved while streaming";
+  EXPECT_EQ(s.restarts, before.restarts + 1) << "the left camera restarted";
+  ASSERT_EQ(logged.size(), 1u);
+  EXPECT_THAT(logged[0], HasSubstr("camera '127.0.0.1' takes no region move while it streams"));
+  EXPECT_THAT(logged[0], HasSubstr("OffsetX is locked while it streams"));
+  read_until_regions(*src, b, 80);
+  read_checked(*src, 10);
+  // Remembered: the next move restarts it without asking again.
+  src->set_rois(a.left, a.right);
+  s = src->stats();
+  EXPECT_EQ(s.region_moves, before.region_moves + 2);
+  EXPECT_EQ(s.restarts, before.restarts + 2);
+  EXPECT_EQ(logged.size(), 1u);
+  read_until_regions(*src, a, 80);
+}
+
 // A region rate (CaptureOptions::roi_fps): while a region is held both cameras run at it, as the pairs'
 // camera timestamps show, and the recording still plays in world time (a timestamp names the frame
 // timestamp / recording period); the full frame brings the full-frame rate back.

@@ -6,7 +6,8 @@
 // Every pair read is processed or dropped with its reason, and every camera frame is paired, dropped
 // with its reason or still waiting: the counts add up. With --roi-margin, frames are read through a
 // window while the face is held, the poses stay as close to the truth, and the full frame comes back
-// when the face leaves (at the end of each loop of the recording). With --roi-fps as well, the cameras
+// when the face leaves (at the end of each loop of the recording); most changes of region are moves the
+// cameras take while streaming, only the others restart them. With --roi-fps as well, the cameras
 // run faster while a region is held (seen in the camera timestamps: the fake cameras stamp the start of
 // each slot of the rate set, and a timestamp names recording frame timestamp / recording period
 // whatever the rate), and at the full-frame rate again after the face is lost.
@@ -108,7 +109,9 @@ struct LiveReport {
   int64_t received_left = -1, received_right = -1, paired = -1, dropped = -1, waiting = -1;
   int64_t read = -1, processed = -1, dropped_at_head = -1;
   int64_t region_changes = -1, windowed_pairs = -1;
-  int64_t roi_changes = -1, roi_full_returns = -1;
+  int64_t region_moves = -1,
+          restarts = -1;  // "capture: M region moves while streaming, R acquisition restarts"
+  int64_t roi_changes = -1, roi_full_returns = -1, roi_moves = -1;
   std::map<double, int64_t> pairs_at_rate;  // "capture: at R fps (...): N pairs"
   int64_t rate_changes = -1, rate_unknown = -1;
 };
@@ -136,6 +139,11 @@ LiveReport parse_report(const std::string& out) {
                2) {
       r.region_changes = a;
       r.windowed_pairs = b;
+    } else if (std::sscanf(line.c_str(),
+                           "capture: %lld region moves while streaming, %lld acquisition restarts", &a,
+                           &b) == 2) {
+      r.region_moves = a;
+      r.restarts = b;
     } else if (double rate = 0; std::sscanf(line.c_str(), "capture: at %lf fps", &rate) == 1) {
       const auto colon = line.find("): ");
       if (colon != std::string::npos) r.pairs_at_rate[rate] = std::atoll(line.c_str() + colon + 3);
@@ -143,9 +151,12 @@ LiveReport parse_report(const std::string& out) {
                            &b) == 2) {
       r.rate_changes = a;
       r.rate_unknown = b;
-    } else if (std::sscanf(line.c_str(), "regions of interest: %lld changes, %lld back", &a, &b) == 2) {
+    } else if (std::sscanf(line.c_str(),
+                           "regions of interest: %lld changes, %lld back to the full frame, %lld moves", &a,
+                           &b, &c) == 3) {
       r.roi_changes = a;
       r.roi_full_returns = b;
+      r.roi_moves = c;
     }
   }
   return r;
@@ -245,6 +256,23 @@ class LiveTrack : public ::testing::Test {
     return out;
   }
 
+  // With regions: most changes keep the sizes and are moves the cameras take while streaming; only the
+  // others (a new size, the full frame and back) restart them, each camera once per change.
+  static void check_moves(const LiveRun& run) {
+    const LiveReport& rep = run.report;
+    std::printf(
+        "regions: %lld changes (%lld moves, %lld back to the full frame); cameras: %lld region changes, "
+        "%lld moves while streaming, %lld acquisition restarts\n",
+        static_cast<long long>(rep.roi_changes), static_cast<long long>(rep.roi_moves),
+        static_cast<long long>(rep.roi_full_returns), static_cast<long long>(rep.region_changes),
+        static_cast<long long>(rep.region_moves), static_cast<long long>(rep.restarts));
+    EXPECT_GT(rep.roi_moves, 0) << run.output;
+    EXPECT_GT(rep.region_moves, 0) << "no region moved while the cameras streamed\n" << run.output;
+    EXPECT_LE(rep.region_moves, 2 * rep.roi_moves) << run.output;
+    EXPECT_LE(rep.restarts, 2 * (rep.roi_changes - rep.roi_moves)) << run.output;
+    EXPECT_LE(rep.region_moves, rep.region_changes) << run.output;
+  }
+
   // The checks every run shares; returns the errors against truth of the valid poses. `region_period_ns`:
   // the cameras' period while a region is held (kPeriodNs without --roi-fps).
   static Errors check_run(const LiveRun& run, int64_t region_period_ns = kPeriodNs) {
@@ -323,6 +351,7 @@ TEST_F(LiveTrack, TracksServedCamerasAgainstTruthWithAndWithoutRegionsOfInterest
   const Errors full_e = check_run(full);
   EXPECT_EQ(full.report.region_changes, 0);
   EXPECT_EQ(full.report.windowed_pairs, 0);
+  EXPECT_EQ(full.report.restarts, 0);
 
   const LiveRun roi = track_live("roi", "--roi-margin 16");
   const Errors roi_e = check_run(roi);
@@ -347,6 +376,7 @@ TEST_F(LiveTrack, TracksServedCamerasAgainstTruthWithAndWithoutRegionsOfInterest
                 processed);
   }
   EXPECT_GT(roi.report.region_changes, 0) << roi.output;
+  check_moves(roi);
 
   std::printf(
       "median |pose - truth|: replay %.1f mm (%zu poses), live %.1f mm (%zu), live with regions %.1f mm "
@@ -367,6 +397,7 @@ TEST_F(LiveTrack, TracksServedCamerasAgainstTruthWithAndWithoutRegionsOfInterest
   const Errors fast_e = check_run(fast, kRoiPeriodNs);
   const LiveReport& rep = fast.report;
   EXPECT_GT(rep.windowed_pairs, 0) << fast.output;
+  check_moves(fast);
   EXPECT_THAT(fast.output, ::testing::HasSubstr("capture: frame rate 500 fps asked (region rate 500 fps"));
   // The rate each processed frame was read at, from its camera timestamp: on the 2 ms grid only -> 500
   // fps, on the 5 ms grid only -> 200 fps (on both, every 10 ms: either).

@@ -13,6 +13,7 @@
 #include <deque>
 #include <functional>
 #include <mutex>
+#include <optional>
 #include <stdexcept>
 #include <thread>
 #include <utility>
@@ -37,6 +38,34 @@ class RegionRateRefused : public CameraError {
  public:
   using CameraError::CameraError;
 };
+
+// A camera that does not take a region move while it streams (a feature locked during acquisition,
+// read-only, or a write refused): the move is made with acquisition stopped instead.
+class MoveRefused : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+// "" if `feature` of `camera` can be written now (present, available, not locked, not read-only), else
+// why not. Checked while the camera streams: GenICam features may be locked during acquisition.
+std::string why_not_writable(ArvCamera* camera, const char* feature) {
+  ArvGcNode* node = arv_device_get_feature(arv_camera_get_device(camera), feature);
+  if (node == nullptr || !ARV_IS_GC_FEATURE_NODE(node)) return std::string("it has no ") + feature;
+  auto* f = ARV_GC_FEATURE_NODE(node);
+  GError* e = nullptr;
+  const bool available = arv_gc_feature_node_is_available(f, &e) != 0;
+  const bool locked = e == nullptr && arv_gc_feature_node_is_locked(f, &e) != 0;
+  if (e != nullptr) {
+    std::string m = std::string("cannot tell whether ") + feature + " is writable: " + e->message;
+    g_clear_error(&e);
+    return m;
+  }
+  if (!available) return std::string(feature) + " is not available";
+  if (locked) return std::string(feature) + " is locked while it streams";
+  if (arv_gc_feature_node_get_actual_access_mode(f) == ARV_GC_ACCESS_MODE_RO)
+    return std::string(feature) + " is read-only";
+  return "";
+}
 
 // Throws CameraError("WHAT: aravis message") if `error` is set, and frees it.
 void check(GError*& error, const std::string& what) {
@@ -205,9 +234,14 @@ struct AravisSource::Camera {
   int64_t last_buffer_ns = 0;           // last buffer popped (or start of streaming)
   int64_t last_attempt_ns = 0;          // last attempt to (re)open
   cv::Rect roi;                         // wanted region, empty: full frame
-  double rate = 0;                      // the frame rate it said it runs at, the last time it was set
-  double asked_rate = 0;                // the frame rate last asked of it
-  cv::Size full;                        // full frame of the camera as it reports it
+  cv::Size offset_increment{1, 1};      // OffsetX / OffsetY steps it takes
+  cv::Size size_increment{1, 1};        // Width / Height steps it takes
+  // Region moves (same size, new offsets) are written while it streams until it refuses one; then
+  // they stop and restart it like any other change (kept across reconnects: the same camera).
+  bool moves_while_streaming = true;
+  double rate = 0;        // the frame rate it said it runs at, the last time it was set
+  double asked_rate = 0;  // the frame rate last asked of it
+  cv::Size full;          // full frame of the camera as it reports it
   CameraStats* stats = nullptr;
   Janitor* reaper = nullptr;  // closes a dead camera's objects off the reading thread
   std::shared_ptr<ProbeSlot> probe = std::make_shared<ProbeSlot>();
@@ -351,6 +385,10 @@ struct AravisSource::Camera {
 
     // Buffers sized for the full frame, so a change of region never needs new ones.
     const cv::Rect r = roi.empty() ? cv::Rect({0, 0}, full) : roi;
+    offset_increment = {std::max(1, arv_camera_get_x_offset_increment(camera, nullptr)),
+                        std::max(1, arv_camera_get_y_offset_increment(camera, nullptr))};
+    size_increment = {std::max(1, arv_camera_get_width_increment(camera, nullptr)),
+                      std::max(1, arv_camera_get_height_increment(camera, nullptr))};
     arv_camera_set_region(camera, 0, 0, full.width, full.height, &e);
     check(e, "cannot read its full frame");
     const size_t payload =
@@ -385,10 +423,8 @@ struct AravisSource::Camera {
   // Sets the region (widened to the camera's increments) and remembers what the camera took.
   void set_region(const cv::Rect& wanted) {
     GError* e = nullptr;
-    const int ix = std::max(1, arv_camera_get_x_offset_increment(camera, nullptr));
-    const int iy = std::max(1, arv_camera_get_y_offset_increment(camera, nullptr));
-    const int iw = std::max(1, arv_camera_get_width_increment(camera, nullptr));
-    const int ih = std::max(1, arv_camera_get_height_increment(camera, nullptr));
+    const int ix = offset_increment.width, iy = offset_increment.height;
+    const int iw = size_increment.width, ih = size_increment.height;
     int x = wanted.x / ix * ix, y = wanted.y / iy * iy;
     int w = (wanted.br().x - x + iw - 1) / iw * iw, h = (wanted.br().y - y + ih - 1) / ih * ih;
     w = std::min(w, full.width - x);
@@ -399,6 +435,64 @@ struct AravisSource::Camera {
     gint gx = 0, gy = 0, gw = 0, gh = 0;
     arv_camera_get_region(camera, &gx, &gy, &gw, &gh, nullptr);
     roi = cv::Rect(gx, gy, gw, gh);
+  }
+
+  // Where its present region would move to hold `wanted` with the same width and height: offsets
+  // rounded down to its increments, the size what set_region would take for `wanted` (whose rounding
+  // depends on the offsets' phase: up to one offset and one size step wider). nullopt: another size is
+  // needed, or it takes no moves while streaming.
+  std::optional<cv::Point> move_target(const cv::Rect& wanted) const {
+    if (!moves_while_streaming || roi.empty() || wanted.empty()) return std::nullopt;
+    const int x = wanted.x / offset_increment.width * offset_increment.width;
+    const int y = wanted.y / offset_increment.height * offset_increment.height;
+    const auto same_size = [](int have, int want, int offset_step, int size_step) {
+      return have >= want && have <= want + offset_step - 1 + size_step - 1;
+    };
+    if (!same_size(roi.width, wanted.width, offset_increment.width, size_increment.width) ||
+        !same_size(roi.height, wanted.height, offset_increment.height, size_increment.height))
+      return std::nullopt;
+    if (x + roi.width < wanted.br().x || y + roi.height < wanted.br().y || x + roi.width > full.width ||
+        y + roi.height > full.height)
+      return std::nullopt;
+    return cv::Point(x, y);
+  }
+
+  // Checks that the offsets a move to `to` changes can be written now, while it streams.
+  void check_move(cv::Point to) const {
+    for (const auto& [feature, changes] :
+         {std::pair{"OffsetX", to.x != roi.x}, std::pair{"OffsetY", to.y != roi.y}}) {
+      if (!changes) continue;
+      const std::string why = why_not_writable(camera, feature);
+      if (!why.empty()) throw MoveRefused(why);
+    }
+  }
+
+  // Writes one offset while it streams (the frames it fills from then on carry it).
+  void write_offset(const char* feature, int value) {
+    GError* e = nullptr;
+    arv_camera_set_integer(camera, feature, value, &e);
+    if (e != nullptr) {
+      std::string m =
+          std::string(feature) + " " + std::to_string(value) + " refused while streaming: " + e->message;
+      g_clear_error(&e);
+      throw MoveRefused(m);
+    }
+  }
+
+  // After write_offset: reads the offsets back; the region is then the present one at `to`.
+  void finish_move(cv::Point to) {
+    GError* e = nullptr;
+    const gint64 x = arv_camera_get_integer(camera, "OffsetX", &e);
+    const gint64 y = e == nullptr ? arv_camera_get_integer(camera, "OffsetY", &e) : 0;
+    if (e != nullptr) {
+      std::string m = std::string("cannot read its offsets back after a move: ") + e->message;
+      g_clear_error(&e);
+      throw MoveRefused(m);
+    }
+    if (x != to.x || y != to.y)
+      throw MoveRefused("kept offsets " + std::to_string(x) + "," + std::to_string(y) + " when moved to " +
+                        std::to_string(to.x) + "," + std::to_string(to.y) + " while streaming");
+    roi = cv::Rect(to, roi.size());
   }
 
   // The highest frame rate it accepts with its present region.
@@ -940,19 +1034,71 @@ void AravisSource::set_rois(const cv::Rect& left, const cv::Rect& right) {
 void AravisSource::apply_regions(const cv::Rect (&wanted)[2]) {
   bool stopped[2] = {false, false};
   bool changed = false;
+  bool only_moves = true;  // every change a move made while streaming: the rate stays as it is
+  bool done[2] = {false, false};
+  // Moves first, while both cameras stream: checked on both, then each offset written on both one after
+  // the other, so the two take their new offsets close together (on the same frame where the writes
+  // fit between two frames). Frames already in flight keep the region they were read with (each buffer
+  // carries its own), so a pair may hold one half read before a move and one after: each half is right
+  // where it is.
+  std::optional<cv::Point> to[2];
+  for (int i = 0; i < 2; ++i) {
+    Camera& c = *cams_[i];
+    if (wanted[i] == roi(static_cast<Side>(i)) || !c.connected()) continue;
+    to[i] = c.move_target(wanted[i]);
+    if (!to[i]) continue;
+    if (*to[i] == c.roi.tl()) {  // already there (the camera's increments)
+      done[i] = true;
+      to[i].reset();
+      continue;
+    }
+    try {
+      c.check_move(*to[i]);
+    } catch (const MoveRefused& e) {
+      refuse_moves(i, e.what());
+      to[i].reset();
+    }
+  }
+  for (const char* feature : {"OffsetX", "OffsetY"}) {
+    const bool x = std::strcmp(feature, "OffsetX") == 0;
+    for (int i = 0; i < 2; ++i) {
+      Camera& c = *cams_[i];
+      if (!to[i] || (x ? to[i]->x == c.roi.x : to[i]->y == c.roi.y)) continue;
+      try {
+        c.write_offset(feature, x ? to[i]->x : to[i]->y);
+      } catch (const MoveRefused& e) {
+        refuse_moves(i, e.what());
+        to[i].reset();
+      }
+    }
+  }
+  for (int i = 0; i < 2; ++i) {
+    if (!to[i]) continue;
+    try {
+      cams_[i]->finish_move(*to[i]);
+      stats_.region_changes++;
+      stats_.region_moves++;
+      changed = true;
+      done[i] = true;
+    } catch (const MoveRefused& e) {
+      refuse_moves(i, e.what());
+    }
+  }
+
   for (int i = 0; i < 2; ++i) {
     Camera& c = *cams_[i];
     const auto side = static_cast<Side>(i);
-    if (wanted[i] == roi(side)) continue;
+    if (done[i] || wanted[i] == roi(side)) continue;
     changed = true;
+    only_moves = false;
     if (!c.connected()) {  // applied when it comes back
       c.roi = wanted[i];
       continue;
     }
     try {
       GError* e = nullptr;
-      // Width and height are locked while a camera streams: stop, change, start. Frames already
-      // taken keep the region they were read with (each buffer carries it).
+      // A new size (or a camera that takes no moves while streaming): stop, change, start. Frames
+      // already taken keep the region they were read with (each buffer carries it).
       arv_camera_stop_acquisition(c.camera, &e);
       check(e, "cannot stop acquisition to change the region");
       stopped[i] = true;
@@ -965,9 +1111,17 @@ void AravisSource::apply_regions(const cv::Rect (&wanted)[2]) {
     }
   }
   if (!changed) return;
-  set_rate(stopped);
+  if (!only_moves) set_rate(stopped);  // a move keeps the sizes, so the rate bounds and the rate
   restart(stopped);
   note_setting();
+}
+
+void AravisSource::refuse_moves(int camera, const std::string& why) {
+  Camera& c = *cams_[camera];
+  c.moves_while_streaming = false;
+  if (options_.log)
+    options_.log("capture: camera '" + c.name + "' takes no region move while it streams (" + why +
+                 "): its regions change with acquisition stopped and restarted from now on");
 }
 
 void AravisSource::note_setting() {
@@ -1044,6 +1198,7 @@ void AravisSource::restart(bool (&stopped)[2]) {
     if (!stopped[i] || !c.connected()) continue;
     try {
       GError* e = nullptr;
+      stats_.restarts++;
       arv_camera_start_acquisition(c.camera, &e);
       check(e, "cannot restart acquisition after changing the region");
       c.last_buffer_ns = steady_ns();
@@ -1057,13 +1212,19 @@ void AravisSource::restart(bool (&stopped)[2]) {
 }
 
 void AravisSource::count_pair_rate(const CapturedPairInfo& pi) {
-  for (auto it = settings_.rbegin(); it != settings_.rend(); ++it) {
-    if (it->left == pi.left_roi && it->right == pi.right_roi) {
-      stats_.rates[it->rate].pairs++;
-      return;
-    }
+  // Each half's newest setting with its region. A move changes one camera's region (or both, a frame
+  // apart) without changing the rate, so the halves of a pair read across a move may match two
+  // settings: the pair counts at their rate when both have the same one.
+  const Setting* left = nullptr;
+  const Setting* right = nullptr;
+  for (auto it = settings_.rbegin(); it != settings_.rend() && (left == nullptr || right == nullptr); ++it) {
+    if (left == nullptr && it->left == pi.left_roi) left = &*it;
+    if (right == nullptr && it->right == pi.right_roi) right = &*it;
   }
-  stats_.rate_unknown++;
+  if (left != nullptr && right != nullptr && left->rate == right->rate)
+    stats_.rates[left->rate].pairs++;
+  else
+    stats_.rate_unknown++;
 }
 
 std::unique_ptr<AravisSource> open_aravis(const std::string& spec, const CaptureOptions& options) {

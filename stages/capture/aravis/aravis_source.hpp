@@ -28,12 +28,23 @@
 // RoiFeedback hands over (the tracker's face window, roi_feedback.hpp) are applied to both cameras at
 // the start of each read, on the reading thread.
 //
-// Frame rate with a region (CaptureOptions::roi_fps): a change of region stops the cameras it
+// Moves and restarts: a change that only moves a camera's region (the same width and height, new
+// offsets) is written while the camera streams (OffsetX/OffsetY, after checking that they are writable
+// now: GenICam features may be locked during acquisition), so no frame is lost; both cameras' offsets
+// are written one after the other, and frames already in flight keep the region they were read with.
+// Any other change (a new size, the full frame) stops the camera, sets the region and starts it again
+// (the first frame after a start is dropped, and Aravis's fake camera sends nothing for about 100 ms). A
+// camera that refuses a move (locked or read-only offsets, a write refused or not taken) is said so once
+// (CaptureOptions::log) and from then on changes its regions with a restart. CaptureStats counts the
+// moves (region_moves) and the restarts.
+//
+// Frame rate with a region (CaptureOptions::roi_fps): a change of region size stops the cameras it
 // concerns, sets their regions, reads each camera's frame-rate upper bound at its new region (a real
 // camera raises it as the readout shrinks), sets both cameras to min(roi_fps, both bounds) while either
 // reads a window, or back to CaptureOptions::fps when both read the full frame, and starts them again.
 // Both cameras always run at one rate (the pairing tolerance follows it: half its period), each change
-// is logged once (CaptureOptions::log) and counted in CaptureStats::rates.
+// is logged once (CaptureOptions::log) and counted in CaptureStats::rates. A move keeps the sizes, so it
+// keeps the rate (a camera's bound follows its readout size, not where the window lies).
 #pragma once
 
 #include <atomic>
@@ -72,11 +83,13 @@ class AravisSource : public io::FrameSource {
   const CapturedPairInfo& last_pair() const { return last_pair_; }
   CaptureStats stats() const;
 
-  // Region of interest of one camera, in full-frame pixels; applied while streaming (acquisition is
-  // stopped and started again around the change). Throws io::InputError if it does not lie inside
-  // the frame, or for a side-by-side camera. The camera may widen it to its size increments.
+  // Region of interest of one camera, in full-frame pixels; applied while streaming (a move of the
+  // present region's size written during acquisition, any other change with acquisition stopped and
+  // started again around it). Throws io::InputError if it does not lie inside the frame, or for a
+  // side-by-side camera. The camera may widen it to its size increments.
   void set_roi(Side side, const cv::Rect& roi);
-  // Both cameras' regions in one change (each camera stopped at most once; the frame rate follows).
+  // Both cameras' regions in one change (moves first, on both; each camera stopped at most once; the
+  // frame rate follows a change of size).
   void set_rois(const cv::Rect& left, const cv::Rect& right);
   void clear_roi(Side side) { set_roi(side, cv::Rect({0, 0}, size())); }
   cv::Rect roi(Side side) const;
@@ -102,6 +115,7 @@ class AravisSource : public io::FrameSource {
   void trigger_if_due(int64_t now_ns);
   void count_drop(DropReason reason, int64_t n = 1);
   void apply_regions(const cv::Rect (&wanted)[2]);
+  void refuse_moves(int camera, const std::string& why);
   void set_rate(bool (&stopped)[2]);
   void restart(bool (&stopped)[2]);
   void note_setting();

@@ -39,8 +39,8 @@ constexpr guint32 kMono8 = ARV_PIXEL_FORMAT_MONO_8;
 constexpr guint32 kMono16 = ARV_PIXEL_FORMAT_MONO_16;
 
 // The fake camera's own GenICam description, changed as `o` asks, written to a temporary file:
-// without its Mono8 entry, and/or with a readout limit (AcquisitionFramePeriod's minimum
-// max(1000 us, Height x line time) instead of a fixed 1000 us).
+// without its Mono8 entry, with a readout limit (AcquisitionFramePeriod's minimum max(1000 us, Height x
+// line time) instead of a fixed 1000 us), and/or with OffsetX/OffsetY locked while it acquires.
 std::string write_genicam(const FakeCameraOptions& o, const std::string& serial) {
   ArvFakeCamera* probe = arv_fake_camera_new("PROBE");
   size_t size = 0;
@@ -71,6 +71,22 @@ std::string write_genicam(const FakeCameraOptions& o, const std::string& serial)
                 "<IntSwissKnife Name=\"HeadtrackFramePeriodMin\" NameSpace=\"Custom\">"
                 "<pVariable Name=\"H\">Height</pVariable><Formula>((H * " +
                     t + ") &gt; 1000) ? (H * " + t + ") : 1000</Formula></IntSwissKnife>\n");
+  }
+  if (o.offsets_locked_while_streaming) {
+    for (const std::string name : {"OffsetX", "OffsetY"}) {
+      const std::string open = "<Integer Name=\"" + name + "\" NameSpace=\"Standard\">";
+      const auto node = text.find(open);
+      if (node == std::string::npos)
+        throw io::InputError("the fake camera's GenICam description has no " + name + " to lock");
+      text.insert(node + open.size(), "<pIsLocked>HeadtrackAcquiring</pIsLocked>");
+    }
+    // The acquisition flag the fake camera keeps (ARV_FAKE_CAMERA_REGISTER_ACQUISITION): 1 while it acquires.
+    char address[32];
+    std::snprintf(address, sizeof address, "0x%x", unsigned{ARV_FAKE_CAMERA_REGISTER_ACQUISITION});
+    text.insert(text.rfind("</RegisterDescription>"),
+                std::string("<IntReg Name=\"HeadtrackAcquiring\" NameSpace=\"Custom\"><Address>") + address +
+                    "</Address><Length>4</Length><AccessMode>RO</AccessMode><pPort>Device</pPort>"
+                    "<Sign>Unsigned</Sign><Endianess>BigEndian</Endianess></IntReg>\n");
   }
   const auto path = std::filesystem::temp_directory_path() /
                     ("headtrack-fake-camera-" + serial + "-" + std::to_string(::getpid()) + ".xml");
@@ -171,7 +187,8 @@ FakeCamera::FakeCamera(FrameLoop frames, const std::string& address, const std::
   s.recording_period_ns = static_cast<uint64_t>(std::llround(1e9 / options.fps));
   const cv::Size size = s.frames->front().size();
 
-  if (options.without_mono8 || options.line_time_us > 0) s.genicam_file = write_genicam(options, serial);
+  if (options.without_mono8 || options.line_time_us > 0 || options.offsets_locked_while_streaming)
+    s.genicam_file = write_genicam(options, serial);
   s.gv = s.genicam_file.empty()
              ? arv_gv_fake_camera_new(address.c_str(), serial.c_str())
              : arv_gv_fake_camera_new_full(address.c_str(), serial.c_str(), s.genicam_file.c_str());

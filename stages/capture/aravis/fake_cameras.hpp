@@ -22,6 +22,12 @@
 // FakeCameraOptions::line_time_us adds a simple one to the description clients read: the shortest
 // period becomes max(1000 us, Height x line time), so the upper bound rises as the region's height
 // shrinks. (The camera's own pacing follows whatever period a client sets.)
+//
+// Region moves: Aravis's fake camera reads OffsetX/OffsetY (and Width/Height) each time it fills a frame,
+// and its thread answers control packets between frames, so offsets a client writes while it streams
+// apply from the next frame it fills, whose leader carries them. Width and Height must not change while
+// it streams (its frame buffer is sized at the start of acquisition). FakeCameraOptions::
+// offsets_locked_while_streaming describes the offsets as locked during acquisition instead.
 #pragma once
 
 #include <memory>
@@ -42,6 +48,9 @@ struct FakeCameraOptions {
   bool without_mono8 = false;  // describe a camera without Mono8 (a fault for tests: clients must refuse it)
   // > 0: describe a readout limit, the shortest frame period max(1000 us, Height x this) (0 to 10000 us)
   int line_time_us = 0;
+  // Describe OffsetX and OffsetY as locked while the camera acquires (pIsLocked on its acquisition flag),
+  // as some real cameras do: a client must stop acquisition to move its region of interest.
+  bool offsets_locked_while_streaming = false;
 };
 
 // The frames a camera serves, in memory: every frame of one side of a recording, looped.
