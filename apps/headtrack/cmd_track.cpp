@@ -191,6 +191,8 @@ void run_track(const TrackArgs& a) {
   go.threads = a.threads;
   go.run_mode = live ? engine::RunMode::live : engine::RunMode::replay;
   go.capture_priority = a.realtime;
+  // The workers one below the threads that receive and read the frames, so those always get a core.
+  go.worker_priority = a.realtime > 0 ? std::max(1, a.realtime - 1) : 0;
   std::optional<capture::RoiFeedback> roi;
   if (a.roi_margin >= 0) {
     roi.emplace(make_roi_planner(rig, config, source->size(), a.roi_margin, go.tokens + 1));
@@ -290,9 +292,10 @@ void add_track_command(CLI::App& app) {
       ->check(CLI::PositiveNumber);
   cmd->add_option("--fps", a->fps, "Frame rate the cameras are set to (aravis inputs; default 200)")
       ->check(CLI::Range(0.1, 100000.0));
-  cmd->add_option("--realtime", a->realtime,
-                  "Cameras: run the threads that receive their packets and the thread that reads the pairs "
-                  "SCHED_FIFO at this priority (1-99; needs root)")
+  cmd->add_option(
+         "--realtime", a->realtime,
+         "Cameras: run the threads that receive their packets and the thread that reads the pairs "
+         "SCHED_FIFO at this priority, the graph's worker threads at one below it (1-99; needs root)")
       ->check(CLI::Range(1, 99));
   cmd->add_option(
          "--roi-margin", a->roi_margin,

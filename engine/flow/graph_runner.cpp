@@ -4,6 +4,7 @@
 #include <oneapi/tbb/info.h>
 #include <oneapi/tbb/parallel_for.h>
 #include <oneapi/tbb/task_arena.h>
+#include <oneapi/tbb/task_scheduler_observer.h>
 
 #include <pthread.h>
 #include <sched.h>
@@ -13,6 +14,7 @@
 #include <cstdio>
 #include <exception>
 #include <memory>
+#include <optional>
 #include <stdexcept>
 #include <thread>
 #include <tuple>
@@ -138,6 +140,41 @@ auto guarded(std::atomic<bool>& failed, F f) {
   };
 }
 
+// SCHED_FIFO at `priority` for the calling thread; false when refused (no privilege).
+bool set_fifo(int priority) {
+  sched_param sp{};
+  sp.sched_priority = priority;
+  return pthread_setschedparam(pthread_self(), SCHED_FIFO, &sp) == 0;
+}
+
+// Every thread that works in the arena (its workers and the caller) runs SCHED_FIFO at `priority`
+// while it is there, and the normal policy again when it leaves.
+class RealtimeWorkers : public oneapi::tbb::task_scheduler_observer {
+ public:
+  RealtimeWorkers(oneapi::tbb::task_arena& arena, int priority)
+      : task_scheduler_observer(arena), priority_(priority) {
+    observe(true);
+  }
+  ~RealtimeWorkers() override { observe(false); }
+  RealtimeWorkers(const RealtimeWorkers&) = delete;
+  RealtimeWorkers& operator=(const RealtimeWorkers&) = delete;
+
+  void on_scheduler_entry(bool) override {
+    if (!set_fifo(priority_) && !reported_.exchange(true))
+      std::fprintf(stderr,
+                   "graph runner: SCHED_FIFO priority %d refused for the worker threads (needs root)\n",
+                   priority_);
+  }
+  void on_scheduler_exit(bool) override {
+    sched_param sp{};
+    pthread_setschedparam(pthread_self(), SCHED_OTHER, &sp);
+  }
+
+ private:
+  int priority_;
+  std::atomic<bool> reported_{false};
+};
+
 }  // namespace
 
 GraphStats run_graph(io::FrameSource& source, track::Rig& rig, track::Tracker& tracker, Outputs& outputs,
@@ -172,6 +209,8 @@ GraphStats run_graph(io::FrameSource& source, track::Rig& rig, track::Tracker& t
     track::Tracker& t;
     ~RestoreRunner() { t.set_task_runner({}); }
   } restore{tracker};
+  std::optional<RealtimeWorkers> realtime;
+  if (options.worker_priority > 0) realtime.emplace(arena, options.worker_priority);
   std::atomic<bool> failed{false};
   const auto start = std::chrono::steady_clock::now();
   arena.execute([&] {
@@ -255,14 +294,10 @@ GraphStats run_graph(io::FrameSource& source, track::Rig& rig, track::Tracker& t
     std::exception_ptr reader_error;
     g.reserve_wait();
     std::thread reader([&] {
-      if (options.capture_priority > 0) {
-        sched_param sp{};
-        sp.sched_priority = options.capture_priority;
-        if (pthread_setschedparam(pthread_self(), SCHED_FIFO, &sp) != 0)
-          std::fprintf(stderr,
-                       "graph runner: SCHED_FIFO priority %d refused for the reading thread (needs root)\n",
-                       options.capture_priority);
-      }
+      if (options.capture_priority > 0 && !set_fifo(options.capture_priority))
+        std::fprintf(stderr,
+                     "graph runner: SCHED_FIFO priority %d refused for the reading thread (needs root)\n",
+                     options.capture_priority);
       try {
         while (!failed.load()) {
           Slot* s = capture_head.next();

@@ -32,6 +32,9 @@ struct GraphOptions {
   // Live: the reading thread (its own, outside the arena) runs SCHED_FIFO at this priority (1-99;
   // 0: normal). A refusal (no privilege) is reported on stderr and the run goes on.
   int capture_priority = 0;
+  // The threads that run the graph's nodes (the arena's workers and the caller) run SCHED_FIFO at
+  // this priority while they work in it (1-99; 0: normal); refused: reported once, the run goes on.
+  int worker_priority = 0;
 };
 
 struct GraphStats : RunStats {

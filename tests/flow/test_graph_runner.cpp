@@ -3,6 +3,8 @@
 // counted with their reason and every frame is either processed or counted; slots are reused (no
 // allocation per frame after warm-up). Runs under TSan in CI (label threads).
 #include <gtest/gtest.h>
+#include <pthread.h>
+#include <sched.h>
 
 #include <algorithm>
 #include <atomic>
@@ -295,6 +297,36 @@ TEST_F(GraphRunner, AFailureEndsTheRunWithItsErrorInReplayAndLive) {
       EXPECT_ANY_THROW(run("sweep", o, &failing));  // and returns: a hang fails by the test's timeout
     }
   }
+}
+
+TEST_F(GraphRunner, WorkerPriorityHoldsWhileTheThreadsWorkInTheGraph) {
+  {
+    sched_param probe{};
+    probe.sched_priority = 1;
+    if (pthread_setschedparam(pthread_self(), SCHED_FIFO, &probe) != 0)
+      GTEST_SKIP() << "SCHED_FIFO refused here (not root): the worker priority cannot be checked";
+    probe.sched_priority = 0;
+    pthread_setschedparam(pthread_self(), SCHED_OTHER, &probe);
+  }
+  Outputs extra;
+  std::atomic<int> fifo{0}, other{0};
+  extra.on_pose = [&](const FrameWork&) {
+    int policy = 0;
+    sched_param sp{};
+    pthread_getschedparam(pthread_self(), &policy, &sp);
+    (policy == SCHED_FIFO && sp.sched_priority == 3 ? fifo : other).fetch_add(1);
+  };
+  GraphOptions o;
+  o.tokens = 2;
+  o.threads = 2;
+  o.worker_priority = 3;
+  const Run r = run("static", o, nullptr, &extra);
+  EXPECT_EQ(other.load(), 0) << "every output ran on a thread at the worker priority";
+  EXPECT_EQ(fifo.load(), static_cast<int>(r.poses.size()));
+  int policy = -1;
+  sched_param sp{};
+  pthread_getschedparam(pthread_self(), &policy, &sp);
+  EXPECT_EQ(policy, SCHED_OTHER) << "the caller's policy is back after the run";
 }
 
 TEST_F(GraphRunner, RejectsBadOptions) {
