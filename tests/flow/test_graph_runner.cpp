@@ -254,9 +254,9 @@ TEST_F(GraphRunner, LiveDropsAtTheHeadAreCountedWithTheirReason) {
 }
 
 // A source that serves frames and then fails: at frame `throw_at` it throws InputError, or from frame
-// bad_at on hands out frames of the wrong size, which the front end rejects inside the graph (from on:
-// live mode may drop any one frame at the head). Paced like a camera when `period` is not zero, so
-// that a live graph is not handed all the frames at once.
+// bad_at on hands out frames of the wrong size (the left one), which the front end rejects inside the
+// graph. Bad frames keep coming, `period` apart, until one gets in (live mode drops any frame that
+// finds no free token, however slow the build: TSan) or 1000 of them were served.
 class FailingSource : public io::FrameSource {
  public:
   FailingSource(io::FrameSource& inner, int64_t throw_at, int64_t bad_at, std::chrono::microseconds period)
@@ -268,8 +268,14 @@ class FailingSource : public io::FrameSource {
   bool read(cv::Mat& left, cv::Mat& right, io::FrameInfo& info) override {
     if (period_.count() > 0) std::this_thread::sleep_for(period_);
     if (n_ == throw_at_) throw io::InputError("failing source: frame " + std::to_string(n_));
+    if (bad_at_ >= 0 && n_ >= bad_at_) {
+      if (n_ >= bad_at_ + 1000) return false;
+      left = cv::Mat(7, 5, CV_8UC1, cv::Scalar(0));
+      right = cv::Mat(size(), CV_8UC1, cv::Scalar(0));
+      info.frame_id = n_++;
+      return true;
+    }
     if (!inner_.read(left, right, info)) return false;
-    if (bad_at_ >= 0 && n_ >= bad_at_) left = cv::Mat(7, 5, CV_8UC1, cv::Scalar(0));
     ++n_;
     return true;
   }
