@@ -10,9 +10,12 @@ medians of the runs and the ratios against the first configuration (the full-fra
 
   pairs/s: pairs read after the warm-up / the camera-time span they cover (their camera timestamps);
   at R: the share of all pairs read that the end report counts at the region rate.
+  region changes, moves while streaming, acquisition restarts: the end report's (each camera counted).
+A configuration R:locked serves cameras whose offsets are locked while they stream (fake-cameras
+--lock-offsets), so every change of region, moves included, restarts them (the path before moves).
 
 Usage: bench/live_roi_bench.py --headtrack BIN --recording REC --profiles DIR --user U --out DIR
-       [--runs 3] [--frames 2000] [--warmup 200] [--configs full,400,500,1000] [--fps 200] [--margin 48]
+       [--runs 3] [--frames 2000] [--warmup 200] [--configs full,400,500,500:locked] [--fps 200] [--margin 48]
 """
 import argparse
 import csv
@@ -37,10 +40,11 @@ def in_ns(ns, argv, **kw):
 
 
 def camera_span_rates(latency_csv, warmup):
-    """Pairs read per second of camera time after the warm-up: over the whole span, and between
-    restarts (intervals of GAP_NS or more between consecutive pairs read, the cameras stopped for a
-    change of region: the fake camera looks at its acquisition flag every 100 ms while stopped, left
-    out); and the number of such gaps."""
+    """Pairs read per second of camera time after the warm-up: over the whole span, and outside gaps
+    (intervals of GAP_NS or more between consecutive pairs read, left out: a restart for a new region
+    size, the fake camera looking at its acquisition flag every 100 ms while stopped, makes one; moves
+    are taken while streaming; such gaps of about 100 ms also come without any change of region, at the
+    full frame too, not explained); and the number of such gaps."""
     rows = [l for l in open(latency_csv) if not l.startswith("#")]
     recs = sorted(csv.DictReader(rows), key=lambda r: int(r["frame_id"]))
     ts = [int(r["camera_ns"]) for r in recs[warmup:]]
@@ -56,12 +60,17 @@ GAP_NS = 50_000_000
 
 
 def one_run(a, ns, config, k):
-    tag = f"{config}-{k}"
+    tag = f"{config.replace(':', '-')}-{k}"
     out = os.path.join(a.out, tag)
     os.makedirs(out, exist_ok=True)
     cams_log = open(os.path.join(out, "cams.log"), "w")
-    cams = in_ns(ns, [a.headtrack, "fake-cameras", "--recording", a.recording, "--fps", str(a.fps)],
-                 stdout=cams_log, stderr=subprocess.STDOUT)
+    rate, _, variant = config.partition(":")
+    cams_argv = [a.headtrack, "fake-cameras", "--recording", a.recording, "--fps", str(a.fps)]
+    if variant == "locked":  # cameras that refuse moves while streaming: every change restarts them
+        cams_argv.append("--lock-offsets")
+    elif variant:
+        sys.exit(f"configuration {config}: unknown variant '{variant}' (locked)")
+    cams = in_ns(ns, cams_argv, stdout=cams_log, stderr=subprocess.STDOUT)
     for _ in range(200):
         if "serving until" in open(os.path.join(out, "cams.log")).read():
             break
@@ -70,8 +79,8 @@ def one_run(a, ns, config, k):
     argv = [a.headtrack, "track", "--input", "aravis:127.0.0.1,127.0.0.2", "--fps", str(a.fps), "--calib",
             os.path.join(a.recording, "calib.yml"), "--user", a.user, "--profiles", a.profiles, "--frames",
             str(a.frames), "--udp", "127.0.0.1:5555", "--latency-log", lat, "--camera-clock", "realtime"]
-    if config != "full":
-        argv += ["--roi-margin", str(a.margin), "--roi-fps", config]
+    if rate != "full":
+        argv += ["--roi-margin", str(a.margin), "--roi-fps", rate]
     before = load()
     track = in_ns(ns, argv, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
     text = track.communicate()[0]
@@ -89,9 +98,10 @@ def one_run(a, ns, config, k):
                      text)
     head = re.search(r"graph: (\d+) pairs read, (\d+) processed, (\d+) dropped", text)
     changes = re.search(r"capture: (\d+) region changes", text)
+    moves = re.search(r"capture: (\d+) region moves while streaming, (\d+) acquisition restarts", text)
     at_rate = 0
     for rate, pairs in re.findall(r"capture: at ([\d.]+) fps \(cameras took [^)]*\): (\d+) pairs", text):
-        if config != "full" and float(rate) == float(config):
+        if config != "full" and float(rate) == float(config.partition(":")[0]):
             at_rate = int(pairs)
     received = int(recv.group(1)) + int(recv.group(2))
     span = camera_span_rates(lat, a.warmup)
@@ -106,6 +116,8 @@ def one_run(a, ns, config, k):
         "no_token": int(head.group(3)),
         "at_rate": 100.0 * at_rate / max(1, int(recv.group(3))),
         "region_changes": int(changes.group(1)),
+        "moves": int(moves.group(1)),
+        "restarts": int(moves.group(2)),
     }
 
 
@@ -144,10 +156,11 @@ def main():
         return statistics.median(r[key] for r in results[c])
 
     base = configs[0]
-    print(f"\n| --roi-fps | load (before/after, per run) | pairs/s overall (x {base}) | pairs/s between "
-          f"restarts (x {base}) | restart gaps | camera -> output p50 / p99 ms (x {base}) | pairs at the region "
-          f"rate | camera frames unpaired | dropped at the head (no_token) | region changes |")
-    print("|---|---|---:|---:|---:|---:|---:|---:|---:|---:|")
+    print(f"\n| --roi-fps | load (before/after, per run) | pairs/s overall (x {base}) | pairs/s outside gaps "
+          f">= 50 ms (x {base}) | gaps >= 50 ms | camera -> output p50 / p99 ms (x {base}) | pairs at the region "
+          f"rate | camera frames unpaired | dropped at the head (no_token) | region changes | of those moves "
+          f"while streaming | acquisition restarts |")
+    print("|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|")
     for c in configs:
         loads = ", ".join(r["load"] for r in results[c])
         at_rate = "-" if c == "full" else f"{med(c, 'at_rate'):.0f} %"
@@ -158,7 +171,8 @@ def main():
         print(f"| {c} | {loads} | {med(c, 'pairs_s'):.0f} ({ratio('pairs_s'):.2f}) | {med(c, 'held_pairs_s'):.0f} "
               f"({ratio('held_pairs_s'):.2f}) | {med(c, 'gaps'):.0f} | {med(c, 'p50'):.1f} / {med(c, 'p99'):.1f} "
               f"({ratio('p50'):.2f} / {ratio('p99'):.2f}) | {at_rate} | {med(c, 'unpaired'):.0f} % | "
-              f"{med(c, 'no_token'):.0f} of {a.frames} | {med(c, 'region_changes'):.0f} |")
+              f"{med(c, 'no_token'):.0f} of {a.frames} | {med(c, 'region_changes'):.0f} | {med(c, 'moves'):.0f} | "
+              f"{med(c, 'restarts'):.0f} |")
 
 
 if __name__ == "__main__":
