@@ -396,6 +396,13 @@ struct AravisSource::Camera {
                          static_cast<size_t>(full.width) * static_cast<size_t>(full.height));
     set_region(r);
 
+    // GigE Vision: no packet socket. Aravis's packet socket (used when the process may open one, as
+    // root) reads a TPACKET_V3 ring whose 2 MB blocks reach the stream thread only when full or after
+    // their 5 ms retire timeout: at 320x240 that held every frame back by 4-5 ms (camera -> arrival p50
+    // 4.2 ms at 100 fps, 5.7 ms at 200 fps, measured with the fake cameras). The plain UDP socket
+    // hands each packet over as it comes.
+    if (arv_camera_is_gv_device(camera))
+      arv_camera_gv_set_stream_options(camera, ARV_GV_STREAM_OPTION_PACKET_SOCKET_DISABLED);
     stream_priority.store(o.realtime_priority);
     stream = o.realtime_priority > 0 ? arv_camera_create_stream(camera, on_stream_event, &stream_priority, &e)
                                      : arv_camera_create_stream(camera, nullptr, nullptr, &e);
