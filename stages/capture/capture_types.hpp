@@ -123,7 +123,10 @@ struct CaptureStats {
   };
   std::vector<RateSetting> rates;
   int64_t rate_changes = 0;  // changes of the cameras' rate after the start
-  int64_t rate_unknown = 0;  // pairs whose halves' regions match no recent setting (read across a change)
+  // Pairs whose halves' regions match no recent setting (a half matches the newest setting with its
+  // region, else with its region's size: a frame filled between the two offset writes of a move), or
+  // settings of two rates (read across a change).
+  int64_t rate_unknown = 0;
   int64_t dropped_total() const;
   int64_t dropped_for(DropReason r) const { return dropped[static_cast<size_t>(r)]; }
 };

@@ -296,9 +296,12 @@ TEST_F(LiveCapture, RegionFeedbackWindowsBothCamerasAndReturnsToTheFullFrame) {
 // `max_pairs`), checking every half against the recording frame its timestamp names (the fake cameras
 // send frame timestamp / recording period), whatever region it carries. Returns the pairs' timestamps
 // (the last one the first read fully through `want`), and counts in `mixed` the pairs whose halves were
-// read through regions of two settings (one camera already moved, the other not yet).
+// read through regions of two settings (one camera already moved, the other not yet), and in `between`
+// the halves read through neither `want` nor `from` (a frame filled between a camera's OffsetX and
+// OffsetY writes).
 std::vector<int64_t> read_until_regions(AravisSource& src, const StereoRegions& want, int max_pairs,
-                                        int* mixed = nullptr) {
+                                        int* mixed = nullptr, const StereoRegions* from = nullptr,
+                                        int* between = nullptr) {
   std::vector<int64_t> stamps;
   cv::Mat l, r;
   io::FrameInfo info;
@@ -319,6 +322,9 @@ std::vector<int64_t> read_until_regions(AravisSource& src, const StereoRegions& 
         << describe_mismatch(1, r, pi.right_roi, at);
     stamps.push_back(info.left_timestamp_ns);
     const bool left_new = pi.left_roi == want.left, right_new = pi.right_roi == want.right;
+    if (from != nullptr && between != nullptr)
+      *between += static_cast<int>(!left_new && pi.left_roi != from->left) +
+                  static_cast<int>(!right_new && pi.right_roi != from->right);
     if (left_new && right_new) return stamps;
     if (mixed != nullptr && left_new != right_new) ++*mixed;
   }
@@ -401,6 +407,41 @@ TEST_F(LiveCapture, ARegionMoveIsAppliedWhileStreamingWithoutLosingFrames) {
   read_checked(*src, 5);
   EXPECT_EQ(src->stats().dropped_for(DropReason::kStartup), before.dropped_for(DropReason::kStartup) + 2)
       << "each restarted camera's first frame";
+}
+
+// At 1000 fps (a 1 ms period) the two cameras' offset writes often fall on either side of a frame: a pair
+// may then hold one half read before the move and one after. Each half is checked against the recording
+// through the region it carries, and every pair counts at the region rate (a move changes no rate), none
+// as read across a change.
+TEST_F(LiveCapture, PairsReadAcrossMovesAreRightAndCountAtTheRegionRate) {
+  auto cams = serve({}, "move-fast.log");
+  CaptureOptions o = options();
+  o.roi_fps = 1000;
+  auto src = open_aravis("aravis:127.0.0.1,127.0.0.2", o);
+  read_checked(*src, 5);
+  const StereoRegions a{cv::Rect(16, 8, 40, 30), cv::Rect(4, 8, 40, 30)};
+  const StereoRegions b{cv::Rect(60, 40, 40, 30), cv::Rect(48, 40, 40, 30)};
+  src->set_rois(a.left, a.right);
+  read_until_regions(*src, a, 100);
+  const auto before = src->stats();
+  ASSERT_EQ(before.rates.size(), 2u);
+  int mixed = 0, between = 0;
+  for (int m = 0; m < 30; ++m) {
+    const StereoRegions& to = m % 2 == 0 ? b : a;
+    const StereoRegions& from = m % 2 == 0 ? a : b;
+    src->set_rois(to.left, to.right);
+    read_until_regions(*src, to, 60, &mixed, &from, &between);
+    read_checked(*src, 2);
+  }
+  const auto s = src->stats();
+  std::printf(
+      "30 moves at 1000 fps: %d pairs with one half moved and the other not, %d halves read between "
+      "a camera's two offset writes\n",
+      mixed, between);
+  EXPECT_EQ(s.region_moves, before.region_moves + 60);
+  EXPECT_EQ(s.restarts, before.restarts);
+  EXPECT_EQ(s.rate_unknown, before.rate_unknown) << mixed << " pairs read across a move";
+  EXPECT_EQ(s.rates[1].pairs - before.rates[1].pairs, s.paired - before.paired);
 }
 
 // A camera whose offsets are locked while it acquires (fake-cameras --lock-offsets, as on some real

@@ -1219,15 +1219,21 @@ void AravisSource::restart(bool (&stopped)[2]) {
 }
 
 void AravisSource::count_pair_rate(const CapturedPairInfo& pi) {
-  // Each half's newest setting with its region. A move changes one camera's region (or both, a frame
-  // apart) without changing the rate, so the halves of a pair read across a move may match two
-  // settings: the pair counts at their rate when both have the same one.
-  const Setting* left = nullptr;
-  const Setting* right = nullptr;
-  for (auto it = settings_.rbegin(); it != settings_.rend() && (left == nullptr || right == nullptr); ++it) {
-    if (left == nullptr && it->left == pi.left_roi) left = &*it;
-    if (right == nullptr && it->right == pi.right_roi) right = &*it;
-  }
+  // Each half's newest setting with its region. A move changes the regions (one camera's, or both a
+  // frame apart) without changing the rate, so the halves of a pair read across a move may match two
+  // settings, and a frame filled between a camera's OffsetX and OffsetY writes carries a region of no
+  // setting: such a half takes the newest setting whose region has its size (moves keep the sizes).
+  // The pair counts at the rate when both halves' settings have the same one.
+  const auto find = [this](const cv::Rect& region, cv::Rect Setting::*side) -> const Setting* {
+    const Setting* same_size = nullptr;
+    for (auto it = settings_.rbegin(); it != settings_.rend(); ++it) {
+      if ((*it).*side == region) return &*it;
+      if (same_size == nullptr && ((*it).*side).size() == region.size()) same_size = &*it;
+    }
+    return same_size;
+  };
+  const Setting* left = find(pi.left_roi, &Setting::left);
+  const Setting* right = find(pi.right_roi, &Setting::right);
   if (left != nullptr && right != nullptr && left->rate == right->rate)
     stats_.rates[left->rate].pairs++;
   else
