@@ -13,6 +13,9 @@ medians of the runs and the ratios against the first configuration (the full-fra
   region changes, moves while streaming, acquisition restarts: the end report's (each camera counted).
 A configuration R:locked serves cameras whose offsets are locked while they stream (fake-cameras
 --lock-offsets), so every change of region, moves included, restarts them (the path before moves).
+A configuration R:rt (full:rt for the full frame) runs every thread that matters SCHED_FIFO: the fake
+cameras at 20 (fake-cameras --realtime 20), track's stream and reading threads at 30 and its graph
+workers at 29 (track --realtime 30). Needs root, as the namespace does.
 
 Usage: bench/live_roi_bench.py --headtrack BIN --recording REC --profiles DIR --user U --out DIR
        [--runs 3] [--frames 2000] [--warmup 200] [--configs full,400,500,500:locked] [--fps 200] [--margin 48]
@@ -66,10 +69,13 @@ def one_run(a, ns, config, k):
     cams_log = open(os.path.join(out, "cams.log"), "w")
     rate, _, variant = config.partition(":")
     cams_argv = [a.headtrack, "fake-cameras", "--recording", a.recording, "--fps", str(a.fps)]
+    realtime = variant == "rt"
     if variant == "locked":  # cameras that refuse moves while streaming: every change restarts them
         cams_argv.append("--lock-offsets")
+    elif realtime:  # SCHED_FIFO: fake cameras at 20, track's stream and reading threads 30, workers 29
+        cams_argv += ["--realtime", "20"]
     elif variant:
-        sys.exit(f"configuration {config}: unknown variant '{variant}' (locked)")
+        sys.exit(f"configuration {config}: unknown variant '{variant}' (locked, rt)")
     cams = in_ns(ns, cams_argv, stdout=cams_log, stderr=subprocess.STDOUT)
     for _ in range(200):
         if "serving until" in open(os.path.join(out, "cams.log")).read():
@@ -81,6 +87,8 @@ def one_run(a, ns, config, k):
             str(a.frames), "--udp", "127.0.0.1:5555", "--latency-log", lat, "--camera-clock", "realtime"]
     if rate != "full":
         argv += ["--roi-margin", str(a.margin), "--roi-fps", rate]
+    if realtime:
+        argv += ["--realtime", "30"]
     before = load()
     track = in_ns(ns, argv, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
     text = track.communicate()[0]
@@ -100,8 +108,9 @@ def one_run(a, ns, config, k):
     changes = re.search(r"capture: (\d+) region changes", text)
     moves = re.search(r"capture: (\d+) region moves while streaming, (\d+) acquisition restarts", text)
     at_rate = 0
+    region_rate = config.partition(":")[0]
     for rate, pairs in re.findall(r"capture: at ([\d.]+) fps \(cameras took [^)]*\): (\d+) pairs", text):
-        if config != "full" and float(rate) == float(config.partition(":")[0]):
+        if region_rate != "full" and float(rate) == float(region_rate):
             at_rate = int(pairs)
     received = int(recv.group(1)) + int(recv.group(2))
     span = camera_span_rates(lat, a.warmup)
@@ -163,7 +172,7 @@ def main():
     print("|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|")
     for c in configs:
         loads = ", ".join(r["load"] for r in results[c])
-        at_rate = "-" if c == "full" else f"{med(c, 'at_rate'):.0f} %"
+        at_rate = "-" if c.partition(":")[0] == "full" else f"{med(c, 'at_rate'):.0f} %"
 
         def ratio(key):
             return med(c, key) / med(base, key)
