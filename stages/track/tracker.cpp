@@ -195,7 +195,7 @@ void Tracker::recognize(const ImagePyramid& left, const ImagePyramid& right, Sid
     SideCandidate& best = s == 0 ? l : r;
     best = {};
     for (int lv = 0; lv < kLevels; ++lv) {
-      const scan::ScanResult& res = results[static_cast<size_t>(s * kLevels + lv)];
+      const scan::ScanResult& res = results[static_cast<size_t>(s) * kLevels + static_cast<size_t>(lv)];
       best.evaluations += res.evaluations;
       if (!res.found || res.sad >= best.sad) continue;
       const cv::Mat& img = image(s, lv);
