@@ -96,6 +96,10 @@ void print_capture_report(const capture::CaptureStats& s) {
              s.cameras[0].received, s.cameras[1].received, s.paired, s.dropped_total(), by_reason, s.waiting);
   fmt::print("capture: {} region changes, {} pairs read through a region of interest\n", s.region_changes,
              s.windowed_pairs);
+  fmt::print(
+      "capture: {} frames handed to the tracker without a copy (full frames), {} copied (regions, "
+      "side-by-side halves)\n",
+      s.lent, s.copied);
   // A move (same size, new offsets) is written while the camera streams; the other changes, and changes
   // of frame rate, stop and restart it.
   fmt::print("capture: {} region moves while streaming, {} acquisition restarts (each camera counted)\n",

@@ -39,7 +39,9 @@ struct CaptureOptions {
   double gain = 0;          // fixed, GainAuto off where present
   int64_t max_skew_ns = 0;  // left/right camera timestamps further apart never pair; 0: half a period
   TriggerMode trigger = TriggerMode::kFreeRunning;
-  int buffers = 8;               // Aravis buffers per camera (pooled, sized for the full frame)
+  // Aravis buffers per camera (pooled, sized for the full frame). Full frames are lent to the graph, so
+  // up to its frames in flight + 2 of them are out of the stream at a time.
+  int buffers = 16;
   int lost_after_ms = 500;       // a camera silent this long is counted as lost and reopened
   int reconnect_every_ms = 250;  // how often a lost camera is looked for again
   bool packet_resend = false;    // GigE packet resend requests (off: a frame with a hole is dropped)
@@ -110,6 +112,11 @@ struct CaptureStats {
   // (each camera counts once; the first frame after each is dropped as kStartup). Reconnects not included.
   int64_t restarts = 0;
   int64_t windowed_pairs = 0;  // pairs returned with a half read through a region smaller than the frame
+  // Halves handed over: lent (a full frame without padding: the Mat is a view of the camera's buffer,
+  // which goes back to its stream when the last reference to the Mat is released) or copied (a region,
+  // copied to its place in a full-frame image; a side-by-side frame's halves).
+  int64_t lent = 0;
+  int64_t copied = 0;
   // The frame rates the cameras were set to, in the order first set (the first: the full-frame rate
   // at the start), and the pairs read at each. A pair's rate is that of the newest setting whose
   // regions its two halves were read through (each buffer carries its region; a rate only changes

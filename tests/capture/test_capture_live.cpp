@@ -4,6 +4,8 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <set>
+
 #include <chrono>
 #include <memory>
 #include <optional>
@@ -134,6 +136,55 @@ TEST_F(LiveCapture, PairsTwoCamerasFrameByFrame) {
   const int64_t received = s.cameras[0].received + s.cameras[1].received;
   EXPECT_GE(received, 2 * s.paired + s.dropped_total());
   EXPECT_LE(received, 2 * s.paired + s.dropped_total() + 2 * 8);
+}
+
+// Full frames are handed over without a copy: the Mats are views of the cameras' buffers, which stay
+// out of the streams while a Mat refers to them (the camera never writes a frame that is still held) and
+// go back when released: far more pairs than the streams have buffers are read with none held.
+TEST_F(LiveCapture, FullFramesAreLentWithoutACopyAndGoBackWhenReleased) {
+  auto cams = serve({}, "lent.log");
+  CaptureOptions o = options();
+  o.buffers = 8;
+  auto src = open_aravis("aravis:127.0.0.1,127.0.0.2", o);
+  cv::Mat l, r;
+  io::FrameInfo info;
+  // Held: 3 pairs, each checked again after 20 more pairs went through the streams.
+  std::vector<std::pair<cv::Mat, cv::Mat>> held;
+  std::vector<int> held_frame;
+  for (int k = 0; k < 3; ++k) {
+    ASSERT_EQ(src->poll(l, r, info, 3000), AravisSource::PollResult::kPair);
+    held.emplace_back(l, r);  // headers: the same pixels, one more reference
+    held_frame.push_back(which_frame(0, l, src->last_pair().left_roi));
+    ASSERT_GE(held_frame.back(), 0);
+  }
+  std::set<const uint8_t*> seen;
+  for (const auto& [a, b] : held) {
+    EXPECT_TRUE(seen.insert(a.data).second) << "two held frames share a buffer";
+    EXPECT_TRUE(seen.insert(b.data).second) << "two held frames share a buffer";
+  }
+  const cv::Rect full({0, 0}, kSize);
+  for (int k = 0; k < 20; ++k) {
+    ASSERT_EQ(src->poll(l, r, info, 3000), AravisSource::PollResult::kPair) << "pair " << k;
+    EXPECT_EQ(seen.count(l.data), 0u) << "a held frame's buffer was given out again";
+    EXPECT_EQ(seen.count(r.data), 0u) << "a held frame's buffer was given out again";
+  }
+  for (size_t k = 0; k < held.size(); ++k) {
+    EXPECT_EQ(which_frame(0, held[k].first, full), held_frame[k]) << "held frame " << k << " was overwritten";
+    EXPECT_EQ(which_frame(1, held[k].second, full), held_frame[k])
+        << "held frame " << k << " was overwritten";
+  }
+  held.clear();
+  // 8 buffers a camera: 60 more pairs only if every released one went back.
+  for (int k = 0; k < 60; ++k) ASSERT_EQ(src->poll(l, r, info, 3000), AravisSource::PollResult::kPair) << k;
+  const auto s = src->stats();
+  EXPECT_EQ(s.lent, 2 * s.paired);
+  EXPECT_EQ(s.copied, 0);
+  // Not by reconnecting: a camera whose buffers never came back would look lost and get a new stream.
+  for (const auto& c : s.cameras) EXPECT_EQ(c.disconnects, 0);
+  // The source can go before the last Mats: their buffers are freed then, not pushed to a closed stream.
+  src.reset();
+  l.release();
+  r.release();
 }
 
 TEST_F(LiveCapture, OpensCamerasBySerialNumber) {

@@ -12,6 +12,7 @@
 #include <cstring>
 #include <deque>
 #include <functional>
+#include <memory>
 #include <mutex>
 #include <optional>
 #include <stdexcept>
@@ -222,11 +223,72 @@ struct ProbeSlot {
   std::string error;
 };
 
+// Lending a buffer's pixels to the graph without a copy (a full-frame Mono8 buffer without padding: the
+// layout of the frames the engine takes). The cv::Mat's UMatData names the buffer and the camera's
+// Lending; when the last Mat that refers to it is released (on whatever thread: a graph worker), the
+// buffer goes back to its stream (arv_stream_push_buffer only queues it), or is freed if the stream was
+// closed meanwhile (a reconnect, the end of the run): close() takes the lock and forgets the stream.
+struct Lending {
+  std::mutex mutex;
+  ArvStream* stream = nullptr;  // not owned; nullptr once the camera's stream is closed
+  std::atomic<int64_t> out{0};  // buffers lent and not yet back
+};
+
+class BufferLender final : public cv::MatAllocator {
+ public:
+  // A Mat that later needs new memory (create() with another size) gets OpenCV's own.
+  cv::UMatData* allocate(int dims, const int* sizes, int type, void* data, size_t* step, cv::AccessFlag flags,
+                         cv::UMatUsageFlags usage) const override {
+    return cv::Mat::getDefaultAllocator()->allocate(dims, sizes, type, data, step, flags, usage);
+  }
+  bool allocate(cv::UMatData* u, cv::AccessFlag access, cv::UMatUsageFlags usage) const override {
+    return cv::Mat::getDefaultAllocator()->allocate(u, access, usage);
+  }
+  void deallocate(cv::UMatData* u) const override {
+    if (u == nullptr) return;
+    auto* buffer = static_cast<ArvBuffer*>(u->handle);
+    auto* lending = static_cast<std::shared_ptr<Lending>*>(u->userdata);
+    {
+      std::lock_guard<std::mutex> lock((*lending)->mutex);
+      if ((*lending)->stream != nullptr)
+        arv_stream_push_buffer((*lending)->stream, buffer);
+      else
+        g_object_unref(buffer);
+      (*lending)->out.fetch_sub(1);
+    }
+    delete lending;
+    delete u;
+  }
+
+  // OpenCV keeps allocators as non-const pointers; this one has no state.
+  static BufferLender& instance() {
+    static BufferLender lender;
+    return lender;
+  }
+};
+
+// `buffer`'s pixels as a Mat that owns the buffer until its last reference goes.
+cv::Mat lend(ArvBuffer* buffer, const uint8_t* data, cv::Size size, const std::shared_ptr<Lending>& lending) {
+  cv::Mat m(size, CV_8UC1, const_cast<uint8_t*>(data), static_cast<size_t>(size.width));
+  auto* u = new cv::UMatData(&BufferLender::instance());
+  u->data = u->origdata = m.data;
+  u->size = static_cast<size_t>(size.width) * static_cast<size_t>(size.height);
+  u->flags = cv::UMatData::USER_ALLOCATED;
+  u->handle = buffer;
+  u->userdata = new std::shared_ptr<Lending>(lending);
+  u->refcount = 1;
+  lending->out.fetch_add(1);
+  m.u = u;
+  m.allocator = &BufferLender::instance();
+  return m;
+}
+
 struct AravisSource::Camera {
   std::string name;     // as given
   std::string open_id;  // what arv_camera_new gets
   ArvCamera* camera = nullptr;
   ArvStream* stream = nullptr;
+  std::shared_ptr<Lending> lending;  // the stream's buffers lent to the graph (see Lending)
   gulong lost_handler = 0;
   std::atomic<bool> control_lost{false};
   int skip_frames = 0;                  // frames still to drop as kStartup after acquisition (re)started
@@ -411,6 +473,8 @@ struct AravisSource::Camera {
       g_clear_error(&e);
       throw CameraError("cannot open its stream: " + m);
     }
+    lending = std::make_shared<Lending>();
+    lending->stream = stream;
     if (ARV_IS_GV_STREAM(stream))
       g_object_set(stream, "packet-resend",
                    o.packet_resend ? ARV_GV_STREAM_PACKET_RESEND_ALWAYS : ARV_GV_STREAM_PACKET_RESEND_NEVER,
@@ -530,6 +594,12 @@ struct AravisSource::Camera {
       lost_handler = 0;
     }
     if (camera != nullptr && alive && stream != nullptr) arv_camera_stop_acquisition(camera, nullptr);
+    if (lending) {
+      // Buffers still lent to the graph are freed when it lets them go, not pushed to a closed stream.
+      std::lock_guard<std::mutex> lock(lending->mutex);
+      lending->stream = nullptr;
+    }
+    lending.reset();
     ArvStream* s = std::exchange(stream, nullptr);
     ArvCamera* c = std::exchange(camera, nullptr);
     auto release = [s, c] {
@@ -912,8 +982,11 @@ bool AravisSource::deliver_pair(const FramePair& pair, cv::Mat& left, cv::Mat& r
   auto* lb = reinterpret_cast<ArvBuffer*>(pair.left.handle);   // NOLINT(performance-no-int-to-ptr)
   auto* rb = reinterpret_cast<ArvBuffer*>(pair.right.handle);  // NOLINT(performance-no-int-to-ptr)
   CapturedPairInfo pi;
-  const bool ok = copy_region(lb, left, frame_size_, -1, pi.left_roi) &&
-                  copy_region(rb, right, frame_size_, -1, pi.right_roi);
+  // Full frames go to the graph without a copy (the buffer is lent, see Lending); regions are copied into
+  // a full-frame image at their place.
+  bool lent_left = false, lent_right = false;
+  const bool ok = take_pixels(lb, *cams_[0], left, pi.left_roi, lent_left) &&
+                  take_pixels(rb, *cams_[1], right, pi.right_roi, lent_right);
   if (ok) {
     info.frame_id = next_frame_id_++;
     info.left_timestamp_ns = pair.left.timestamp_ns;
@@ -931,9 +1004,32 @@ bool AravisSource::deliver_pair(const FramePair& pair, cv::Mat& left, cv::Mat& r
   } else {
     count_drop(DropReason::kBadFormat, 2);
   }
-  arv_stream_push_buffer(cams_[0]->stream, lb);
-  arv_stream_push_buffer(cams_[1]->stream, rb);
+  if (!lent_left) arv_stream_push_buffer(cams_[0]->stream, lb);
+  if (!lent_right) arv_stream_push_buffer(cams_[1]->stream, rb);
+  if (ok) {
+    stats_.lent += (lent_left ? 1 : 0) + (lent_right ? 1 : 0);
+    stats_.copied += (lent_left ? 0 : 1) + (lent_right ? 0 : 1);
+  }
   return ok;
+}
+
+bool AravisSource::take_pixels(void* raw, Camera& c, cv::Mat& out, cv::Rect& region, bool& lent) {
+  auto* b = static_cast<ArvBuffer*>(raw);
+  lent = false;
+  gint x = 0, y = 0, w = 0, h = 0;
+  arv_buffer_get_image_region(b, &x, &y, &w, &h);
+  gint x_padding = 0, y_padding = 0;
+  arv_buffer_get_image_padding(b, &x_padding, &y_padding);
+  size_t size = 0;
+  const auto* data = static_cast<const uint8_t*>(arv_buffer_get_image_data(b, &size));
+  const bool whole = x == 0 && y == 0 && w == frame_size_.width && h == frame_size_.height &&
+                     x_padding == 0 && data != nullptr &&
+                     size >= static_cast<size_t>(w) * static_cast<size_t>(h) && c.lending != nullptr;
+  if (!whole) return copy_region(b, out, frame_size_, -1, region);
+  out = lend(b, data, frame_size_, c.lending);  // the Mat it held before is released (its buffer back)
+  region = cv::Rect({0, 0}, frame_size_);
+  lent = true;
+  return true;
 }
 
 bool AravisSource::deliver_side_by_side(void* raw, cv::Mat& left, cv::Mat& right, io::FrameInfo& info) {
@@ -951,6 +1047,7 @@ bool AravisSource::deliver_side_by_side(void* raw, cv::Mat& left, cv::Mat& right
     pi.ready_steady_ns = steady_ns();
     last_pair_ = pi;
     stats_.paired++;
+    stats_.copied += 2;  // the halves of one buffer: copied out (a strided view would pin it twice)
     stats_.rates[rate_index_].pairs++;  // one camera, no regions: its rate never changes
   } else {
     count_drop(DropReason::kBadFormat);

@@ -111,6 +111,9 @@ class AravisSource : public io::FrameSource {
   void mark_lost(Side side, const std::string& why);
   void wait_for_frames(int64_t deadline_ns);
   bool deliver_pair(const FramePair& pair, cv::Mat& left, cv::Mat& right, io::FrameInfo& info);
+  // One half of a pair into `out`: lent (a full frame, `lent` true: the caller keeps the buffer out of
+  // its stream) or copied. False if the buffer does not fit the frame.
+  bool take_pixels(void* buffer, Camera& camera, cv::Mat& out, cv::Rect& region, bool& lent);
   bool deliver_side_by_side(void* buffer, cv::Mat& left, cv::Mat& right, io::FrameInfo& info);
   void trigger_if_due(int64_t now_ns);
   void count_drop(DropReason reason, int64_t n = 1);
