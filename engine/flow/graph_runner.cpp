@@ -47,8 +47,8 @@ std::array<const uint8_t*, 6> own_buffers(const FrameWork& w) {
 
 using Pair = std::tuple<Slot*, Slot*>;
 
-// The head of the graph: reads frames and admits them into free slots. Called by the input_node only,
-// one call at a time.
+// The head of the graph: reads frames and admits them into free slots. Called by the input node
+// (replay) or the reading thread (live) only, one call at a time.
 class Capture {
  public:
   Capture(io::FrameSource& source, const GraphOptions& options, int64_t max_frames, Outputs& outputs,

@@ -231,7 +231,6 @@ struct ProbeSlot {
 struct Lending {
   std::mutex mutex;
   ArvStream* stream = nullptr;  // not owned; nullptr once the camera's stream is closed
-  std::atomic<int64_t> out{0};  // buffers lent and not yet back
 };
 
 class BufferLender final : public cv::MatAllocator {
@@ -254,7 +253,6 @@ class BufferLender final : public cv::MatAllocator {
         arv_stream_push_buffer((*lending)->stream, buffer);
       else
         g_object_unref(buffer);
-      (*lending)->out.fetch_sub(1);
     }
     delete lending;
     delete u;
@@ -277,7 +275,6 @@ cv::Mat lend(ArvBuffer* buffer, const uint8_t* data, cv::Size size, const std::s
   u->handle = buffer;
   u->userdata = new std::shared_ptr<Lending>(lending);
   u->refcount = 1;
-  lending->out.fetch_add(1);
   m.u = u;
   m.allocator = &BufferLender::instance();
   return m;
@@ -943,21 +940,39 @@ void AravisSource::wait_for_frames(int64_t deadline_ns) {
 
 namespace {
 
-// Copies a Mono8 buffer into `out` (full-frame size). `half` < 0: the buffer holds a region of one
-// camera's frame, copied to its place, pixels outside it set to 0. `half` 0 or 1: the buffer is a
+// A Mono8 buffer's image as Aravis describes it: its region of the sensor, its pixels and their stride.
+struct BufferImage {
+  gint x = 0, y = 0, w = 0, h = 0;
+  gint x_padding = 0;
+  const uint8_t* data = nullptr;
+  size_t size = 0;
+  size_t stride = 0;
+  // The pixels the region needs are all there.
+  bool complete() const {
+    return data != nullptr && w > 0 && h > 0 &&
+           size >= stride * static_cast<size_t>(h - 1) + static_cast<size_t>(w);
+  }
+};
+
+BufferImage image_of(ArvBuffer* buffer) {
+  BufferImage im;
+  arv_buffer_get_image_region(buffer, &im.x, &im.y, &im.w, &im.h);
+  gint y_padding = 0;
+  arv_buffer_get_image_padding(buffer, &im.x_padding, &y_padding);
+  im.data = static_cast<const uint8_t*>(arv_buffer_get_image_data(buffer, &im.size));
+  im.stride = static_cast<size_t>(im.w) + static_cast<size_t>(std::max(0, im.x_padding));
+  return im;
+}
+
+// Copies a Mono8 buffer's image into `out` (full-frame size). `half` < 0: the buffer holds a region of
+// one camera's frame, copied to its place, pixels outside it set to 0. `half` 0 or 1: the buffer is a
 // whole side-by-side frame and its left or right half is copied. Returns false if the buffer does not
 // fit; `region` is what `out` holds.
-bool copy_region(ArvBuffer* buffer, cv::Mat& out, cv::Size full, int half, cv::Rect& region) {
-  gint x = 0, y = 0, w = 0, h = 0;
-  arv_buffer_get_image_region(buffer, &x, &y, &w, &h);
-  gint x_padding = 0, y_padding = 0;
-  arv_buffer_get_image_padding(buffer, &x_padding, &y_padding);
-  size_t size = 0;
-  const auto* data = static_cast<const uint8_t*>(arv_buffer_get_image_data(buffer, &size));
-  const size_t stride = static_cast<size_t>(w) + static_cast<size_t>(std::max(0, x_padding));
-  if (data == nullptr || w <= 0 || h <= 0 ||
-      size < stride * static_cast<size_t>(h - 1) + static_cast<size_t>(w))
-    return false;
+bool copy_region(const BufferImage& im, cv::Mat& out, cv::Size full, int half, cv::Rect& region) {
+  const gint x = im.x, y = im.y, w = im.w, h = im.h;
+  const uint8_t* data = im.data;
+  const size_t stride = im.stride;
+  if (!im.complete()) return false;
   size_t src_x = 0;
   if (half >= 0) {
     if (x != 0 || y != 0 || w != 2 * full.width || h != full.height) return false;
@@ -1016,17 +1031,11 @@ bool AravisSource::deliver_pair(const FramePair& pair, cv::Mat& left, cv::Mat& r
 bool AravisSource::take_pixels(void* raw, Camera& c, cv::Mat& out, cv::Rect& region, bool& lent) {
   auto* b = static_cast<ArvBuffer*>(raw);
   lent = false;
-  gint x = 0, y = 0, w = 0, h = 0;
-  arv_buffer_get_image_region(b, &x, &y, &w, &h);
-  gint x_padding = 0, y_padding = 0;
-  arv_buffer_get_image_padding(b, &x_padding, &y_padding);
-  size_t size = 0;
-  const auto* data = static_cast<const uint8_t*>(arv_buffer_get_image_data(b, &size));
-  const bool whole = x == 0 && y == 0 && w == frame_size_.width && h == frame_size_.height &&
-                     x_padding == 0 && data != nullptr &&
-                     size >= static_cast<size_t>(w) * static_cast<size_t>(h) && c.lending != nullptr;
-  if (!whole) return copy_region(b, out, frame_size_, -1, region);
-  out = lend(b, data, frame_size_, c.lending);  // the Mat it held before is released (its buffer back)
+  const BufferImage im = image_of(b);
+  const bool whole = im.x == 0 && im.y == 0 && im.w == frame_size_.width && im.h == frame_size_.height &&
+                     im.x_padding == 0 && im.complete() && c.lending != nullptr;
+  if (!whole) return copy_region(im, out, frame_size_, -1, region);
+  out = lend(b, im.data, frame_size_, c.lending);  // the Mat it held before is released (its buffer back)
   region = cv::Rect({0, 0}, frame_size_);
   lent = true;
   return true;
@@ -1035,8 +1044,9 @@ bool AravisSource::take_pixels(void* raw, Camera& c, cv::Mat& out, cv::Rect& reg
 bool AravisSource::deliver_side_by_side(void* raw, cv::Mat& left, cv::Mat& right, io::FrameInfo& info) {
   auto* b = static_cast<ArvBuffer*>(raw);
   CapturedPairInfo pi;
-  const bool ok = copy_region(b, left, frame_size_, 0, pi.left_roi) &&
-                  copy_region(b, right, frame_size_, 1, pi.right_roi);
+  const BufferImage im = image_of(b);
+  const bool ok = copy_region(im, left, frame_size_, 0, pi.left_roi) &&
+                  copy_region(im, right, frame_size_, 1, pi.right_roi);
   if (ok) {
     int64_t ts = static_cast<int64_t>(arv_buffer_get_timestamp(b));
     if (ts == 0) ts = static_cast<int64_t>(arv_buffer_get_system_timestamp(b));
