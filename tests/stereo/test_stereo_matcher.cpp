@@ -290,11 +290,14 @@ TEST(StereoMatcher, PlaneRefinementFallsBackAtTheImageBorder) {
   ASSERT_TRUE(p.ok()) << to_string(p.reject);
   EXPECT_FALSE(p.plane_fit);
   EXPECT_EQ(p.disparity, e.disparity);
-  // Inside, on a fronto-parallel surface, it is as exact as the equiangular fit.
+  // Inside, on a fronto-parallel surface, it is as exact as the equiangular fit. (Not a fixed bound:
+  // the equiangular error on a random texture at d = 5.3 reaches 0.035 px for 2 % of the seeds.)
   const Match inside = plane.match(left, right, Side::Left, kWindow);
-  ASSERT_TRUE(inside.ok());
+  const Match inside_equi = equi.match(left, right, Side::Left, kWindow);
+  ASSERT_TRUE(inside.ok() && inside_equi.ok());
   EXPECT_TRUE(inside.plane_fit);
-  EXPECT_NEAR(inside.disparity, 5.3, 0.03);
+  EXPECT_LE(std::abs(inside.disparity - 5.3), std::abs(inside_equi.disparity - 5.3) + 1e-3);
+  EXPECT_NEAR(inside.disparity, 5.3, 0.05);
 }
 
 TEST(StereoMatcher, RejectsBadArguments) {
