@@ -1,5 +1,6 @@
-# The flow graph against the serial runner (also run under TSan in CI: label threads).
+# The flow graph against the serial runner (also run under TSan in CI: label threads; about 15 s, and
+# 3 min under TSan, hence the timeout).
 headtrack_add_test(test_flow_graph SOURCES test_graph_runner.cpp
-                   LIBS headtrack::engine headtrack::profiling opencv_imgcodecs LABELS unit threads)
+                   LIBS headtrack::engine headtrack::profiling opencv_imgcodecs LABELS unit threads TIMEOUT 900)
 # The CLI end to end (trains a 512-frame profile: integration, not under TSan).
 headtrack_add_test(test_track_cli SOURCES test_track_cli.cpp LIBS headtrack::stages opencv_imgcodecs opencv_imgproc LABELS integration)

@@ -45,6 +45,12 @@ std::string data_dir_hint() {
 }
 
 std::filesystem::path headtrack_binary() {
+  if (const char* env = std::getenv("HEADTRACK_BINARY"); env != nullptr && *env != '\0') {
+    if (!std::filesystem::is_regular_file(env)) {
+      throw std::runtime_error(std::string("HEADTRACK_BINARY=") + env + ": no such program");
+    }
+    return std::filesystem::path(env);
+  }
   return std::filesystem::path(HEADTRACK_BINARY_DIR) / "apps" / "headtrack" / "headtrack";
 }
 

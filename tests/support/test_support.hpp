@@ -17,7 +17,8 @@ uint64_t seed();
 std::optional<std::filesystem::path> data_dir();
 std::string data_dir_hint();
 
-// The headtrack program of this build.
+// The headtrack program of this build, or the one HEADTRACK_BINARY names (a sanitizer build's tests
+// that only need the CLI to make data run another build's, which that build then need not compile).
 std::filesystem::path headtrack_binary();
 
 // A fresh empty folder under the build's temporary area, removed by the destructor.
