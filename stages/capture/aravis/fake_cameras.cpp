@@ -105,6 +105,7 @@ struct FakeCamera::Impl {
   ArvFakeCamera* fake = nullptr;
   std::atomic<int64_t> sent{0};
   uint64_t triggered = 0;  // frames sent in software-trigger mode (the fake camera's thread only)
+  std::shared_ptr<TriggerMoments> moments;  // shared with the other cameras of this process, or null
   int realtime_priority = 0;
   bool priority_set = false;         // the fake camera's thread only
   uint64_t recording_period_ns = 0;  // 1 / FakeCameraOptions::fps: one recording frame
@@ -127,7 +128,11 @@ struct FakeCamera::Impl {
     const size_t n = loop.size();
     size_t index = 0;
     if (arv_fake_camera_is_in_software_trigger_mode(self->fake)) {
-      index = static_cast<size_t>(self->triggered++ % n);
+      const uint64_t moment =
+          self->moments != nullptr
+              ? self->moments->moment(self, static_cast<int64_t>(arv_buffer_get_timestamp(buffer)))
+              : self->triggered++;
+      index = static_cast<size_t>(moment % n);
     } else {
       // The fake camera stamps a frame when it fills it, a little after its frame slot began (later
       // still on a busy machine). Stamp it with the start of its slot (of the period the client set)
@@ -185,6 +190,7 @@ FakeCamera::FakeCamera(FrameLoop frames, const std::string& address, const std::
   s.serial = serial;
   s.realtime_priority = options.realtime_priority;
   s.recording_period_ns = static_cast<uint64_t>(std::llround(1e9 / options.fps));
+  s.moments = options.trigger_moments;
   const cv::Size size = s.frames->front().size();
 
   if (options.without_mono8 || options.line_time_us > 0 || options.offsets_locked_while_streaming)

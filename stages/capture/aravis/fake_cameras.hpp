@@ -14,7 +14,10 @@
 // (recording frames repeat), and a timestamp always names a recording frame (t / recording period).
 // Two cameras, even in two processes, send the same frame with the same timestamp in the same slot, and
 // a client that pairs them by timestamp gets matching halves. With TriggerMode=On (software trigger)
-// the n-th triggered frame is frame n of the loop, stamped when it is sent.
+// the frame of the n-th trigger moment is frame n of the loop, stamped when it is sent: cameras that
+// share FakeCameraOptions::trigger_moments (those of one process) and answer a trigger within one
+// recording period of each other answer with the same moment (capture/trigger_moments.hpp); a camera
+// without one counts its own triggers.
 //
 // Frame rate range: Aravis's fake camera describes AcquisitionFramePeriod as 1000 us to 10 s, i.e.
 // 0.1 to 1000 fps, fixed: it does not model a sensor readout limit, so a smaller region of interest
@@ -35,6 +38,7 @@
 #include <string>
 #include <vector>
 
+#include "capture/trigger_moments.hpp"
 #include "io/frame_source.hpp"
 
 namespace headtrack::capture {
@@ -51,6 +55,8 @@ struct FakeCameraOptions {
   // Describe OffsetX and OffsetY as locked while the camera acquires (pIsLocked on its acquisition flag),
   // as some real cameras do: a client must stop acquisition to move its region of interest.
   bool offsets_locked_while_streaming = false;
+  // Software trigger: the moments the cameras given this object share (null: each counts its own).
+  std::shared_ptr<TriggerMoments> trigger_moments;
 };
 
 // The frames a camera serves, in memory: every frame of one side of a recording, looped.
