@@ -6,7 +6,6 @@
 #include <fmt/format.h>
 
 #include <chrono>
-#include <cmath>
 #include <cstdio>
 #include <memory>
 #include <string>
@@ -55,8 +54,8 @@ void run_fake_cameras(const FakeCamerasOptions& o) {
   fo.line_time_us = o.line_time_us;
   fo.offsets_locked_while_streaming = o.lock_offsets;
   fo.realtime_priority = o.realtime_priority;
-  // Triggered together, the two cameras image one moment (within a recording period of each other).
-  fo.trigger_moments = std::make_shared<capture::TriggerMoments>(std::llround(1e9 / o.fps));
+  // Triggered together, the two cameras image one moment.
+  fo.trigger_moments = capture::shared_trigger_moments(o.fps);
 
   // Signals before the cameras start, so an early SIGTERM still ends in a clean exit.
   const InterruptGuard interrupts;

@@ -6,9 +6,6 @@
 #include <oneapi/tbb/task_arena.h>
 #include <oneapi/tbb/task_scheduler_observer.h>
 
-#include <pthread.h>
-#include <sched.h>
-
 #include <atomic>
 #include <chrono>
 #include <cstdio>
@@ -21,6 +18,7 @@
 #include <utility>
 #include <vector>
 
+#include "capture/realtime.hpp"
 #include "engine/core/bounded_queue.hpp"
 
 namespace headtrack::engine::flow {
@@ -140,13 +138,6 @@ auto guarded(std::atomic<bool>& failed, F f) {
   };
 }
 
-// SCHED_FIFO at `priority` for the calling thread; false when refused (no privilege).
-bool set_fifo(int priority) {
-  sched_param sp{};
-  sp.sched_priority = priority;
-  return pthread_setschedparam(pthread_self(), SCHED_FIFO, &sp) == 0;
-}
-
 // Every thread that works in the arena (its workers and the caller) runs SCHED_FIFO at `priority`
 // while it is there, and the normal policy again when it leaves.
 class RealtimeWorkers : public oneapi::tbb::task_scheduler_observer {
@@ -160,15 +151,12 @@ class RealtimeWorkers : public oneapi::tbb::task_scheduler_observer {
   RealtimeWorkers& operator=(const RealtimeWorkers&) = delete;
 
   void on_scheduler_entry(bool) override {
-    if (!set_fifo(priority_) && !reported_.exchange(true))
+    if (!capture::make_realtime(priority_) && !reported_.exchange(true))
       std::fprintf(stderr,
                    "graph runner: SCHED_FIFO priority %d refused for the worker threads (needs root)\n",
                    priority_);
   }
-  void on_scheduler_exit(bool) override {
-    sched_param sp{};
-    pthread_setschedparam(pthread_self(), SCHED_OTHER, &sp);
-  }
+  void on_scheduler_exit(bool) override { capture::make_normal(); }
 
  private:
   int priority_;
@@ -294,7 +282,7 @@ GraphStats run_graph(io::FrameSource& source, track::Rig& rig, track::Tracker& t
     std::exception_ptr reader_error;
     g.reserve_wait();
     std::thread reader([&] {
-      if (options.capture_priority > 0 && !set_fifo(options.capture_priority))
+      if (options.capture_priority > 0 && !capture::make_realtime(options.capture_priority))
         std::fprintf(stderr,
                      "graph runner: SCHED_FIFO priority %d refused for the reading thread (needs root)\n",
                      options.capture_priority);

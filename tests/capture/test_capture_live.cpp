@@ -60,6 +60,16 @@ class LiveCapture : public ::testing::Test {
     return child;
   }
 
+  // Reads (at most 10 s) until camera `index` is reported lost; false if it never was.
+  static bool reads_until_lost(AravisSource& src, int index) {
+    cv::Mat l, r;
+    io::FrameInfo info;
+    const auto end = Clock::now() + std::chrono::seconds(10);
+    while (src.stats().cameras[static_cast<size_t>(index)].connected && Clock::now() < end)
+      src.poll(l, r, info, 100);
+    return !src.stats().cameras[static_cast<size_t>(index)].connected;
+  }
+
   static CaptureOptions options() {
     CaptureOptions o;
     o.fps = kFps;
@@ -701,12 +711,10 @@ TEST_F(LiveCapture, ACameraThatDisappearsIsReportedAndReconnected) {
   read_checked(*src, 10);
 
   left->stop(SIGKILL);
+  ASSERT_TRUE(reads_until_lost(*src, 0)) << "the killed camera was never reported";
   cv::Mat l, r;
   io::FrameInfo info;
-  auto end = Clock::now() + std::chrono::seconds(10);
-  while (src->stats().cameras[0].connected && Clock::now() < end) src->poll(l, r, info, 100);
   auto s = src->stats();
-  ASSERT_FALSE(s.cameras[0].connected) << "the killed camera was never reported";
   EXPECT_EQ(s.cameras[0].disconnects, 1);
   EXPECT_FALSE(s.cameras[0].last_error.empty());
   EXPECT_TRUE(s.cameras[1].connected);
@@ -718,7 +726,7 @@ TEST_F(LiveCapture, ACameraThatDisappearsIsReportedAndReconnected) {
   EXPECT_GT(s.dropped_for(DropReason::kPartnerLost), 0);
 
   left = serve({"--only", "left"}, "left2.log");
-  end = Clock::now() + std::chrono::seconds(15);
+  const auto end = Clock::now() + std::chrono::seconds(15);
   std::optional<AravisSource::PollResult> got;
   while (Clock::now() < end) {
     got = src->poll(l, r, info, 200);
@@ -748,13 +756,11 @@ TEST_F(LiveCapture, AReconnectedCameraTakesTheRegionRateAgain) {
   EXPECT_EQ(src->current_fps(), 500);
 
   left->stop(SIGKILL);
+  ASSERT_TRUE(reads_until_lost(*src, 0)) << "the killed camera was never reported";
+  left = serve({"--only", "left"}, "rate-left2.log");
   cv::Mat l, r;
   io::FrameInfo info;
-  auto end = Clock::now() + std::chrono::seconds(10);
-  while (src->stats().cameras[0].connected && Clock::now() < end) src->poll(l, r, info, 100);
-  ASSERT_FALSE(src->stats().cameras[0].connected) << "the killed camera was never reported";
-  left = serve({"--only", "left"}, "rate-left2.log");
-  end = Clock::now() + std::chrono::seconds(15);
+  const auto end = Clock::now() + std::chrono::seconds(15);
   int windowed = 0, off_grid = 0;
   while (windowed < 20 && Clock::now() < end) {
     if (src->poll(l, r, info, 200) != AravisSource::PollResult::kPair) continue;

@@ -2,8 +2,6 @@
 
 #include <arpa/inet.h>
 #include <arv.h>
-#include <pthread.h>
-#include <sched.h>
 
 #include <algorithm>
 #include <chrono>
@@ -18,6 +16,8 @@
 #include <stdexcept>
 #include <thread>
 #include <utility>
+
+#include "capture/realtime.hpp"
 
 namespace headtrack::capture {
 
@@ -141,13 +141,6 @@ std::string resolve_camera(const std::string& name, std::string& address) {
   }
   throw CameraError("not found (no address, device id or serial number matches; Aravis sees " +
                     (seen.empty() ? std::string("no camera") : seen) + ")");
-}
-
-// SCHED_FIFO at `priority` for the calling thread; false if refused.
-bool make_realtime(int priority) {
-  sched_param p{};
-  p.sched_priority = priority;
-  return pthread_setschedparam(pthread_self(), SCHED_FIFO, &p) == 0;
 }
 
 // Runs on the stream thread. Only its start is used (to raise its priority); it returns at once for
@@ -442,14 +435,13 @@ struct AravisSource::Camera {
     arv_camera_set_acquisition_mode(camera, ARV_ACQUISITION_MODE_CONTINUOUS, &e);
     check(e, "refuses continuous acquisition");
 
-    // Buffers sized for the full frame, so a change of region never needs new ones.
+    // Buffers sized for the full frame (the region since the frame rate was set above), so a change of
+    // region never needs new ones.
     const cv::Rect r = roi.empty() ? cv::Rect({0, 0}, full) : roi;
     offset_increment = {std::max(1, arv_camera_get_x_offset_increment(camera, nullptr)),
                         std::max(1, arv_camera_get_y_offset_increment(camera, nullptr))};
     size_increment = {std::max(1, arv_camera_get_width_increment(camera, nullptr)),
                       std::max(1, arv_camera_get_height_increment(camera, nullptr))};
-    arv_camera_set_region(camera, 0, 0, full.width, full.height, &e);
-    check(e, "cannot read its full frame");
     const size_t payload =
         std::max<size_t>(arv_camera_get_payload(camera, nullptr),
                          static_cast<size_t>(full.width) * static_cast<size_t>(full.height));

@@ -2,8 +2,6 @@
 
 #include <arpa/inet.h>
 #include <arv.h>
-#include <pthread.h>
-#include <sched.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -13,6 +11,8 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+
+#include "capture/realtime.hpp"
 
 namespace headtrack::capture {
 
@@ -34,6 +34,11 @@ void load_frame_loops(io::FrameSource& source, int64_t max_frames, FrameLoop& le
 }
 
 namespace {
+
+// One frame of a recording served at `fps`.
+uint64_t recording_period_ns(double fps) {
+  return static_cast<uint64_t>(std::llround(1e9 / fps));
+}
 
 constexpr guint32 kMono8 = ARV_PIXEL_FORMAT_MONO_8;
 constexpr guint32 kMono16 = ARV_PIXEL_FORMAT_MONO_16;
@@ -116,13 +121,9 @@ struct FakeCamera::Impl {
     if (!self->priority_set) {
       // The camera's thread paces the frames: raised once, on its first frame (it is Aravis's thread).
       self->priority_set = true;
-      if (self->realtime_priority > 0) {
-        sched_param p{};
-        p.sched_priority = self->realtime_priority;
-        if (pthread_setschedparam(pthread_self(), SCHED_FIFO, &p) != 0)
-          std::fprintf(stderr, "fake camera %s: SCHED_FIFO priority %d refused (needs root)\n",
-                       self->address.c_str(), self->realtime_priority);
-      }
+      if (self->realtime_priority > 0 && !make_realtime(self->realtime_priority))
+        std::fprintf(stderr, "fake camera %s: SCHED_FIFO priority %d refused (needs root)\n",
+                     self->address.c_str(), self->realtime_priority);
     }
     const auto& loop = *self->frames;
     const size_t n = loop.size();
@@ -166,6 +167,11 @@ struct FakeCamera::Impl {
   }
 };
 
+std::shared_ptr<TriggerMoments> shared_trigger_moments(double fps) {
+  if (!(fps > 0)) throw io::InputError("trigger moments: the recording's frame rate must be positive");
+  return std::make_shared<TriggerMoments>(static_cast<int64_t>(recording_period_ns(fps)));
+}
+
 FakeCamera::FakeCamera(FrameLoop frames, const std::string& address, const std::string& serial,
                        const FakeCameraOptions& options)
     : impl_(std::make_unique<Impl>()) {
@@ -189,7 +195,7 @@ FakeCamera::FakeCamera(FrameLoop frames, const std::string& address, const std::
   s.address = address;
   s.serial = serial;
   s.realtime_priority = options.realtime_priority;
-  s.recording_period_ns = static_cast<uint64_t>(std::llround(1e9 / options.fps));
+  s.recording_period_ns = recording_period_ns(options.fps);
   s.moments = options.trigger_moments;
   const cv::Size size = s.frames->front().size();
 

@@ -59,6 +59,10 @@ struct FakeCameraOptions {
   std::shared_ptr<TriggerMoments> trigger_moments;
 };
 
+// Trigger moments for cameras serving a recording at `fps` (FakeCameraOptions::fps): frames they fill
+// within one recording period of each other image one moment. Give the same one to both cameras.
+std::shared_ptr<TriggerMoments> shared_trigger_moments(double fps);
+
 // The frames a camera serves, in memory: every frame of one side of a recording, looped.
 using FrameLoop = std::shared_ptr<const std::vector<cv::Mat>>;
 
