@@ -54,3 +54,35 @@ function(headtrack_add_check_targets)
                       WORKING_DIRECTORY ${PROJECT_SOURCE_DIR} COMMENT "clang-tidy")
   endif()
 endfunction()
+
+# One library per stages folder: headtrack_stage(NAME SOURCES ... [STAGES dep ...] [LIBS ...]
+# [PRIVATE_LIBS ...]). STAGES are the other stages folders it uses (their targets, PUBLIC: a stage's
+# headers may name their types); tests/arch checks every include of a stages header against them, so
+# an include that the declared dependencies do not allow, or a cycle, fails the architecture test.
+# NAME is the folder's path below stages/ with '/' as '_' (capture/aravis -> capture_aravis).
+function(headtrack_stage name)
+  cmake_parse_arguments(S "" "" "SOURCES;STAGES;LIBS;PRIVATE_LIBS" ${ARGN})
+  add_library(headtrack_${name} STATIC ${S_SOURCES})
+  target_include_directories(headtrack_${name} PUBLIC ${PROJECT_SOURCE_DIR}/stages)
+  set(_deps "")
+  foreach(s IN LISTS S_STAGES)
+    list(APPEND _deps headtrack_${s})
+  endforeach()
+  target_link_libraries(headtrack_${name} PUBLIC ${_deps} ${S_LIBS} PRIVATE ${S_PRIVATE_LIBS} headtrack_warnings)
+  add_library(headtrack::${name} ALIAS headtrack_${name})
+  set_property(GLOBAL APPEND PROPERTY HEADTRACK_STAGE_NAMES ${name})
+  set_property(GLOBAL PROPERTY HEADTRACK_STAGE_DEPS_${name} "${S_STAGES}")
+endfunction()
+
+# The declared dependencies of every stage, for tests/arch: writes FILE with one line per stage,
+# "NAME: DEP DEP ...".
+function(headtrack_write_stage_deps file)
+  get_property(_names GLOBAL PROPERTY HEADTRACK_STAGE_NAMES)
+  set(_text "")
+  foreach(n IN LISTS _names)
+    get_property(_d GLOBAL PROPERTY HEADTRACK_STAGE_DEPS_${n})
+    string(REPLACE ";" " " _d "${_d}")
+    string(APPEND _text "${n}: ${_d}\n")
+  endforeach()
+  file(WRITE ${file} "${_text}")
+endfunction()

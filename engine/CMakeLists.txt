@@ -1,18 +1,15 @@
-# The engine: core/ (frames, pooled buffers, clocks, per-frame latency records and their log) and output/
-# (UDP). Each subfolder with a CMakeLists.txt adds its sources to the one headtrack_engine library with
-# target_sources(); headers are included as "engine/<sub>/file.hpp".
+# The engine, one library per folder:
+#   core/    frames, pooled buffers, clocks, per-frame latency records and their log
+#   output/  the UDP packets and their sender
+#   flow/    the ONLY code that includes oneTBB (PRIVATE to it): the graph, the serial runner, the
+#            tracking session that track, demo, the tests and the benchmarks build
+# Headers are included as "engine/<folder>/file.hpp". engine/ uses stages/, never the reverse.
 find_package(fmt REQUIRED)
-add_library(headtrack_engine STATIC)
-target_include_directories(headtrack_engine PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(headtrack_engine
-  PUBLIC opencv_core Threads::Threads
-  PRIVATE fmt::fmt headtrack_warnings)
-add_library(headtrack::engine ALIAS headtrack_engine)
+add_subdirectory(core)
+add_subdirectory(output)
+add_subdirectory(flow)
 
-file(GLOB _engine_dirs LIST_DIRECTORIES true CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*)
-list(SORT _engine_dirs)
-foreach(dir ${_engine_dirs})
-  if(IS_DIRECTORY ${dir} AND EXISTS ${dir}/CMakeLists.txt)
-    add_subdirectory(${dir})
-  endif()
-endforeach()
+# The whole engine, for the programs and tests that use it all.
+add_library(headtrack_engine INTERFACE)
+target_link_libraries(headtrack_engine INTERFACE headtrack_engine_core headtrack_engine_output headtrack_engine_flow)
+add_library(headtrack::engine ALIAS headtrack_engine)

@@ -3,6 +3,7 @@
 #include <fmt/format.h>
 
 #include "cli.hpp"
+#include "input/open_input.hpp"
 #include "io/frame_source.hpp"
 #include "progress.hpp"
 #include "track/background.hpp"
@@ -20,7 +21,7 @@ struct BackgroundArgs {
 };
 
 void run_background(const BackgroundArgs& a) {
-  auto source = io::open_source(a.input);
+  auto source = input::open_input(a.input).source;
   track::Rig rig = track::open_rig(a.input, source->size(),
                                    a.calib.empty() ? std::nullopt : std::optional<fs::path>(a.calib),
                                    a.shading.empty() ? std::nullopt : std::optional<fs::path>(a.shading));

@@ -14,6 +14,7 @@
 #include "calib/chessboard.hpp"
 #include "calib/stereo_calibration.hpp"
 #include "cli.hpp"
+#include "input/open_input.hpp"
 #include "io/frame_source.hpp"
 #include "progress.hpp"
 #include "shading/shading_calibration.hpp"
@@ -135,7 +136,9 @@ void run_shading(const ShadingOptions& o) {
   // A recording folder is named by its absolute path, so shading.yml says where the frames came from.
   auto open = [](const std::string& spec) {
     std::error_code e;
-    return io::open_source(fs::is_directory(spec, e) ? fs::absolute(spec).lexically_normal().string() : spec);
+    return input::open_input(fs::is_directory(spec, e) ? fs::absolute(spec).lexically_normal().string()
+                                                       : spec)
+        .source;
   };
   const auto black = open(o.black);
   const auto white = open(o.white);

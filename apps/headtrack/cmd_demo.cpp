@@ -25,7 +25,7 @@
 
 #include "cli.hpp"
 #include "engine/core/latency_log.hpp"
-#include "engine/flow/graph_runner.hpp"
+#include "engine/flow/session.hpp"
 #include "engine/output/udp_sender.hpp"
 #include "eval/evaluation.hpp"
 #include "eval/truth.hpp"
@@ -265,26 +265,6 @@ void simulate_all(const DemoScenes& scenes, const fs::path& out, Steps& steps) {
   others.get();
 }
 
-// The median 3D distance (mm) between the smoothed position and the truth over the correct locks with a
-// 3D position, and how many there were.
-std::pair<double, int> median_3d_error(const eval::Truth& truth, const std::vector<track::Pose>& poses,
-                                       const eval::Evaluation& e) {
-  std::map<int64_t, const track::Pose*> by_frame;
-  for (const auto& p : poses) by_frame[p.frame_id] = &p;
-  std::vector<double> errors;
-  size_t i = 0;
-  for (const auto& [frame, rows] : truth.frames) {
-    const eval::Lock lock = i < e.per_frame.size() ? e.per_frame[i] : eval::Lock::kNotLocated;
-    ++i;
-    const auto it = by_frame.find(frame);
-    const eval::TruthRow* t = truth.target(frame);
-    if (lock != eval::Lock::kCorrect || it == by_frame.end() || !it->second->valid || t == nullptr) continue;
-    const cv::Point3d d = it->second->smoothed_mm - t->position_mm;
-    errors.push_back(std::sqrt(d.dot(d)));
-  }
-  return {errors.empty() ? 0.0 : eval::median(errors), static_cast<int>(errors.size())};
-}
-
 std::string percent(const std::optional<double>& r) {
   return r ? fmt::format("{:.1f} %", 100 * *r) : std::string("n/a");
 }
@@ -297,12 +277,12 @@ void run_demo(const DemoArgs& a) {
   const auto t0 = Clock::now();
   engine::output::Endpoint opentrack_at, headtrack_at;
   try {
-    opentrack_at = engine::output::parse_endpoint(a.udp);
+    const auto uc = engine::output::udp_config(a.udp);
+    opentrack_at = uc.opentrack;
+    headtrack_at = *uc.headtrack;
   } catch (const std::invalid_argument& e) {
     throw Error(std::string("--udp: ") + e.what());
   }
-  headtrack_at = {opentrack_at.host, static_cast<uint16_t>(opentrack_at.port + 1)};
-  if (opentrack_at.port == 65535) throw Error("--udp " + a.udp + ": the port must leave room for port + 1");
   const fs::path final_out = fs::absolute(a.out);
   // A previous demo's output is replaced (so that ./scripts/run can be run again); anything else only
   // with --force.
@@ -379,39 +359,27 @@ void run_demo(const DemoArgs& a) {
   steps.begin(fmt::format("track the test recording on the flow graph, UDP to {} and {}",
                           opentrack_at.to_string(), headtrack_at.to_string()));
   const fs::path test_dir = out / "test";
-  auto source = io::open_source(test_dir.string());
-  track::Rig rig = track::open_rig(test_dir.string(), source->size(), std::nullopt, std::nullopt);
-  const track::Profile profile = track::load_profile(profiles, kUser, rig.id);
-  track::Tracker tracker(profile, track::TrackerConfig{}, rig.rectification.Q, source->size(),
-                         track::load_background(profiles, source->size()));
   UdpCounter opentrack_in(opentrack_at), headtrack_in(headtrack_at);
   opentrack_in.expect_size(engine::output::kOpentrackPacketSize);
   headtrack_in.expect_size(engine::output::kHeadtrackPacketSize);
-  engine::output::UdpOutputConfig uc;
-  uc.opentrack = opentrack_at;
-  uc.headtrack = headtrack_at;
-  engine::output::PoseOutput udp(uc);
-  engine::LatencyLogOptions lo;
-  lo.source = "recording:" + (final_out / "test").string();  // where it is once in place
-  engine::LatencyLogWriter latency(out / "latency.csv", lo);
-  track::PoseCsvWriter csv(out / "poses.csv");
-  int64_t valid = 0;
-  engine::flow::Outputs outputs;
-  outputs.udp = &udp;
-  outputs.latency = &latency;
-  outputs.on_pose = [&](const engine::flow::FrameWork& w) {
-    csv.write(w.pose);
-    valid += w.pose.valid;
-    steps.progress().show(
-        fmt::format("  frame {}/{} ({})", w.pose.frame_id + 1, sizes.test, track::to_string(w.pose.mode)));
-  };
-  engine::flow::GraphOptions go;
-  go.threads = a.threads;
-  const engine::flow::GraphStats stats = engine::flow::run_graph(*source, rig, tracker, outputs, go);
-  csv.finish();
-  const uint64_t lost = latency.close().lost;
+  engine::flow::SessionDescription d;
+  d.input = test_dir.string();
+  d.profiles = profiles;
+  d.user = kUser;
+  d.udp = engine::output::UdpOutputConfig{opentrack_at, headtrack_at};
+  d.poses = out / "poses.csv";
+  d.latency_log = out / "latency.csv";
+  d.source_name = "recording:" + (final_out / "test").string();  // where it is once in place
+  d.graph.threads = a.threads;
+  engine::flow::Session session(d);
+  const engine::flow::SessionResult result = session.run([&](const engine::flow::FrameWork& w) {
+    steps.progress().show(fmt::format("  frame {}/{} ({})", w.pose.frame_id + 1, sizes.test,
+                                      headtrack::to_string(w.pose.mode)));
+  });
+  const engine::flow::GraphStats& stats = result.run;
   const int64_t headtrack_received = headtrack_in.finish(stats.frames);
-  const int64_t opentrack_received = opentrack_in.finish(valid);
+  const int64_t opentrack_received = opentrack_in.finish(result.valid);
+  const uint64_t lost = result.latency_lost;
   steps.end();
 
   steps.begin("evaluate against the truth, latency report");
@@ -420,7 +388,7 @@ void run_demo(const DemoArgs& a) {
   eval::LabelMaps labels(test_dir / "labels", {truth.rig.width, truth.rig.height});
   const eval::Evaluation e = eval::evaluate(truth, poses.poses, &labels);
   io::write_file_atomically(out / "eval.txt", eval::format_table(e));
-  const auto [error_3d, error_n] = median_3d_error(truth, poses.poses, e);
+  const auto [error_3d, error_n] = eval::position_error(truth, poses.poses, e);
   profiling::Warmup warmup;
   warmup.frames = std::min<int64_t>(profiling::kDefaultWarmupFrames, stats.frames / 4);
   const profiling::LatencyReport report =
@@ -465,9 +433,9 @@ void run_demo(const DemoArgs& a) {
                   : fmt::format("  UDP {}: {} sent, not received here ({})\n", what, sent, c.why());
   };
   s += udp_line(fmt::format("opentrack packets to {}", opentrack_at.to_string()).c_str(), opentrack_in,
-                static_cast<int64_t>(udp.opentrack().sent()), opentrack_received);
+                static_cast<int64_t>(result.opentrack_sent), opentrack_received);
   s += udp_line(fmt::format("headtrack packets to {}", headtrack_at.to_string()).c_str(), headtrack_in,
-                static_cast<int64_t>(udp.headtrack()->sent()), headtrack_received);
+                static_cast<int64_t>(result.headtrack_sent), headtrack_received);
   if (lost > 0) s += fmt::format("  latency records lost: {}\n", lost);
   s += fmt::format("  steps: simulate {:.1f} s, train {:.1f} s; whole demo {:.1f} s\n", sim_s, train_s,
                    seconds_since(t0));

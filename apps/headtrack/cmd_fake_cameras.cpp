@@ -1,8 +1,7 @@
 // `headtrack fake-cameras --recording DIR --fps N`: serves a recording as two GigE Vision cameras
 // (Aravis's fake camera, images from the recording, looping) until SIGINT or SIGTERM.
-// Built only with Aravis (HEADTRACK_WITH_ARAVIS); without it the subcommand does not exist.
-#if HEADTRACK_HAVE_ARAVIS
-
+// The fake cameras are the Aravis backend's (capture/aravis/fake_cameras.hpp): apps/headtrack/CMakeLists.txt
+// builds this file only with that backend, so without it the subcommand does not exist.
 #include <fmt/format.h>
 
 #include <chrono>
@@ -152,5 +151,3 @@ const CommandRegistration kRegistration{80, add_fake_cameras_command};
 
 }  // namespace
 }  // namespace headtrack::app
-
-#endif  // HEADTRACK_HAVE_ARAVIS

@@ -9,13 +9,11 @@
 #include <string>
 
 #include "cli.hpp"
+#include "input/open_input.hpp"
 #include "interrupt.hpp"
 #include "io/frame_source.hpp"
 #include "io/recording.hpp"
 #include "progress.hpp"
-#if defined(HEADTRACK_HAVE_ARAVIS)
-#include "capture/aravis/aravis_source.hpp"
-#endif
 
 namespace headtrack::app {
 
@@ -88,16 +86,14 @@ void carry_along(const io::RecordingSource& source, const fs::path& staging, boo
 }
 
 // The next pair. A live camera is polled so that Ctrl-C is seen while it waits for frames.
-bool next_pair(io::FrameSource& source, cv::Mat& left, cv::Mat& right, io::FrameInfo& info) {
-#if defined(HEADTRACK_HAVE_ARAVIS)
-  if (auto* camera = dynamic_cast<capture::AravisSource*>(&source)) {
+bool next_pair(const input::Input& in, cv::Mat& left, cv::Mat& right, io::FrameInfo& info) {
+  if (in.live != nullptr) {
     while (!InterruptGuard::interrupted()) {
-      if (camera->poll(left, right, info, 100) == capture::AravisSource::PollResult::kPair) return true;
+      if (in.live->poll(left, right, info, 100) == capture::LiveSource::PollResult::kPair) return true;
     }
     return false;
   }
-#endif
-  return source.read(left, right, info);
+  return in.source->read(left, right, info);
 }
 
 void run_record(const RecordOptions& opt) {
@@ -108,9 +104,11 @@ void run_record(const RecordOptions& opt) {
   if (fs::exists(fs::symlink_status(out, ec)) && !opt.force) {
     throw Error("--out " + out.string() + " already exists (use --force to replace it)");
   }
-  io::SourceOptions source_options;
-  source_options.fps = opt.fps;
-  const std::unique_ptr<io::FrameSource> source = io::open_source(opt.input, source_options);
+  input::InputOptions source_options;
+  source_options.files.fps = opt.fps;
+  if (opt.fps > 0) source_options.cameras.fps = opt.fps;
+  const input::Input in = input::open_input(opt.input, source_options);
+  const std::unique_ptr<io::FrameSource>& source = in.source;
   // A copy of a recording keeps where that one came from (a simulation's seed, the original videos).
   std::string provenance = source->describe();
   if (const auto* recording = dynamic_cast<const io::RecordingSource*>(source.get());
@@ -129,7 +127,7 @@ void run_record(const RecordOptions& opt) {
   {
     Progress progress("recording " + out.string() + (live ? " (Ctrl-C to stop)" : ""), total);
     while (opt.frames == 0 || writer.frame_count() < opt.frames) {
-      if (!InterruptGuard::interrupted() && next_pair(*source, left, right, info)) {
+      if (!InterruptGuard::interrupted() && next_pair(in, left, right, info)) {
         writer.write(left, right, info);
         progress.update(writer.frame_count());
         continue;

@@ -11,24 +11,16 @@
 #include <atomic>
 #include <cstdio>
 
-#include "capture/camera_source.hpp"
+#include "capture/backend.hpp"
 #include "capture/capture_types.hpp"
-#include "capture/roi_feedback.hpp"
 #include "cli.hpp"
-#include "engine/core/latency_log.hpp"
-#include "engine/flow/bodies.hpp"
-#include "engine/flow/graph_runner.hpp"
+#include "engine/core/latency_record.hpp"
+#include "engine/flow/session.hpp"
 #include "engine/output/udp_sender.hpp"
+#include "input/open_input.hpp"
 #include "interrupt.hpp"
-#include "io/frame_source.hpp"
 #include "progress.hpp"
-#include "track/pose_csv.hpp"
-#include "track/profile.hpp"
-#include "track/rig.hpp"
 #include "track/tracker.hpp"
-#if defined(HEADTRACK_HAVE_ARAVIS)
-#include "capture/aravis/aravis_source.hpp"
-#endif
 
 namespace headtrack::app {
 namespace {
@@ -50,42 +42,12 @@ struct TrackArgs {
 };
 
 // Ctrl-C or SIGTERM ends a live run cleanly (the poses file and the latency log are finished): the
-// signal makes the camera source's read() return false.
-#if defined(HEADTRACK_HAVE_ARAVIS)
-std::atomic<capture::AravisSource*> g_live_camera{nullptr};
-void stop_live_camera() {
-  if (auto* camera = g_live_camera.load()) camera->request_stop();  // an atomic store: signal-safe
-}
-#endif
-
-// The region-of-interest planner for this rig: its rectification maps, the tracker's disparity range.
-capture::RoiPlanner make_roi_planner(const track::Rig& rig, const track::TrackerConfig& config,
-                                     cv::Size frame, int margin, int lead_frames) {
-  capture::RoiPlannerOptions o;
-  o.frame = frame;
-  o.margin_px = margin;
-  o.lead_frames = lead_frames;
-  const double fb = rig.rectification.focal_px * rig.rectification.baseline;
-  o.min_disparity = fb / config.max_depth_mm;
-  o.max_disparity = fb / config.min_depth_mm;
-  o.disparity_margin = 2.0 * config.disparity_margin;
-  const auto& r = rig.rectification;
-  if (!rig.left->rectifies()) return capture::RoiPlanner(o);
-  return capture::RoiPlanner(o, capture::RectifiedToRaw(r.map1x, r.map1y),
-                             capture::RectifiedToRaw(r.map2x, r.map2y));
+// signal makes the session's camera reads return false.
+std::atomic<engine::flow::Session*> g_live_session{nullptr};
+void stop_live_session() {
+  if (auto* session = g_live_session.load()) session->request_stop();  // atomic stores: signal-safe
 }
 
-capture::FaceObservation observation(const track::Pose& p) {
-  capture::FaceObservation f;
-  f.located = p.located && p.side != track::Side::kNone;
-  f.left_tracked = p.side != track::Side::kRight;
-  f.centre = p.centre;
-  f.window = p.window;
-  f.disparity = p.valid ? p.disparity : 0;
-  return f;
-}
-
-#if defined(HEADTRACK_HAVE_ARAVIS)
 // What became of every frame the cameras delivered: received = 2 x paired + dropped + waiting.
 void print_capture_report(const capture::CaptureStats& s) {
   std::string by_reason;
@@ -116,160 +78,92 @@ void print_capture_report(const capture::CaptureStats& s) {
       fmt::print("camera {}: {} disconnects, {} reconnects{}\n", c.name, c.disconnects, c.reconnects,
                  c.last_error.empty() ? "" : ", last error: " + c.last_error);
 }
-#endif
 
 void run_track(const TrackArgs& a) {
-  const track::TrackerConfig config =
-      a.config.empty() ? track::TrackerConfig{} : track::load_tracker_config(a.config);
-  std::unique_ptr<io::FrameSource> source;
   if (a.roi_fps >= 0 && a.roi_margin < 0)
     throw Error(
         "--roi-fps needs --roi-margin: the region rate is the cameras' rate while they read a region "
         "of interest");
-  if (capture::is_camera_spec(a.input)) {
-    capture::CaptureOptions co;
-    if (a.fps > 0) co.fps = a.fps;
-    co.realtime_priority = a.realtime;
-    co.roi_fps = std::max(0.0, a.roi_fps);
-    co.log = [](const std::string& line) {
-      // Each change of frame rate, once, on its own line (above the progress line, if one is drawn).
-      std::fprintf(stderr, "%s%s\n", ::isatty(STDERR_FILENO) != 0 ? "\r\x1b[K" : "", line.c_str());
-    };
-    try {
-      source = capture::open_camera_source(a.input, co);
-    } catch (const capture::RegionRateError& e) {
-      throw Error(std::string("--roi-fps ") + fmt::format("{:g}", a.roi_fps) + ": " + e.what());
-    }
-  } else {
-    io::SourceOptions so;
-    so.fps = a.fps;
-    source = io::open_source(a.input, so);
-  }
-  const bool live = source->frame_count() < 0;
-#if defined(HEADTRACK_HAVE_ARAVIS)
-  auto* camera = dynamic_cast<capture::AravisSource*>(source.get());
-#else
-  void* camera = nullptr;
-#endif
-  if (a.roi_margin >= 0 && (camera == nullptr || !capture::is_camera_spec(a.input) ||
+  if (a.roi_margin >= 0 && (!input::is_camera_input(a.input) ||
                             capture::parse_camera_spec(a.input).layout != capture::CameraSpec::Layout::kPair))
-    throw Error("--roi-margin: regions of interest need two live cameras (--input aravis:LEFT,RIGHT), not " +
+    throw Error("--roi-margin: regions of interest need two live cameras (--input NAME:LEFT,RIGHT), not " +
                 a.input);
   if (a.roi_margin >= 0 && a.serial) throw Error("--roi-margin needs the flow graph (leave out --serial)");
-  track::Rig rig = track::open_rig(a.input, source->size(),
-                                   a.calib.empty() ? std::nullopt : std::optional<fs::path>(a.calib),
-                                   a.shading.empty() ? std::nullopt : std::optional<fs::path>(a.shading));
-  const track::Profile profile = track::load_profile(a.profiles, a.user, rig.id);
-  const auto background = track::load_background(a.profiles, source->size());
-  track::Tracker tracker(profile, config, rig.rectification.Q, source->size(), background);
-
-  std::optional<engine::output::PoseOutput> udp;
+  engine::flow::SessionDescription d;
+  d.input = a.input;
+  d.input_options.files.fps = a.fps;
+  capture::CaptureOptions& co = d.input_options.cameras;
+  if (a.fps > 0) co.fps = a.fps;
+  co.realtime_priority = a.realtime;
+  co.roi_fps = std::max(0.0, a.roi_fps);
+  co.log = [](const std::string& line) {
+    // Each change of frame rate, once, on its own line (above the progress line, if one is drawn).
+    std::fprintf(stderr, "%s%s\n", ::isatty(STDERR_FILENO) != 0 ? "\r\x1b[K" : "", line.c_str());
+  };
+  if (!a.calib.empty()) d.calib = a.calib;
+  if (!a.shading.empty()) d.shading = a.shading;
+  d.profiles = a.profiles;
+  d.user = a.user;
+  if (!a.config.empty()) d.tracker = track::load_tracker_config(a.config);
   if (!a.no_udp) {
-    engine::output::UdpOutputConfig uc;
     try {
-      uc.opentrack = engine::output::parse_endpoint(a.udp);
-      uc.headtrack =
-          a.udp_headtrack.empty()
-              ? engine::output::Endpoint{uc.opentrack.host, static_cast<uint16_t>(uc.opentrack.port + 1)}
-              : engine::output::parse_endpoint(a.udp_headtrack);
+      d.udp = engine::output::udp_config(a.udp, a.udp_headtrack);
     } catch (const std::invalid_argument& e) {
       throw Error(std::string("--udp/--udp-headtrack: ") + e.what());
     }
-    udp.emplace(uc);
   }
-  std::optional<engine::LatencyLogWriter> latency;
-  if (!a.latency_log.empty()) {
-    engine::LatencyLogOptions lo;
-    lo.source = source->describe();
-    lo.run_mode = live ? engine::RunMode::live : engine::RunMode::replay;
-    if (a.camera_clock == "realtime") {
-      lo.camera_clock_is_host = true;
-      lo.camera_offset_ns = engine::host_realtime_offset_ns();
-    }
-    latency.emplace(a.latency_log, lo);
-  }
-  std::optional<track::PoseCsvWriter> csv;
-  if (!a.poses.empty()) csv.emplace(a.poses);
-
-  engine::flow::GraphOptions go;
-  go.threads = a.threads;
-  go.run_mode = live ? engine::RunMode::live : engine::RunMode::replay;
-  go.capture_priority = a.realtime;
+  if (!a.poses.empty()) d.poses = a.poses;
+  if (!a.latency_log.empty()) d.latency_log = a.latency_log;
+  d.camera_clock_is_host = a.camera_clock == "realtime";
+  d.roi_margin = a.roi_margin;
+  d.serial = a.serial;
+  d.graph.threads = a.threads;
+  d.graph.capture_priority = a.realtime;
   // The workers one below the threads that receive and read the frames, so those always get a core.
-  go.worker_priority = a.realtime > 0 ? std::max(1, a.realtime - 1) : 0;
-  std::optional<capture::RoiFeedback> roi;
-  if (a.roi_margin >= 0) {
-    roi.emplace(make_roi_planner(rig, config, source->size(), a.roi_margin, go.tokens + 1));
-#if defined(HEADTRACK_HAVE_ARAVIS)
-    camera->set_region_feedback(&*roi);
-#endif
-  }
+  d.graph.worker_priority = a.realtime > 0 ? std::max(1, a.realtime - 1) : 0;
+  d.max_frames = a.frames;
 
+  std::optional<engine::flow::Session> session;
+  try {
+    session.emplace(d);
+  } catch (const capture::RegionRateError& e) {
+    throw Error(std::string("--roi-fps ") + fmt::format("{:g}", a.roi_fps) + ": " + e.what());
+  }
+  const bool live = session->is_live();
   TerminalProgress progress;
-  int64_t located = 0, valid = 0, tracking = 0, first_lock = -1;
-  const int64_t total = a.frames >= 0 ? a.frames : source->frame_count();
-  engine::flow::Outputs out;
-  out.udp = udp ? &*udp : nullptr;
-  out.latency = latency ? &*latency : nullptr;
-  out.on_pose = [&](const engine::flow::FrameWork& w) {
-    const track::Pose& p = w.pose;
-    if (csv) csv->write(p);
-    located += p.located;
-    valid += p.valid;
-    tracking += p.mode == track::Mode::kTrack;
-    if (p.located && first_lock < 0) first_lock = p.frame_id;
-    if (roi) roi->observe(observation(p));
-    progress.show(fmt::format("tracking: frame {}/{} ({})", p.frame_id + 1, total, track::to_string(p.mode)));
-  };
-  engine::flow::RunStats stats;
-  std::string runner;
-  engine::flow::GraphStats gs;
+  const int64_t total = a.frames >= 0 ? a.frames : session->source().frame_count();
+  engine::flow::SessionResult r;
   {
     std::optional<InterruptGuard> signals;
-#if defined(HEADTRACK_HAVE_ARAVIS)
-    g_live_camera.store(camera);
-    if (camera != nullptr) signals.emplace(&stop_live_camera);
-#endif
-    if (a.serial) {
-      stats = engine::flow::run_serial(*source, rig, tracker, out, a.frames);
-      runner = "serial runner";
-    } else {
-      gs = engine::flow::run_graph(*source, rig, tracker, out, go, a.frames);
-      stats = gs;
-      runner = fmt::format("flow graph, {} threads, {} frames in flight{}", gs.threads, go.tokens,
-                           live ? ", live" : "");
-    }
+    g_live_session.store(&*session);
+    if (live) signals.emplace(&stop_live_session);
+    r = session->run([&](const engine::flow::FrameWork& w) {
+      progress.show(fmt::format("tracking: frame {}/{} ({})", w.pose.frame_id + 1, total,
+                                headtrack::to_string(w.pose.mode)));
+    });
     signals.reset();
-#if defined(HEADTRACK_HAVE_ARAVIS)
-    g_live_camera.store(nullptr);
-#endif
+    g_live_session.store(nullptr);
   }
-  if (csv) csv->finish();
-  uint64_t lost_records = 0;
-  if (latency) lost_records = latency->close().lost;
   progress.show("tracking: done", true);
+  const auto& stats = r.run;
   fmt::print("{} frames in {:.2f} s ({:.0f} fps, {})\n", stats.frames, stats.seconds,
-             stats.seconds > 0 ? static_cast<double>(stats.frames) / stats.seconds : 0.0, runner);
+             stats.seconds > 0 ? static_cast<double>(stats.frames) / stats.seconds : 0.0, r.runner);
   fmt::print("face located in {} frames, 3D position in {}; tracking mode in {}; first lock at frame {}\n",
-             located, valid, tracking, first_lock);
-  if (csv) fmt::print("poses: {}\n", a.poses);
-  if (latency) fmt::print("latency log: {} ({} records lost)\n", a.latency_log, lost_records);
+             r.located, r.valid, r.tracking, r.first_lock);
+  if (d.poses) fmt::print("poses: {}\n", a.poses);
+  if (d.latency_log) fmt::print("latency log: {} ({} records lost)\n", a.latency_log, r.latency_lost);
   if (live) {
     std::string heads;
-    for (size_t i = 1; i < gs.dropped.size(); ++i)
+    for (size_t i = 1; i < stats.dropped.size(); ++i)
       heads += fmt::format("{}{} {}", i > 1 ? ", " : "",
-                           engine::drop_reason_name(static_cast<engine::DropReason>(i)), gs.dropped[i]);
+                           engine::drop_reason_name(static_cast<engine::DropReason>(i)), stats.dropped[i]);
     fmt::print("graph: {} pairs read, {} processed, {} dropped at the head ({})\n",
-               stats.frames + gs.dropped_total(), stats.frames, gs.dropped_total(), heads);
+               stats.frames + stats.dropped_total(), stats.frames, stats.dropped_total(), heads);
   }
-#if defined(HEADTRACK_HAVE_ARAVIS)
-  if (camera != nullptr) print_capture_report(camera->stats());
-#endif
-  if (roi) {
-    const auto rs = roi->stats();
+  if (r.capture) print_capture_report(*r.capture);
+  if (r.regions)
     fmt::print("regions of interest: {} changes, {} back to the full frame, {} moves (both sizes kept)\n",
-               rs.changes, rs.full_frame_returns, rs.moves);
-  }
+               r.regions->changes, r.regions->full_frame_returns, r.regions->moves);
 }
 
 void add_track_command(CLI::App& app) {

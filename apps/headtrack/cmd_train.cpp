@@ -5,6 +5,7 @@
 #include <opencv2/objdetect.hpp>
 
 #include "cli.hpp"
+#include "input/open_input.hpp"
 #include "io/frame_source.hpp"
 #include "progress.hpp"
 #include "track/profile.hpp"
@@ -27,7 +28,7 @@ struct TrainArgs {
 // --auto-ellipse: the largest frontal face of the first left frame by OpenCV's stock Haar cascade,
 // its box narrowed to the thesis's face proportions (the cascade's box is square; a face is taller).
 track::Ellipse auto_ellipse(const std::string& input, const std::string& cascade_file) {
-  auto source = io::open_source(input);
+  auto source = input::open_input(input).source;
   cv::Mat l, r;
   io::FrameInfo info;
   if (!source->read(l, r, info)) throw Error(input + ": no frame to place the ellipse on");
@@ -68,7 +69,7 @@ void run_train(const TrainArgs& a) {
   } catch (const std::invalid_argument& e) {
     throw Error(std::string("--ellipse-left/--ellipse-right: ") + e.what());
   }
-  auto source = io::open_source(a.input);
+  auto source = input::open_input(a.input).source;
   track::Rig rig = track::open_rig(a.input, source->size(),
                                    a.calib.empty() ? std::nullopt : std::optional<fs::path>(a.calib),
                                    a.shading.empty() ? std::nullopt : std::optional<fs::path>(a.shading));

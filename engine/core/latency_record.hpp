@@ -10,6 +10,8 @@
 #include <optional>
 #include <string_view>
 
+#include "base/vocabulary.hpp"
+
 namespace headtrack::engine {
 
 // The host clock every stamp is taken on (CLOCK_MONOTONIC on Linux), in nanoseconds.
@@ -62,6 +64,9 @@ inline constexpr Stage stage_at(std::size_t i) noexcept {
 
 // The tracker's mode when it finished the frame; none for a frame that never reached the tracker.
 enum class Mode : uint8_t { none = 0, recognize = 1, track = 2 };
+constexpr Mode log_mode(headtrack::Mode m) {
+  return m == headtrack::Mode::kTrack ? Mode::track : Mode::recognize;
+}
 inline constexpr std::size_t kModeCount = 3;
 std::string_view mode_name(Mode m) noexcept;  // "none", "recognize", "track"
 std::optional<Mode> parse_mode(std::string_view name) noexcept;

@@ -2,6 +2,9 @@
 
 #include <chrono>
 
+#include "engine/core/threading.hpp"
+#include "engine/flow/region_feedback.hpp"
+
 namespace headtrack::engine::flow {
 
 bool capture(io::FrameSource& source, FrameWork& w) {
@@ -37,7 +40,7 @@ void front_end(track::CameraFrontEnd& fe, bool left, FrameWork& w) {
 void track_frame(track::Tracker& tracker, FrameWork& w) {
   ScopedStage s(w.record, Stage::tracker);
   w.pose = tracker.process(w.info.frame_id, w.left, w.right);
-  w.record.mode = w.pose.mode == track::Mode::kTrack ? Mode::track : Mode::recognize;
+  w.record.mode = log_mode(w.pose.mode);
 }
 
 void output(Outputs& out, FrameWork& w) {
@@ -47,9 +50,7 @@ void output(Outputs& out, FrameWork& w) {
     p.frame_id = w.info.frame_id;
     p.camera_ns = w.info.left_timestamp_ns;
     p.mode = w.record.mode;
-    p.side = w.pose.side == track::Side::kLeft    ? output::Side::left
-             : w.pose.side == track::Side::kRight ? output::Side::right
-                                                  : output::Side::none;
+    p.side = output::wire_side(w.pose.side);
     p.valid = w.pose.valid;
     p.confidence = static_cast<float>(w.pose.confidence);
     p.raw_mm = {w.pose.raw_mm.x, w.pose.raw_mm.y, w.pose.raw_mm.z};
@@ -63,8 +64,13 @@ void output(Outputs& out, FrameWork& w) {
   if (out.on_pose) out.on_pose(w);
 }
 
+void feed_back(Outputs& out, const FrameWork& w) {
+  if (out.regions != nullptr) out.regions->observe(w.pose);
+}
+
 RunStats run_serial(io::FrameSource& source, track::Rig& rig, track::Tracker& tracker, Outputs& outputs,
                     int64_t max_frames) {
+  use_engine_threads_only();
   RunStats stats;
   FrameWork w;
   const auto start = std::chrono::steady_clock::now();
@@ -73,6 +79,7 @@ RunStats run_serial(io::FrameSource& source, track::Rig& rig, track::Tracker& tr
     front_end(*rig.right, false, w);
     track_frame(tracker, w);
     output(outputs, w);
+    feed_back(outputs, w);
     ++stats.frames;
   }
   stats.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();

@@ -25,11 +25,16 @@ struct FrameWork {
   track::Pose pose;
 };
 
+class RegionFeedback;  // region_feedback.hpp
+
 // Where results go, in the output stage, in frame order.
 struct Outputs {
   output::PoseOutput* udp = nullptr;              // both UDP packets, when set
   LatencyLogWriter* latency = nullptr;            // the latency log, when set
   std::function<void(const FrameWork&)> on_pose;  // e.g. the poses CSV; may be empty
+  // The feedback edge to live cameras (region_feedback.hpp), when set: fed every frame's pose after its
+  // output, in frame order (the graph runner wires it as a node of its own).
+  RegionFeedback* regions = nullptr;
 };
 
 // Reads the next pair into w (stamping capture and arrival). False at the end of the source.
@@ -43,6 +48,9 @@ void track_frame(track::Tracker& tracker, FrameWork& w);
 
 // Sends and logs the frame's result.
 void output(Outputs& out, FrameWork& w);
+
+// The frame's pose to the region feedback, when there is one.
+void feed_back(Outputs& out, const FrameWork& w);
 
 struct RunStats {
   int64_t frames = 0;         // frames that went through

@@ -18,8 +18,9 @@
 #include <utility>
 #include <vector>
 
-#include "capture/realtime.hpp"
+#include "base/realtime.hpp"
 #include "engine/core/bounded_queue.hpp"
+#include "engine/core/threading.hpp"
 
 namespace headtrack::engine::flow {
 namespace {
@@ -151,12 +152,12 @@ class RealtimeWorkers : public oneapi::tbb::task_scheduler_observer {
   RealtimeWorkers& operator=(const RealtimeWorkers&) = delete;
 
   void on_scheduler_entry(bool) override {
-    if (!capture::make_realtime(priority_) && !reported_.exchange(true))
+    if (!base::make_realtime(priority_) && !reported_.exchange(true))
       std::fprintf(stderr,
                    "graph runner: SCHED_FIFO priority %d refused for the worker threads (needs root)\n",
                    priority_);
   }
-  void on_scheduler_exit(bool) override { capture::make_normal(); }
+  void on_scheduler_exit(bool) override { base::make_normal(); }
 
  private:
   int priority_;
@@ -167,6 +168,7 @@ class RealtimeWorkers : public oneapi::tbb::task_scheduler_observer {
 
 GraphStats run_graph(io::FrameSource& source, track::Rig& rig, track::Tracker& tracker, Outputs& outputs,
                      const GraphOptions& options, int64_t max_frames) {
+  use_engine_threads_only();
   if (options.tokens < 1) throw std::invalid_argument("graph runner: tokens must be at least 1");
   if (options.threads < 0) throw std::invalid_argument("graph runner: threads must be 0 (default) or more");
   const bool replay = options.run_mode == RunMode::replay;
@@ -243,24 +245,40 @@ GraphStats run_graph(io::FrameSource& source, track::Rig& rig, track::Tracker& t
     // after 13). The tracker's state stays right (its bodies run one at a time, in order); the
     // outputs are put back in admission order here.
     fg::sequencer_node<Slot*> out_order(g, [](Slot* const& s) { return static_cast<std::size_t>(s->seq); });
-    // Serial and fed in order. The slot goes back to the pool before the token: the capture node then
-    // always finds a free slot (replay).
-    fg::function_node<Slot*, fg::continue_msg> output_node(g, fg::serial, guarded(failed, [&](Slot* s) {
-                                                             output(outputs, s->w);
-                                                             ++stats.frames;
-                                                             const auto now = own_buffers(s->w);
-                                                             if (s->uses > 1 && now != s->buffers)
-                                                               ++stats.buffer_reallocations;
-                                                             s->buffers = now;
-                                                             free_slots.try_push(s);
-                                                             return fg::continue_msg();
-                                                           }));
+    // The end of a frame: the slot goes back to the pool before the token, so the capture node always
+    // finds a free slot (replay).
+    auto release = [&](Slot* s) {
+      ++stats.frames;
+      const auto now = own_buffers(s->w);
+      if (s->uses > 1 && now != s->buffers) ++stats.buffer_reallocations;
+      s->buffers = now;
+      free_slots.try_push(s);
+      return fg::continue_msg();
+    };
+    // Serial and fed in order. Without region feedback the frame ends here.
+    const bool feedback = outputs.regions != nullptr;
+    using OutputNode = fg::multifunction_node<Slot*, std::tuple<fg::continue_msg, Slot*>>;
+    OutputNode output_node(g, fg::serial, guarded(failed, [&](Slot* s, OutputNode::output_ports_type& ports) {
+                             output(outputs, s->w);
+                             if (feedback)
+                               std::get<1>(ports).try_put(s);
+                             else
+                               std::get<0>(ports).try_put(release(s));
+                           }));
+    // The feedback edge (region_feedback.hpp): each frame's pose to the region planner, in frame order
+    // (a sequencer again: the serial output node's successors are not fed in its order), then the frame
+    // ends; the regions reach the live source at its next read.
+    fg::sequencer_node<Slot*> feedback_order(g,
+                                             [](Slot* const& s) { return static_cast<std::size_t>(s->seq); });
+    fg::function_node<Slot*, fg::continue_msg> feedback_node(g, fg::serial, guarded(failed, [&](Slot* s) {
+                                                               feed_back(outputs, s->w);
+                                                               return release(s);
+                                                             }));
 
     if (replay) {
       fg::make_edge(capture_node, tokens);
       fg::make_edge(tokens, left_node);
       fg::make_edge(tokens, right_node);
-      fg::make_edge(output_node, tokens.decrementer());
     } else {
       fg::make_edge(live_head, left_node);
       fg::make_edge(live_head, right_node);
@@ -271,6 +289,13 @@ GraphStats run_graph(io::FrameSource& source, track::Rig& rig, track::Tracker& t
     fg::make_edge(in_order, tracker_node);
     fg::make_edge(tracker_node, out_order);
     fg::make_edge(out_order, output_node);
+    if (feedback) {
+      fg::make_edge(fg::output_port<1>(output_node), feedback_order);
+      fg::make_edge(feedback_order, feedback_node);
+      if (replay) fg::make_edge(feedback_node, tokens.decrementer());
+    } else if (replay) {
+      fg::make_edge(fg::output_port<0>(output_node), tokens.decrementer());
+    }
 
     if (replay) {
       capture_node.activate();
@@ -282,7 +307,7 @@ GraphStats run_graph(io::FrameSource& source, track::Rig& rig, track::Tracker& t
     std::exception_ptr reader_error;
     g.reserve_wait();
     std::thread reader([&] {
-      if (options.capture_priority > 0 && !capture::make_realtime(options.capture_priority))
+      if (options.capture_priority > 0 && !base::make_realtime(options.capture_priority))
         std::fprintf(stderr,
                      "graph runner: SCHED_FIFO priority %d refused for the reading thread (needs root)\n",
                      options.capture_priority);

@@ -11,6 +11,9 @@
 //   sequencer_node (admission order) ─► tracker (serial; RECOGNIZE: the six scans of both sides'
 //   levels in parallel) ─► sequencer_node ─► output (serial, in order) ─► the slot back to the pool
 //   (+ the limiter)
+//   with region feedback (Outputs::regions, live cameras): output ─► sequencer_node ─► feedback
+//   (serial: the pose to the region planner, region_feedback.hpp; then the slot back) ─ ─► the live
+//   source applies the regions at its next read (the graph's one edge back to its head)
 //
 // The messages are pointers to pooled slots: a fixed pool of FrameWork (raw frames, shading scratch,
 // pyramids) sized to the tokens, allocated before the run; their images are reused frame after frame,

@@ -1,1 +1,3 @@
-target_sources(headtrack_engine PRIVATE packets.cpp udp_sender.cpp)
+add_library(headtrack_engine_output STATIC packets.cpp udp_sender.cpp)
+target_link_libraries(headtrack_engine_output PUBLIC headtrack_engine_core PRIVATE fmt::fmt headtrack_warnings)
+add_library(headtrack::engine_output ALIAS headtrack_engine_output)

@@ -38,6 +38,7 @@
 #include <span>
 #include <stdexcept>
 
+#include "base/vocabulary.hpp"
 #include "engine/core/latency_record.hpp"
 
 namespace headtrack::engine::output {
@@ -59,7 +60,11 @@ struct OpentrackPose {
   bool operator==(const OpentrackPose&) const = default;
 };
 
+// The packet's own numbering of the tracked side (the wire format never changes with stages' enums).
 enum class Side : uint8_t { none = 0, left = 1, right = 2 };
+constexpr Side wire_side(headtrack::Side s) {
+  return s == headtrack::Side::kLeft ? Side::left : s == headtrack::Side::kRight ? Side::right : Side::none;
+}
 
 struct Vec3 {
   double x = 0, y = 0, z = 0;

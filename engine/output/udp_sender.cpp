@@ -137,4 +137,18 @@ int64_t PoseOutput::send(HeadtrackPacket packet) noexcept {
   return packet.send_ns;
 }
 
+UdpOutputConfig udp_config(std::string_view opentrack, std::string_view headtrack) {
+  UdpOutputConfig c;
+  c.opentrack = parse_endpoint(opentrack);
+  if (!headtrack.empty()) {
+    c.headtrack = parse_endpoint(headtrack);
+  } else {
+    if (c.opentrack.port == 65535)
+      throw std::invalid_argument(std::string(opentrack) +
+                                  ": port 65535 leaves no next port for the headtrack packet (give it one)");
+    c.headtrack = Endpoint{c.opentrack.host, static_cast<uint16_t>(c.opentrack.port + 1)};
+  }
+  return c;
+}
+
 }  // namespace headtrack::engine::output

@@ -67,6 +67,11 @@ struct UdpOutputConfig {
   std::optional<Endpoint> headtrack = Endpoint{"127.0.0.1", kDefaultHeadtrackPort};  // nullopt: not sent
 };
 
+// The command line's UDP settings: the opentrack packet to `opentrack` (HOST:PORT), the headtrack
+// packet to `headtrack` (HOST:PORT), or when that is empty to the same host at the next port. Throws
+// std::invalid_argument naming the text (a bad endpoint; port 65535 leaves no next port).
+UdpOutputConfig udp_config(std::string_view opentrack, std::string_view headtrack = {});
+
 // Both packets for each frame. Not thread-safe: one output node calls it.
 class PoseOutput {
  public:

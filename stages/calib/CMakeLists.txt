@@ -1,1 +1,2 @@
-target_sources(headtrack_stages PRIVATE chessboard.cpp stereo_calibration.cpp)
+headtrack_stage(calib SOURCES chessboard.cpp stereo_calibration.cpp STAGES io
+                LIBS opencv_core opencv_imgproc opencv_imgcodecs opencv_calib3d PRIVATE_LIBS fmt::fmt)

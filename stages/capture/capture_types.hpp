@@ -14,19 +14,16 @@
 
 namespace headtrack::capture {
 
-// "aravis:LEFT,RIGHT"  two cameras, each named by id, serial number or IPv4 address
-// "aravis-sbs:CAM"     one camera delivering left | right side by side (its width must be even)
+// A camera input as written: NAME:LEFT,RIGHT (two cameras, each named by id, serial number or address
+// as the backend NAME understands them) or NAME-sbs:CAM (one camera delivering left | right side by
+// side, its width even). Parsed by capture/backend.hpp.
 struct CameraSpec {
   enum class Layout { kPair, kSideBySide };
+  std::string backend;  // NAME
   Layout layout = Layout::kPair;
   std::string left;   // the camera (kSideBySide: the one camera)
   std::string right;  // empty for kSideBySide
 };
-
-// True if `spec` starts with "aravis:" or "aravis-sbs:" (so open_source can hand it over).
-bool is_camera_spec(const std::string& spec);
-// Throws io::InputError naming the spec on a missing prefix or a missing or empty camera name.
-CameraSpec parse_camera_spec(const std::string& spec);
 
 enum class TriggerMode {
   kFreeRunning,  // each camera runs at `fps`; left and right are paired by camera timestamp

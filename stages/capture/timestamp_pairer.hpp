@@ -14,11 +14,12 @@
 #include <optional>
 #include <vector>
 
+#include "base/vocabulary.hpp"
 #include "capture/capture_types.hpp"
 
 namespace headtrack::capture {
 
-enum class Side { kLeft = 0, kRight = 1 };
+using headtrack::Side;
 
 struct StampedFrame {
   int64_t timestamp_ns = 0;

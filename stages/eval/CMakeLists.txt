@@ -1,1 +1,2 @@
-target_sources(headtrack_stages PRIVATE evaluation.cpp report.cpp truth.cpp)
+headtrack_stage(eval SOURCES evaluation.cpp report.cpp truth.cpp STAGES base io track
+                LIBS opencv_core opencv_imgcodecs PRIVATE_LIBS fmt::fmt)

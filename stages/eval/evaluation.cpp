@@ -358,4 +358,21 @@ Evaluation evaluate(const Truth& truth, const std::vector<track::Pose>& poses, L
   return e;
 }
 
+PositionError position_error(const Truth& truth, const std::vector<track::Pose>& poses, const Evaluation& e) {
+  std::map<int64_t, const track::Pose*> by_frame;
+  for (const auto& p : poses) by_frame[p.frame_id] = &p;
+  std::vector<double> errors;
+  size_t i = 0;
+  for (const auto& [frame, rows] : truth.frames) {
+    const Lock lock = i < e.per_frame.size() ? e.per_frame[i] : Lock::kNotLocated;
+    ++i;
+    const auto it = by_frame.find(frame);
+    const TruthRow* t = truth.target(frame);
+    if (lock != Lock::kCorrect || it == by_frame.end() || !it->second->valid || t == nullptr) continue;
+    const cv::Point3d d = it->second->smoothed_mm - t->position_mm;
+    errors.push_back(std::sqrt(d.dot(d)));
+  }
+  return {errors.empty() ? 0.0 : median(errors), static_cast<int>(errors.size())};
+}
+
 }  // namespace headtrack::eval

@@ -130,6 +130,14 @@ Evaluation evaluate(const Truth& truth, const std::vector<track::Pose>& poses, L
                     const EvalConfig& config = {});
 
 double median(std::vector<double> v);
+
+// The 3D error of the smoothed position against the truth over the frames `e` counts as correct locks
+// with a 3D position: its median in mm, and how many frames there were (0: none, median 0).
+struct PositionError {
+  double median_mm = 0;
+  int frames = 0;
+};
+PositionError position_error(const Truth& truth, const std::vector<track::Pose>& poses, const Evaluation& e);
 double p95(std::vector<double> v);
 
 // The report: a table for people, or JSON (schema "headtrack-eval/1", documented in report.cpp and

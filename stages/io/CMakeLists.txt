@@ -1,2 +1,3 @@
-target_sources(headtrack_stages PRIVATE atomic_file.cpp frame_source.cpp image_file.cpp recording.cpp video_source.cpp
-                                        image_source.cpp)
+headtrack_stage(io SOURCES atomic_file.cpp frame_source.cpp image_file.cpp recording.cpp video_source.cpp
+                           image_source.cpp
+                LIBS opencv_core opencv_imgproc opencv_imgcodecs opencv_videoio PRIVATE_LIBS fmt::fmt)

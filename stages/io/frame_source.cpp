@@ -4,12 +4,8 @@
 #include <filesystem>
 #include <utility>
 
-#include "capture/capture_types.hpp"
 #include "io/recording.hpp"
 #include "io/sources.hpp"
-#if defined(HEADTRACK_HAVE_ARAVIS)
-#include "capture/aravis/aravis_source.hpp"
-#endif
 
 namespace headtrack::io {
 
@@ -60,16 +56,6 @@ std::unique_ptr<FrameSource> open_source(const std::string& spec) {
 std::unique_ptr<FrameSource> open_source(const std::string& spec, const SourceOptions& options) {
   if (spec.empty()) throw InputError("empty source name");
   if (options.fps < 0) throw InputError("source '" + spec + "': frame rate must be positive");
-  if (capture::is_camera_spec(spec)) {
-#if defined(HEADTRACK_HAVE_ARAVIS)
-    capture::CaptureOptions capture_options;
-    if (options.fps > 0) capture_options.fps = options.fps;
-    return capture::open_aravis(spec, capture_options);
-#else
-    throw InputError("source '" + spec +
-                     "': live cameras need a build with Aravis (HEADTRACK_WITH_ARAVIS=ON)");
-#endif
-  }
   const std::string prefix = prefix_of(spec);
   const std::string rest = spec.substr(prefix.size());
   if (prefix == "video:") {
@@ -91,10 +77,8 @@ std::unique_ptr<FrameSource> open_source(const std::string& spec, const SourceOp
   // A path that really exists wins over a prefix-looking name ("take:2" as a folder name).
   std::error_code ec;
   if (prefix.empty() || fs::exists(spec, ec)) return open_recording_folder(spec, spec);
-  throw InputError(
-      "source '" + spec + "': unknown source type '" + prefix +
-      "' (expected a recording folder, recording:DIR, video:LEFT,RIGHT, sbs:FILE, images:LEFT,RIGHT, "
-      "aravis:LEFT,RIGHT or aravis-sbs:CAM)");
+  throw UnknownSourceKind("source '" + spec + "': unknown source type '" + prefix + "' (expected " +
+                          std::string(kFileSourceSpellings) + ")");
 }
 
 }  // namespace headtrack::io

@@ -51,18 +51,27 @@ class FrameSource {
 //   sbs:FILE                  one video, left half | right half (its width must be even)
 //   images:LEFT,RIGHT         two folders of images (sorted by name), or two printf-style patterns
 //                             (left_%04d.png, numbered from 0 or 1 until the first missing file)
-//   aravis:LEFT,RIGHT, aravis-sbs:CAM   live cameras, handed to stages/capture (capture_types.hpp)
-//                             with its default CaptureOptions; builds without Aravis refuse them
 // Frames of videos and images are converted to 8-bit gray; left and right must have one size. Their
 // timestamps are frame_index / fps, from the video's frame rate (images: SourceOptions::fps, default
 // kDefaultImageFps). A video's frame_count() is what its container says and may be off by a few
 // frames; read() returns false when either side runs out.
-// An unknown prefix, a missing or unreadable file, sizes that differ: InputError naming it.
+// An unknown prefix: UnknownSourceKind; a missing or unreadable file, sizes that differ: InputError
+// naming it. Live cameras are not opened here: stages/input opens every input, files and cameras.
 constexpr double kDefaultImageFps = 30.0;
 
+// The file inputs above, for messages and --help.
+inline constexpr const char* kFileSourceSpellings =
+    "a recording folder, recording:DIR, video:LEFT,RIGHT, sbs:FILE or images:LEFT,RIGHT";
+
+// A spelling whose prefix names no kind of file source (a camera input, or a typo).
+class UnknownSourceKind : public InputError {
+ public:
+  using InputError::InputError;
+};
+
 struct SourceOptions {
-  // > 0: videos and images: this frame rate (and the timestamps from it) instead of their own;
-  // cameras: the rate they are set to. Recordings keep theirs (timestamps.csv).
+  // > 0: videos and images: this frame rate (and the timestamps from it) instead of their own.
+  // Recordings keep theirs (timestamps.csv).
   double fps = 0;
 };
 

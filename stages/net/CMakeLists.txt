@@ -1,1 +1,2 @@
-target_sources(headtrack_stages PRIVATE som_bank.cpp training.cpp bank_image.cpp)
+headtrack_stage(net SOURCES som_bank.cpp training.cpp bank_image.cpp STAGES io
+                LIBS headtrack::kernels opencv_core opencv_imgcodecs)

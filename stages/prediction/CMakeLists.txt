@@ -1,1 +1,1 @@
-target_sources(headtrack_stages PRIVATE linear_predictor.cpp)
+headtrack_stage(prediction SOURCES linear_predictor.cpp LIBS opencv_core)

@@ -1,1 +1,1 @@
-target_sources(headtrack_stages PRIVATE pyramid.cpp)
+headtrack_stage(pyramid SOURCES pyramid.cpp LIBS opencv_core opencv_imgproc)

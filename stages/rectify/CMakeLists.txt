@@ -1,1 +1,1 @@
-target_sources(headtrack_stages PRIVATE rectifier.cpp)
+headtrack_stage(rectify SOURCES rectifier.cpp STAGES calib LIBS opencv_core opencv_imgproc opencv_calib3d)

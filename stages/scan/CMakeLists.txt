@@ -1,1 +1,2 @@
-target_sources(headtrack_stages PRIVATE window_scorer.cpp recognition_scan.cpp window_search.cpp background_test.cpp)
+headtrack_stage(scan SOURCES window_scorer.cpp recognition_scan.cpp window_search.cpp background_test.cpp
+                STAGES net LIBS headtrack::kernels opencv_core opencv_imgproc)

@@ -1,2 +1,4 @@
-target_sources(headtrack_stages PRIVATE scene.cpp rig.cpp trajectory.cpp appearance.cpp background.cpp sensor.cpp
-                                        renderer.cpp simulation.cpp blob_face.cpp)
+headtrack_stage(sim SOURCES scene.cpp rig.cpp trajectory.cpp appearance.cpp background.cpp sensor.cpp renderer.cpp
+                            simulation.cpp blob_face.cpp
+                STAGES calib io LIBS opencv_core opencv_imgproc opencv_imgcodecs opencv_videoio
+                PRIVATE_LIBS fmt::fmt)

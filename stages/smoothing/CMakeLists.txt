@@ -1,1 +1,1 @@
-target_sources(headtrack_stages PRIVATE median_filter.cpp)
+headtrack_stage(smoothing SOURCES median_filter.cpp LIBS opencv_core)

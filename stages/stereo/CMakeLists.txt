@@ -1,1 +1,2 @@
-target_sources(headtrack_stages PRIVATE plane_refine.cpp stereo_matcher.cpp triangulation.cpp)
+headtrack_stage(stereo SOURCES plane_refine.cpp stereo_matcher.cpp triangulation.cpp STAGES base
+                LIBS headtrack::kernels opencv_core)

@@ -99,7 +99,7 @@ double StereoMatcher::refine(const cv::Mat& tracked_img, const cv::Mat& other, S
   // The intensity rows as they are; the gradient images of the window and of the other image's rows
   // around the integer match, as far as the image goes (the refinement fails, and the start is kept,
   // where it would sample outside).
-  const int sign = tracked == Side::Left ? -1 : 1;
+  const int sign = tracked == Side::kLeft ? -1 : 1;
   const int match_x = window.x + sign * m.integer_disparity;  // the match's left edge
   const int x0 = std::max(0, match_x - grad_margin_);
   const int x1 = std::min(other.cols, match_x + window.width + grad_margin_);
@@ -132,15 +132,15 @@ Match StereoMatcher::match(const cv::Mat& left, const cv::Mat& right, Side track
     throw std::invalid_argument("stereo matcher: the window is larger than the configured maximum");
   }
   Match m;
-  const cv::Mat& ref_img = tracked == Side::Left ? left : right;
-  const cv::Mat& other = tracked == Side::Left ? right : left;
+  const cv::Mat& ref_img = tracked == Side::kLeft ? left : right;
+  const cv::Mat& other = tracked == Side::kLeft ? right : left;
   const int x = window.x, y = window.y, w = window.width, h = window.height;
   if (w < 2 || h < 1 || x < 0 || y < 0 || x + w > ref_img.cols || y + h > ref_img.rows) return m;
 
   // Candidates whose block lies inside the other image.
   int lo = std::max(d_min, config_.min_disparity);
   int hi = std::min(d_max, config_.max_disparity);
-  if (tracked == Side::Left) {  // right block at x - d
+  if (tracked == Side::kLeft) {  // right block at x - d
     lo = std::max(lo, x + w - other.cols);
     hi = std::min(hi, x);
   } else {  // left block at x + d
@@ -156,7 +156,7 @@ Match StereoMatcher::match(const cv::Mat& left, const cv::Mat& right, Side track
   const auto ref_stride = static_cast<ptrdiff_t>(ref_img.step);
   const auto other_stride = static_cast<ptrdiff_t>(other.step);
   // costs_[i] is the SAD at disparity lo + i.
-  if (tracked == Side::Left) {
+  if (tracked == Side::kLeft) {
     // sad_run walks the right image rightwards from x - hi: k = 0 is disparity hi.
     kernels_->sad_run(ref, ref_stride, other.ptr(y) + (x - hi), other_stride, w, h, n, costs_.data());
     std::reverse(costs_.begin(), costs_.begin() + n);
@@ -208,8 +208,8 @@ Match StereoMatcher::match(const cv::Mat& left, const cv::Mat& right, Side track
     }
   }
   m.disparity = d;
-  m.x_left = tracked == Side::Left ? x : x + d;
-  m.x_right = tracked == Side::Left ? x - d : x;
+  m.x_left = tracked == Side::kLeft ? x : x + d;
+  m.x_right = tracked == Side::kLeft ? x - d : x;
   return m;
 }
 

@@ -14,12 +14,13 @@
 #include <opencv2/core.hpp>
 #include <vector>
 
+#include "base/vocabulary.hpp"
 #include "headtrack/kernels/kernels.hpp"
 #include "stereo/plane_refine.hpp"
 
 namespace headtrack::stereo {
 
-enum class Side { Left, Right };
+using headtrack::Side;
 
 // How the integer minimum of the SAD curve is refined to a sub-pixel disparity. Equiangular is the
 // default: on synthetic sub-pixel shifts its worst error is 0.02-0.03 px against the parabola's 0.11,

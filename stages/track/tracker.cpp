@@ -11,22 +11,6 @@
 namespace headtrack::track {
 namespace fs = std::filesystem;
 
-const char* to_string(Mode m) {
-  return m == Mode::kTrack ? "track" : "recognize";
-}
-
-const char* to_string(Side s) {
-  switch (s) {
-    case Side::kLeft:
-      return "left";
-    case Side::kRight:
-      return "right";
-    case Side::kNone:
-      break;
-  }
-  return "none";
-}
-
 // --- Config file -----------------------------------------------------------------------------------
 
 namespace {
@@ -299,7 +283,7 @@ void Tracker::locate_3d(Pose& pose, const ImagePyramid& left, const ImagePyramid
   const cv::Point2d centre = pyr.to_base(cv::Point2d(centre_l), level_);
   pose.centre = centre;
   pose.window = window.size();
-  const stereo::Side s = tracked_ == Side::kLeft ? stereo::Side::Left : stereo::Side::Right;
+  const Side s = tracked_ == Side::kLeft ? Side::kLeft : Side::kRight;
   stereo::Match m;
   if (tracking && disparity_.has_value()) {
     m = matcher_.match_around(left.level[0], right.level[0], s, window, disparity_.next(),

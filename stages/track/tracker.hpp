@@ -26,6 +26,7 @@
 #include <optional>
 #include <string>
 
+#include "base/vocabulary.hpp"
 #include "headtrack/kernels/kernels.hpp"
 #include "prediction/linear_predictor.hpp"
 #include "scan/background_test.hpp"
@@ -39,10 +40,8 @@
 
 namespace headtrack::track {
 
-enum class Mode : uint8_t { kRecognize = 0, kTrack = 1 };
-enum class Side : uint8_t { kNone = 0, kLeft = 1, kRight = 2 };
-const char* to_string(Mode m);
-const char* to_string(Side s);
+using headtrack::Mode;  // base/vocabulary.hpp
+using headtrack::Side;
 
 // Thresholds in the thesis's units: confidence percent, 0 % a perfect match (5.2 (3)).
 struct TrackerConfig {

@@ -102,7 +102,7 @@ CollectedTraining collect_training(io::FrameSource& source, Rig& rig, const Trai
             std::clamp(static_cast<int>(std::ceil(t.disparity_at_depth(300).value_or(image.width))),
                        mc.min_disparity + 2, image.width - 1);
         stereo::StereoMatcher matcher(mc, kernels);
-        const stereo::Match m = matcher.match(left.level[0], right.level[0], stereo::Side::Left, window_l);
+        const stereo::Match m = matcher.match(left.level[0], right.level[0], stereo::Side::kLeft, window_l);
         if (!m.ok()) {
           throw std::invalid_argument(
               std::string("the right ellipse could not be found by stereo matching (") +

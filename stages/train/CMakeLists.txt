@@ -1,1 +1,2 @@
-target_sources(headtrack_stages PRIVATE elliptical_head_tracker.cpp training_collector.cpp)
+headtrack_stage(train SOURCES elliptical_head_tracker.cpp training_collector.cpp STAGES net scan
+                LIBS headtrack::kernels opencv_core opencv_imgproc)

@@ -11,6 +11,7 @@
 #include <optional>
 
 #include "capture/aravis/aravis_source.hpp"
+#include "engine/flow/region_feedback.hpp"
 #include "live_test_util.hpp"
 
 namespace headtrack::capture {
@@ -300,8 +301,8 @@ TEST_F(LiveCapture, RegionOfInterestKeepsFullFrameCoordinates) {
   EXPECT_THROW(src->set_roi(Side::kRight, cv::Rect(0, 0, 0, 10)), io::InputError);
 }
 
-// Region feedback (roi_feedback.hpp): what the planner asks for is applied to both cameras at the next
-// read, with the same rows on both, and the full frame comes back when the face is lost.
+// Region feedback (engine/flow/region_feedback.hpp): what the planner asks for is applied to both cameras at
+// the next read, with the same rows on both, and the full frame comes back when the face is lost.
 TEST_F(LiveCapture, RegionFeedbackWindowsBothCamerasAndReturnsToTheFullFrame) {
   auto cams = serve({}, "feedback.log");
   auto src = open_aravis("aravis:127.0.0.1,127.0.0.2", options());
@@ -311,7 +312,7 @@ TEST_F(LiveCapture, RegionFeedbackWindowsBothCamerasAndReturnsToTheFullFrame) {
   po.lead_frames = 0;
   po.min_disparity = 4;
   po.max_disparity = 12;
-  RoiFeedback feedback{RoiPlanner(po)};
+  engine::flow::RegionFeedback feedback{RoiPlanner(po)};
   src->set_region_feedback(&feedback);
   read_checked(*src, 5);
 

@@ -7,10 +7,9 @@
 #include <thread>
 #include <vector>
 
-#include "capture/camera_source.hpp"
+#include "capture/backend.hpp"
 #include "capture/capture_types.hpp"
 #include "capture/timestamp_pairer.hpp"
-#include "capture/trigger_moments.hpp"
 #include "io/frame_source.hpp"
 #include "support/test_support.hpp"
 
@@ -19,39 +18,28 @@ namespace {
 
 using ::testing::HasSubstr;
 
-TEST(CameraSpec, ParsesPairAndSideBySide) {
+TEST(CameraSpec, ParsesPairAndSideBySideWhateverTheBackend) {
   const auto p = parse_camera_spec("aravis:127.0.0.1,127.0.0.2");
+  EXPECT_EQ(p.backend, "aravis");
   EXPECT_EQ(p.layout, CameraSpec::Layout::kPair);
   EXPECT_EQ(p.left, "127.0.0.1");
   EXPECT_EQ(p.right, "127.0.0.2");
-  const auto s = parse_camera_spec("aravis-sbs:Aravis-GV01");
+  const auto s = parse_camera_spec("v4l2-sbs:/dev/video0");
+  EXPECT_EQ(s.backend, "v4l2");
   EXPECT_EQ(s.layout, CameraSpec::Layout::kSideBySide);
-  EXPECT_EQ(s.left, "Aravis-GV01");
+  EXPECT_EQ(s.left, "/dev/video0");
   EXPECT_TRUE(s.right.empty());
-  EXPECT_TRUE(is_camera_spec("aravis:a,b"));
-  EXPECT_TRUE(is_camera_spec("aravis-sbs:a"));
-  EXPECT_FALSE(is_camera_spec("recording:dir"));
-  EXPECT_FALSE(is_camera_spec("video:a.mp4,b.mp4"));
 }
 
 TEST(CameraSpec, RejectsMalformedSpecsNamingThem) {
   for (const char* bad : {"aravis:", "aravis:one", "aravis:a,", "aravis:,b", "aravis:a,b,c", "aravis:a,a",
-                          "aravis-sbs:", "aravis-sbs:a,b", "video:a,b"}) {
+                          "aravis-sbs:", "aravis-sbs:a,b", "no-prefix"}) {
     try {
       parse_camera_spec(bad);
       ADD_FAILURE() << bad << " was accepted";
     } catch (const io::InputError& e) {
       EXPECT_THAT(e.what(), HasSubstr(bad)) << bad;
     }
-  }
-}
-
-TEST(CameraSource, AMalformedSpecFailsBeforeAnyCameraIsLookedFor) {
-  try {
-    open_camera_source("aravis:only-one");
-    ADD_FAILURE() << "accepted";
-  } catch (const io::InputError& e) {
-    EXPECT_THAT(e.what(), HasSubstr("aravis:LEFT,RIGHT"));
   }
 }
 
@@ -66,57 +54,6 @@ TEST(CaptureStats, CountsDropsByReason) {
 
 StampedFrame at(int64_t t, uintptr_t h) {
   return {t, h};
-}
-
-// Two cameras triggered together get one moment; what one of them misses or answers twice does not
-// shift the two apart (with a trigger count per camera, the retrigger below left them one apart for
-// good, as seen in the live software-trigger test on a loaded machine).
-TEST(TriggerMoments, CamerasTriggeredTogetherShareAMomentWhateverOneMissed) {
-  constexpr int64_t ms = 1'000'000;
-  TriggerMoments m(5 * ms);
-  const int left = 0, right = 0;
-  EXPECT_EQ(m.moment(&left, 0), 0u);
-  EXPECT_EQ(m.moment(&right, 1 * ms), 0u);
-  // The next trigger: both again, the right camera first this time.
-  EXPECT_EQ(m.moment(&right, 10 * ms), 1u);
-  EXPECT_EQ(m.moment(&left, 10 * ms + 300'000), 1u);
-  // The right camera's answer is late: the left one's frame stands alone, then the client triggers
-  // both again; the right camera's late frame and its answer to the new trigger come together.
-  EXPECT_EQ(m.moment(&left, 20 * ms), 2u);
-  EXPECT_EQ(m.moment(&right, 45 * ms), 3u);  // late: a moment of its own, unpaired by timestamp too
-  EXPECT_EQ(m.moment(&left, 70 * ms), 4u);
-  EXPECT_EQ(m.moment(&right, 70 * ms + 500'000), 4u);  // in step again
-  // Two frames of one camera within the window are two moments; the other camera joins the second.
-  EXPECT_EQ(m.moment(&left, 80 * ms), 5u);
-  EXPECT_EQ(m.moment(&left, 81 * ms), 6u);
-  EXPECT_EQ(m.moment(&right, 82 * ms), 6u);
-  // Exactly at the window's end still joins; past it starts anew.
-  EXPECT_EQ(m.moment(&left, 100 * ms), 7u);
-  EXPECT_EQ(m.moment(&right, 105 * ms), 7u);
-  EXPECT_EQ(m.moment(&left, 120 * ms), 8u);
-  EXPECT_EQ(m.moment(&right, 125 * ms + 1), 9u);
-  EXPECT_THROW(TriggerMoments(0), std::invalid_argument);
-}
-
-// Each camera fills on its own thread: two threads asking for 1000 moments each never get a moment twice
-// or go back.
-TEST(TriggerMoments, TwoThreadsInStepGetTheSameMoments) {
-  TriggerMoments m(1'000'000'000);  // one window spans the whole test: only the "taken" rule splits
-  std::vector<uint64_t> a, b;
-  std::thread ta([&] {
-    for (int i = 0; i < 1000; ++i) a.push_back(m.moment(&a, 0));
-  });
-  std::thread tb([&] {
-    for (int i = 0; i < 1000; ++i) b.push_back(m.moment(&b, 0));
-  });
-  ta.join();
-  tb.join();
-  // Every moment has at most one frame of each camera, and they never go backwards.
-  for (const auto* v : {&a, &b}) {
-    ASSERT_EQ(v->size(), 1000u);
-    EXPECT_TRUE(std::is_sorted(v->begin(), v->end()));
-    EXPECT_EQ(std::adjacent_find(v->begin(), v->end()), v->end());
-  }
 }
 
 TEST(TimestampPairer, PairsWithinSkewAndDropsTheUnpaired) {

@@ -267,15 +267,9 @@ TEST(OpenSource, SpellingErrorsAreNamed) {
   EXPECT_THAT(input_error_of([&] { open_source(""); }), HasSubstr("empty source"));
 }
 
-TEST(OpenSource, CameraSpellingsGoToCapture) {
-  // Not an unknown prefix: the spelling reaches stages/capture (which names the bad camera list), or,
-  // in a build without Aravis, is refused as such.
-#if defined(HEADTRACK_HAVE_ARAVIS)
-  EXPECT_THAT(input_error_of([&] { open_source("aravis:cam,"); }), HasSubstr("camera name is empty"));
-  EXPECT_THAT(input_error_of([&] { open_source("aravis-sbs:a,b"); }), HasSubstr("takes one camera"));
-#else
-  EXPECT_THAT(input_error_of([&] { open_source("aravis:a,b"); }), HasSubstr("need a build with Aravis"));
-#endif
+TEST(OpenSource, CameraSpellingsAreNotFileSources) {
+  // io opens files only; camera inputs go through stages/input and the backend registry.
+  EXPECT_THROW(open_source("aravis:a,b"), UnknownSourceKind);
 }
 
 TEST(OpenSource, RealVideoFromTheSharedData) {

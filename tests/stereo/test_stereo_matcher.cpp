@@ -81,12 +81,12 @@ TEST(StereoMatcher, RecoversSubpixelDisparityTrackingEitherImage) {
   for (int k = 0; k <= 16; ++k) {
     const double d = 12 + k / 16.0;
     const cv::Mat right = render(tex, kSize, d);
-    const Match l = matcher.match(left, right, Side::Left, kWindow);
+    const Match l = matcher.match(left, right, Side::kLeft, kWindow);
     ASSERT_TRUE(l.ok()) << "d " << d << ": " << to_string(l.reject);
     worst_left = std::max(worst_left, std::abs(l.disparity - d));
     EXPECT_DOUBLE_EQ(l.x_left, kWindow.x);
     EXPECT_DOUBLE_EQ(l.x_right, kWindow.x - l.disparity);
-    const Match r = matcher.match(left, right, Side::Right, kWindow);
+    const Match r = matcher.match(left, right, Side::kRight, kWindow);
     ASSERT_TRUE(r.ok()) << "d " << d << ": " << to_string(r.reject);
     worst_right = std::max(worst_right, std::abs(r.disparity - d));
     EXPECT_DOUBLE_EQ(r.x_right, kWindow.x);
@@ -112,7 +112,7 @@ TEST(StereoMatcher, EquiangularRefinementHasLessPixelLockingThanParabola) {
   for (int mi = 0; mi < 3; ++mi) {
     StereoMatcher matcher(config(methods[mi]));
     for (int k = 0; k <= 16; ++k) {
-      const Match m = matcher.match(left, rights[k], Side::Left, kWindow);
+      const Match m = matcher.match(left, rights[k], Side::kLeft, kWindow);
       ASSERT_TRUE(m.ok());
       worst[mi] = std::max(worst[mi], std::abs(m.disparity - (20 + k / 16.0)));
     }
@@ -129,15 +129,15 @@ TEST(StereoMatcher, PredictedRangeFindsTheSameMatchAndReportsItsEdges) {
   const cv::Mat left = render(tex, kSize, 0);
   const cv::Mat right = render(tex, kSize, 17.3);
   StereoMatcher matcher(config());
-  const Match full = matcher.match(left, right, Side::Left, kWindow);
+  const Match full = matcher.match(left, right, Side::kLeft, kWindow);
   ASSERT_TRUE(full.ok());
-  const Match around = matcher.match_around(left, right, Side::Left, kWindow, 16.6, 3);
+  const Match around = matcher.match_around(left, right, Side::kLeft, kWindow, 16.6, 3);
   ASSERT_TRUE(around.ok());
   EXPECT_EQ(around.searched_min, 14);
   EXPECT_EQ(around.searched_max, 20);
   EXPECT_DOUBLE_EQ(around.disparity, full.disparity);
   // A range that stops just short of the true minimum: the best candidate is at its edge.
-  const Match short_range = matcher.match(left, right, Side::Left, kWindow, 13, 16);
+  const Match short_range = matcher.match(left, right, Side::kLeft, kWindow, 13, 16);
   // (Usually the edge nearest the truth, 16; a random texture's cost curve can also fall to 13.)
   EXPECT_EQ(short_range.reject, Reject::RangeEdge);
   EXPECT_TRUE(short_range.integer_disparity == 16 || short_range.integer_disparity == 13)
@@ -150,27 +150,28 @@ TEST(StereoMatcher, RangeIsClippedToTheImage) {
   const cv::Mat right = render(tex, kSize, 6.5);
   StereoMatcher matcher(config());
   // Left tracking near the left border: the right block at x - d must stay inside, so d <= x.
-  const Match l = matcher.match(left, right, Side::Left, cv::Rect(10, 50, 48, 80));
+  const Match l = matcher.match(left, right, Side::kLeft, cv::Rect(10, 50, 48, 80));
   EXPECT_EQ(l.searched_max, 10);
   ASSERT_TRUE(l.ok()) << to_string(l.reject);
   EXPECT_NEAR(l.disparity, 6.5, 0.05);
   // Right tracking near the right border: the left block at x + d must stay inside.
   const cv::Rect r_win(kSize.width - 48 - 12, 50, 48, 80);
-  const Match r = matcher.match(left, right, Side::Right, r_win);
+  const Match r = matcher.match(left, right, Side::kRight, r_win);
   EXPECT_EQ(r.searched_max, 12);
   ASSERT_TRUE(r.ok()) << to_string(r.reject);
   EXPECT_NEAR(r.disparity, 6.5, 0.05);
   // No candidate at all, and windows that leave the image.
-  EXPECT_EQ(matcher.match(left, right, Side::Left, cv::Rect(0, 50, 48, 80), 5, 10).reject,
+  EXPECT_EQ(matcher.match(left, right, Side::kLeft, cv::Rect(0, 50, 48, 80), 5, 10).reject,
             Reject::OutsideImage);
-  EXPECT_EQ(matcher.match(left, right, Side::Left, cv::Rect(-1, 50, 48, 80)).reject, Reject::OutsideImage);
-  EXPECT_EQ(matcher.match(left, right, Side::Right, cv::Rect(100, 200, 48, 80)).reject, Reject::OutsideImage);
+  EXPECT_EQ(matcher.match(left, right, Side::kLeft, cv::Rect(-1, 50, 48, 80)).reject, Reject::OutsideImage);
+  EXPECT_EQ(matcher.match(left, right, Side::kRight, cv::Rect(100, 200, 48, 80)).reject,
+            Reject::OutsideImage);
 }
 
 TEST(StereoMatcher, RejectsFlatAndAmbiguousWindows) {
   StereoMatcher matcher(config());
   const cv::Mat flat(kSize, CV_8UC1, cv::Scalar(128));
-  EXPECT_EQ(matcher.match(flat, flat, Side::Left, kWindow).reject, Reject::Flat);
+  EXPECT_EQ(matcher.match(flat, flat, Side::kLeft, kWindow).reject, Reject::Flat);
   // A texture repeating every 8 px horizontally: disparities 10, 18, 26, 34 fit equally well.
   cv::Mat stripes(kSize, CV_8UC1);
   for (int y = 0; y < kSize.height; ++y)
@@ -182,11 +183,11 @@ TEST(StereoMatcher, RejectsFlatAndAmbiguousWindows) {
     for (int x = 0; x < kSize.width; ++x)
       shifted.at<uint8_t>(y, x) =
           cv::saturate_cast<uint8_t>(128 + 90 * std::sin(2 * M_PI * (x + 10.0) / 8.0 + 0.1 * y));
-  const Match m = matcher.match(stripes, shifted, Side::Left, kWindow);
+  const Match m = matcher.match(stripes, shifted, Side::kLeft, kWindow);
   EXPECT_EQ(m.reject, Reject::Ambiguous);
   EXPECT_LT(m.uniqueness, 0.05);
   // Restricted to one period around the truth it is unique again.
-  const Match near = matcher.match(stripes, shifted, Side::Left, kWindow, 7, 13);
+  const Match near = matcher.match(stripes, shifted, Side::kLeft, kWindow, 7, 13);
   ASSERT_TRUE(near.ok()) << to_string(near.reject);
   EXPECT_NEAR(near.disparity, 10.0, 0.1);
 }
@@ -196,7 +197,7 @@ TEST(StereoMatcher, ThesisConfidenceIsZeroForAPerfectMatch) {
   const cv::Mat left = render(tex, kSize, 0);
   const cv::Mat right = render(tex, kSize, 9);  // integer: the blocks are identical
   StereoMatcher matcher(config());
-  const Match m = matcher.match(left, right, Side::Left, kWindow);
+  const Match m = matcher.match(left, right, Side::kLeft, kWindow);
   ASSERT_TRUE(m.ok());
   EXPECT_EQ(m.integer_disparity, 9);
   EXPECT_EQ(m.best_sad, 0u);
@@ -213,7 +214,7 @@ TEST(StereoMatcher, EveryKernelLevelGivesTheSameMatch) {
   const cv::Mat right = render(tex, kSize, 23.7);
   StereoMatcher reference(config(), kernels::table_for(kernels::CpuLevel::kScalar));
   StereoMatcher active(config(), kernels::active());
-  for (Side side : {Side::Left, Side::Right}) {
+  for (Side side : {Side::kLeft, Side::kRight}) {
     const Match a = reference.match(left, right, side, kWindow);
     const Match b = active.match(left, right, side, kWindow);
     EXPECT_EQ(a.reject, b.reject);
@@ -235,7 +236,7 @@ TEST(StereoMatcher, PaddedStridesGiveTheSameMatch) {
   left.copyTo(roi_l);
   right.copyTo(roi_r);
   StereoMatcher matcher(config());
-  for (Side side : {Side::Left, Side::Right}) {
+  for (Side side : {Side::kLeft, Side::kRight}) {
     const Match a = matcher.match(left, right, side, kWindow);
     const Match b = matcher.match(roi_l, roi_r, side, kWindow);
     ASSERT_TRUE(b.ok()) << to_string(b.reject);
@@ -253,14 +254,14 @@ TEST(StereoMatcher, PlaneRefinementFollowsASlantedSurface) {
   const cv::Mat flat = render(tex, kSize, 0);
   StereoMatcher plane(config(Subpixel::Plane)), equi(config(Subpixel::Equiangular));
   double worst_plane = 0, worst_equi = 0;
-  for (Side side : {Side::Left, Side::Right}) {
+  for (Side side : {Side::kLeft, Side::kRight}) {
     for (int k = 0; k <= 8; ++k) {
       const double d = 15 + k / 8.0, slope = 0.05;
       // Tracking the right image: right(x) = T(x + d(x)). The left: left(x) = T(x - d(x)).
-      const cv::Mat slanted = render_slanted(tex, kSize, side == Side::Right ? d : -d,
-                                             side == Side::Right ? slope : -slope, centre);
-      const cv::Mat& left = side == Side::Left ? slanted : flat;
-      const cv::Mat& right = side == Side::Left ? flat : slanted;
+      const cv::Mat slanted = render_slanted(tex, kSize, side == Side::kRight ? d : -d,
+                                             side == Side::kRight ? slope : -slope, centre);
+      const cv::Mat& left = side == Side::kLeft ? slanted : flat;
+      const cv::Mat& right = side == Side::kLeft ? flat : slanted;
       const Match p = plane.match(left, right, side, kWindow);
       const Match e = equi.match(left, right, side, kWindow);
       ASSERT_TRUE(p.ok() && e.ok()) << to_string(p.reject) << ", " << to_string(e.reject);
@@ -285,15 +286,15 @@ TEST(StereoMatcher, PlaneRefinementFallsBackAtTheImageBorder) {
   StereoMatcher plane(config(Subpixel::Plane)), equi(config(Subpixel::Equiangular));
   // Left tracking at x = 6: the match starts at x - 5.3 = 0.7, too near the edge to interpolate.
   const cv::Rect border(6, 50, 48, 80);
-  const Match p = plane.match(left, right, Side::Left, border);
-  const Match e = equi.match(left, right, Side::Left, border);
+  const Match p = plane.match(left, right, Side::kLeft, border);
+  const Match e = equi.match(left, right, Side::kLeft, border);
   ASSERT_TRUE(p.ok()) << to_string(p.reject);
   EXPECT_FALSE(p.plane_fit);
   EXPECT_EQ(p.disparity, e.disparity);
   // Inside, on a fronto-parallel surface, it is as exact as the equiangular fit. (Not a fixed bound:
   // the equiangular error on a random texture at d = 5.3 reaches 0.035 px for 2 % of the seeds.)
-  const Match inside = plane.match(left, right, Side::Left, kWindow);
-  const Match inside_equi = equi.match(left, right, Side::Left, kWindow);
+  const Match inside = plane.match(left, right, Side::kLeft, kWindow);
+  const Match inside_equi = equi.match(left, right, Side::kLeft, kWindow);
   ASSERT_TRUE(inside.ok() && inside_equi.ok());
   EXPECT_TRUE(inside.plane_fit);
   EXPECT_LE(std::abs(inside.disparity - 5.3), std::abs(inside_equi.disparity - 5.3) + 1e-3);
@@ -311,9 +312,9 @@ TEST(StereoMatcher, RejectsBadArguments) {
   StereoMatcher matcher(config());
   const cv::Mat a(kSize, CV_8UC1, cv::Scalar(0)), b(cv::Size(100, 100), CV_8UC1, cv::Scalar(0));
   const cv::Mat c(kSize, CV_8UC3, cv::Scalar(0));
-  EXPECT_THROW(matcher.match(a, b, Side::Left, cv::Rect(0, 0, 10, 10)), std::invalid_argument);
-  EXPECT_THROW(matcher.match(a, c, Side::Left, cv::Rect(0, 0, 10, 10)), std::invalid_argument);
-  EXPECT_THROW(matcher.match(a, a, Side::Left, cv::Rect(0, 0, 49, 10)), std::invalid_argument);
+  EXPECT_THROW(matcher.match(a, b, Side::kLeft, cv::Rect(0, 0, 10, 10)), std::invalid_argument);
+  EXPECT_THROW(matcher.match(a, c, Side::kLeft, cv::Rect(0, 0, 10, 10)), std::invalid_argument);
+  EXPECT_THROW(matcher.match(a, a, Side::kLeft, cv::Rect(0, 0, 49, 10)), std::invalid_argument);
 }
 
 }  // namespace

@@ -175,8 +175,8 @@ struct Result {
 // plane_tolerance: the smooth-surface rule's 1 px, or less to keep only planar supports.
 Result evaluate(const Dataset& ds, const Pair& p, Side side, Subpixel method, bool with_bm,
                 double plane_tolerance = 1.0) {
-  const cv::Mat& img = side == Side::Left ? p.left : p.right;
-  const cv::Mat& gt = side == Side::Left ? p.gt_left : p.gt_right;
+  const cv::Mat& img = side == Side::kLeft ? p.left : p.right;
+  const cv::Mat& gt = side == Side::kLeft ? p.gt_left : p.gt_right;
   const cv::Size win = kWindow;
   const int block = kBmBlock;
 
@@ -246,7 +246,7 @@ TEST_P(Middlebury, LeftWindowsBeatQuarterPixelAndStereoBM) {
   ASSERT_TRUE(load(ds, p)) << "cannot read the " << ds.name << " pair under " << *test::data_dir();
   for (Subpixel method : {Subpixel::None, Subpixel::Parabola, Subpixel::Equiangular, Subpixel::Plane}) {
     const bool chosen = method == MatcherConfig{}.subpixel;
-    const Result r = evaluate(ds, p, Side::Left, method, true);
+    const Result r = evaluate(ds, p, Side::kLeft, method, true);
     // One table row per method; medians (means) of |error| in px, ours and StereoBM at the same points.
     std::printf(
         "[middlebury] %-8s left  %-12s points %3d ok %3d (plane fits %3d) | centre: ours %.3f (%.3f) "
@@ -272,7 +272,7 @@ TEST_P(Middlebury, RightWindowsMatchTheLeftImage) {
   if (!test::data_dir()) GTEST_SKIP() << test::data_dir_hint();
   ASSERT_TRUE(load(ds, p)) << "cannot read the " << ds.name << " pair under " << *test::data_dir();
   if (p.gt_right.empty()) GTEST_SKIP() << ds.name << " has no right-view ground truth (disp6.png)";
-  const Result r = evaluate(ds, p, Side::Right, MatcherConfig{}.subpixel, false);
+  const Result r = evaluate(ds, p, Side::kRight, MatcherConfig{}.subpixel, false);
   std::printf(
       "[middlebury] %-8s right %-12s points %3d ok %3d (plane fits %3d) | centre: ours %.3f (%.3f) | "
       "plane: ours %.3f (%.3f) | ours >1px %.1f%%\n",
@@ -291,8 +291,8 @@ TEST(MiddleburyPlanar, PlaneRefinementOnPlanarSupports) {
   Pair p;
   if (!test::data_dir()) GTEST_SKIP() << test::data_dir_hint();
   ASSERT_TRUE(load(ds, p)) << "cannot read the " << ds.name << " pair under " << *test::data_dir();
-  const Result plane = evaluate(ds, p, Side::Left, Subpixel::Plane, true, 0.5);
-  const Result equi = evaluate(ds, p, Side::Left, Subpixel::Equiangular, false, 0.5);
+  const Result plane = evaluate(ds, p, Side::kLeft, Subpixel::Plane, true, 0.5);
+  const Result equi = evaluate(ds, p, Side::kLeft, Subpixel::Equiangular, false, 0.5);
   std::printf(
       "[middlebury] %-8s planar supports %d: plane error, plane refinement %.3f (%d of %d refined), "
       "equiangular %.3f, StereoBM %.3f (common %d)\n",
@@ -319,13 +319,13 @@ TEST(MiddleburyTiming, PrintsTheTimeOfOneMatch) {
     cfg.subpixel = method;
     StereoMatcher matcher(cfg);
     const cv::Rect r(200, 150, kWindow.width, kWindow.height);
-    const Match full = matcher.match(p.left, p.right, Side::Left, r);
+    const Match full = matcher.match(p.left, p.right, Side::kLeft, r);
     ASSERT_TRUE(full.ok()) << to_string(full.reject);
     auto time_us = [&](int lo, int hi) {
       std::vector<double> t;
       for (int i = 0; i < 200; ++i) {
         const auto t0 = std::chrono::steady_clock::now();
-        const Match m = matcher.match(p.left, p.right, Side::Left, r, lo, hi);
+        const Match m = matcher.match(p.left, p.right, Side::kLeft, r, lo, hi);
         const auto t1 = std::chrono::steady_clock::now();
         EXPECT_EQ(m.disparity, full.disparity);
         t.push_back(std::chrono::duration<double, std::micro>(t1 - t0).count());

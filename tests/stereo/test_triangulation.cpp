@@ -108,17 +108,17 @@ TEST(Triangulation, MatchedPlaneGivesItsDepth) {
     for (int y = 0; y < 240; ++y)
       for (int x = 0; x < 320; ++x)
         left.at<uint8_t>(y, x) = tex(x, y), right.at<uint8_t>(y, x) = tex(x + d, y);
-    for (Side side : {Side::Left, Side::Right}) {
-      const cv::Rect win = side == Side::Left ? cv::Rect(180, 80, 48, 80) : cv::Rect(60, 80, 48, 80);
+    for (Side side : {Side::kLeft, Side::kRight}) {
+      const cv::Rect win = side == Side::kLeft ? cv::Rect(180, 80, 48, 80) : cv::Rect(60, 80, 48, 80);
       const Match m = matcher.match(left, right, side, win);
       ASSERT_TRUE(m.ok()) << to_string(m.reject);
       const auto P = tri.triangulate(m, win);
       ASSERT_TRUE(P.has_value());
       // The true centre of the window in the left image: tracked there, or d to the right of the
       // right image's window.
-      const double cx = win.x + (win.width - 1) / 2.0 + (side == Side::Right ? d : 0.0);
+      const double cx = win.x + (win.width - 1) / 2.0 + (side == Side::kRight ? d : 0.0);
       const double cy = win.y + (win.height - 1) / 2.0;
-      const char* name = side == Side::Left ? "left" : "right";
+      const char* name = side == Side::kLeft ? "left" : "right";
       // 0.05 px of disparity at z: dz = z^2 / (b f) * 0.05.
       EXPECT_NEAR(P->z, z, z * z / (kB * kF) * 0.05) << name;
       EXPECT_NEAR(P->x, (cx - kCx) * z / kF, 1.0) << name;

@@ -17,7 +17,8 @@
 #include <thread>
 #include <utility>
 
-#include "capture/realtime.hpp"
+#include "base/realtime.hpp"
+#include "capture/backend.hpp"
 
 namespace headtrack::capture {
 
@@ -149,7 +150,8 @@ extern "C" void on_stream_event(void* user_data, ArvStreamCallbackType type, Arv
   if (type != ARV_STREAM_CALLBACK_TYPE_INIT) return;
   auto* priority = static_cast<std::atomic<int>*>(user_data);
   const int wanted = priority->load();
-  if (wanted > 0 && !make_realtime(wanted)) priority->store(-wanted);  // refused: reported by the reader
+  if (wanted > 0 && !base::make_realtime(wanted))
+    priority->store(-wanted);  // refused: reported by the reader
 }
 
 extern "C" void on_control_lost(ArvDevice*, gpointer flag) {
@@ -715,7 +717,7 @@ CaptureStats AravisSource::stats() const {
   return s;
 }
 
-void AravisSource::set_region_feedback(RoiFeedback* feedback) {
+void AravisSource::set_region_feedback(RegionSource* feedback) {
   if (feedback != nullptr && spec_.layout == CameraSpec::Layout::kSideBySide)
     throw io::InputError("camera '" + spec_.left +
                          "': a side-by-side camera has no per-side region of interest");
@@ -1342,5 +1344,12 @@ void AravisSource::count_pair_rate(const CapturedPairInfo& pi) {
 std::unique_ptr<AravisSource> open_aravis(const std::string& spec, const CaptureOptions& options) {
   return std::make_unique<AravisSource>(parse_camera_spec(spec), options);
 }
+
+// aravis:LEFT,RIGHT and aravis-sbs:CAM (capture/backend.hpp).
+const BackendRegistration kRegistration{
+    {"aravis", "GigE Vision and USB3 Vision cameras through Aravis 0.8 (by IPv4 address, id or serial)", true,
+     [](const CameraSpec& spec, const CaptureOptions& options) -> std::unique_ptr<LiveSource> {
+       return std::make_unique<AravisSource>(spec, options);
+     }}};
 
 }  // namespace headtrack::capture

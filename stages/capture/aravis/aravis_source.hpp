@@ -25,8 +25,8 @@
 // Region of interest (thesis 7.2): set_roi() makes one camera read only a window; frames keep the
 // full-frame size and coordinates, the window's pixels at their place and 0 elsewhere, and
 // last_pair() says which window each half holds. With set_region_feedback(), the regions a
-// RoiFeedback hands over (the tracker's face window, roi_feedback.hpp) are applied to both cameras at
-// the start of each read, on the reading thread.
+// RegionSource hands over (the tracker's face window, planned by capture/roi_planner.hpp) are applied to both
+// cameras at the start of each read, on the reading thread.
 //
 // Moves and restarts: a change that only moves a camera's region (the same width and height, new
 // offsets) is written while the camera streams (OffsetX/OffsetY, after checking that they are writable
@@ -54,34 +54,32 @@
 #include <vector>
 
 #include "capture/capture_types.hpp"
-#include "capture/roi_feedback.hpp"
+#include "capture/live_source.hpp"
+#include "capture/roi_planner.hpp"
 #include "capture/timestamp_pairer.hpp"
-#include "io/frame_source.hpp"
 
 namespace headtrack::capture {
 
-class AravisSource : public io::FrameSource {
+class AravisSource final : public LiveSource {
  public:
   AravisSource(const CameraSpec& spec, const CaptureOptions& options);
   ~AravisSource() override;
 
   cv::Size size() const override;  // one camera's full frame (side by side: half the camera's width)
   double fps() const override;     // the rate the cameras were set to (as they report it)
-  int64_t frame_count() const override { return -1; }
   std::string describe() const override;
 
   // Blocks until a good pair arrives (frame ids 0, 1, 2, ... over the pairs returned), or returns
   // false once request_stop() was called. Cameras that are lost meanwhile are reconnected.
   bool read(cv::Mat& left, cv::Mat& right, io::FrameInfo& info) override;
 
-  enum class PollResult { kPair, kTimeout };
   // As read(), but gives up after timeout_ms (so a caller can report a lost camera while waiting).
-  PollResult poll(cv::Mat& left, cv::Mat& right, io::FrameInfo& info, int timeout_ms);
+  PollResult poll(cv::Mat& left, cv::Mat& right, io::FrameInfo& info, int timeout_ms) override;
   // Thread-safe: makes read() return false (checked at least every few milliseconds).
-  void request_stop() { stop_.store(true); }
+  void request_stop() override { stop_.store(true); }
 
-  const CapturedPairInfo& last_pair() const { return last_pair_; }
-  CaptureStats stats() const;
+  const CapturedPairInfo& last_pair() const override { return last_pair_; }
+  CaptureStats stats() const override;
 
   // Region of interest of one camera, in full-frame pixels; applied while streaming (a move of the
   // present region's size written during acquisition, any other change with acquisition stopped and
@@ -95,9 +93,11 @@ class AravisSource : public io::FrameSource {
   cv::Rect roi(Side side) const;
   // The rate both cameras were last set to (CaptureOptions::fps, or the region rate while a region is
   // held and CaptureOptions::roi_fps is set).
-  double current_fps() const;
+  double current_fps() const override;
+  // Two cameras (not a side-by-side one).
+  bool supports_regions() const override { return spec_.layout == CameraSpec::Layout::kPair; }
   // Borrowed, may be nullptr (no feedback); it must outlive the reads. Not for side-by-side cameras.
-  void set_region_feedback(RoiFeedback* feedback);
+  void set_region_feedback(RegionSource* feedback) override;
 
  private:
   struct Camera;
@@ -140,7 +140,7 @@ class AravisSource : public io::FrameSource {
   int64_t last_trigger_ns_ = 0;
   bool trigger_outstanding_ = false;
   int64_t last_poll_end_ns_ = 0;
-  RoiFeedback* feedback_ = nullptr;
+  RegionSource* feedback_ = nullptr;
   size_t rate_index_ = 0;  // stats_.rates entry the cameras run at now
   // Recent settings, newest last: the regions both cameras read and the rate (stats_.rates index)
   // they ran at, so a pair read through given regions counts for the rate it was read at.
@@ -153,7 +153,8 @@ class AravisSource : public io::FrameSource {
   std::atomic<bool> stop_{false};
 };
 
-// Opens "aravis:LEFT,RIGHT" or "aravis-sbs:CAM" (the spellings above) with `options`.
+// Opens "aravis:LEFT,RIGHT" or "aravis-sbs:CAM" (the spellings above) with `options`. The backend
+// registry (capture/backend.hpp) opens these inputs for everyone else; tests of this backend call it.
 std::unique_ptr<AravisSource> open_aravis(const std::string& spec, const CaptureOptions& options = {});
 
 }  // namespace headtrack::capture

@@ -12,7 +12,7 @@
 #include <filesystem>
 #include <fstream>
 
-#include "capture/realtime.hpp"
+#include "base/realtime.hpp"
 
 namespace headtrack::capture {
 
@@ -121,7 +121,7 @@ struct FakeCamera::Impl {
     if (!self->priority_set) {
       // The camera's thread paces the frames: raised once, on its first frame (it is Aravis's thread).
       self->priority_set = true;
-      if (self->realtime_priority > 0 && !make_realtime(self->realtime_priority))
+      if (self->realtime_priority > 0 && !base::make_realtime(self->realtime_priority))
         std::fprintf(stderr, "fake camera %s: SCHED_FIFO priority %d refused (needs root)\n",
                      self->address.c_str(), self->realtime_priority);
     }

@@ -16,7 +16,7 @@
 // a client that pairs them by timestamp gets matching halves. With TriggerMode=On (software trigger)
 // the frame of the n-th trigger moment is frame n of the loop, stamped when it is sent: cameras that
 // share FakeCameraOptions::trigger_moments (those of one process) and answer a trigger within one
-// recording period of each other answer with the same moment (capture/trigger_moments.hpp); a camera
+// recording period of each other answer with the same moment (capture/aravis/trigger_moments.hpp); a camera
 // without one counts its own triggers.
 //
 // Frame rate range: Aravis's fake camera describes AcquisitionFramePeriod as 1000 us to 10 s, i.e.
@@ -38,7 +38,7 @@
 #include <string>
 #include <vector>
 
-#include "capture/trigger_moments.hpp"
+#include "capture/aravis/trigger_moments.hpp"
 #include "io/frame_source.hpp"
 
 namespace headtrack::capture {

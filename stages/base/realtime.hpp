@@ -2,7 +2,7 @@
 // cameras' pacing threads, and the graph's reading and worker threads (engine/flow).
 #pragma once
 
-namespace headtrack::capture {
+namespace headtrack::base {
 
 // SCHED_FIFO at `priority` (1-99) for the calling thread; false if refused (needs root or
 // CAP_SYS_NICE), the thread then keeps its policy.
@@ -11,4 +11,4 @@ bool make_realtime(int priority);
 // The calling thread back to the normal policy (SCHED_OTHER).
 void make_normal();
 
-}  // namespace headtrack::capture
+}  // namespace headtrack::base

@@ -1,7 +1,8 @@
 // Region-of-interest feedback (thesis 7.2, "area-scan"): while the tracker holds the face, both
 // cameras read only a window around where the face will be, plus a margin; when the face is lost
-// they read the full frame again. Plain logic, no cameras and no threads (RoiFeedback is the one
-// hand-over between the output stage and the capture thread).
+// they read the full frame again. Plain logic, no cameras and no threads: the graph's region-feedback
+// edge (engine/flow/region_feedback.hpp) runs it after each frame's output and hands the changes to
+// the cameras' reading thread.
 //
 // Geometry. The tracker reports the face window (centre, size) in the rectified level-0 image of
 // the side it tracks. The next frames' search covers the detector's 2w x 2h area around the
@@ -24,7 +25,6 @@
 #pragma once
 
 #include <cstdint>
-#include <mutex>
 #include <opencv2/core.hpp>
 #include <optional>
 
@@ -90,29 +90,25 @@ class RoiPlanner {
   std::optional<FaceObservation> previous_;  // the last located observation of the same side
 };
 
-// The hand-over from the output stage (observe) to the capture thread (take), which alone may change
-// the cameras' regions. One lock, taken once a frame by each side, never held across a camera call.
-class RoiFeedback {
+// What the cameras should be told, frame after frame: the planner's regions, as changes (nothing
+// while they stay the same), counted. The cameras start at the full frame.
+class RegionRequests {
  public:
-  explicit RoiFeedback(const RoiPlanner& planner) : planner_(planner) {}
+  explicit RegionRequests(const RoiPlanner& planner) : planner_(planner), wanted_(planner_.full_frame()) {}
 
-  void observe(const FaceObservation& face);
-  // The regions to apply, once per change; nullopt when nothing changed since the last take().
-  std::optional<StereoRegions> take();
+  // The regions to apply after this observation, or nullopt when they stay as they were.
+  std::optional<StereoRegions> observe(const FaceObservation& face);
 
   struct Stats {
     int64_t changes = 0;             // region changes handed to the cameras
     int64_t full_frame_returns = 0;  // of those, back to the full frame
     int64_t moves = 0;               // of those, both regions the same sizes as before, at new places
   };
-  Stats stats() const;
+  const Stats& stats() const { return stats_; }
 
  private:
-  mutable std::mutex mutex_;
   RoiPlanner planner_;
   StereoRegions wanted_;
-  std::optional<StereoRegions> pending_;
-  bool have_wanted_ = false;
   Stats stats_;
 };
 

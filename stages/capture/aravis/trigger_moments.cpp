@@ -1,4 +1,4 @@
-#include "capture/trigger_moments.hpp"
+#include "capture/aravis/trigger_moments.hpp"
 
 #include <algorithm>
 #include <stdexcept>

@@ -4,7 +4,7 @@
 
 #include <opencv2/core.hpp>
 
-#include "capture/roi_feedback.hpp"
+#include "capture/roi_planner.hpp"
 
 namespace headtrack::capture {
 namespace {
@@ -183,34 +183,27 @@ TEST(RectifiedToRaw, MapsThroughTheRemapTables) {
   EXPECT_EQ(RectifiedToRaw().map(cv::Rect(100, 50, 40, 30), kFrame), cv::Rect(100, 50, 40, 30));
 }
 
-TEST(RoiFeedback, HandsEachChangeOverOnce) {
-  RoiFeedback fb{RoiPlanner(options())};
+TEST(RegionRequests, SaysEachChangeOnceAndCountsIt) {
+  RegionRequests req{RoiPlanner(options())};
   FaceObservation lost;
-  fb.observe(lost);
-  EXPECT_FALSE(fb.take()) << "the cameras start at the full frame: nothing to change";
-  fb.observe(face_at(200, 120, 80));
-  const auto r = fb.take();
+  EXPECT_FALSE(req.observe(lost)) << "the cameras start at the full frame: nothing to change";
+  const auto r = req.observe(face_at(200, 120, 80));
   ASSERT_TRUE(r);
   EXPECT_NE(r->left, cv::Rect({0, 0}, kFrame));
-  EXPECT_FALSE(fb.take());
-  fb.observe(face_at(201, 120, 80));
-  EXPECT_FALSE(fb.take()) << "the same region";
-  fb.observe(lost);
-  const auto back = fb.take();
+  EXPECT_FALSE(req.observe(face_at(201, 120, 80))) << "the same region";
+  const auto back = req.observe(lost);
   ASSERT_TRUE(back);
   EXPECT_EQ(back->left, cv::Rect({0, 0}, kFrame));
-  EXPECT_EQ(fb.stats().changes, 2);
-  EXPECT_EQ(fb.stats().full_frame_returns, 1);
-  EXPECT_EQ(fb.stats().moves, 0);
-  fb.observe(face_at(200, 120, 80));
-  ASSERT_TRUE(fb.take());
-  fb.observe(face_at(240, 120, 80));  // outside the region, fits its size: a move
-  const auto moved = fb.take();
+  EXPECT_EQ(req.stats().changes, 2);
+  EXPECT_EQ(req.stats().full_frame_returns, 1);
+  EXPECT_EQ(req.stats().moves, 0);
+  ASSERT_TRUE(req.observe(face_at(200, 120, 80)));
+  const auto moved = req.observe(face_at(240, 120, 80));  // outside the region, fits its size: a move
   ASSERT_TRUE(moved);
   EXPECT_EQ(moved->left.size(), r->left.size());
   EXPECT_NE(moved->left.x, r->left.x);
-  EXPECT_EQ(fb.stats().changes, 4);
-  EXPECT_EQ(fb.stats().moves, 1);
+  EXPECT_EQ(req.stats().changes, 4);
+  EXPECT_EQ(req.stats().moves, 1);
 }
 
 }  // namespace

@@ -1,9 +1,9 @@
-#include "capture/realtime.hpp"
+#include "base/realtime.hpp"
 
 #include <pthread.h>
 #include <sched.h>
 
-namespace headtrack::capture {
+namespace headtrack::base {
 
 bool make_realtime(int priority) {
   sched_param p{};
@@ -16,4 +16,4 @@ void make_normal() {
   pthread_setschedparam(pthread_self(), SCHED_OTHER, &p);
 }
 
-}  // namespace headtrack::capture
+}  // namespace headtrack::base

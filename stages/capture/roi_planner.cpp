@@ -1,4 +1,4 @@
-#include "capture/roi_feedback.hpp"
+#include "capture/roi_planner.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -159,32 +159,17 @@ StereoRegions RoiPlanner::update(const FaceObservation& face) {
   return current_;
 }
 
-void RoiFeedback::observe(const FaceObservation& face) {
-  std::lock_guard<std::mutex> lock(mutex_);
-  if (!have_wanted_) {
-    wanted_ = planner_.full_frame();  // the cameras start at full frame
-    have_wanted_ = true;
-  }
+std::optional<StereoRegions> RegionRequests::observe(const FaceObservation& face) {
   const StereoRegions r = planner_.update(face);
-  if (r == wanted_) return;
+  if (r == wanted_) return std::nullopt;
   const StereoRegions full = planner_.full_frame();
   if (r != full && wanted_ != full && r.left.size() == wanted_.left.size() &&
       r.right.size() == wanted_.right.size())
     ++stats_.moves;
   wanted_ = r;
-  pending_ = r;
   ++stats_.changes;
   if (r == full) ++stats_.full_frame_returns;
-}
-
-std::optional<StereoRegions> RoiFeedback::take() {
-  std::lock_guard<std::mutex> lock(mutex_);
-  return std::exchange(pending_, std::nullopt);
-}
-
-RoiFeedback::Stats RoiFeedback::stats() const {
-  std::lock_guard<std::mutex> lock(mutex_);
-  return stats_;
+  return r;
 }
 
 }  // namespace headtrack::capture

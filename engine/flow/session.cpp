@@ -1,0 +1,143 @@
+#include "engine/flow/session.hpp"
+
+#include <fmt/format.h>
+
+#include <utility>
+
+#include "engine/core/threading.hpp"
+
+namespace headtrack::engine::flow {
+
+// The source the runners read: the session's input, ending at the next read once request_stop() was
+// called (a live source is told as well, so a read that waits for the cameras returns at once).
+class Session::StoppableSource final : public io::FrameSource {
+ public:
+  StoppableSource(io::FrameSource& in, const std::atomic<bool>& stop) : in_(in), stop_(stop) {}
+  cv::Size size() const override { return in_.size(); }
+  double fps() const override { return in_.fps(); }
+  int64_t frame_count() const override { return in_.frame_count(); }
+  std::string describe() const override { return in_.describe(); }
+  bool read(cv::Mat& left, cv::Mat& right, io::FrameInfo& info) override {
+    return !stop_.load(std::memory_order_relaxed) && in_.read(left, right, info);
+  }
+
+ private:
+  io::FrameSource& in_;
+  const std::atomic<bool>& stop_;
+};
+
+capture::RoiPlanner make_roi_planner(const track::Rig& rig, const track::TrackerConfig& config,
+                                     cv::Size frame, int margin, int lead_frames) {
+  capture::RoiPlannerOptions o;
+  o.frame = frame;
+  o.margin_px = margin;
+  o.lead_frames = lead_frames;
+  const double fb = rig.rectification.focal_px * rig.rectification.baseline;
+  o.min_disparity = fb / config.max_depth_mm;
+  o.max_disparity = fb / config.min_depth_mm;
+  o.disparity_margin = 2.0 * config.disparity_margin;
+  const auto& r = rig.rectification;
+  if (!rig.left->rectifies()) return capture::RoiPlanner(o);
+  return capture::RoiPlanner(o, capture::RectifiedToRaw(r.map1x, r.map1y),
+                             capture::RectifiedToRaw(r.map2x, r.map2y));
+}
+
+Session::Session(const SessionDescription& description) : d_(description) {
+  input_ = input::open_input(d_.input, d_.input_options);
+  source_ = input_.source.get();
+  live_ = input_.live;
+  owned_rig_.emplace(track::open_rig(d_.input, source_->size(), d_.calib, d_.shading));
+  rig_ = &*owned_rig_;
+  owned_profile_.emplace(track::load_profile(d_.profiles, d_.user, rig_->id));
+  profile_ = &*owned_profile_;
+  build(track::load_background(d_.profiles, source_->size()));
+}
+
+Session::Session(io::FrameSource& source, track::Rig& rig, const track::Profile& profile,
+                 std::optional<track::Background> background, const SessionDescription& description)
+    : d_(description), source_(&source), rig_(&rig), profile_(&profile) {
+  build(std::move(background));
+}
+
+Session::~Session() = default;
+
+void Session::build(std::optional<track::Background> background) {
+  const bool live = source_->frame_count() < 0;
+  d_.graph.run_mode = live ? RunMode::live : RunMode::replay;
+  if (d_.roi_margin >= 0) {
+    if (live_ == nullptr || !live_->supports_regions())
+      throw io::InputError("regions of interest need two live cameras (NAME:LEFT,RIGHT), not " +
+                           source_->describe());
+    if (d_.serial) throw io::InputError("regions of interest need the flow graph, not the serial runner");
+  }
+  tracker_ = std::make_unique<track::Tracker>(*profile_, d_.tracker, rig_->rectification.Q, source_->size(),
+                                              std::move(background));
+  if (d_.udp) udp_.emplace(*d_.udp);
+  if (d_.latency_log) {
+    LatencyLogOptions lo;
+    lo.source = d_.source_name.empty() ? source_->describe() : d_.source_name;
+    lo.run_mode = d_.graph.run_mode;
+    if (d_.camera_clock_is_host) {
+      lo.camera_clock_is_host = true;
+      lo.camera_offset_ns = host_realtime_offset_ns();
+    }
+    latency_.emplace(*d_.latency_log, lo);
+  }
+  if (d_.poses) csv_.emplace(*d_.poses);
+  if (d_.roi_margin >= 0) {
+    // The frames in flight when a region is set were read with the old one: the planner looks past them.
+    regions_.emplace(
+        make_roi_planner(*rig_, d_.tracker, source_->size(), d_.roi_margin, d_.graph.tokens + 1));
+    live_->set_region_feedback(&*regions_);
+  }
+  stoppable_ = std::make_unique<StoppableSource>(*source_, stop_);
+}
+
+void Session::request_stop() {
+  stop_.store(true);
+  if (live_ != nullptr) live_->request_stop();
+}
+
+SessionResult Session::run(const std::function<void(const FrameWork&)>& on_pose) {
+  if (ran_) throw std::logic_error("a session runs once");
+  ran_ = true;
+  use_engine_threads_only();
+  SessionResult r;
+  Outputs out;
+  out.udp = udp_ ? &*udp_ : nullptr;
+  out.latency = latency_ ? &*latency_ : nullptr;
+  out.regions = regions_ ? &*regions_ : nullptr;
+  out.on_pose = [&](const FrameWork& w) {
+    const track::Pose& p = w.pose;
+    if (csv_) csv_->write(p);
+    r.located += p.located;
+    r.valid += p.valid;
+    r.tracking += p.mode == headtrack::Mode::kTrack;
+    if (p.located && r.first_lock < 0) r.first_lock = p.frame_id;
+    if (on_pose) on_pose(w);
+  };
+  if (d_.serial) {
+    static_cast<RunStats&>(r.run) = run_serial(*stoppable_, *rig_, *tracker_, out, d_.max_frames);
+    r.runner = "serial runner";
+  } else {
+    r.run = run_graph(*stoppable_, *rig_, *tracker_, out, d_.graph, d_.max_frames);
+    r.runner = fmt::format("flow graph, {} threads, {} frames in flight{}", r.run.threads, d_.graph.tokens,
+                           d_.graph.run_mode == RunMode::live ? ", live" : "");
+  }
+  if (csv_) csv_->finish();
+  if (latency_) r.latency_lost = latency_->close().lost;
+  if (udp_) {
+    r.opentrack_sent = udp_->opentrack().sent();
+    r.opentrack_failed = udp_->opentrack().failed();
+    if (const auto* h = udp_->headtrack()) {
+      r.headtrack_sent = h->sent();
+      r.headtrack_failed = h->failed();
+    }
+  }
+  if (live_ != nullptr) r.capture = live_->stats();
+  if (regions_) r.regions = regions_->stats();
+  if (live_ != nullptr) live_->set_region_feedback(nullptr);
+  return r;
+}
+
+}  // namespace headtrack::engine::flow

@@ -1,0 +1,143 @@
+// One tracking session, built in one place (Kimera-VIO's pipeline constructor is the model): the input,
+// the rig, the user's profile and background snapshot, the tracker, the outputs (poses CSV, UDP,
+// latency log) and, for live cameras that take them, the region-of-interest feedback edge from the
+// output back to the cameras. `headtrack track`, `headtrack demo`, the tests and bench_pipeline all
+// build their runs here, so where a frame goes from capture to UDP is read in this file and in
+// graph_runner.hpp:
+//
+//   input (stages/input: files or a camera backend)
+//     -> run_graph / run_serial (graph_runner.hpp: front ends, tracker, output)
+//     -> outputs: UDP packets, latency log, poses CSV, the caller's on_pose
+//     -> region feedback (region_feedback.hpp) -> the live source's next read
+#pragma once
+
+#include <atomic>
+#include <cstdint>
+#include <filesystem>
+#include <functional>
+#include <memory>
+#include <optional>
+#include <string>
+
+#include "capture/capture_types.hpp"
+#include "engine/core/latency_log.hpp"
+#include "engine/flow/graph_runner.hpp"
+#include "engine/flow/region_feedback.hpp"
+#include "engine/output/udp_sender.hpp"
+#include "input/open_input.hpp"
+#include "track/pose_csv.hpp"
+#include "track/profile.hpp"
+#include "track/rig.hpp"
+#include "track/tracker.hpp"
+
+namespace headtrack::engine::flow {
+
+struct SessionDescription {
+  // The input: a spelling of stages/input (a recording, videos, images, or cameras NAME:LEFT,RIGHT).
+  std::string input;
+  input::InputOptions input_options;
+  // The rig: the stereo calibration (default: calib.yml of a recording) and a shading calibration.
+  std::optional<std::filesystem::path> calib;
+  std::optional<std::filesystem::path> shading;
+  // The user: their profile and the background snapshot in `profiles`.
+  std::filesystem::path profiles;
+  std::string user;
+  track::TrackerConfig tracker;
+
+  // Outputs, each off unless given.
+  std::optional<output::UdpOutputConfig> udp;
+  std::optional<std::filesystem::path> poses;        // one CSV row per frame
+  std::optional<std::filesystem::path> latency_log;  // per-frame latency records
+  // How the latency log names the input (default: the source's own description).
+  std::string source_name;
+  // The cameras' timestamps are this host's CLOCK_REALTIME (Aravis's fake cameras): the latency log
+  // then measures from the camera's timestamp.
+  bool camera_clock_is_host = false;
+
+  // Region-of-interest feedback (live cameras that take regions; the graph runner): >= 0 turns it on
+  // with this margin in pixels around what the next frames need.
+  int roi_margin = -1;
+
+  // The runner: the flow graph (default) or every stage one after the other on this thread.
+  bool serial = false;
+  GraphOptions graph;       // run_mode follows the input (live for cameras)
+  int64_t max_frames = -1;  // stop after this many frames (live: pairs read, dropped ones included)
+};
+
+// What a run did.
+struct SessionResult {
+  GraphStats run;             // frames, seconds, drops at the head (graph), latency records lost
+  std::string runner;         // "serial runner" or "flow graph, N threads, M frames in flight[, live]"
+  int64_t located = 0;        // frames with the face located
+  int64_t valid = 0;          // of those, with a 3D position
+  int64_t tracking = 0;       // frames processed in TRACK mode
+  int64_t first_lock = -1;    // the first frame located, -1 if none
+  uint64_t latency_lost = 0;  // latency records the log could not take
+  // UDP: datagrams sent and sends that failed, per packet (0 when not sent).
+  uint64_t opentrack_sent = 0, opentrack_failed = 0, headtrack_sent = 0, headtrack_failed = 0;
+  std::optional<capture::CaptureStats> capture;           // live cameras: every frame they delivered
+  std::optional<capture::RegionRequests::Stats> regions;  // region feedback: the changes it asked for
+};
+
+class Session {
+ public:
+  // Opens everything the description names: the input, the rig from its calibration, the profile and
+  // background snapshot, the outputs' files and sockets. Throws io::InputError naming the file or the
+  // setting when any of it is missing or wrong; std::invalid_argument for runner settings out of range.
+  explicit Session(const SessionDescription& description);
+
+  // From parts the caller owns and keeps alive (a preloaded recording, a rig and profile built once: the
+  // benchmarks and tests). The description's input, calib, shading, profiles and user are not used.
+  Session(io::FrameSource& source, track::Rig& rig, const track::Profile& profile,
+          std::optional<track::Background> background, const SessionDescription& description);
+
+  ~Session();
+  Session(const Session&) = delete;
+  Session& operator=(const Session&) = delete;
+
+  // Runs the input to its end, max_frames, or request_stop(); on_pose (may be empty) sees every
+  // frame's result in frame order, after the outputs. Closes the poses file and the latency log. Once.
+  SessionResult run(const std::function<void(const FrameWork&)>& on_pose = {});
+
+  // Ends run() soon, with every frame already read finished and written: live cameras stop reading, a
+  // recording stops at the next frame. Any thread; async-signal-safe (atomic stores only).
+  void request_stop();
+
+  io::FrameSource& source() { return *source_; }
+  capture::LiveSource* live() { return live_; }
+  bool is_live() const { return live_ != nullptr; }
+  track::Rig& rig() { return *rig_; }
+  const track::Profile& profile() const { return *profile_; }
+  track::Tracker& tracker() { return *tracker_; }
+  const SessionDescription& description() const { return d_; }
+
+ private:
+  class StoppableSource;
+  void build(std::optional<track::Background> background);
+
+  SessionDescription d_;
+  // Owned when opened from the description, else borrowed.
+  input::Input input_;
+  std::optional<track::Rig> owned_rig_;
+  std::optional<track::Profile> owned_profile_;
+  io::FrameSource* source_ = nullptr;
+  capture::LiveSource* live_ = nullptr;
+  track::Rig* rig_ = nullptr;
+  const track::Profile* profile_ = nullptr;
+
+  std::unique_ptr<StoppableSource> stoppable_;
+  std::unique_ptr<track::Tracker> tracker_;
+  std::optional<output::PoseOutput> udp_;
+  std::optional<LatencyLogWriter> latency_;
+  std::optional<track::PoseCsvWriter> csv_;
+  std::optional<RegionFeedback> regions_;
+  std::atomic<bool> stop_{false};
+  bool ran_ = false;
+};
+
+// The region planner for a rig: its rectification maps (raw <-> rectified pixels) and the tracker's
+// disparity range; `lead_frames` frames ahead (those in flight).
+capture::RoiPlanner make_roi_planner(const track::Rig& rig, const track::TrackerConfig& config,
+                                     cv::Size frame, int margin, int lead_frames);
+
+}  // namespace headtrack::engine::flow
