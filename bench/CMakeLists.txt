@@ -15,13 +15,12 @@ target_link_libraries(headtrack_bench
 add_executable(bench_kernels bench_kernels.cpp)
 target_link_libraries(bench_kernels PRIVATE headtrack_bench)
 
-# The whole pipeline, graph against serial (issue 5). It simulates and trains with the headtrack program.
+# The whole pipeline, graph against serial (issue 5), through the tracking session; it simulates and
+# trains with the library.
 add_executable(bench_pipeline bench_pipeline.cpp)
 target_link_libraries(bench_pipeline PRIVATE benchmark::benchmark headtrack::engine headtrack::profiling
                                              opencv_imgcodecs fmt::fmt headtrack_warnings)
-target_compile_definitions(bench_pipeline PRIVATE HEADTRACK_BINARY="$<TARGET_FILE:headtrack>"
-                                                  HEADTRACK_DATA_DEFAULT="${PROJECT_SOURCE_DIR}/../shared/data")
-add_dependencies(bench_pipeline headtrack)
+target_compile_definitions(bench_pipeline PRIVATE HEADTRACK_DATA_DEFAULT="${PROJECT_SOURCE_DIR}/../shared/data")
 
 # Training time (issue 4): simulates the README's training recording through stages/sim, then trains.
 add_executable(bench_training bench_training.cpp)

@@ -5,8 +5,9 @@
 //
 //   bench_pipeline [--results=bench/RESULTS.md] [--work=DIR] [Google Benchmark flags]
 //
-// The recordings are simulated and the user trained once at start-up (headtrack simulate / train, the
-// real face of ../shared/data when present, else a synthetic blob face), then preloaded into memory
+// The recordings are simulated and the user trained once at start-up (stages/sim and the training
+// driver, as `headtrack simulate` and `train` do: the real face of ../shared/data when present, else a
+// synthetic blob face), then preloaded into memory
 // (MemorySource) so no file decoding is measured. Recognition mode is the tracker with a recognition
 // threshold of 0 %: no window ever passes, so every frame runs both recognizers over every level (the
 // thesis's recognition cost). --results writes the table of medians into the file between
@@ -31,31 +32,33 @@
 #include <thread>
 #include <vector>
 
-#include "engine/flow/bodies.hpp"
-#include "engine/flow/graph_runner.hpp"
 #include "engine/flow/memory_source.hpp"
+#include "engine/flow/session.hpp"
 #include "profiling/machine.hpp"
 #include "results_section.hpp"
 #include "scan/background_test.hpp"
 #include "scan/recognition_scan.hpp"
 #include "sim/blob_face.hpp"
+#include "sim/scene_flags.hpp"
 #include "sim/simulation.hpp"
 #include "track/profile.hpp"
 #include "track/rig.hpp"
 #include "track/tracker.hpp"
+#include "track/training.hpp"
 
 namespace {
 
 namespace fs = std::filesystem;
 using namespace headtrack;
 
-std::string q(const fs::path& p) {
-  return "'" + p.string() + "'";
-}
-
-void run_or_throw(const std::string& command) {
-  const std::string c = command + " > /dev/null 2>&1";
-  if (std::system(c.c_str()) != 0) throw std::runtime_error("bench_pipeline: failed: " + command);
+// Simulates a recording into `dir` (written beside it, then renamed) unless it is there already.
+void simulate_once(const fs::path& dir, sim::SceneFlags flags, const fs::path& data) {
+  if (fs::exists(dir)) return;
+  sim::SimulationOptions so;
+  so.out = dir.string() + ".part";
+  so.overwrite = true;
+  sim::write_simulation(sim::build_scene(flags, data), so);
+  fs::rename(so.out, dir);
 }
 
 // One image size's material: the test recording in memory, the rig and the trained profile.
@@ -91,40 +94,47 @@ Material& material(int width) {
   const int height = width * 3 / 4;
   const fs::path dir = g_work / std::to_string(width);
   fs::create_directories(dir);
-  const std::string bin = q(HEADTRACK_BINARY);
-  const std::string size = fmt::format(" --size {}x{} --noise 1 ", width, height);
   const char* data_env = std::getenv("HEADTRACK_DATA");
-  const fs::path data = data_env != nullptr ? fs::path(data_env) : fs::path(HEADTRACK_DATA_DEFAULT);
+  fs::path data = data_env != nullptr ? fs::path(data_env) : fs::path(HEADTRACK_DATA_DEFAULT);
   Material m;
+  sim::SceneFlags scene;
+  scene.size = fmt::format("{}x{}", width, height);
+  scene.noise = 1;
   std::string train_target, test_target;
   if (fs::exists(data / "SOURCES.md")) {
-    train_target = " --data " + q(data) + " --target video";
-    test_target = " --data " + q(data) + " --target video:600";
+    train_target = "video";
+    test_target = "video:600";
     m.target = "the franck.mp4 face (shared data)";
   } else {
-    train_target = test_target = " --target image:" + sim::write_blob_face(dir).string() + "@0,0,100,120";
+    data.clear();
+    train_target = test_target = "image:" + sim::write_blob_face(dir).string() + "@0,0,100,120";
     m.target = "a synthetic blob face (no shared data)";
   }
-  if (!fs::exists(dir / "train")) {
-    run_or_throw(bin + " simulate --out " + q(dir / "train.part") + train_target + size +
-                 "--trajectory training --frames 512 --seed 1");
-    fs::rename(dir / "train.part", dir / "train");
-  }
-  if (!fs::exists(dir / "test")) {
-    run_or_throw(bin + " simulate --out " + q(dir / "test.part") + test_target + size +
-                 "--trajectory sweep-x --frames 200 --seed 2");
-    fs::rename(dir / "test.part", dir / "test");
-  }
-  if (!fs::exists(dir / "in_view")) {
-    write_in_view_csv(dir / "in_view.csv", 200);
-    run_or_throw(bin + " simulate --out " + q(dir / "in_view.part") + test_target + size +
-                 "--trajectory csv:" + q(dir / "in_view.csv") + " --frames 200 --seed 3");
-    fs::rename(dir / "in_view.part", dir / "in_view");
-  }
+  sim::SceneFlags train = scene, test = scene, stay = scene;
+  train.target = train_target;
+  train.trajectory = "training";
+  train.frames = 512;
+  train.seed = 1;
+  test.target = test_target;
+  test.trajectory = "sweep-x";
+  test.frames = 200;
+  test.seed = 2;
+  stay.target = test_target;
+  stay.trajectory = "csv:" + (dir / "in_view.csv").string();
+  stay.frames = 200;
+  stay.seed = 3;
+  write_in_view_csv(dir / "in_view.csv", 200);
+  simulate_once(dir / "train", train, data);
+  simulate_once(dir / "test", test, data);
+  simulate_once(dir / "in_view", stay, data);
   if (!fs::exists(dir / "profiles" / "bench")) {
-    run_or_throw(bin + " train --input " + q(dir / "train") + " --user bench --profiles " +
-                 q(dir / "profiles") + " --frames 512 --ellipse-left " +
-                 sim::first_target_ellipse(dir / "train"));
+    auto source = io::open_source((dir / "train").string());
+    track::Rig rig = track::open_rig((dir / "train").string(), source->size(), std::nullopt, std::nullopt);
+    track::TrainOptions to;
+    to.user = "bench";
+    to.frames = 512;
+    to.left = track::parse_ellipse(sim::first_target_ellipse(dir / "train"));
+    track::save_profile(dir / "profiles", track::train_user(*source, rig, to));
   }
   auto file = io::open_source((dir / "test").string());
   m.frames = std::make_unique<engine::flow::MemorySource>(*file);
@@ -273,7 +283,7 @@ class PacedSource : public io::FrameSource {
       : in_(in), period_ns_(static_cast<int64_t>(std::llround(1e9 / fps))), fps_(fps) {}
   cv::Size size() const override { return in_.size(); }
   double fps() const override { return fps_; }
-  int64_t frame_count() const override { return in_.frame_count(); }
+  int64_t frame_count() const override { return -1; }  // a camera: no end known (the session runs it live)
   std::string describe() const override { return fmt::format("paced:{}@{}", in_.describe(), fps_); }
   bool read(cv::Mat& left, cv::Mat& right, io::FrameInfo& info) override {
     const int64_t now = engine::steady_now_ns();
@@ -323,33 +333,25 @@ void bm_pipeline(benchmark::State& state, Case c) {
   for (auto _ : state) {
     double s = 0;
     for (int pass = 0; pass < c.repeat; ++pass) {
-      // A fresh tracker per pass: the recording's last frame does not continue into its first.
-      track::Tracker tracker(m.profile, config, m.rig->rectification.Q, frames.size());
-      samples.clear();
-      engine::flow::Outputs out;
-      out.on_pose = [&](const engine::flow::FrameWork& w) {
-        samples.push_back({w.record.output_ns - w.record.arrival_ns, w.record.output_ns,
-                           w.pose.mode == track::Mode::kTrack});
-      };
       frames.rewind();
       std::optional<PacedSource> paced;
       if (c.pace_fps > 0) paced.emplace(frames, c.pace_fps);
       io::FrameSource& src = paced ? static_cast<io::FrameSource&>(*paced) : frames;
-      engine::flow::RunStats st;
-      if (c.runner == Runner::serial) {
-        st = engine::flow::run_serial(src, *m.rig, tracker, out);
-      } else {
-        engine::flow::GraphOptions o;
-        o.tokens = c.tokens;
-        if (paced) {
-          // A camera: a frame that finds no free token is dropped at the head. The reading thread (the
-          // graph's own, outside the arena) sleeps in read() between frames.
-          o.run_mode = engine::RunMode::live;
-        }
-        const auto gs = engine::flow::run_graph(src, *m.rig, tracker, out, o);
-        st = gs;
-        lost += gs.dropped_total();
-      }
+      // A fresh session (tracker) per pass: the recording's last frame does not continue into its first.
+      // A paced source is a camera (no frame count): the graph runs in live mode, a frame that finds
+      // no free token is dropped at the head, and the reading thread sleeps in read() between frames.
+      engine::flow::SessionDescription d;
+      d.tracker = config;
+      d.serial = c.runner == Runner::serial;
+      d.graph.tokens = c.tokens;
+      engine::flow::Session session(src, *m.rig, m.profile, std::nullopt, d);
+      samples.clear();
+      const engine::flow::SessionResult r = session.run([&](const engine::flow::FrameWork& w) {
+        samples.push_back({w.record.output_ns - w.record.arrival_ns, w.record.output_ns,
+                           w.pose.mode == headtrack::Mode::kTrack});
+      });
+      const engine::flow::RunStats& st = r.run;
+      lost += r.run.dropped_total();
       if (paced) lost += paced->skipped();
       // Tracking: from the first frame in TRACK on (the warm-up before it is stated, not measured), and
       // after the frames that arrived while the warm-up's recognition frames were still in the graph

@@ -1,5 +1,6 @@
 // A simulated scene: the stereo rig, a background, people on their trajectories, the sensor model.
 //
+// clang-format off
 // Scene file format (YAML read with cv::FileStorage; a missing "%YAML:1.0" first line is added on
 // reading). Every key is optional; what is left out keeps the default shown. Lengths are in mm, in rig
 // coordinates: the LEFT camera's optical centre is the origin, x to the right (towards the right
@@ -13,15 +14,16 @@
 //     width: 320            # 320x240 (default) or 640x480, any size works
 //     height: 240
 //     baseline_mm: 300
-//     hfov_deg: 34          # horizontal field of view; f = (width/2) / tan(hfov/2), principal point at the
-//     centre fps: 30
+//     hfov_deg: 34          # horizontal field of view; f = (width/2) / tan(hfov/2), principal point at
+//                           #   the centre
+//     fps: 30
 //   background:             # one of:
 //     type: uniform         #   a flat field:  gray: 60
 //     type: plane           #   one image on a fronto-parallel plane:  image: FILE, z_mm: 3000,
 //                           #   width_mm: (default: wide enough to fill both views), gain: 1
 //     type: stereo          #   a real rectified stereo pair with its disparity, reprojected into the rig:
-//                           #   left: FILE, right: FILE, disparity: FILE, disparity_scale: 4 (value / scale =
-//                           px)
+//                           #   left: FILE, right: FILE, disparity: FILE,
+//                           #   disparity_scale: 4 (value / scale = px)
 //     type: middlebury      #   the same, by name: name: cones|teddy|tsukuba|venus|aloe|adirondack
 //                           #   (files and scale as in $DATA/SOURCES.md). For stereo/middlebury a crop of
 //                           #   the source with the rig's aspect ratio (crop: [x, y, w, h], default the
@@ -44,8 +46,8 @@
 //     - type: orl           # an ORL face: subject: 1..40, view: 1..10, rect default [18, 28, 56, 64]
 //     - type: video         # a person cut out of a blue-screen video by chroma key:
 //       video: FILE         #   default $DATA/faces/video/franck.mp4
-//       start_frame: 0      #   video frame shown at t = 0; then real time (video_rate: 1) and held at the
-//       end head_width_mm: 155  #   physical width of the head silhouette in the start frame (sets the scale)
+//       start_frame: 0      #   video frame shown at t = 0; then real time (video_rate: 1), held at the end
+//       head_width_mm: 155  #   physical width of the head silhouette in the start frame (sets the scale)
 //       key_low: 40         #   chroma key on k = B - max(G, R): alpha 1 below key_low, 0 above key_high
 //       key_high: 80
 //       ref_right: 0.105    #   the face centre: this many head widths right of the silhouette's centre ...
@@ -75,6 +77,7 @@
 //     right: {vignetting: 0.3} #   noise_sigma, exposure, overriding the common value for that camera
 //   shading_target: none    # white|black: every frame is a flat field (white_level, or 0) through the
 //   white_level: 200        # sensor model above: the calibration frames of thesis 4.2.3; no people
+// clang-format on
 #pragma once
 
 #include <array>
