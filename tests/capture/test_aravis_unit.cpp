@@ -1,14 +1,80 @@
-// The Aravis backend's plain logic, without cameras: the trigger moments its fake cameras share.
+// The Aravis backend's plain logic, without cameras: the region and rate policy (region_policy.hpp) and
+// the trigger moments its fake cameras share.
 #include <gtest/gtest.h>
 
 #include <algorithm>
 #include <thread>
 #include <vector>
 
+#include "capture/aravis/region_policy.hpp"
 #include "capture/aravis/trigger_moments.hpp"
 
 namespace headtrack::capture {
 namespace {
+
+const cv::Size kFull{320, 240};
+
+TEST(RegionPolicy, RoundsToTheCamerasIncrementsCoveringTheWantedRegion) {
+  EXPECT_EQ(round_region({10, 7, 33, 21}, {}, kFull), cv::Rect(10, 7, 33, 21));
+  RegionIncrements inc{{4, 2}, {16, 8}};
+  // Offsets down to 8 and 6; sizes up from the rounded offsets to cover x 10..43, y 7..28.
+  EXPECT_EQ(round_region({10, 7, 33, 21}, inc, kFull), cv::Rect(8, 6, 48, 24));
+  // Cut at the frame's edge.
+  EXPECT_EQ(round_region({300, 230, 20, 10}, inc, kFull), cv::Rect(300, 230, 20, 10));
+}
+
+TEST(RegionPolicy, AMoveKeepsTheSizeAndAnythingElseIsNot) {
+  const RegionIncrements one;
+  const cv::Rect present(100, 50, 60, 40);
+  EXPECT_EQ(move_target(present, {120, 60, 60, 40}, one, kFull), cv::Point(120, 60));
+  EXPECT_FALSE(move_target(present, {120, 60, 64, 40}, one, kFull)) << "a new width";
+  EXPECT_FALSE(move_target(present, {120, 60, 60, 30}, one, kFull)) << "a new height";
+  EXPECT_FALSE(move_target(present, {280, 60, 60, 40}, one, kFull)) << "would leave the frame";
+  EXPECT_FALSE(move_target({}, {120, 60, 60, 40}, one, kFull)) << "no present region";
+  // With increments the present size may be up to one offset and one size step wider than wanted.
+  const RegionIncrements inc{{4, 4}, {8, 8}};
+  EXPECT_EQ(move_target({96, 48, 64, 48}, {103, 57, 55, 38}, inc, kFull), cv::Point(100, 56));
+  EXPECT_FALSE(move_target({96, 48, 80, 48}, {103, 57, 55, 38}, inc, kFull)) << "too wide a region";
+}
+
+TEST(RegionPolicy, TheRegionRateIsTheLowestOfTheRegionRateAndTheCamerasBounds) {
+  EXPECT_EQ(region_rate(false, 200, 500, {300.0, 400.0}), 200) << "the full frame keeps the full-frame rate";
+  EXPECT_EQ(region_rate(true, 200, 500, {std::nullopt, std::nullopt}), 500);
+  EXPECT_EQ(region_rate(true, 200, 500, {450.0, std::nullopt}), 450);
+  EXPECT_EQ(region_rate(true, 200, 500, {450.0, 420.0}), 420);
+}
+
+TEST(RateBook, EachPairCountsAtTheRateItsHalvesWereReadWith) {
+  const cv::Rect full({0, 0}, kFull), a(100, 50, 60, 40), b(110, 50, 60, 40), c(10, 10, 80, 60);
+  RateBook book(200, {200, 200}, full, full);
+  book.count_pair(full, full);
+  // A region with the region rate.
+  book.set_rate(500, {500, 499}, {true, true});
+  book.note_regions(a, a);
+  book.count_pair(full, full);  // read before the change: still the full-frame rate
+  book.count_pair(a, a);
+  // A move keeps the rate; a half between the moves' offset writes matches a setting by its size.
+  book.note_regions(b, b);
+  book.count_pair(a, b);
+  book.count_pair(cv::Rect(110, 45, 60, 40), b);
+  // Back to the full frame, and a pair whose halves belong to settings of two rates.
+  book.set_rate(200, {200, 200}, {true, false});
+  book.note_regions(full, full);
+  book.count_pair(a, full);
+  book.count_pair(c, c);  // a region of no setting and of no size seen: unknown
+  EXPECT_EQ(book.present_rate(), 200);
+  CaptureStats s;
+  book.fill(s);
+  ASSERT_EQ(s.rates.size(), 2u);
+  EXPECT_EQ(s.rates[0].asked, 200);
+  EXPECT_EQ(s.rates[0].pairs, 2);
+  EXPECT_EQ(s.rates[0].times_set, 2);
+  EXPECT_EQ(s.rates[1].asked, 500);
+  EXPECT_EQ(s.rates[1].pairs, 3);
+  EXPECT_EQ(s.rates[1].taken[1], 499);
+  EXPECT_EQ(s.rate_changes, 2);
+  EXPECT_EQ(s.rate_unknown, 2);
+}
 
 // Two cameras triggered together get one moment; what one of them misses or answers twice does not
 // shift the two apart (with a trigger count per camera, the retrigger below left them one apart for

@@ -48,11 +48,12 @@
 #pragma once
 
 #include <atomic>
-#include <deque>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
+#include "capture/aravis/region_policy.hpp"
 #include "capture/capture_types.hpp"
 #include "capture/live_source.hpp"
 #include "capture/roi_planner.hpp"
@@ -60,6 +61,13 @@
 
 namespace headtrack::capture {
 
+struct AravisCamera;  // camera.hpp
+class Janitor;        // janitor.hpp
+
+// Its code, by concern: aravis_source.cpp (opening, reading and pairing, delivery, the software
+// trigger), camera.cpp (one camera's GenICam set-up, region, rate, closing), buffer_lending.cpp (full
+// frames lent to the graph, regions copied), reconnection.cpp (lost cameras found again), regions.cpp
+// (applying regions and rates) on region_policy.hpp (the plain rules), janitor.hpp (its helper threads).
 class AravisSource final : public LiveSource {
  public:
   AravisSource(const CameraSpec& spec, const CaptureOptions& options);
@@ -100,20 +108,17 @@ class AravisSource final : public LiveSource {
   void set_region_feedback(RegionSource* feedback) override;
 
  private:
-  struct Camera;
-  class Janitor;
-
   PollResult poll_until(cv::Mat& left, cv::Mat& right, io::FrameInfo& info, int64_t deadline_ns);
   void service_connections(int64_t now_ns);
-  void drain(Camera& cam, Side side, int64_t now_ns);
-  void take_buffer(Camera& cam, Side side, void* buffer, int64_t now_ns);
+  void drain(AravisCamera& cam, Side side, int64_t now_ns);
+  void take_buffer(AravisCamera& cam, Side side, void* buffer, int64_t now_ns);
   void give_back(const std::vector<DroppedFrame>& dropped);
   void mark_lost(Side side, const std::string& why);
   void wait_for_frames(int64_t deadline_ns);
   bool deliver_pair(const FramePair& pair, cv::Mat& left, cv::Mat& right, io::FrameInfo& info);
   // One half of a pair into `out`: lent (a full frame, `lent` true: the caller keeps the buffer out of
   // its stream) or copied. False if the buffer does not fit the frame.
-  bool take_pixels(void* buffer, Camera& camera, cv::Mat& out, cv::Rect& region, bool& lent);
+  bool take_pixels(void* buffer, AravisCamera& camera, cv::Mat& out, cv::Rect& region, bool& lent);
   bool deliver_side_by_side(void* buffer, cv::Mat& left, cv::Mat& right, io::FrameInfo& info);
   void trigger_if_due(int64_t now_ns);
   void count_drop(DropReason reason, int64_t n = 1);
@@ -122,7 +127,6 @@ class AravisSource final : public LiveSource {
   void set_rate(bool (&stopped)[2]);
   void restart(bool (&stopped)[2]);
   void note_setting();
-  void count_pair_rate(const CapturedPairInfo& pi);
   int n_cameras() const;
 
   CameraSpec spec_;
@@ -131,7 +135,7 @@ class AravisSource final : public LiveSource {
   double fps_ = 0;
   std::unique_ptr<Janitor> reaper_;  // closes dead cameras (their Aravis calls wait for timeouts)
   std::unique_ptr<Janitor> prober_;  // looks for lost cameras
-  std::unique_ptr<Camera> cams_[2];
+  std::unique_ptr<AravisCamera> cams_[2];
   TimestampPairer pairer_;
   std::vector<DroppedFrame> dropped_;  // scratch, reused
   CaptureStats stats_;
@@ -141,15 +145,8 @@ class AravisSource final : public LiveSource {
   bool trigger_outstanding_ = false;
   int64_t last_poll_end_ns_ = 0;
   RegionSource* feedback_ = nullptr;
-  size_t rate_index_ = 0;  // stats_.rates entry the cameras run at now
-  // Recent settings, newest last: the regions both cameras read and the rate (stats_.rates index)
-  // they ran at, so a pair read through given regions counts for the rate it was read at.
-  struct Setting {
-    cv::Rect left, right;
-    size_t rate = 0;
-  };
-  std::deque<Setting> settings_;
-  void* newest_sbs_ = nullptr;  // side by side: the newest good frame (an ArvBuffer) not yet returned
+  std::optional<RateBook> rates_;  // the rates and regions the cameras ran at (set once they are open)
+  void* newest_sbs_ = nullptr;     // side by side: the newest good frame (an ArvBuffer) not yet returned
   std::atomic<bool> stop_{false};
 };
 
