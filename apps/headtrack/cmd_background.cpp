@@ -40,7 +40,7 @@ void add_background_command(CLI::App& app) {
                                  "Take the background snapshot of the rig from frames with nobody "
                                  "in view (the recognizer's background test, thesis 5.2 (6))");
   auto a = std::make_shared<BackgroundArgs>();
-  cmd->add_option("--input", a->input, "Frames with nobody in view (any source)")->required();
+  cmd->add_option("--input", a->input, "Frames with nobody in view: " + input::input_spellings())->required();
   cmd->add_option("--profiles", a->profiles, "The profiles folder; the snapshot goes to PROFILES/background")
       ->required();
   cmd->add_option("--frames", a->frames, "Frames averaged")->default_val(32)->check(CLI::Range(1, 100000));

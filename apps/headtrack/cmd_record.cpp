@@ -156,9 +156,8 @@ void add_record_command(CLI::App& app) {
   auto* cmd =
       app.add_subcommand("record", "Copy a frame source (videos, images, a recording) to a recording folder");
   cmd->add_option("--input", opt->input,
-                  "Source: a recording folder, video:LEFT,RIGHT, sbs:FILE, images:LEFT,RIGHT (folders or "
-                  "patterns such as left_%04d.png), or cameras aravis:LEFT,RIGHT / aravis-sbs:CAM (Ctrl-C "
-                  "ends a live recording)")
+                  "Source: " + input::input_spellings() +
+                      " (images: folders or patterns such as left_%04d.png; Ctrl-C ends a live recording)")
       ->required();
   cmd->add_option("--out", opt->out, "Recording folder to write (meta.yml, left/, right/, timestamps.csv)")
       ->required();

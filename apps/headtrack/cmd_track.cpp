@@ -1,6 +1,6 @@
 // `headtrack track`: the tracker over any source, poses to a CSV file and UDP (thesis chapter 5).
-// Live cameras (aravis:LEFT,RIGHT) run the graph in live mode (a frame that finds the graph full is
-// dropped at the head), optionally with region-of-interest feedback (--roi-margin) and a higher frame
+// Live cameras (NAME:LEFT,RIGHT of a camera backend) run the graph in live mode (a frame that finds the graph
+// full is dropped at the head), optionally with region-of-interest feedback (--roi-margin) and a higher frame
 // rate while a region is held (--roi-fps), until --frames or Ctrl-C; the end report says what became of
 // every frame the cameras delivered and how many pairs were read at which rate.
 #include <fmt/format.h>
@@ -53,7 +53,7 @@ void print_capture_report(const capture::CaptureStats& s) {
   std::string by_reason;
   for (size_t i = 0; i < s.dropped.size(); ++i)
     by_reason += fmt::format("{}{} {}", i ? ", " : "",
-                             capture::drop_reason_name(static_cast<capture::DropReason>(i)), s.dropped[i]);
+                             capture::frame_drop_name(static_cast<capture::FrameDrop>(i)), s.dropped[i]);
   fmt::print("capture: received left {} right {}, paired {}, dropped {} ({}), waiting {}\n",
              s.cameras[0].received, s.cameras[1].received, s.paired, s.dropped_total(), by_reason, s.waiting);
   fmt::print("capture: {} region changes, {} pairs read through a region of interest\n", s.region_changes,
@@ -169,9 +169,7 @@ void run_track(const TrackArgs& a) {
 void add_track_command(CLI::App& app) {
   auto* cmd = app.add_subcommand("track", "Track a trained user: poses to a CSV file and over UDP");
   auto a = std::make_shared<TrackArgs>();
-  cmd->add_option("--input", a->input,
-                  "Frames to track (DIR, video:L,R, sbs:F, images:L,R, aravis:LEFT,RIGHT)")
-      ->required();
+  cmd->add_option("--input", a->input, "Frames to track: " + input::input_spellings())->required();
   cmd->add_option("--user", a->user, "The trained user")->required();
   cmd->add_option("--profiles", a->profiles, "The profiles folder")->required();
   cmd->add_option("--poses", a->poses, "Write one row per frame to this CSV file");
@@ -197,7 +195,8 @@ void add_track_command(CLI::App& app) {
       ->check(CLI::Range(1, 99));
   cmd->add_option(
          "--roi-margin", a->roi_margin,
-         "Region-of-interest feedback (aravis:LEFT,RIGHT): while tracking, the cameras read only the "
+         "Region-of-interest feedback (two cameras, NAME:LEFT,RIGHT): while tracking, the cameras read only "
+         "the "
          "area around the predicted face plus this margin in pixels; the full frame when the face is lost. "
          "A region keeps its size while the face fits in it and moves with it (written while the cameras "
          "stream, where they allow it); a new size restarts their acquisition")

@@ -102,9 +102,7 @@ void add_train_command(CLI::App& app) {
                                  "Train a user's profile from a recording of the user moving slowly "
                                  "through head poses (thesis 5.2.1: 512 frames)");
   auto a = std::make_shared<TrainArgs>();
-  cmd->add_option("--input", a->input,
-                  "The training recording (any source: DIR, video:L,R, sbs:F, images:L,R)")
-      ->required();
+  cmd->add_option("--input", a->input, "The training frames: " + input::input_spellings())->required();
   cmd->add_option("--user", a->user, "The user's name (a folder in --profiles)")->required();
   cmd->add_option("--profiles", a->profiles, "The profiles folder (several users side by side)")->required();
   auto* el = cmd->add_option("--ellipse-left", a->ellipse_left,

@@ -4,21 +4,21 @@
 
 namespace headtrack::capture {
 
-const char* drop_reason_name(DropReason reason) {
+const char* frame_drop_name(FrameDrop reason) {
   switch (reason) {
-    case DropReason::kIncomplete:
+    case FrameDrop::kIncomplete:
       return "incomplete";
-    case DropReason::kBadFormat:
+    case FrameDrop::kBadFormat:
       return "bad_format";
-    case DropReason::kUnpaired:
+    case FrameDrop::kUnpaired:
       return "unpaired";
-    case DropReason::kStale:
+    case FrameDrop::kStale:
       return "stale";
-    case DropReason::kPartnerLost:
+    case FrameDrop::kPartnerLost:
       return "partner_lost";
-    case DropReason::kStartup:
+    case FrameDrop::kStartup:
       return "startup";
-    case DropReason::kCount:
+    case FrameDrop::kCount:
       break;
   }
   return "unknown";

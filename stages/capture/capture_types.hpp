@@ -67,8 +67,9 @@ class RegionRateError : public io::InputError {
   using io::InputError::InputError;
 };
 
-// Why a frame taken from a camera was not returned as (half of) a good pair.
-enum class DropReason {
+// Why a frame taken from a camera was not returned as (half of) a good pair (the graph's drops at its
+// head are engine::DropReason).
+enum class FrameDrop {
   kIncomplete,   // the camera's buffer status was not success (lost packets, timeout, ...)
   kBadFormat,    // not Mono8, or a size that does not fit the frame
   kUnpaired,     // no frame of the other camera within max_skew_ns of its timestamp
@@ -80,7 +81,7 @@ enum class DropReason {
   kStartup,
   kCount,
 };
-const char* drop_reason_name(DropReason reason);
+const char* frame_drop_name(FrameDrop reason);
 
 struct CameraStats {
   std::string name;        // as given in the spec
@@ -97,7 +98,7 @@ struct CameraStats {
 struct CaptureStats {
   std::array<CameraStats, 2> cameras;  // left, right (side by side: only cameras[0] is used)
   int64_t paired = 0;                  // pairs returned by read()
-  std::array<int64_t, static_cast<size_t>(DropReason::kCount)> dropped{};  // frames, by reason
+  std::array<int64_t, static_cast<size_t>(FrameDrop::kCount)> dropped{};  // frames, by reason
   // Frames taken from the cameras that wait for a partner (neither paired nor dropped yet): received
   // by both cameras = 2 * paired + dropped_total() + waiting (side by side: paired + dropped + waiting).
   int64_t waiting = 0;
@@ -132,7 +133,7 @@ struct CaptureStats {
   // settings of two rates (read across a change).
   int64_t rate_unknown = 0;
   int64_t dropped_total() const;
-  int64_t dropped_for(DropReason r) const { return dropped[static_cast<size_t>(r)]; }
+  int64_t dropped_for(FrameDrop r) const { return dropped[static_cast<size_t>(r)]; }
 };
 
 // What read() knows about the pair it just returned, beyond io::FrameInfo.

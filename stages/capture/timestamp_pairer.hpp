@@ -29,7 +29,7 @@ struct StampedFrame {
 struct DroppedFrame {
   Side side = Side::kLeft;
   StampedFrame frame;
-  DropReason reason = DropReason::kUnpaired;
+  FrameDrop reason = FrameDrop::kUnpaired;
 };
 
 struct FramePair {
@@ -47,7 +47,7 @@ class TimestampPairer {
   // The newest pair ready, if any; frames that can no longer pair go to `dropped`.
   std::optional<FramePair> take(std::vector<DroppedFrame>& dropped);
   // Empties one side (its camera was lost), every frame dropped with `reason`.
-  void clear(Side side, DropReason reason, std::vector<DroppedFrame>& dropped);
+  void clear(Side side, FrameDrop reason, std::vector<DroppedFrame>& dropped);
   size_t pending(Side side) const { return queue(side).size(); }
   // For frames pushed from now on and those waiting (the cameras' rate changed: half the new period).
   void set_max_skew(int64_t max_skew_ns) { max_skew_ns_ = max_skew_ns; }

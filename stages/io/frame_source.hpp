@@ -61,7 +61,7 @@ constexpr double kDefaultImageFps = 30.0;
 
 // The file inputs above, for messages and --help.
 inline constexpr const char* kFileSourceSpellings =
-    "a recording folder, recording:DIR, video:LEFT,RIGHT, sbs:FILE or images:LEFT,RIGHT";
+    "a recording folder, recording:DIR, video:LEFT,RIGHT, sbs:FILE, images:LEFT,RIGHT";
 
 // A spelling whose prefix names no kind of file source (a camera input, or a typo).
 class UnknownSourceKind : public InputError {

@@ -211,17 +211,9 @@ void Tracker::reset() {
 }
 
 bool Tracker::lock_on(Pose& pose, const SideCandidate& l, const SideCandidate& r) {
-  // Arbitration (5.2 (7)): the better confidence; the left side on a tie.
-  const SideCandidate* chosen = nullptr;
-  Side s = Side::kNone;
-  if (l.found && (!r.found || l.sad <= r.sad)) {
-    chosen = &l;
-    s = Side::kLeft;
-  } else if (r.found) {
-    chosen = &r;
-    s = Side::kRight;
-  }
-  if (chosen == nullptr) return false;
+  const Side s = arbitrate(l, r);
+  if (s == Side::kNone) return false;
+  const SideCandidate* chosen = s == Side::kLeft ? &l : &r;
   mode_ = Mode::kTrack;
   tracked_ = s;
   level_ = chosen->level;

@@ -35,6 +35,7 @@
 #include "smoothing/median_filter.hpp"
 #include "stereo/stereo_matcher.hpp"
 #include "stereo/triangulation.hpp"
+#include "track/arbitration.hpp"
 #include "track/front_end.hpp"
 #include "track/profile.hpp"
 
@@ -59,17 +60,6 @@ struct TrackerConfig {
 // unknown fields and out-of-range values are errors naming the file and the field.
 TrackerConfig load_tracker_config(const std::filesystem::path& file);
 void save_tracker_config(const TrackerConfig& config, const std::filesystem::path& file);
-
-// One side's recognition over all levels.
-struct SideCandidate {
-  bool found = false;  // at or under the threshold, and passed the background test
-  bool background_rejected = false;
-  int level = -1;
-  cv::Point position{-1, -1};  // window centre at `level`
-  uint32_t sad = UINT32_MAX;
-  double confidence = 100.0;
-  uint64_t evaluations = 0;
-};
 
 struct Pose {
   int64_t frame_id = 0;
@@ -122,7 +112,8 @@ class Tracker {
   void recognize(const ImagePyramid& left, const ImagePyramid& right, SideCandidate& l, SideCandidate& r);
   void locate_3d(Pose& pose, const ImagePyramid& left, const ImagePyramid& right, bool tracking);
   void lose();
-  // Arbitration between the two sides' recognitions; on a lock, TRACK mode from this frame on.
+  // Arbitration (arbitration.hpp) between the two sides' recognitions; on a lock, TRACK mode from this
+  // frame on.
   bool lock_on(Pose& pose, const SideCandidate& l, const SideCandidate& r);
 
   const Profile& profile_;

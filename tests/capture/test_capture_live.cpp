@@ -454,7 +454,7 @@ TEST_F(LiveCapture, ARegionMoveIsAppliedWhileStreamingWithoutLosingFrames) {
     EXPECT_EQ(src->last_pair().left_roi, to.left);
     EXPECT_EQ(src->last_pair().right_roi, to.right);
     s = src->stats();
-    EXPECT_EQ(s.dropped_for(DropReason::kStartup), before.dropped_for(DropReason::kStartup))
+    EXPECT_EQ(s.dropped_for(FrameDrop::kStartup), before.dropped_for(FrameDrop::kStartup))
         << "a startup drop: a camera was restarted";
   }
 
@@ -467,7 +467,7 @@ TEST_F(LiveCapture, ARegionMoveIsAppliedWhileStreamingWithoutLosingFrames) {
   EXPECT_EQ(s.region_moves, before.region_moves);
   read_until_regions(*src, c, 60);
   read_checked(*src, 5);
-  EXPECT_EQ(src->stats().dropped_for(DropReason::kStartup), before.dropped_for(DropReason::kStartup) + 2)
+  EXPECT_EQ(src->stats().dropped_for(FrameDrop::kStartup), before.dropped_for(FrameDrop::kStartup) + 2)
       << "each restarted camera's first frame";
 }
 
@@ -695,7 +695,7 @@ TEST_F(LiveCapture, LostPacketsMakeIncompleteFramesThatAreNeverReturned) {
   const auto s = src->stats();
   const int64_t incomplete = s.cameras[0].incomplete + s.cameras[1].incomplete;
   EXPECT_GT(incomplete, 0);
-  EXPECT_EQ(s.dropped_for(DropReason::kIncomplete), incomplete);
+  EXPECT_EQ(s.dropped_for(FrameDrop::kIncomplete), incomplete);
   int64_t by_status = 0;
   for (const auto& c : s.cameras)
     for (const auto& [name, n] : c.incomplete_by_status) by_status += n;
@@ -724,7 +724,7 @@ TEST_F(LiveCapture, ACameraThatDisappearsIsReportedAndReconnected) {
   for (int k = 0; k < 5; ++k) EXPECT_EQ(src->poll(l, r, info, 100), AravisSource::PollResult::kTimeout);
   s = src->stats();
   EXPECT_EQ(s.paired, paired_before);
-  EXPECT_GT(s.dropped_for(DropReason::kPartnerLost), 0);
+  EXPECT_GT(s.dropped_for(FrameDrop::kPartnerLost), 0);
 
   left = serve({"--only", "left"}, "left2.log");
   const auto end = Clock::now() + std::chrono::seconds(15);

@@ -45,11 +45,11 @@ TEST(CameraSpec, RejectsMalformedSpecsNamingThem) {
 
 TEST(CaptureStats, CountsDropsByReason) {
   CaptureStats s;
-  s.dropped[static_cast<size_t>(DropReason::kIncomplete)] = 3;
-  s.dropped[static_cast<size_t>(DropReason::kStale)] = 2;
+  s.dropped[static_cast<size_t>(FrameDrop::kIncomplete)] = 3;
+  s.dropped[static_cast<size_t>(FrameDrop::kStale)] = 2;
   EXPECT_EQ(s.dropped_total(), 5);
-  EXPECT_EQ(s.dropped_for(DropReason::kIncomplete), 3);
-  EXPECT_STREQ(drop_reason_name(DropReason::kPartnerLost), "partner_lost");
+  EXPECT_EQ(s.dropped_for(FrameDrop::kIncomplete), 3);
+  EXPECT_STREQ(frame_drop_name(FrameDrop::kPartnerLost), "partner_lost");
 }
 
 StampedFrame at(int64_t t, uintptr_t h) {
@@ -75,7 +75,7 @@ TEST(TimestampPairer, PairsWithinSkewAndDropsTheUnpaired) {
   EXPECT_FALSE(p.take(dropped).has_value());
   ASSERT_EQ(dropped.size(), 1u);
   EXPECT_EQ(dropped[0].frame.handle, 3u);
-  EXPECT_EQ(dropped[0].reason, DropReason::kUnpaired);
+  EXPECT_EQ(dropped[0].reason, FrameDrop::kUnpaired);
   EXPECT_EQ(dropped[0].side, Side::kLeft);
   dropped.clear();
   p.push(Side::kLeft, at(2990, 5), dropped);
@@ -97,7 +97,7 @@ TEST(TimestampPairer, ReturnsTheNewestPairAndDropsOlderOnesAsStale) {
   EXPECT_EQ(pair->left.handle, 12u);
   EXPECT_EQ(pair->right.handle, 22u);
   ASSERT_EQ(dropped.size(), 4u);
-  for (const auto& d : dropped) EXPECT_EQ(d.reason, DropReason::kStale);
+  for (const auto& d : dropped) EXPECT_EQ(d.reason, FrameDrop::kStale);
 }
 
 TEST(TimestampPairer, BoundsWhatWaitsAndClearsASide) {
@@ -111,12 +111,12 @@ TEST(TimestampPairer, BoundsWhatWaitsAndClearsASide) {
   dropped.clear();
   p.push(Side::kLeft, at(50, 9), dropped);  // back in time
   ASSERT_EQ(dropped.size(), 1u);
-  EXPECT_EQ(dropped[0].reason, DropReason::kUnpaired);
+  EXPECT_EQ(dropped[0].reason, FrameDrop::kUnpaired);
   dropped.clear();
-  p.clear(Side::kLeft, DropReason::kPartnerLost, dropped);
+  p.clear(Side::kLeft, FrameDrop::kPartnerLost, dropped);
   EXPECT_EQ(p.pending(Side::kLeft), 0u);
   ASSERT_EQ(dropped.size(), 3u);
-  for (const auto& d : dropped) EXPECT_EQ(d.reason, DropReason::kPartnerLost);
+  for (const auto& d : dropped) EXPECT_EQ(d.reason, FrameDrop::kPartnerLost);
 }
 
 // Random streams with losses and jitter: every frame comes back exactly once, paired or dropped,
@@ -144,7 +144,7 @@ TEST(TimestampPairer, AccountsForEveryFrame) {
       seen[pair->right.handle]++;
     }
   }
-  for (int s = 0; s < 2; ++s) p.clear(static_cast<Side>(s), DropReason::kUnpaired, dropped);
+  for (int s = 0; s < 2; ++s) p.clear(static_cast<Side>(s), FrameDrop::kUnpaired, dropped);
   for (const auto& d : dropped) seen[d.frame.handle]++;
   for (size_t h = 0; h < pushed; ++h) EXPECT_EQ(seen[h], 1) << "frame " << h;
 }

@@ -4,3 +4,7 @@ headtrack_add_test(test_flow_graph SOURCES test_graph_runner.cpp
                    LIBS headtrack::engine headtrack::profiling opencv_imgcodecs LABELS unit threads TIMEOUT 900)
 # The CLI end to end (trains a 512-frame profile: integration, not under TSan).
 headtrack_add_test(test_track_cli SOURCES test_track_cli.cpp LIBS headtrack::stages opencv_imgcodecs opencv_imgproc LABELS integration)
+# The tracking session: outputs, poses equal to the runners', stopping, refusals (trains a 512-frame
+# profile in process).
+headtrack_add_test(test_session SOURCES test_session.cpp
+                   LIBS headtrack::engine headtrack::profiling GTest::gmock LABELS integration)

@@ -22,6 +22,7 @@
 #include "engine/flow/bodies.hpp"
 #include "engine/flow/graph_runner.hpp"
 #include "engine/flow/memory_source.hpp"
+#include "engine/flow/region_feedback.hpp"
 #include "profiling/latency_log.hpp"
 #include "sim/blob_face.hpp"
 #include "sim/simulation.hpp"
@@ -198,6 +199,42 @@ class HeldCamera : public io::FrameSource {
   std::condition_variable changed_;
   int64_t delivered_ = 0;
 };
+
+// The feedback edge (Outputs::regions, a node after the output): the graph feeds every frame's pose to
+// the region planner in frame order, as the serial runner does, so it asks the cameras for the regions a
+// planner fed the serial run's poses in order asks for. Out of order, the planner's velocity (and so the
+// regions, their moves and restarts) would differ.
+TEST_F(GraphRunner, RegionFeedbackSeesEveryPoseInFrameOrder) {
+  auto src = io::open_source((dir_->path() / "sweep").string());
+  capture::RoiPlannerOptions po;
+  po.frame = src->size();
+  po.margin_px = 6;
+  po.lead_frames = 3;
+  po.min_disparity = 10;
+  po.max_disparity = 60;
+  const Run serial = run("sweep", std::nullopt);
+  capture::RegionRequests reference{capture::RoiPlanner(po)};
+  std::optional<capture::StereoRegions> last;
+  for (const auto& p : serial.poses)
+    if (auto change = reference.observe(face_observation(p))) last = change;
+  ASSERT_GT(reference.stats().changes, 3) << "the sweep should move the regions";
+  ASSERT_TRUE(last);
+  for (const GraphOptions& o : {GraphOptions{RunMode::replay, 4, 2}, GraphOptions{RunMode::replay, 1, 1}}) {
+    SCOPED_TRACE(std::to_string(o.tokens) + " tokens");
+    RegionFeedback feedback{capture::RoiPlanner(po)};
+    Outputs extra;
+    extra.regions = &feedback;
+    const Run graph = run("sweep", o, nullptr, &extra);
+    expect_identical(serial.poses, graph.poses, "with region feedback");
+    EXPECT_EQ(feedback.stats().changes, reference.stats().changes);
+    EXPECT_EQ(feedback.stats().moves, reference.stats().moves);
+    EXPECT_EQ(feedback.stats().full_frame_returns, reference.stats().full_frame_returns);
+    const auto pending = feedback.take();  // nobody took them during the run: the newest change waits
+    ASSERT_TRUE(pending);
+    EXPECT_EQ(*pending, *last);
+    EXPECT_FALSE(feedback.take()) << "a change is handed over once";
+  }
+}
 
 TEST_F(GraphRunner, LiveDropsAtTheHeadAreCountedWithTheirReason) {
   const fs::path rec = dir_->path() / "sweep";

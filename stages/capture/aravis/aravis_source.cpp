@@ -79,7 +79,7 @@ AravisSource::AravisSource(const CameraSpec& spec, const CaptureOptions& options
 
 AravisSource::~AravisSource() {
   dropped_.clear();
-  for (int i = 0; i < n_cameras(); ++i) pairer_.clear(static_cast<Side>(i), DropReason::kUnpaired, dropped_);
+  for (int i = 0; i < n_cameras(); ++i) pairer_.clear(static_cast<Side>(i), FrameDrop::kUnpaired, dropped_);
   give_back(dropped_);
   if (newest_sbs_ != nullptr) arv_stream_push_buffer(cams_[0]->stream, static_cast<ArvBuffer*>(newest_sbs_));
   newest_sbs_ = nullptr;
@@ -129,7 +129,7 @@ cv::Rect AravisSource::roi(Side side) const {
   return c.roi.empty() ? cv::Rect({0, 0}, c.full) : c.roi;
 }
 
-void AravisSource::count_drop(DropReason reason, int64_t n) {
+void AravisSource::count_drop(FrameDrop reason, int64_t n) {
   stats_.dropped[static_cast<size_t>(reason)] += n;
 }
 
@@ -156,7 +156,7 @@ void AravisSource::take_buffer(AravisCamera& cam, Side side, void* raw, int64_t 
   if (cam.skip_frames > 0) {
     cam.skip_frames--;
     if (status == ARV_BUFFER_STATUS_SUCCESS) {
-      count_drop(DropReason::kStartup);
+      count_drop(FrameDrop::kStartup);
       arv_stream_push_buffer(cam.stream, buffer);
       return;
     }
@@ -164,19 +164,19 @@ void AravisSource::take_buffer(AravisCamera& cam, Side side, void* raw, int64_t 
   if (status != ARV_BUFFER_STATUS_SUCCESS) {
     cam.stats->incomplete++;
     cam.stats->incomplete_by_status[status_name(status)]++;
-    count_drop(DropReason::kIncomplete);
+    count_drop(FrameDrop::kIncomplete);
     arv_stream_push_buffer(cam.stream, buffer);
     return;
   }
   if (arv_buffer_get_payload_type(buffer) != ARV_BUFFER_PAYLOAD_TYPE_IMAGE ||
       arv_buffer_get_image_pixel_format(buffer) != ARV_PIXEL_FORMAT_MONO_8) {
-    count_drop(DropReason::kBadFormat);
+    count_drop(FrameDrop::kBadFormat);
     arv_stream_push_buffer(cam.stream, buffer);
     return;
   }
   if (spec_.layout == CameraSpec::Layout::kSideBySide) {
     if (newest_sbs_ != nullptr) {  // a newer frame is here: the waiting one is stale
-      count_drop(DropReason::kStale);
+      count_drop(FrameDrop::kStale);
       arv_stream_push_buffer(cam.stream, static_cast<ArvBuffer*>(newest_sbs_));
     }
     newest_sbs_ = buffer;
@@ -184,7 +184,7 @@ void AravisSource::take_buffer(AravisCamera& cam, Side side, void* raw, int64_t 
   }
   const AravisCamera& other = *cams_[1 - static_cast<int>(side)];
   if (!other.connected()) {
-    count_drop(DropReason::kPartnerLost);
+    count_drop(FrameDrop::kPartnerLost);
     arv_stream_push_buffer(cam.stream, buffer);
     return;
   }
@@ -260,7 +260,7 @@ bool AravisSource::deliver_pair(const FramePair& pair, cv::Mat& left, cv::Mat& r
     if (pi.left_roi != full || pi.right_roi != full) stats_.windowed_pairs++;
     rates_->count_pair(pi.left_roi, pi.right_roi);
   } else {
-    count_drop(DropReason::kBadFormat, 2);
+    count_drop(FrameDrop::kBadFormat, 2);
   }
   if (!lent_left) arv_stream_push_buffer(cams_[0]->stream, lb);
   if (!lent_right) arv_stream_push_buffer(cams_[1]->stream, rb);
@@ -303,7 +303,7 @@ bool AravisSource::deliver_side_by_side(void* raw, cv::Mat& left, cv::Mat& right
     stats_.copied += 2;       // the halves of one buffer: copied out (a strided view would pin it twice)
     rates_->count_present();  // one camera, no regions: its rate never changes
   } else {
-    count_drop(DropReason::kBadFormat);
+    count_drop(FrameDrop::kBadFormat);
   }
   arv_stream_push_buffer(cams_[0]->stream, b);
   return ok;

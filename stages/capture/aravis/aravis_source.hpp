@@ -121,7 +121,7 @@ class AravisSource final : public LiveSource {
   bool take_pixels(void* buffer, AravisCamera& camera, cv::Mat& out, cv::Rect& region, bool& lent);
   bool deliver_side_by_side(void* buffer, cv::Mat& left, cv::Mat& right, io::FrameInfo& info);
   void trigger_if_due(int64_t now_ns);
-  void count_drop(DropReason reason, int64_t n = 1);
+  void count_drop(FrameDrop reason, int64_t n = 1);
   void apply_regions(const cv::Rect (&wanted)[2]);
   void refuse_moves(int camera, const std::string& why);
   void set_rate(bool (&stopped)[2]);

@@ -15,12 +15,12 @@ namespace headtrack::capture {
 
 void AravisSource::mark_lost(Side side, const std::string& why) {
   AravisCamera& c = *cams_[static_cast<int>(side)];
-  pairer_.clear(side, DropReason::kUnpaired, dropped_);
+  pairer_.clear(side, FrameDrop::kUnpaired, dropped_);
   if (n_cameras() == 2)
-    pairer_.clear(static_cast<Side>(1 - static_cast<int>(side)), DropReason::kPartnerLost, dropped_);
+    pairer_.clear(static_cast<Side>(1 - static_cast<int>(side)), FrameDrop::kPartnerLost, dropped_);
   give_back(dropped_);
   if (newest_sbs_ != nullptr) {
-    count_drop(DropReason::kUnpaired);
+    count_drop(FrameDrop::kUnpaired);
     arv_stream_push_buffer(c.stream, static_cast<ArvBuffer*>(newest_sbs_));
     newest_sbs_ = nullptr;
   }

@@ -1,0 +1,178 @@
+// The tracking session (engine/flow/session.hpp): built from a description, it opens the input, the rig,
+// the profile and background snapshot and the outputs, and its run gives the runners' poses bit for bit,
+// writes the poses CSV and the latency log, sends the UDP packets, and stops early when asked. Bad
+// descriptions are refused naming what is wrong.
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include <bit>
+
+#include "engine/flow/session.hpp"
+#include "io/frame_source.hpp"
+#include "profiling/latency_log.hpp"
+#include "sim/blob_face.hpp"
+#include "sim/simulation.hpp"
+#include "support/test_support.hpp"
+#include "support/udp_sink.hpp"
+#include "track/pose_csv.hpp"
+#include "track/profile.hpp"
+#include "track/rig.hpp"
+#include "track/training.hpp"
+
+namespace headtrack::engine::flow {
+namespace {
+
+namespace fs = std::filesystem;
+using ::testing::HasSubstr;
+
+std::string q(const fs::path& p) {
+  return "'" + p.string() + "'";
+}
+
+// How many of `datagrams` have `size` bytes.
+int count_sized(const std::vector<std::vector<uint8_t>>& datagrams, size_t size) {
+  int n = 0;
+  for (const auto& d : datagrams) n += d.size() == size;
+  return n;
+}
+
+class SessionTest : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    dir_ = new test::TempDir();
+    const fs::path root = dir_->path();
+    const std::string face = sim::write_blob_face(root).string() + "@0,0,100,120";
+    for (const auto& [name, args] : {std::pair{"train", "--trajectory training --frames 512 --seed 1"},
+                                     std::pair{"sweep", "--trajectory sweep-x --frames 80 --seed 2"}}) {
+      const auto r = test::run_command(q(test::headtrack_binary()) + " simulate --out " + q(root / name) +
+                                       " --target image:" + face + " --noise 1 " + args);
+      ASSERT_EQ(r.status, 0) << r.output;
+    }
+    auto train = io::open_source((root / "train").string());
+    track::Rig rig = track::open_rig((root / "train").string(), train->size(), std::nullopt, std::nullopt);
+    track::TrainOptions opt;
+    opt.user = "blob";
+    opt.left = track::parse_ellipse(sim::first_target_ellipse(root / "train"));
+    track::save_profile(root / "profiles", track::train_user(*train, rig, opt));
+  }
+  static void TearDownTestSuite() {
+    delete dir_;
+    dir_ = nullptr;
+  }
+  static SessionDescription describe() {
+    SessionDescription d;
+    d.input = (dir_->path() / "sweep").string();
+    d.profiles = dir_->path() / "profiles";
+    d.user = "blob";
+    return d;
+  }
+  static test::TempDir* dir_;
+};
+test::TempDir* SessionTest::dir_ = nullptr;
+
+bool same_bits(double a, double b) {
+  return std::bit_cast<uint64_t>(a) == std::bit_cast<uint64_t>(b);
+}
+
+TEST_F(SessionTest, RunsTheRecordingIntoEveryOutputWithTheRunnersPoses) {
+  test::UdpSink opentrack, headtrack;
+  const fs::path out = dir_->path() / "outputs";
+  fs::create_directories(out);
+  SessionDescription d = describe();
+  d.poses = out / "poses.csv";
+  d.latency_log = out / "latency.csv";
+  d.udp = output::UdpOutputConfig{{"127.0.0.1", opentrack.port()},
+                                  output::Endpoint{"127.0.0.1", headtrack.port()}};
+  std::vector<track::Pose> seen;
+  Session session(d);
+  EXPECT_FALSE(session.is_live());
+  const SessionResult r = session.run([&](const FrameWork& w) { seen.push_back(w.pose); });
+  ASSERT_EQ(r.run.frames, 80);
+  ASSERT_EQ(seen.size(), 80u);
+  EXPECT_GT(r.located, 60) << "the blob face is in view for most of the sweep";
+  EXPECT_GE(r.first_lock, 0);
+  EXPECT_THAT(r.runner, HasSubstr("flow graph"));
+  EXPECT_EQ(r.headtrack_sent, 80u);
+  EXPECT_EQ(r.opentrack_sent, static_cast<uint64_t>(r.valid))
+      << "the opentrack packet only with a 3D position";
+  EXPECT_EQ(count_sized(headtrack.finish(), output::kHeadtrackPacketSize), 80);
+  EXPECT_EQ(count_sized(opentrack.finish(), output::kOpentrackPacketSize), r.valid);
+
+  // The poses file holds what on_pose saw, and the latency log a record per frame.
+  const auto rows = track::read_pose_csv(out / "poses.csv");
+  ASSERT_EQ(rows.size(), seen.size());
+  for (size_t i = 0; i < rows.size(); ++i) {
+    EXPECT_EQ(rows[i].frame_id, seen[i].frame_id);
+    EXPECT_EQ(rows[i].located, seen[i].located);
+  }
+  EXPECT_EQ(profiling::read_latency_log(out / "latency.csv").records.size(), 80u);
+
+  // The same frames through the serial runner of a session built from parts give the same poses.
+  auto source = io::open_source(d.input);
+  track::Rig rig = track::open_rig(d.input, source->size(), std::nullopt, std::nullopt);
+  const track::Profile profile = track::load_profile(d.profiles, d.user, rig.id);
+  SessionDescription parts;
+  parts.serial = true;
+  Session serial(*source, rig, profile, track::load_background(d.profiles, source->size()), parts);
+  std::vector<track::Pose> reference;
+  const SessionResult sr = serial.run([&](const FrameWork& w) { reference.push_back(w.pose); });
+  EXPECT_EQ(sr.runner, "serial runner");
+  ASSERT_EQ(reference.size(), seen.size());
+  for (size_t i = 0; i < seen.size(); ++i) {
+    EXPECT_EQ(reference[i].located, seen[i].located) << i;
+    EXPECT_TRUE(same_bits(reference[i].smoothed_mm.z, seen[i].smoothed_mm.z)) << i;
+    EXPECT_TRUE(same_bits(reference[i].centre.x, seen[i].centre.x)) << i;
+  }
+}
+
+TEST_F(SessionTest, RequestStopEndsTheRunWithTheFramesReadFinished) {
+  for (bool serial : {false, true}) {
+    SCOPED_TRACE(serial ? "serial" : "graph");
+    const fs::path poses = dir_->path() / (serial ? "stopped-serial.csv" : "stopped-graph.csv");
+    SessionDescription d = describe();
+    d.poses = poses;
+    d.serial = serial;
+    Session session(d);
+    int64_t seen = 0;
+    const SessionResult r = session.run([&](const FrameWork&) {
+      if (++seen == 20) session.request_stop();  // as a signal handler would, from inside the run
+    });
+    EXPECT_GE(r.run.frames, 20);
+    EXPECT_LE(r.run.frames, 20 + d.graph.tokens) << "only frames already admitted finish";
+    EXPECT_EQ(track::read_pose_csv(poses).size(), static_cast<size_t>(r.run.frames))
+        << "the poses file is complete for the frames that ran";
+  }
+}
+
+TEST_F(SessionTest, MaxFramesStopsTheRun) {
+  SessionDescription d = describe();
+  d.max_frames = 25;
+  Session session(d);
+  EXPECT_EQ(session.run().run.frames, 25);
+  EXPECT_THROW(session.run(), std::logic_error) << "a session runs once";
+}
+
+TEST_F(SessionTest, RefusesWhatItCannotBuildNamingIt) {
+  SessionDescription d = describe();
+  d.user = "nobody";
+  EXPECT_THROW(Session{d}, io::InputError);
+  d = describe();
+  d.roi_margin = 16;
+  try {
+    Session s(d);
+    ADD_FAILURE() << "regions of interest on a recording were accepted";
+  } catch (const io::InputError& e) {
+    EXPECT_THAT(e.what(), HasSubstr("regions of interest need two live cameras"));
+  }
+  d = describe();
+  d.input = (dir_->path() / "no-such-recording").string();
+  try {
+    Session s(d);
+    ADD_FAILURE() << "a missing input was accepted";
+  } catch (const io::InputError& e) {
+    EXPECT_THAT(e.what(), HasSubstr("no-such-recording"));
+  }
+}
+
+}  // namespace
+}  // namespace headtrack::engine::flow
