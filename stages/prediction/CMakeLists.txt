@@ -1,1 +1,1 @@
-headtrack_stage(prediction SOURCES linear_predictor.cpp LIBS opencv_core)
+headtrack_stage(prediction SOURCES linear_predictor.cpp pose_predictor.cpp LIBS opencv_core)
