@@ -27,3 +27,10 @@ add_executable(bench_training bench_training.cpp)
 target_link_libraries(bench_training PRIVATE benchmark::benchmark headtrack::engine headtrack::profiling fmt::fmt
                                              headtrack_warnings)
 target_compile_definitions(bench_training PRIVATE HEADTRACK_DATA_DEFAULT="${PROJECT_SOURCE_DIR}/../shared/data")
+
+# Prediction of the head's position (issue 17): the tracker's poses on simulated recordings, every
+# motion model against the simulator's truth T ms ahead. Accuracy, not time.
+add_executable(bench_prediction bench_prediction.cpp)
+target_link_libraries(bench_prediction PRIVATE headtrack_bench headtrack::engine headtrack::profiling fmt::fmt
+                                               headtrack_warnings)
+target_compile_definitions(bench_prediction PRIVATE HEADTRACK_DATA_DEFAULT="${PROJECT_SOURCE_DIR}/../shared/data")

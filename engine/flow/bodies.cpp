@@ -43,8 +43,20 @@ void track_frame(track::Tracker& tracker, FrameWork& w) {
   w.record.mode = log_mode(w.pose.mode);
 }
 
+void predict(prediction::PosePredictor& predictor, const io::FrameInfo& info, track::Pose& pose) {
+  std::optional<cv::Point3d> raw, smoothed;
+  if (pose.valid) {
+    raw = pose.raw_mm;
+    smoothed = pose.smoothed_mm;
+  }
+  const auto ahead = predictor.push(static_cast<double>(info.left_timestamp_ns) * 1e-9, raw, smoothed);
+  pose.predicted = ahead.has_value();
+  if (ahead) pose.predicted_mm = *ahead;
+}
+
 void output(Outputs& out, FrameWork& w) {
   w.record.stamp_start(Stage::output);
+  if (out.predictor != nullptr) predict(*out.predictor, w.info, w.pose);
   if (out.udp != nullptr) {
     output::HeadtrackPacket p;
     p.frame_id = w.info.frame_id;

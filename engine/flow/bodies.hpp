@@ -10,6 +10,7 @@
 #include "engine/core/latency_record.hpp"
 #include "engine/output/udp_sender.hpp"
 #include "io/frame_source.hpp"
+#include "prediction/pose_predictor.hpp"
 #include "track/rig.hpp"
 #include "track/tracker.hpp"
 
@@ -35,6 +36,9 @@ struct Outputs {
   // The feedback edge to live cameras (region_feedback.hpp), when set: fed every frame's pose after its
   // output, in frame order (the graph runner wires it as a node of its own).
   RegionFeedback* regions = nullptr;
+  // The head's position predicted ahead (prediction/pose_predictor.hpp), when set: fed every frame's
+  // pose in frame order before the outputs, which then carry the prediction.
+  prediction::PosePredictor* predictor = nullptr;
 };
 
 // Reads the next pair into w (stamping capture and arrival). False at the end of the source.
@@ -48,6 +52,10 @@ void track_frame(track::Tracker& tracker, FrameWork& w);
 
 // Sends and logs the frame's result.
 void output(Outputs& out, FrameWork& w);
+
+// The prediction of one frame's pose: the predictor is fed the frame's camera time and its positions
+// (none when not valid), and the pose gets the predicted position when there is one.
+void predict(prediction::PosePredictor& predictor, const io::FrameInfo& info, track::Pose& pose);
 
 // The frame's pose to the region feedback, when there is one.
 void feed_back(Outputs& out, const FrameWork& w);

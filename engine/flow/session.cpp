@@ -84,6 +84,12 @@ void Session::build(std::optional<track::Background> background) {
     latency_.emplace(*d_.latency_log, lo);
   }
   if (d_.poses) csv_.emplace(*d_.poses);
+  if (d_.predict) {
+    prediction::PredictorConfig pc = *d_.predict;
+    // The median's lag the smoothed positions carry: (n - 1) / 2 frames for the tracker's window.
+    pc.smoothing_lag_frames = (d_.tracker.smoothing_window - 1) / 2.0;
+    predictor_.emplace(pc);
+  }
   if (d_.roi_margin >= 0) {
     // The frames in flight when a region is set were read with the old one: the planner looks past them.
     regions_.emplace(
@@ -107,6 +113,7 @@ SessionResult Session::run(const std::function<void(const FrameWork&)>& on_pose)
   out.udp = udp_ ? &*udp_ : nullptr;
   out.latency = latency_ ? &*latency_ : nullptr;
   out.regions = regions_ ? &*regions_ : nullptr;
+  out.predictor = predictor_ ? &*predictor_ : nullptr;
   out.on_pose = [&](const FrameWork& w) {
     const track::Pose& p = w.pose;
     if (csv_) csv_->write(p);

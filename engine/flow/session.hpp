@@ -25,6 +25,7 @@
 #include "engine/flow/region_feedback.hpp"
 #include "engine/output/udp_sender.hpp"
 #include "input/open_input.hpp"
+#include "prediction/pose_predictor.hpp"
 #include "track/pose_csv.hpp"
 #include "track/profile.hpp"
 #include "track/rig.hpp"
@@ -57,6 +58,10 @@ struct SessionDescription {
   // Region-of-interest feedback (live cameras that take regions; the graph runner): >= 0 turns it on
   // with this margin in pixels around what the next frames need.
   int roi_margin = -1;
+
+  // Prediction of the head's position (prediction/pose_predictor.hpp), when set: every output carries
+  // the position predicted `ahead_s` after the frame's camera time (the opentrack packet sends it).
+  std::optional<prediction::PredictorConfig> predict;
 
   // The runner: the flow graph (default) or every stage one after the other on this thread.
   bool serial = false;
@@ -131,6 +136,7 @@ class Session {
   std::optional<LatencyLogWriter> latency_;
   std::optional<track::PoseCsvWriter> csv_;
   std::optional<RegionFeedback> regions_;
+  std::optional<prediction::PosePredictor> predictor_;
   std::atomic<bool> stop_{false};
   bool ran_ = false;
 };

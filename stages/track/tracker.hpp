@@ -76,6 +76,10 @@ struct Pose {
   double disparity = 0;
   stereo::Reject stereo = stereo::Reject::None;
   uint64_t evaluations = 0;  // network windows scored this frame
+  // The position predicted ahead of this frame's camera time (prediction/pose_predictor.hpp), set by
+  // the output stage when the session predicts; `predicted` says it is there.
+  bool predicted = false;
+  cv::Point3d predicted_mm{0, 0, 0};
 };
 
 // Runs task(0) to task(n - 1) and returns when every one has finished; they may run at the same time

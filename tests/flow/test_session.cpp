@@ -6,8 +6,10 @@
 #include <gtest/gtest.h>
 
 #include <bit>
+#include <cstdio>
 
 #include "engine/flow/session.hpp"
+#include "eval/truth.hpp"
 #include "io/frame_source.hpp"
 #include "profiling/latency_log.hpp"
 #include "sim/blob_face.hpp"
@@ -43,7 +45,8 @@ class SessionTest : public ::testing::Test {
     const fs::path root = dir_->path();
     const std::string face = sim::write_blob_face(root).string() + "@0,0,100,120";
     for (const auto& [name, args] : {std::pair{"train", "--trajectory training --frames 512 --seed 1"},
-                                     std::pair{"sweep", "--trajectory sweep-x --frames 80 --seed 2"}}) {
+                                     std::pair{"sweep", "--trajectory sweep-x --frames 80 --seed 2"},
+                                     std::pair{"sweep_z", "--trajectory sweep-z --frames 90 --seed 3"}}) {
       const auto r = test::run_command(q(test::headtrack_binary()) + " simulate --out " + q(root / name) +
                                        " --target image:" + face + " --noise 1 " + args);
       ASSERT_EQ(r.status, 0) << r.output;
@@ -150,6 +153,69 @@ TEST_F(SessionTest, MaxFramesStopsTheRun) {
   Session session(d);
   EXPECT_EQ(session.run().run.frames, 25);
   EXPECT_THROW(session.run(), std::logic_error) << "a session runs once";
+}
+
+// Prediction (the description's `predict`): the tracking is untouched (the smoothed positions bit for
+// bit), and the predicted position is nearer the truth 40 ms later than the smoothed position is, on a
+// sweep in depth (truth.csv's target between its frames, linearly; the run's constant head-point offset
+// removed).
+TEST_F(SessionTest, PredictionCarriesThePositionAheadAndLeavesTheTrackingAlone) {
+  std::vector<track::Pose> plain, predicted;
+  SessionDescription d = describe();
+  d.input = (dir_->path() / "sweep_z").string();  // in view all along
+  Session(d).run([&](const FrameWork& w) { plain.push_back(w.pose); });
+  prediction::PredictorConfig pc;
+  pc.ahead_s = 0.040;
+  d.predict = pc;
+  Session(d).run([&](const FrameWork& w) { predicted.push_back(w.pose); });
+  ASSERT_EQ(plain.size(), predicted.size());
+  const eval::Truth truth = eval::read_truth_csv(dir_->path() / "sweep_z" / "truth.csv");
+  auto truth_at = [&](double t) {
+    const eval::TruthRow *before = nullptr, *after = nullptr;
+    for (const auto& [frame, rows] : truth.frames) {
+      const eval::TruthRow* r = truth.target(frame);
+      if (r == nullptr) continue;
+      if (r->time_s <= t) before = r;
+      if (r->time_s >= t) {
+        after = r;
+        break;
+      }
+    }
+    if (before == nullptr || after == nullptr) return std::optional<cv::Point3d>();
+    const double a =
+        after->time_s > before->time_s ? (t - before->time_s) / (after->time_s - before->time_s) : 0;
+    return std::optional<cv::Point3d>(before->position_mm + a * (after->position_mm - before->position_mm));
+  };
+  cv::Point3d offset(0, 0, 0);
+  int n = 0, with_prediction = 0;
+  for (size_t i = 0; i < plain.size(); ++i) {
+    EXPECT_TRUE(same_bits(plain[i].smoothed_mm.x, predicted[i].smoothed_mm.x)) << i;
+    EXPECT_FALSE(plain[i].predicted) << i;
+    if (!predicted[i].valid) continue;
+    EXPECT_TRUE(predicted[i].predicted) << i;
+    with_prediction += predicted[i].predicted;
+    offset += predicted[i].smoothed_mm - truth.target(predicted[i].frame_id)->position_mm;
+    ++n;
+  }
+  ASSERT_GT(n, 40) << "the tracker located too few frames of the sweep to measure";
+  offset *= 1.0 / n;
+  double e_smoothed = 0, e_predicted = 0;
+  int m = 0;
+  for (size_t i = 10; i < predicted.size(); ++i) {
+    const track::Pose& p = predicted[i];
+    if (!p.valid) continue;
+    const auto later = truth_at(truth.target(p.frame_id)->time_s + 0.040);
+    if (!later) continue;
+    e_smoothed += cv::norm(p.smoothed_mm - offset - *later);
+    e_predicted += cv::norm(p.predicted_mm - offset - *later);
+    ++m;
+  }
+  ASSERT_GT(m, 30);
+  std::printf("[prediction] 40 ms ahead on a depth sweep, %d frames: smoothed %.2f mm, predicted %.2f mm\n",
+              m, e_smoothed / m, e_predicted / m);
+  EXPECT_LT(e_predicted / m, 0.7 * e_smoothed / m)
+      << "mean error against the truth 40 ms later: smoothed " << e_smoothed / m << " mm, predicted "
+      << e_predicted / m << " mm over " << m << " frames";
 }
 
 TEST_F(SessionTest, RefusesWhatItCannotBuildNamingIt) {
