@@ -3,6 +3,6 @@
 find_package(fmt REQUIRED)
 add_library(headtrack_profiling machine.cpp percentiles.cpp latency_log.cpp svg_plot.cpp latency_report.cpp)
 target_include_directories(headtrack_profiling PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(headtrack_profiling PUBLIC headtrack::kernels headtrack::engine
+target_link_libraries(headtrack_profiling PUBLIC headtrack::kernels headtrack::engine headtrack::stages
                                           PRIVATE fmt::fmt opencv_core headtrack_warnings)
 add_library(headtrack::profiling ALIAS headtrack_profiling)

@@ -5,6 +5,9 @@
 #include <optional>
 #include <string_view>
 
+#include "io/frame_source.hpp"
+#include "io/text_input.hpp"
+
 namespace headtrack::profiling {
 namespace {
 
@@ -70,6 +73,8 @@ std::optional<Column> column_of(std::string_view name) {
   return std::nullopt;
 }
 
+constexpr int64_t kMaxTime = int64_t{1} << 62;
+
 class Parser {
  public:
   explicit Parser(std::string name) : name_(std::move(name)) {}
@@ -79,7 +84,8 @@ class Parser {
                           why);
   }
 
-  LatencyLog parse(std::istream& in) {
+  LatencyLog parse(std::istream& stream) {
+    io::TextLines in(stream, name_);
     LatencyLog log;
     log.name = name_;
     std::string line;
@@ -153,14 +159,15 @@ class Parser {
   }
 
  private:
-  bool next(std::istream& in, std::string& line) {
-    if (!std::getline(in, line)) {
-      return false;
+  bool next(io::TextLines& in, std::string& line) {
+    try {
+      if (!in.next(line)) {
+        return false;
+      }
+    } catch (const io::InputError& e) {
+      throw LatencyLogError(e.what());
     }
-    ++line_no_;
-    if (!line.empty() && line.back() == '\r') {
-      line.pop_back();
-    }
+    line_no_ = static_cast<std::size_t>(in.line_number());
     return true;
   }
 
@@ -215,9 +222,16 @@ class Parser {
       if (!f.empty()) {
         const auto parsed = parse_int(f);
         if (!parsed) {
-          fail("field " + std::to_string(i + 1) + " '" + std::string(f) + "' is not an integer");
+          fail("field " + std::to_string(i + 1) + " '" + std::string(f.substr(0, 40)) +
+               "' is not an integer");
         }
         v = *parsed;
+        // Steady-clock times (ns since boot) and frame ids: never negative, and far below 2^62 (146 years),
+        // so that the difference of any two cannot overflow.
+        if (v < 0 || v >= kMaxTime) {
+          fail("field " + std::to_string(i + 1) + " '" + std::string(f.substr(0, 40)) +
+               "' is outside [0, 2^62): not a time of this log");
+        }
       } else if (c.kind == K::frame_id) {
         fail("empty frame_id");
       }
@@ -304,12 +318,10 @@ LatencyLog parse_latency_log(std::istream& in, const std::string& name) {
 }
 
 LatencyLog read_latency_log(const std::filesystem::path& path) {
-  std::error_code ec;
-  if (!std::filesystem::exists(path, ec)) {
-    throw LatencyLogError(path.string() + ": no such file");
-  }
-  if (std::filesystem::is_directory(path, ec)) {
-    throw LatencyLogError(path.string() + ": is a folder, not a latency log");
+  try {
+    io::check_input_file(path, io::kMaxCsvBytes, "latency log");
+  } catch (const io::InputError& e) {
+    throw LatencyLogError(e.what());
   }
   std::ifstream in(path, std::ios::binary);
   if (!in) {

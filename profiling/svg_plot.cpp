@@ -147,9 +147,21 @@ std::vector<double> nice_ticks(double lo, double hi, int target) {
       break;
     }
   }
-  for (double t = std::ceil(lo / step) * step; t <= hi + step * 1e-9; t += step) {
+  // Ticks by index, never by adding the step: far from zero a step below the spacing of doubles would
+  // add nothing and the loop would never end (a log with times of 8e18 ns did that).
+  const double first = std::ceil(lo / step);
+  const double last = std::floor(hi / step + 1e-9);
+  if (!(last >= first) || last - first > 1000) {
+    ticks.push_back(lo);
+    if (hi != lo) ticks.push_back(hi);
+    return ticks;
+  }
+  for (double k = first; k <= last; k += 1) {
+    const double t = k * step;
+    if (!ticks.empty() && t <= ticks.back()) continue;  // steps too fine to tell apart here
     ticks.push_back(t == 0 ? 0 : t);
   }
+  if (ticks.empty()) ticks.push_back(lo);
   return ticks;
 }
 

@@ -11,6 +11,8 @@
 #include <iterator>
 #include <stdexcept>
 
+#include "io/atomic_file.hpp"
+
 namespace headtrack::engine {
 namespace {
 
@@ -74,20 +76,13 @@ std::string latency_log_columns() {
 
 LatencyLogWriter::LatencyLogWriter(std::filesystem::path path, LatencyLogOptions options)
     : path_(std::move(path)), options_(std::move(options)), ring_(options_.ring_capacity) {
-  const auto dir = path_.has_parent_path() ? path_.parent_path() : std::filesystem::path(".");
   if (path_.filename().empty()) {
     throw std::runtime_error("latency log " + path_.string() + ": not a file name");
   }
-  if (!std::filesystem::is_directory(dir)) {
-    throw std::runtime_error("latency log " + path_.string() + ": folder " + dir.string() +
-                             " does not exist");
-  }
-  tmp_path_ = dir / fmt::format(".{}.tmp.{}", path_.filename().string(), ::getpid());
-  file_ = std::fopen(tmp_path_.c_str(), "wb");
-  if (file_ == nullptr) {
-    throw std::runtime_error("latency log " + path_.string() + ": cannot create " + tmp_path_.string() +
-                             ": " + std::strerror(errno));
-  }
+  // A temporary file beside FILE renamed over it by close(); a FIFO or /dev/null is written in place;
+  // a folder or a device is refused (io/atomic_file.hpp).
+  out_ = std::make_unique<io::OutputFile>(path_, "latency log");
+  file_ = out_->stream();
   std::string source = options_.source;
   std::replace(source.begin(), source.end(), '\n', ' ');
   std::replace(source.begin(), source.end(), '\r', ' ');
@@ -106,11 +101,7 @@ LatencyLogWriter::~LatencyLogWriter() {
     return;
   }
   stop_thread();
-  if (file_ != nullptr) {
-    std::fclose(file_);
-  }
-  std::error_code ec;
-  std::filesystem::remove(tmp_path_, ec);
+  out_.reset();  // the temporary file goes with it
 }
 
 void LatencyLogWriter::run() {
@@ -168,27 +159,23 @@ LatencyLogWriter::Stats LatencyLogWriter::close() {
   if (std::fwrite(end.data(), 1, end.size(), file_) != end.size()) {
     write_failed_ = true;
   }
-  if (std::fflush(file_) != 0 || ::fsync(::fileno(file_)) != 0) {
-    write_failed_ = true;
-  }
-  const int saved_errno = errno;
-  if (std::fclose(file_) != 0) {
-    write_failed_ = true;
-  }
-  file_ = nullptr;
   closed_ = true;
-  std::error_code ec;
   if (write_failed_) {
-    std::filesystem::remove(tmp_path_, ec);
+    const int saved_errno = errno;
+    out_.reset();
+    file_ = nullptr;
     throw std::runtime_error("latency log " + path_.string() +
                              ": write failed: " + std::strerror(saved_errno));
   }
-  std::filesystem::rename(tmp_path_, path_, ec);
-  if (ec) {
-    const std::string why = ec.message();
-    std::filesystem::remove(tmp_path_, ec);
-    throw std::runtime_error("latency log " + path_.string() + ": cannot rename into place: " + why);
+  try {
+    out_->commit();
+  } catch (const std::exception& e) {
+    out_.reset();
+    file_ = nullptr;
+    throw std::runtime_error(e.what());
   }
+  out_.reset();
+  file_ = nullptr;
   return stats;
 }
 

@@ -17,9 +17,10 @@
 // how many records the writer lost because the ring was full (the writer fell behind); a file without
 // it is incomplete.
 //
-// Crash safety: the log is written under a temporary name beside FILE (".FILE.tmp.PID") and renamed to
-// FILE by close(); an existing FILE is replaced only then, whole. A writer destroyed without close()
-// (an exception unwound the run) removes its temporary file.
+// Crash safety: the log is written under a temporary name beside FILE (".FILE.tmp.PID.RANDOM",
+// io::OutputFile) and renamed to FILE by close(); an existing FILE is replaced only then, whole. A FIFO
+// or a character device (/dev/null) is written in place; a folder or another device is refused. A
+// writer destroyed without close() (an exception unwound the run) removes its temporary file.
 //
 // Threads: submit() may be called from any number of threads at once (the ring is a multi-producer
 // queue); it copies the record into a preallocated cell and returns: no lock, no allocation, no system
@@ -32,6 +33,7 @@
 #include <cstdint>
 #include <cstdio>
 #include <filesystem>
+#include <memory>
 #include <mutex>
 #include <string>
 #include <string_view>
@@ -39,6 +41,10 @@
 
 #include "engine/core/bounded_queue.hpp"
 #include "engine/core/latency_record.hpp"
+
+namespace headtrack::io {
+class OutputFile;
+}
 
 namespace headtrack::engine {
 
@@ -100,7 +106,7 @@ class LatencyLogWriter {
   void stop_thread();
 
   std::filesystem::path path_;
-  std::filesystem::path tmp_path_;
+  std::unique_ptr<io::OutputFile> out_;
   LatencyLogOptions options_;
   BoundedQueue<LatencyRecord> ring_;
   std::atomic<uint64_t> lost_{0};

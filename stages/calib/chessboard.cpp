@@ -12,6 +12,7 @@
 #include <set>
 
 #include "io/frame_source.hpp"
+#include "io/image_input.hpp"
 
 namespace headtrack::calib {
 namespace {
@@ -143,16 +144,7 @@ bool find_corners(const cv::Mat& gray, cv::Size inner_corners, std::vector<cv::P
 cv::Mat read_gray(const fs::path& file) {
   std::error_code ec;
   if (!fs::exists(file, ec)) throw io::InputError(fmt::format("{}: no such file", file.string()));
-  cv::Mat img;
-  try {
-    img = cv::imread(file.string(), cv::IMREAD_GRAYSCALE);
-  } catch (const cv::Exception& e) {
-    throw io::InputError(fmt::format("{}: cannot read the image ({})", file.string(), e.msg));
-  }
-  if (img.empty())
-    throw io::InputError(
-        fmt::format("{}: cannot read the image (unreadable or not an image)", file.string()));
-  return img;
+  return io::read_image(file, cv::IMREAD_GRAYSCALE, "chessboard image");
 }
 
 std::vector<ImagePair> find_image_pairs(const fs::path& dir) {

@@ -12,6 +12,8 @@
 
 #include "io/atomic_file.hpp"
 #include "io/frame_source.hpp"
+#include "io/limits.hpp"
+#include "io/yaml_file.hpp"
 
 namespace headtrack::calib {
 namespace {
@@ -58,6 +60,41 @@ std::string check_distortion(const cv::Mat& D, const char* name) {
   return {};
 }
 
+// Values no camera has: a focal length or principal point far outside what the image size allows, a
+// distortion coefficient beyond any lens model's range, a baseline of a kilometre or more. Caught here,
+// so that nonsense is refused with its name rather than rectified into an image of nothing.
+std::string check_plausible_intrinsics(const cv::Mat& K, const cv::Mat& D, const char* k_name,
+                                       const char* d_name, cv::Size size) {
+  cv::Mat k, d;
+  K.convertTo(k, CV_64F);
+  D.convertTo(d, CV_64F);
+  const double side = std::max(size.width, size.height);
+  const double fx = k.at<double>(0, 0), fy = k.at<double>(1, 1);
+  const double cx = k.at<double>(0, 2), cy = k.at<double>(1, 2);
+  // From a fisheye's 0.1 x the image size to a 0.5 degree telephoto's 100 x.
+  if (fx < 0.1 * side || fx > 100 * side || fy < 0.1 * side || fy > 100 * side) {
+    return fmt::format(
+        "{} has a focal length of {:g} x {:g} px, not plausible for a {}x{} image (0.1 to 100 "
+        "times its size)",
+        k_name, fx, fy, size.width, size.height);
+  }
+  if (fx / fy > 5 || fy / fx > 5)
+    return fmt::format("{} has pixels more than 5 times as wide as high", k_name);
+  if (cx < -0.5 * size.width || cx > 1.5 * size.width || cy < -0.5 * size.height || cy > 1.5 * size.height) {
+    return fmt::format("{} has its principal point ({:g}, {:g}) far outside the {}x{} image", k_name, cx, cy,
+                       size.width, size.height);
+  }
+  if (k.at<double>(0, 1) != 0 && std::abs(k.at<double>(0, 1)) > fx)
+    return fmt::format("{} has a skew larger than its focal length", k_name);
+  for (int i = 0; i < static_cast<int>(d.total()); ++i) {
+    if (std::abs(d.at<double>(i)) > 1000) {
+      return fmt::format("{} coefficient {} is {:g}, beyond any lens model's range (|d| <= 1000)", d_name, i,
+                         d.at<double>(i));
+    }
+  }
+  return {};
+}
+
 std::string check_calibration(const StereoCalibration& c) {
   if (c.image_size.width <= 0 || c.image_size.height <= 0) {
     return fmt::format("image_size {}x{} is not a positive size", c.image_size.width, c.image_size.height);
@@ -79,7 +116,24 @@ std::string check_calibration(const StereoCalibration& c) {
   }
   if (auto e = check_matrix(c.T.reshape(1, 3), "T", 3, 1); !e.empty()) return e;
   if (cv::norm(c.T) <= 0) return "T is zero: the cameras would have no baseline";
+  if (cv::norm(c.T) >= 1e6)
+    return fmt::format("T is {:g} units long: not a baseline of a camera pair", cv::norm(c.T));
+  for (const auto& e : {check_plausible_intrinsics(c.K1, c.D1, "K1", "D1", c.image_size),
+                        check_plausible_intrinsics(c.K2, c.D2, "K2", "D2", c.image_size)}) {
+    if (!e.empty()) return e;
+  }
   return {};
+}
+
+// The fraction of a rectified image's pixels whose source lies inside the raw image (fixed-point map).
+double inside_fraction(const cv::Mat& map_xy, cv::Size raw) {
+  int64_t inside = 0;
+  for (int y = 0; y < map_xy.rows; ++y) {
+    const auto* p = map_xy.ptr<cv::Vec2s>(y);
+    for (int x = 0; x < map_xy.cols; ++x)
+      inside += p[x][0] >= 0 && p[x][0] < raw.width && p[x][1] >= 0 && p[x][1] < raw.height;
+  }
+  return static_cast<double>(inside) / static_cast<double>(map_xy.total());
 }
 
 cv::Mat to_double(const cv::Mat& m, int rows) {
@@ -88,53 +142,23 @@ cv::Mat to_double(const cv::Mat& m, int rows) {
   return d;
 }
 
-cv::Mat read_matrix(const cv::FileStorage& store, const char* name, const fs::path& file) {
-  const cv::FileNode node = store[name];
-  if (node.empty() || node.isNone()) return {};
-  cv::Mat m;
-  try {
-    node >> m;
-  } catch (const cv::Exception&) {
-    m.release();
-  }
-  if (m.empty()) throw io::InputError(fmt::format("{}: {} is not a matrix", file.string(), name));
-  return m;
-}
-
 }  // namespace
 
 StereoCalibration load_calibration(const fs::path& file) {
   std::error_code ec;
   if (!fs::exists(file, ec)) throw io::InputError(fmt::format("{}: no such calibration file", file.string()));
-  if (fs::is_directory(file, ec))
-    throw io::InputError(fmt::format("{}: is a folder, not a calibration file", file.string()));
-  if (::access(file.c_str(), R_OK) != 0) {
-    throw io::InputError(fmt::format("{}: cannot read: {}", file.string(), std::strerror(errno)));
-  }
-  cv::FileStorage store;
-  try {
-    store.open(file.string(), cv::FileStorage::READ | cv::FileStorage::FORMAT_AUTO);
-  } catch (const cv::Exception& e) {
-    throw io::InputError(
-        fmt::format("{}: not a readable OpenCV FileStorage file ({})", file.string(), e.msg));
-  }
-  if (!store.isOpened())
-    throw io::InputError(fmt::format("{}: not a readable OpenCV FileStorage file", file.string()));
-
+  const io::YamlFile y(file, "calibration file");
+  const cv::FileNode& root = y.root();
+  y.only(root, {"image_size", "K1", "D1", "K2", "D2", "R", "T", "rms", "left_rms", "right_rms", "views",
+                "per_view_errors", "skipped_views"});
   StereoCalibration c;
-  const cv::FileNode size = store["image_size"];
-  if (size.empty() || size.isNone())
-    throw io::InputError(fmt::format("{}: image_size is missing", file.string()));
-  if (!size.isSeq() || size.size() != 2 || !size[0].isInt() || !size[1].isInt()) {
-    throw io::InputError(fmt::format("{}: image_size must be [width, height]", file.string()));
-  }
-  c.image_size = cv::Size(static_cast<int>(size[0]), static_cast<int>(size[1]));
-  c.K1 = read_matrix(store, "K1", file);
-  c.D1 = read_matrix(store, "D1", file);
-  c.K2 = read_matrix(store, "K2", file);
-  c.D2 = read_matrix(store, "D2", file);
-  c.R = read_matrix(store, "R", file);
-  c.T = read_matrix(store, "T", file);
+  c.image_size = y.frame_size(root, "image_size");
+  c.K1 = y.matrix(root, "K1", 3, 3);
+  c.D1 = y.matrix(root, "D1", 14, 14);
+  c.K2 = y.matrix(root, "K2", 3, 3);
+  c.D2 = y.matrix(root, "D2", 14, 14);
+  c.R = y.matrix(root, "R", 3, 3);
+  c.T = y.matrix(root, "T", 3, 3);
   if (auto e = check_calibration(c); !e.empty())
     throw io::InputError(fmt::format("{}: {}", file.string(), e));
   c.K1 = to_double(c.K1, 3);
@@ -146,34 +170,25 @@ StereoCalibration load_calibration(const fs::path& file) {
 
   // The optional quality fields: read when present, refused when present and malformed.
   auto& q = c.quality;
-  auto read_real = [&](const char* name, double& out) {
-    const cv::FileNode n = store[name];
-    if (n.empty() || n.isNone()) return;
-    if (!n.isReal() && !n.isInt())
-      throw io::InputError(fmt::format("{}: {} is not a number", file.string(), name));
-    out = static_cast<double>(n);
-  };
-  read_real("rms", q.rms_px);
-  read_real("left_rms", q.left_rms_px);
-  read_real("right_rms", q.right_rms_px);
+  if (y.has(root, "rms")) q.rms_px = y.real(root, "rms", 0, 1e6);
+  if (y.has(root, "left_rms")) q.left_rms_px = y.real(root, "left_rms", 0, 1e6);
+  if (y.has(root, "right_rms")) q.right_rms_px = y.real(root, "right_rms", 0, 1e6);
   auto read_strings = [&](const char* name, std::vector<std::string>& out) {
-    const cv::FileNode n = store[name];
-    if (n.empty() || n.isNone()) return;
-    if (!n.isSeq()) throw io::InputError(fmt::format("{}: {} is not a list", file.string(), name));
-    for (const auto& item : n) {
-      if (!item.isString())
-        throw io::InputError(fmt::format("{}: {} holds a value that is not text", file.string(), name));
-      out.push_back(static_cast<std::string>(item));
-    }
+    if (!y.has(root, name)) return;
+    const cv::FileNode n = root[name];
+    if (!n.isSeq()) y.fail(fmt::format("'{}' is not a list", name));
+    int i = 0;
+    for (const auto& item : n) out.push_back(y.text_value(item, fmt::format("{}[{}]", name, i++)));
   };
   read_strings("views", q.view_names);
   read_strings("skipped_views", q.skipped);
-  if (cv::Mat e = read_matrix(store, "per_view_errors", file); !e.empty()) {
-    if (e.cols != 2 || e.channels() != 1 || static_cast<size_t>(e.rows) != q.view_names.size()) {
+  if (y.has(root, "per_view_errors")) {
+    const cv::Mat e = y.matrix(root, "per_view_errors", 100000, 2);
+    if (e.cols != 2 || static_cast<size_t>(e.rows) != q.view_names.size()) {
       throw io::InputError(fmt::format("{}: per_view_errors is {}x{}, expected one row of 2 per view ({})",
                                        file.string(), e.rows, e.cols, q.view_names.size()));
     }
-    e.convertTo(q.per_view_errors, CV_64F);
+    q.per_view_errors = e;
   }
   return c;
 }
@@ -218,6 +233,21 @@ Rectification rectify(const StereoCalibration& calib) {
   cv::initUndistortRectifyMap(calib.K2, calib.D2, r.R2, r.P2, calib.image_size, CV_16SC2, r.map2x, r.map2y);
   r.focal_px = r.P1.at<double>(0, 0);
   r.baseline = cv::norm(calib.T);
+  // A calibration that passes every field's check can still rectify into nothing (distortion that folds
+  // the image, cameras that do not look the same way): refuse one whose rectified images would come
+  // mostly from outside the cameras' views.
+  if (!cv::checkRange(r.Q) || !(r.focal_px > 0)) {
+    throw io::InputError("the calibration does not rectify (its rectified projection is not finite)");
+  }
+  for (const auto& [map, name] : {std::pair{&r.map1x, "left"}, std::pair{&r.map2x, "right"}}) {
+    const double inside = inside_fraction(*map, calib.image_size);
+    if (inside < 0.25) {
+      throw io::InputError(fmt::format(
+          "the calibration does not rectify: only {:.0f} % of the rectified {} image comes from inside the "
+          "camera's view (distortion or rotation not plausible)",
+          100 * inside, name));
+    }
+  }
   return r;
 }
 

@@ -12,6 +12,10 @@
 #include <sstream>
 
 #include "io/frame_source.hpp"
+#include "io/image_input.hpp"
+#include "io/limits.hpp"
+#include "io/strict_number.hpp"
+#include "io/text_input.hpp"
 #include "track/pose_csv.hpp"
 
 namespace headtrack::eval {
@@ -24,39 +28,67 @@ constexpr const char* kTruthColumns =
     "frame,time_s,person,name,visible,x_mm,y_mm,z_mm,left_x,left_y,right_x,right_y,face_w,face_h,disparity,"
     "visible_left,visible_right,fraction_left,fraction_right";
 
-std::vector<std::string> split(const std::string& line) {
-  std::vector<std::string> out;
-  std::string cell;
-  std::istringstream s(line);
-  while (std::getline(s, cell, ',')) out.push_back(cell);
-  if (!line.empty() && line.back() == ',') out.emplace_back();
-  return out;
-}
+// Every value of truth.csv is a coordinate, a size or a time of a real scene: finite and within
+// +-10^7 (mm, pixels, seconds).
+constexpr double kMaxMagnitude = 1e7;
 
-double number(const std::string& s, const std::string& column, const std::string& where) {
-  errno = 0;
-  char* end = nullptr;
-  const double v = std::strtod(s.c_str(), &end);
-  if (s.empty() || end != s.c_str() + s.size() || errno == ERANGE || !std::isfinite(v)) {
-    throw io::InputError(fmt::format("{}: column {}: '{}' is not a number", where, column, s));
+double number(std::string_view s, const std::string& column, const std::string& where) {
+  const auto v = io::parse_real(s);
+  if (!v || std::abs(*v) > kMaxMagnitude) {
+    throw io::InputError(fmt::format("{}: column {}: '{}' is not a number (finite, at most 1e7)", where,
+                                     column, std::string(s.substr(0, 40))));
   }
-  return v;
+  return *v;
 }
 
-int64_t integer(const std::string& s, const std::string& column, const std::string& where) {
-  errno = 0;
-  char* end = nullptr;
-  const long long v = std::strtoll(s.c_str(), &end, 10);
-  if (s.empty() || end != s.c_str() + s.size() || errno == ERANGE) {
-    throw io::InputError(fmt::format("{}: column {}: '{}' is not an integer", where, column, s));
+int64_t integer(std::string_view s, const std::string& column, const std::string& where) {
+  const auto v = io::parse_integer(s);
+  if (!v) {
+    throw io::InputError(
+        fmt::format("{}: column {}: '{}' is not an integer", where, column, std::string(s.substr(0, 40))));
   }
-  return v;
+  return *v;
 }
 
-bool flag(const std::string& s, const std::string& column, const std::string& where) {
-  if (s == "0") return false;
-  if (s == "1") return true;
-  throw io::InputError(fmt::format("{}: column {}: '{}' is not 0 or 1", where, column, s));
+bool flag(std::string_view s, const std::string& column, const std::string& where) {
+  const auto v = io::parse_flag(s);
+  if (!v) {
+    throw io::InputError(
+        fmt::format("{}: column {}: '{}' is not 0 or 1", where, column, std::string(s.substr(0, 40))));
+  }
+  return *v;
+}
+
+// "# rig: 320x240, f = 523.2 px, principal point (159.5, 119.5), baseline 300 mm[, ...]"
+std::optional<RigInfo> parse_rig(std::string_view line) {
+  RigInfo r;
+  auto take = [&](std::string_view literal) {
+    if (line.substr(0, literal.size()) != literal) return false;
+    line.remove_prefix(literal.size());
+    return true;
+  };
+  auto value = [&](const char* stop, double& out) {
+    const size_t end = line.find(stop);
+    if (end == std::string_view::npos) return false;
+    const auto v = io::parse_real(line.substr(0, end));
+    if (!v) return false;
+    out = *v;
+    line.remove_prefix(end);
+    return true;
+  };
+  double w = 0, h = 0;
+  if (!take("# rig: ") || !value("x", w) || !take("x") || !value(",", h) || !take(", f = ") ||
+      !value(" px", r.focal_px) || !take(" px, principal point (") || !value(",", r.cx) || !take(", ") ||
+      !value(")", r.cy) || !take("), baseline ") || !value(" mm", r.baseline_mm)) {
+    return std::nullopt;
+  }
+  if (w != std::floor(w) || h != std::floor(h) || w < 1 || h < 1 || w > 1e6 || h > 1e6) return std::nullopt;
+  r.width = static_cast<int>(w);
+  r.height = static_cast<int>(h);
+  if (!(r.focal_px > 0 && r.focal_px < kMaxMagnitude && r.baseline_mm > 0 && r.baseline_mm < kMaxMagnitude &&
+        std::abs(r.cx) < kMaxMagnitude && std::abs(r.cy) < kMaxMagnitude))
+    return std::nullopt;
+  return r;
 }
 
 }  // namespace
@@ -70,28 +102,27 @@ const TruthRow* Truth::target(int64_t frame) const {
   return nullptr;
 }
 
-Truth parse_truth_csv(std::istream& in, const std::string& name) {
+namespace {
+
+Truth parse_truth(io::TextLines& in, const std::string& name) {
   Truth t;
   t.file = name;
   std::string line;
-  int n = 0;
   bool rig = false, header = false;
   std::set<std::pair<int64_t, int>> seen;
   bool any_target = false;
-  while (std::getline(in, line)) {
-    ++n;
-    if (!line.empty() && line.back() == '\r') line.pop_back();
-    const std::string where = fmt::format("'{}' line {}", name, n);
+  while (in.next(line)) {
+    const std::string where = fmt::format("'{}' line {}", name, in.line_number());
     if (line.empty()) continue;
     if (line[0] == '#') {
       if (line.rfind("# rig:", 0) == 0) {
-        RigInfo r;
-        if (std::sscanf(line.c_str(), "# rig: %dx%d, f = %lf px, principal point (%lf, %lf), baseline %lf mm",
-                        &r.width, &r.height, &r.focal_px, &r.cx, &r.cy, &r.baseline_mm) != 6 ||
-            r.width <= 0 || r.height <= 0 || r.focal_px <= 0 || r.baseline_mm <= 0) {
-          throw io::InputError(where + ": malformed '# rig:' line");
-        }
-        t.rig = r;
+        const auto r = parse_rig(line);
+        if (!r)
+          throw io::InputError(where +
+                               ": malformed '# rig:' line (expected '# rig: WxH, f = F px, "
+                               "principal point (CX, CY), baseline B mm', positive and finite)");
+        io::check_frame_size(r->width, r->height, where + ": the rig's image size");
+        t.rig = *r;
         rig = true;
       }
       continue;
@@ -104,15 +135,15 @@ Truth parse_truth_csv(std::istream& in, const std::string& name) {
       header = true;
       continue;
     }
-    const auto c = split(line);
+    const auto c = io::split_fields(line, ',');
     if (c.size() != 19)
       throw io::InputError(fmt::format("{}: expected 19 columns, found {}", where, c.size()));
     TruthRow r;
-    r.line = n;
+    r.line = in.line_number();
     r.frame = integer(c[0], "frame", where);
     r.time_s = number(c[1], "time_s", where);
-    r.person = static_cast<int>(integer(c[2], "person", where));
-    r.name = c[3];
+    const int64_t person = integer(c[2], "person", where);
+    r.name = std::string(c[3]);
     r.visible = flag(c[4], "visible", where);
     r.position_mm = {number(c[5], "x_mm", where), number(c[6], "y_mm", where), number(c[7], "z_mm", where)};
     r.left = {number(c[8], "left_x", where), number(c[9], "left_y", where)};
@@ -125,7 +156,14 @@ Truth parse_truth_csv(std::istream& in, const std::string& name) {
     r.fraction_left = number(c[17], "fraction_left", where);
     r.fraction_right = number(c[18], "fraction_right", where);
     if (r.frame < 0) throw io::InputError(where + ": negative frame");
-    if (r.person < 1) throw io::InputError(where + ": person must be 1 or more");
+    if (person < 1 || person > 254) throw io::InputError(where + ": person must be 1 to 254 (a label)");
+    r.person = static_cast<int>(person);
+    if (!(r.face_w > 0 && r.face_h > 0)) throw io::InputError(where + ": face_w and face_h must be positive");
+    if (r.time_s < 0) throw io::InputError(where + ": negative time_s");
+    if (!(r.fraction_left >= 0 && r.fraction_left <= 1 && r.fraction_right >= 0 && r.fraction_right <= 1))
+      throw io::InputError(where + ": fraction_left and fraction_right must be within 0..1");
+    if (r.visible != (r.visible_left && r.visible_right))
+      throw io::InputError(where + ": visible must be visible_left and visible_right");
     if (!seen.insert({r.frame, r.person}).second) {
       throw io::InputError(fmt::format("{}: frame {} person {} appears twice", where, r.frame, r.person));
     }
@@ -140,10 +178,16 @@ Truth parse_truth_csv(std::istream& in, const std::string& name) {
   return t;
 }
 
+}  // namespace
+
+Truth parse_truth_csv(std::istream& in, const std::string& name) {
+  io::TextLines lines(in, name);
+  return parse_truth(lines, name);
+}
+
 Truth read_truth_csv(const fs::path& path) {
-  std::ifstream in(path);
-  if (!in) throw io::InputError("cannot read '" + path.string() + "'");
-  return parse_truth_csv(in, path.string());
+  io::TextLines lines(path, "truth file");
+  return parse_truth(lines, path.string());
 }
 
 LabelMaps::LabelMaps(fs::path dir, cv::Size expected) : dir_(std::move(dir)), size_(expected) {
@@ -160,8 +204,7 @@ int LabelMaps::label(int64_t frame, track::Side side, cv::Point pixel) {
     const fs::path file =
         dir_ / (side == track::Side::kRight ? "right" : "left") / fmt::format("{:06d}.png", frame);
     if (!fs::exists(file)) throw io::InputError(fmt::format("label map '{}' is missing", file.string()));
-    cv::Mat m = cv::imread(file.string(), cv::IMREAD_UNCHANGED);
-    if (m.empty()) throw io::InputError(fmt::format("label map '{}' cannot be decoded", file.string()));
+    cv::Mat m = io::read_image(file, cv::IMREAD_UNCHANGED, "label map");
     if (m.type() != CV_8UC1)
       throw io::InputError(fmt::format("label map '{}' is not 8-bit single-channel", file.string()));
     if (m.size() != size_) {
@@ -179,18 +222,7 @@ int LabelMaps::label(int64_t frame, track::Side side, cv::Point pixel) {
 PoseFile read_poses_for(const fs::path& path, const Truth& truth) {
   PoseFile f;
   f.file = path.string();
-  f.poses = track::read_pose_csv(path);
-  // read_pose_csv skips empty lines; number the non-empty ones after the header the same way.
-  std::ifstream in(path);
-  std::string line;
-  int n = 0;
-  while (std::getline(in, line)) {
-    ++n;
-    if (n > 1 && !line.empty()) f.lines.push_back(n);
-  }
-  if (f.lines.size() != f.poses.size()) {
-    throw io::InputError("'" + f.file + "': changed while being read");
-  }
+  f.poses = track::read_pose_csv(path, &f.lines);
   std::set<int64_t> seen;
   for (size_t i = 0; i < f.poses.size(); ++i) {
     const int64_t id = f.poses[i].frame_id;

@@ -9,6 +9,9 @@
 #include <string>
 
 #include "io/frame_source.hpp"
+#include "io/image_input.hpp"
+#include "io/limits.hpp"
+#include "io/text_input.hpp"
 
 namespace headtrack::io::detail {
 
@@ -22,34 +25,16 @@ using File = std::unique_ptr<std::FILE, FileCloser>;
 }  // namespace
 
 void read_file_bytes(const std::filesystem::path& file, std::vector<unsigned char>& bytes) {
-  File f(std::fopen(file.c_str(), "rb"));
-  if (!f) throw InputError(file.string() + ": cannot open: " + std::strerror(errno));
-  if (std::fseek(f.get(), 0, SEEK_END) != 0)
-    throw InputError(file.string() + ": cannot read: " + std::strerror(errno));
-  const long length = std::ftell(f.get());
-  if (length < 0) throw InputError(file.string() + ": cannot read: " + std::strerror(errno));
-  std::rewind(f.get());
-  bytes.resize(static_cast<size_t>(length));
-  if (length > 0 && std::fread(bytes.data(), 1, bytes.size(), f.get()) != bytes.size()) {
-    throw InputError(file.string() + ": cannot read: " + std::strerror(errno));
-  }
+  read_input_bytes(file, kMaxImageFileBytes, "image file", bytes);
 }
 
 void decode_image(const std::filesystem::path& file, const std::vector<unsigned char>& bytes,
                   cv::Mat& decoded) {
-  if (bytes.empty()) throw InputError(file.string() + ": empty file, not an image");
-  // A header over the bytes, no copy. `decoded` is released first: imdecode leaves its output untouched
-  // when the header cannot be read (a truncated file), which would pass the previous frame off as
-  // this one. So the decoder allocates one image per call; the caller's buffers are still filled in
-  // place from it.
-  const cv::Mat raw(1, static_cast<int>(bytes.size()), CV_8UC1, const_cast<unsigned char*>(bytes.data()));
+  // The header is checked against the frame limits before anything is decoded; the decoder allocates
+  // one image per call (the caller's buffers are still filled in place from it), so a truncated file
+  // can never pass the previous frame off as this one.
   decoded.release();
-  try {
-    cv::imdecode(raw, cv::IMREAD_UNCHANGED, &decoded);
-  } catch (const cv::Exception& e) {
-    throw InputError(file.string() + ": cannot decode image: " + e.what());
-  }
-  if (decoded.empty()) throw InputError(file.string() + ": cannot decode image (corrupt or not an image)");
+  decoded = decode_image_checked(file, bytes.data(), bytes.size(), cv::IMREAD_UNCHANGED);
 }
 
 void to_gray(const std::filesystem::path& file, const cv::Mat& image, cv::Mat& out) {

@@ -1,9 +1,8 @@
 #include "io/recording.hpp"
 
-#include <fcntl.h>  // AT_FDCWD
 #include <unistd.h>
 
-#include <atomic>
+#include <algorithm>
 #include <cerrno>
 #include <charconv>
 #include <cmath>
@@ -16,7 +15,12 @@
 #include <system_error>
 #include <utility>
 
+#include "io/atomic_file.hpp"
 #include "io/image_file.hpp"
+#include "io/limits.hpp"
+#include "io/strict_number.hpp"
+#include "io/text_input.hpp"
+#include "io/yaml_file.hpp"
 
 namespace headtrack::io {
 
@@ -34,62 +38,54 @@ std::string quoted(const fs::path& p) {
   return p.string();
 }
 
-// Reads a required number from meta.yml; FileStorage gives 0 for a missing key, so check the node.
-double read_number(const cv::FileStorage& fs, const fs::path& file, const char* key) {
-  const cv::FileNode node = fs[key];
-  if (node.empty() || node.isNone()) throw InputError(quoted(file) + ": missing '" + key + "'");
-  if (!node.isInt() && !node.isReal()) throw InputError(quoted(file) + ": '" + key + "' is not a number");
-  return node.real();
-}
-
-int64_t read_integer(const cv::FileStorage& fs, const fs::path& file, const char* key) {
-  const double v = read_number(fs, file, key);
-  if (v != std::floor(v)) throw InputError(quoted(file) + ": '" + key + "' is not a whole number");
-  return static_cast<int64_t>(v);
-}
-
-std::string trim_cr(std::string line) {
-  while (!line.empty() && (line.back() == '\r' || line.back() == ' ' || line.back() == '\t')) line.pop_back();
-  return line;
-}
-
-// Parses "a,b,c" of three integers; false on anything else.
-bool parse_row(const std::string& line, FrameInfo& row) {
-  const char* p = line.data();
-  const char* end = line.data() + line.size();
-  int64_t* fields[3] = {&row.frame_id, &row.left_timestamp_ns, &row.right_timestamp_ns};
-  for (int i = 0; i < 3; ++i) {
-    const auto [next, ec] = std::from_chars(p, end, *fields[i]);
-    if (ec != std::errc() || next == p) return false;
-    p = next;
-    if (i < 2) {
-      if (p == end || *p != ',') return false;
-      ++p;
-    }
-  }
-  return p == end;
-}
-
 std::vector<FrameInfo> read_timestamps(const fs::path& dir, int64_t frame_count) {
   const fs::path file = dir / kTimestampsFile;
-  std::ifstream in(file);
-  if (!in) throw InputError(quoted(file) + ": missing or unreadable");
+  TextLines in(file, "timestamps file");
   std::string line;
-  if (!std::getline(in, line) || trim_cr(line) != kTimestampsHeader) {
+  if (!in.next(line) || line != kTimestampsHeader) {
     throw InputError(quoted(file) + ": first line must be '" + kTimestampsHeader + "'");
   }
+  // Frame ids increase from row to row (a live capture's may have gaps) and each camera's times never go
+  // back: a recording is one pass through time, and the poses of a run are matched to the truth by
+  // frame id, so a permuted or repeated id would pair poses with the wrong frames.
   std::vector<FrameInfo> rows;
-  rows.reserve(static_cast<size_t>(frame_count));
-  int line_no = 1;
-  while (std::getline(in, line)) {
-    ++line_no;
-    line = trim_cr(line);
+  while (in.next(line)) {
     if (line.empty()) continue;
+    const auto fields = split_fields(line, ',');
     FrameInfo row;
-    if (!parse_row(line, row)) {
-      throw InputError(quoted(file) + ": line " + std::to_string(line_no) +
-                       ": expected frame_id,left_ns,right_ns, got '" + line.substr(0, 80) + "'");
+    int64_t values[3] = {0, 0, 0};
+    bool ok = fields.size() == 3;
+    for (size_t i = 0; ok && i < 3; ++i) {
+      const auto v = parse_integer(fields[i]);
+      ok = v.has_value();
+      values[i] = v.value_or(0);
     }
+    if (!ok) {
+      throw InputError(in.where() + ": expected frame_id,left_ns,right_ns (three integers), got '" +
+                       line.substr(0, 80) + "'");
+    }
+    const int64_t* id = &values[0];
+    const int64_t* l = &values[1];
+    const int64_t* r = &values[2];
+    const auto n = static_cast<int64_t>(rows.size());
+    if (n >= frame_count) {
+      throw InputError(quoted(file) + ": more rows than the " + std::to_string(frame_count) + " frames " +
+                       quoted(dir / kMetaFile) + " says");
+    }
+    if (*id < 0 || (n > 0 && *id <= rows.back().frame_id)) {
+      throw InputError(in.where() + ": frame_id " + std::to_string(*id) +
+                       (n > 0 ? " does not follow " + std::to_string(rows.back().frame_id) : std::string()) +
+                       " (frame ids must be non-negative and increase from row to row)");
+    }
+    if (*l < 0 || *r < 0) throw InputError(in.where() + ": a timestamp is negative");
+    if (!rows.empty() && (*l < rows.back().left_timestamp_ns || *r < rows.back().right_timestamp_ns)) {
+      throw InputError(in.where() + ": a timestamp goes back in time (" + std::to_string(*l) + "," +
+                       std::to_string(*r) + " after " + std::to_string(rows.back().left_timestamp_ns) + "," +
+                       std::to_string(rows.back().right_timestamp_ns) + ")");
+    }
+    row.frame_id = *id;
+    row.left_timestamp_ns = *l;
+    row.right_timestamp_ns = *r;
     rows.push_back(row);
   }
   if (static_cast<int64_t>(rows.size()) != frame_count) {
@@ -99,37 +95,50 @@ std::vector<FrameInfo> read_timestamps(const fs::path& dir, int64_t frame_count)
   return rows;
 }
 
-// True for "NNNNNN.png" naming a frame index below frame_count.
-bool is_frame_of_recording(const std::string& name, int64_t frame_count) {
-  if (name.size() != 10 || name.substr(6) != ".png") return false;
-  int64_t index = -1;
-  const auto [p, ec] = std::from_chars(name.data(), name.data() + 6, index);
-  return ec == std::errc() && p == name.data() + 6 && index >= 0 && index < frame_count;
+// Frame files "NNNNNN.png" with an index below 10^6 (frame_file_name's width; larger indexes have more
+// digits); -1 for any other name.
+int64_t frame_index_of(const std::string& name) {
+  if (name.size() < 10 || name.compare(name.size() - 4, 4, ".png") != 0) return -1;
+  const std::string digits = name.substr(0, name.size() - 4);
+  if (digits.size() > 12) return -1;
+  for (char c : digits)
+    if (!std::isdigit(static_cast<unsigned char>(c))) return -1;
+  const int64_t index = std::stoll(digits);
+  return frame_file_name(index) == name ? index : -1;
 }
 
+// One listing of the folder (never one lookup per frame meta.yml claims): every frame 0..count-1 is
+// there as a regular file, and no other frame file is.
 void check_frame_files(const fs::path& dir, const char* side, int64_t frame_count) {
   const fs::path folder = dir / side;
   std::error_code ec;
   if (!fs::is_directory(folder, ec))
     throw InputError(quoted(folder) + ": missing folder of " + side + " frames");
-  for (int64_t i = 0; i < frame_count; ++i) {
-    const fs::path file = folder / frame_file_name(i);
-    if (!fs::is_regular_file(file, ec)) {
-      throw InputError(quoted(file) + ": missing frame (" + quoted(dir / kMetaFile) + " says " +
-                       std::to_string(frame_count) + " frames)");
-    }
-  }
-  // A frame file beyond the count means meta.yml and the folder disagree; say so rather than
-  // silently ignoring frames. Files that are not frames (notes, thumbnails) are left alone.
+  // Names are canonical (frame_index_of), so distinct entries are distinct frames.
+  std::vector<int64_t> found;
   for (const auto& entry : fs::directory_iterator(folder, ec)) {
     const std::string name = entry.path().filename().string();
-    if (entry.path().extension() == ".png" && !is_frame_of_recording(name, frame_count)) {
+    if (entry.path().extension() != ".png") continue;  // notes, thumbnails: left alone
+    const int64_t index = frame_index_of(name);
+    if (index < 0 || index >= frame_count) {
       throw InputError(quoted(entry.path()) + ": unexpected frame file (" + quoted(dir / kMetaFile) +
                        " says " + std::to_string(frame_count) + " frames, named 000000.png to " +
                        (frame_count > 0 ? frame_file_name(frame_count - 1) : std::string("none")) + ")");
     }
+    if (!entry.is_regular_file(ec))
+      throw InputError(quoted(entry.path()) + ": not a regular file (a frame must be a PNG file)");
+    found.push_back(index);
   }
   if (ec) throw InputError(quoted(folder) + ": cannot list: " + ec.message());
+  if (static_cast<int64_t>(found.size()) != frame_count) {
+    std::sort(found.begin(), found.end());
+    int64_t missing = 0;
+    while (missing < static_cast<int64_t>(found.size()) && found[static_cast<size_t>(missing)] == missing)
+      ++missing;
+    throw InputError(quoted(folder / frame_file_name(missing)) + ": missing frame (" +
+                     quoted(dir / kMetaFile) + " says " + std::to_string(frame_count) + " frames, " +
+                     std::to_string(found.size()) + " are there)");
+  }
 }
 
 // A folder that --force / overwrite may replace: a recording, or nothing at all.
@@ -161,38 +170,28 @@ RecordingMeta read_meta(const fs::path& dir) {
   const fs::path file = dir / kMetaFile;
   std::error_code ec;
   if (!fs::is_directory(dir, ec)) throw InputError(quoted(dir) + ": no such recording folder");
-  if (!fs::is_regular_file(file, ec))
+  if (!fs::exists(file, ec))
     throw InputError(quoted(file) + ": missing (is " + quoted(dir) + " a recording?)");
-  cv::FileStorage fs;
-  try {
-    if (!fs.open(file.string(), cv::FileStorage::READ | cv::FileStorage::FORMAT_YAML)) {
-      throw InputError(quoted(file) + ": cannot open");
-    }
-  } catch (const cv::Exception& e) {
-    throw InputError(quoted(file) + ": corrupt (not readable as YAML): " + e.msg);
-  }
+  const YamlFile yml(file, "recording's meta.yml");
+  const cv::FileNode& root = yml.root();
   RecordingMeta meta;
-  try {
-    const int64_t width = read_integer(fs, file, "width");
-    const int64_t height = read_integer(fs, file, "height");
-    if (width <= 0 || height <= 0 || width > 1 << 16 || height > 1 << 16) {
-      throw InputError(quoted(file) + ": bad frame size " + std::to_string(width) + "x" +
-                       std::to_string(height));
-    }
-    meta.size = cv::Size(static_cast<int>(width), static_cast<int>(height));
-    meta.fps = read_number(fs, file, "fps");
-    if (!(meta.fps > 0) || !std::isfinite(meta.fps))
-      throw InputError(quoted(file) + ": 'fps' must be positive");
-    meta.frame_count = read_integer(fs, file, "frame_count");
-    if (meta.frame_count < 0) throw InputError(quoted(file) + ": 'frame_count' is negative");
-    const cv::FileNode source = fs["source"];
-    if (!source.empty() && !source.isNone()) {
-      if (!source.isString()) throw InputError(quoted(file) + ": 'source' is not a string");
-      meta.source = source.string();
-    }
-  } catch (const cv::Exception& e) {
-    throw InputError(quoted(file) + ": corrupt: " + e.msg);
+  const int64_t width = yml.integer(root, "width", INT32_MIN, INT32_MAX);
+  const int64_t height = yml.integer(root, "height", INT32_MIN, INT32_MAX);
+  check_frame_size(width, height, quoted(file));
+  meta.size = cv::Size(static_cast<int>(width), static_cast<int>(height));
+  meta.fps = yml.real(root, "fps", 1e-3, 1e6);
+  // frame_file_name's numbers: 10^9 frames is over a year at 30 fps.
+  meta.frame_count = yml.integer(root, "frame_count", 0, 1'000'000'000);
+  if (yml.has(root, "source")) meta.source = yml.text(root, "source");
+  if (yml.has(root, "format") && yml.text(root, "format") != kFormatName)
+    yml.fail(std::string("'format' is not ") + kFormatName);
+  if (yml.has(root, "version")) {
+    const int64_t version = yml.integer(root, "version", 0, INT32_MAX);
+    if (version != kFormatVersion)
+      yml.fail("recording format version " + std::to_string(version) + ", this headtrack reads " +
+               std::to_string(kFormatVersion));
   }
+  yml.only(root, {"format", "version", "width", "height", "fps", "frame_count", "source"});
   return meta;
 }
 
@@ -268,9 +267,7 @@ struct RecordingWriter::Impl {
     const fs::path file = staging / kMetaFile;
     cv::FileStorage fs;
     try {
-      if (!fs.open(file.string(), cv::FileStorage::WRITE | cv::FileStorage::FORMAT_YAML)) {
-        throw InputError(quoted(file) + ": cannot write");
-      }
+      fs.open(".yml", cv::FileStorage::WRITE | cv::FileStorage::MEMORY | cv::FileStorage::FORMAT_YAML);
       fs << "format" << kFormatName;
       fs << "version" << kFormatVersion;
       fs << "width" << size.width;
@@ -278,52 +275,13 @@ struct RecordingWriter::Impl {
       fs << "fps" << fps;
       fs << "frame_count" << static_cast<int>(rows.size());
       fs << "source" << source;
-      fs.release();
+      write_file_atomically(file, fs.releaseAndGetString());
     } catch (const cv::Exception& e) {
       throw InputError(quoted(file) + ": cannot write: " + e.msg);
     }
   }
 
-  // Moves the staging folder to `dir`: atomically where the file system allows (renameat2), so
-  // there is never a moment with a half recording, and an old recording is replaced in one step.
-  void move_into_place() {
-    std::error_code ec;
-    const bool exists = fs::exists(fs::symlink_status(dir, ec));
-    if (!exists) {
-      if (::renameat2(AT_FDCWD, staging.c_str(), AT_FDCWD, dir.c_str(), RENAME_NOREPLACE) == 0) return;
-      if (errno == EEXIST)
-        throw InputError(quoted(dir) + " appeared while the recording was written; not replacing it");
-      if (errno != EINVAL && errno != ENOSYS) {
-        throw InputError("cannot move " + quoted(staging) + " to " + quoted(dir) + ": " +
-                         std::strerror(errno));
-      }
-      fs::rename(staging, dir, ec);
-      if (ec) throw InputError("cannot move " + quoted(staging) + " to " + quoted(dir) + ": " + ec.message());
-      return;
-    }
-    if (!overwrite) throw InputError(quoted(dir) + " already exists");
-    check_replaceable(dir);
-    if (::renameat2(AT_FDCWD, staging.c_str(), AT_FDCWD, dir.c_str(), RENAME_EXCHANGE) == 0) {
-      fs::remove_all(staging, ec);  // the old recording, now under the staging name
-      return;
-    }
-    if (errno != EINVAL && errno != ENOSYS) {
-      throw InputError("cannot replace " + quoted(dir) + " with " + quoted(staging) + ": " +
-                       std::strerror(errno));
-    }
-    // No atomic exchange on this file system: move the old one aside, move the new one in, and put
-    // the old one back if that fails.
-    const fs::path aside = fs::path(staging).concat(".old");
-    fs::rename(dir, aside, ec);
-    if (ec) throw InputError("cannot replace " + quoted(dir) + ": " + ec.message());
-    fs::rename(staging, dir, ec);
-    if (ec) {
-      std::error_code ignored;
-      fs::rename(aside, dir, ignored);
-      throw InputError("cannot replace " + quoted(dir) + ": " + ec.message());
-    }
-    fs::remove_all(aside, ec);
-  }
+  std::unique_ptr<StagingFolder> folder;  // the staging folder, put in place by finish()
 };
 
 RecordingWriter::RecordingWriter(fs::path dir, cv::Size size, double fps, std::string source, bool overwrite)
@@ -339,38 +297,17 @@ RecordingWriter::RecordingWriter(fs::path dir, cv::Size size, double fps, std::s
   }
   if (!(fps > 0) || !std::isfinite(fps))
     throw InputError("cannot record " + quoted(m.dir) + ": frame rate must be positive");
-  const fs::path parent = m.dir.parent_path();
+  // Written under a hidden sibling name and put in place in one step (io/atomic_file.hpp); an existing
+  // `dir` is replaced only if it is a recording or an empty folder.
+  m.folder = std::make_unique<StagingFolder>(m.dir, overwrite, check_replaceable);
+  m.staging = m.folder->path();
   std::error_code ec;
-  if (!fs::is_directory(parent, ec)) {
-    throw InputError("cannot write " + quoted(m.dir) + ": folder " + quoted(parent) + " does not exist");
-  }
-  if (fs::exists(fs::symlink_status(m.dir, ec))) {
-    if (!overwrite) throw InputError(quoted(m.dir) + " already exists");
-    check_replaceable(m.dir);
-  }
-  // A hidden sibling, so the final rename stays on one file system and is atomic.
-  static std::atomic<int> counter{0};
-  for (int attempt = 0;; ++attempt) {
-    m.staging = parent / ("." + m.dir.filename().string() + ".tmp-" + std::to_string(::getpid()) + "-" +
-                          std::to_string(counter++));
-    if (fs::create_directory(m.staging, ec)) break;
-    if (ec || attempt > 100) {
-      throw InputError("cannot create " + quoted(m.staging) + ": " +
-                       (ec ? ec.message() : std::string("exists")));
-    }
-  }
   if (!fs::create_directory(m.staging / "left", ec) || !fs::create_directory(m.staging / "right", ec)) {
-    fs::remove_all(m.staging, ec);
     throw InputError("cannot create folders in " + quoted(m.staging));
   }
 }
 
-RecordingWriter::~RecordingWriter() {
-  if (impl_ && !impl_->finished) {
-    std::error_code ec;
-    fs::remove_all(impl_->staging, ec);
-  }
-}
+RecordingWriter::~RecordingWriter() = default;  // an unfinished staging folder goes with it
 
 void RecordingWriter::write(const cv::Mat& left, const cv::Mat& right, const FrameInfo& info) {
   Impl& m = *impl_;
@@ -402,7 +339,7 @@ void RecordingWriter::finish() {
   if (m.finished) throw std::logic_error("RecordingWriter::finish called twice");
   m.write_timestamps();
   m.write_meta();
-  m.move_into_place();
+  m.folder->commit();
   m.finished = true;
 }
 

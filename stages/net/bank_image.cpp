@@ -1,14 +1,13 @@
 #include "net/bank_image.hpp"
 
-#include <unistd.h>
-#include <fstream>
 #include <opencv2/imgcodecs.hpp>
 #include <stdexcept>
 #include <string>
-#include <system_error>
 #include <vector>
 
+#include "io/atomic_file.hpp"
 #include "io/frame_source.hpp"
+#include "io/image_input.hpp"
 
 namespace headtrack::net {
 
@@ -63,35 +62,16 @@ void save_bank_image(const std::filesystem::path& file, const SomBank& bank) {
   const cv::Mat grid = bank_grid(bank);
   std::vector<uchar> png;
   if (!cv::imencode(".png", grid, png)) throw io::InputError("cannot encode the bank image " + quoted(file));
-  // The temporary keeps a name of its own (process id) so two writers never share one.
-  std::filesystem::path tmp = file;
-  tmp += ".tmp-" + std::to_string(static_cast<long long>(::getpid()));
-  {
-    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
-    out.write(reinterpret_cast<const char*>(png.data()), static_cast<std::streamsize>(png.size()));
-    out.close();
-    if (!out) {
-      std::error_code ignored;
-      std::filesystem::remove(tmp, ignored);
-      throw io::InputError("cannot write the bank image " + quoted(file));
-    }
-  }
-  std::error_code ec;
-  std::filesystem::rename(tmp, file, ec);
-  if (ec) {
-    std::error_code ignored;
-    std::filesystem::remove(tmp, ignored);
-    throw io::InputError("cannot write the bank image " + quoted(file) + ": " + ec.message());
+  try {
+    io::write_file_atomically(file, std::string_view(reinterpret_cast<const char*>(png.data()), png.size()));
+  } catch (const std::exception& e) {
+    throw io::InputError("cannot write the bank image " + quoted(file) + ": " + e.what());
   }
 }
 
 SomBank load_bank_image(const std::filesystem::path& file, int w, int h, size_t count) {
   if (count == 0) throw std::invalid_argument("bank image: a bank needs at least one vector");
-  std::error_code ec;
-  if (!std::filesystem::is_regular_file(file, ec))
-    throw io::InputError("bank image " + quoted(file) + " is missing");
-  const cv::Mat img = cv::imread(file.string(), cv::IMREAD_UNCHANGED);
-  if (img.empty()) throw io::InputError("bank image " + quoted(file) + " cannot be read as an image");
+  const cv::Mat img = io::read_image(file, cv::IMREAD_UNCHANGED, "bank image");
   if (img.type() != CV_8UC1) {
     throw io::InputError("bank image " + quoted(file) + " is not an 8-bit grayscale image");
   }

@@ -9,6 +9,10 @@
 #include <stdexcept>
 
 #include "io/atomic_file.hpp"
+#include "io/frame_source.hpp"
+#include "io/image_input.hpp"
+#include "io/limits.hpp"
+#include "io/yaml_file.hpp"
 
 namespace headtrack::shading {
 namespace {
@@ -55,15 +59,7 @@ void average_source(io::FrameSource& source, const char* which, const CalibrateO
 }
 
 cv::Mat read_image(const fs::path& file, cv::Size size) {
-  std::error_code ec;
-  if (!fs::exists(file, ec)) throw io::InputError(fmt::format("{}: missing", file.string()));
-  cv::Mat img;
-  try {
-    img = cv::imread(file.string(), cv::IMREAD_UNCHANGED);
-  } catch (const cv::Exception& e) {
-    throw io::InputError(fmt::format("{}: cannot read the image ({})", file.string(), e.msg));
-  }
-  if (img.empty()) throw io::InputError(fmt::format("{}: cannot read the image", file.string()));
+  const cv::Mat img = io::read_image(file, cv::IMREAD_UNCHANGED, "shading image");
   if (img.type() != CV_8UC1)
     throw io::InputError(fmt::format("{}: not an 8-bit grayscale image", file.string()));
   if (img.size() != size) {
@@ -167,15 +163,14 @@ void save_shading(const ShadingCalibration& c, const fs::path& dir, bool overwri
                          {"left_white.png", &c.left_white},
                          {"right_black.png", &c.right_black},
                          {"right_white.png", &c.right_white}}) {
-    const fs::path file = staging.path() / name;
-    if (!cv::imwrite(file.string(), *m, png)) {
-      throw std::runtime_error(fmt::format("cannot write {}", (dir / name).string()));
-    }
+    std::vector<uchar> bytes;
+    if (!cv::imencode(".png", *m, bytes, png))
+      throw std::runtime_error(fmt::format("cannot encode {}", (dir / name).string()));
+    io::write_file_atomically(staging.path() / name,
+                              std::string_view(reinterpret_cast<const char*>(bytes.data()), bytes.size()));
   }
   {
-    cv::FileStorage fs((staging.path() / "shading.yml").string(), cv::FileStorage::WRITE);
-    if (!fs.isOpened())
-      throw std::runtime_error(fmt::format("cannot write {}", (dir / "shading.yml").string()));
+    cv::FileStorage fs(".yml", cv::FileStorage::WRITE | cv::FileStorage::MEMORY);
     fs << "what" << kWhat;
     fs << "created" << c.info.created;
     fs << "black_source" << c.info.black_source << "black_frames" << c.info.black_frames;
@@ -185,58 +180,35 @@ void save_shading(const ShadingCalibration& c, const fs::path& dir, bool overwri
     fs << "constant" << c.info.constant;
     fs << "left_dead_pixels" << count_dead(c.left_black, c.left_white);
     fs << "right_dead_pixels" << count_dead(c.right_black, c.right_white);
-    fs.release();
+    io::write_file_atomically(staging.path() / "shading.yml", fs.releaseAndGetString());
   }
   staging.commit();
 }
 
 ShadingCalibration load_shading(const fs::path& dir) {
   std::error_code ec;
+  io::recover_interrupted(dir);
   if (!fs::is_directory(dir, ec))
     throw io::InputError(fmt::format("{}: no such shading calibration folder", dir.string()));
   const fs::path yml = dir / "shading.yml";
   if (!fs::exists(yml, ec)) throw io::InputError(fmt::format("{}: missing", yml.string()));
-  cv::FileStorage fs;
-  try {
-    fs.open(yml.string(), cv::FileStorage::READ);
-  } catch (const cv::Exception& e) {
-    throw io::InputError(fmt::format("{}: not a readable OpenCV FileStorage file ({})", yml.string(), e.msg));
-  }
-  if (!fs.isOpened())
-    throw io::InputError(fmt::format("{}: not a readable OpenCV FileStorage file", yml.string()));
-  auto require = [&](const char* key) {
-    cv::FileNode n = fs[key];
-    if (n.empty() || n.isNone()) throw io::InputError(fmt::format("{}: missing '{}'", yml.string(), key));
-    return n;
-  };
+  const io::YamlFile y(yml, "shading calibration");
+  const cv::FileNode& root = y.root();
+  y.only(root, {"what", "created", "black_source", "black_frames", "white_source", "white_frames", "median",
+                "median_threshold", "image_size", "constant", "left_dead_pixels", "right_dead_pixels"});
   ShadingCalibration c;
-  const cv::FileNode size = require("image_size");
-  if (!size.isSeq() || size.size() != 2 || !size[0].isInt() || !size[1].isInt() ||
-      static_cast<int>(size[0]) <= 0 || static_cast<int>(size[1]) <= 0) {
-    throw io::InputError(fmt::format("{}: image_size must be [width, height]", yml.string()));
-  }
-  c.size = cv::Size(static_cast<int>(size[0]), static_cast<int>(size[1]));
-  const cv::FileNode constant = require("constant");
-  if (!constant.isReal() && !constant.isInt())
-    throw io::InputError(fmt::format("{}: 'constant' is not a number", yml.string()));
-  c.info.constant = static_cast<double>(constant);
-  if (!(c.info.constant > 0 && c.info.constant <= 255)) {
-    throw io::InputError(fmt::format("{}: 'constant' must be in (0, 255]", yml.string()));
-  }
-  auto text = [&](const char* key) {
-    cv::FileNode n = fs[key];
-    return n.isString() ? static_cast<std::string>(n) : std::string();
-  };
-  auto number = [&](const char* key) {
-    cv::FileNode n = fs[key];
-    return n.isInt() ? static_cast<int>(n) : 0;
+  c.size = y.frame_size(root, "image_size");
+  c.info.constant = y.real(root, "constant", 1e-6, 255);
+  auto text = [&](const char* key) { return y.has(root, key) ? y.text(root, key) : std::string(); };
+  auto number = [&](const char* key, int64_t lo, int64_t hi) {
+    return y.has(root, key) ? static_cast<int>(y.integer(root, key, lo, hi)) : 0;
   };
   c.info.created = text("created");
   c.info.black_source = text("black_source");
   c.info.white_source = text("white_source");
-  c.info.black_frames = number("black_frames");
-  c.info.white_frames = number("white_frames");
-  c.info.median.threshold = number("median_threshold");
+  c.info.black_frames = number("black_frames", 0, INT32_MAX);
+  c.info.white_frames = number("white_frames", 0, INT32_MAX);
+  c.info.median.threshold = number("median_threshold", -1, 255);
   c.left_black = read_image(dir / "left_black.png", c.size);
   c.left_white = read_image(dir / "left_white.png", c.size);
   c.right_black = read_image(dir / "right_black.png", c.size);

@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "io/frame_source.hpp"
+#include "io/image_input.hpp"
 
 namespace headtrack::sim {
 
@@ -19,10 +20,7 @@ constexpr double kFaceBoxWidth = 0.8;
 constexpr double kFaceBoxHeight = 1.0;
 
 cv::Mat read_gray(const std::filesystem::path& file) {
-  cv::Mat img = cv::imread(file.string(), cv::IMREAD_GRAYSCALE);
-  if (img.empty())
-    throw io::InputError(fmt::format("{}: cannot read the image (missing or not an image)", file.string()));
-  return img;
+  return io::read_image(file, cv::IMREAD_GRAYSCALE, "image");
 }
 
 double median(std::vector<double> v) {

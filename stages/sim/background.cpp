@@ -8,16 +8,14 @@
 #include <opencv2/imgproc.hpp>
 
 #include "io/frame_source.hpp"
+#include "io/image_input.hpp"
 
 namespace headtrack::sim {
 
 namespace {
 
 cv::Mat read_gray(const std::filesystem::path& file) {
-  cv::Mat img = cv::imread(file.string(), cv::IMREAD_GRAYSCALE);
-  if (img.empty())
-    throw io::InputError(fmt::format("{}: cannot read the image (missing or not an image)", file.string()));
-  return img;
+  return io::read_image(file, cv::IMREAD_GRAYSCALE, "image");
 }
 
 }  // namespace

@@ -3,10 +3,10 @@
 #include <fmt/format.h>
 
 #include <cmath>
-#include <fstream>
-#include <sstream>
 
 #include "io/frame_source.hpp"
+#include "io/limits.hpp"
+#include "io/yaml_file.hpp"
 
 namespace headtrack::sim {
 
@@ -198,7 +198,9 @@ class Reader {
     const cv::FileNode v = n[key];
     if (v.empty() || v.isNone()) return def;
     if (!v.isReal() && !v.isInt()) fail(key, "must be a number");
-    return static_cast<double>(v);
+    const double d = static_cast<double>(v);
+    if (!std::isfinite(d)) fail(key, "must be a finite number");
+    return d;
   }
   int integer(const cv::FileNode& n, const std::string& key, int def) const {
     const cv::FileNode v = n[key];
@@ -230,6 +232,7 @@ class Reader {
     for (int i = 0; i < 3; ++i) {
       if (!v[i].isReal() && !v[i].isInt()) fail(key, "must be [x, y, z] numbers");
       r[i] = static_cast<double>(v[i]);
+      if (!std::isfinite(r[i]) || std::abs(r[i]) > 1e7) fail(key, "must be [x, y, z] finite numbers (mm)");
     }
     return r;
   }
@@ -402,30 +405,19 @@ BackgroundConfig read_background(const Reader& r, const cv::FileNode& n) {
 }  // namespace
 
 Scene load_scene(const fs::path& file, const fs::path& data_dir) {
-  std::ifstream in(file, std::ios::binary);
-  if (!in) throw InputError(fmt::format("{}: cannot read the scene file", file.string()));
-  std::stringstream ss;
-  ss << in.rdbuf();
-  std::string text = ss.str();
-  // cv::FileStorage wants the YAML directive on the first line; plain YAML files lack it.
-  if (text.rfind("%YAML", 0) != 0) text = "%YAML:1.0\n" + text;
-  cv::FileStorage storage;
-  try {
-    storage.open(text, cv::FileStorage::READ | cv::FileStorage::MEMORY | cv::FileStorage::FORMAT_YAML);
-  } catch (const cv::Exception& e) {
-    throw InputError(fmt::format("{}: not a valid YAML scene file ({})", file.string(), e.err));
-  }
-  if (!storage.isOpened()) throw InputError(fmt::format("{}: not a valid YAML scene file", file.string()));
-
+  // Read within the YAML limits, with keys given twice refused (io/yaml_file.hpp).
+  const io::YamlFile yml(file, "scene file");
   const Reader r(file.string(), file.parent_path(), data_dir);
-  const cv::FileNode root = storage.root();
+  const cv::FileNode root = yml.root();
   if (!root.isMap()) r.fail("(top level)", "the scene file must be a map of keys");
   r.check_keys(root, "",
                {"frames", "seed", "rig", "background", "people", "sensor", "shading_target", "white_level"});
 
   Scene s;
   s.frames = r.integer(root, "frames", s.frames);
-  s.seed = static_cast<uint64_t>(r.number(root, "seed", static_cast<double>(s.seed)));
+  const double seed = r.number(root, "seed", static_cast<double>(s.seed));
+  if (seed < 0 || seed > 9.0e15 || seed != std::floor(seed)) r.fail("seed", "must be a whole number >= 0");
+  s.seed = static_cast<uint64_t>(seed);
   if (const cv::FileNode rig = root["rig"]; !rig.empty()) {
     r.check_keys(rig, "rig", {"width", "height", "baseline_mm", "hfov_deg", "fps"});
     s.rig.size.width = r.integer(rig, "width", s.rig.size.width);
@@ -486,43 +478,45 @@ Scene load_scene(const fs::path& file, const fs::path& data_dir) {
 
 void validate(const Scene& s, const std::string& where) {
   auto fail = [&](const std::string& what) { throw InputError(fmt::format("{}: {}", where, what)); };
-  if (s.rig.size.width < 16 || s.rig.size.height < 16 || s.rig.size.width > 8192 ||
-      s.rig.size.height > 8192) {
-    fail("rig size must be between 16 and 8192 pixels per side");
-  }
-  if (s.rig.baseline_mm <= 0) fail("rig.baseline_mm must be positive");
-  if (s.rig.hfov_deg <= 1 || s.rig.hfov_deg >= 170) fail("rig.hfov_deg must be between 1 and 170 degrees");
-  if (s.rig.fps <= 0) fail("rig.fps must be positive");
-  if (s.frames < 1) fail("frames must be at least 1");
-  if (s.white_level < 0 || s.white_level > 255) fail("white_level must be within 0..255");
+  if (s.rig.size.width < 16 || s.rig.size.height < 16) fail("rig size must be at least 16 pixels per side");
+  io::check_frame_size(s.rig.size, where + ": rig size");
+  if (!(s.rig.baseline_mm > 0 && s.rig.baseline_mm < 1e6))
+    fail("rig.baseline_mm must be positive (and under a kilometre)");
+  if (!(s.rig.hfov_deg > 1 && s.rig.hfov_deg < 170)) fail("rig.hfov_deg must be between 1 and 170 degrees");
+  if (!(s.rig.fps > 0 && s.rig.fps <= 1e6)) fail("rig.fps must be positive (at most 10^6)");
+  if (s.frames < 1 || s.frames > 10'000'000) fail("frames must be 1 to 10^7");
+  if (!(s.white_level >= 0 && s.white_level <= 255)) fail("white_level must be within 0..255");
   for (int cam = 0; cam < 2; ++cam) {
     const SensorConfig::Effective e = s.sensor.effective(cam);
     const std::string side = cam == 0 ? "left" : "right";
-    if (e.vignetting < 0 || e.vignetting >= 1) fail("sensor vignetting (" + side + ") must be within [0, 1)");
-    if (e.gain_sigma < 0 || e.offset_sigma < 0 || e.noise_sigma < 0 || e.offset < 0) {
-      fail("sensor offsets, spreads and noise (" + side + ") must not be negative");
+    if (!(e.vignetting >= 0 && e.vignetting < 1))
+      fail("sensor vignetting (" + side + ") must be within [0, 1)");
+    if (!(e.gain_sigma >= 0 && e.offset_sigma >= 0 && e.noise_sigma >= 0 && e.offset >= 0) ||
+        !(e.gain_sigma <= 10 && e.offset_sigma <= 255 && e.noise_sigma <= 255 && e.offset <= 255)) {
+      fail("sensor offsets, spreads and noise (" + side + ") must be within 0..255 DN (gain spread 0..10)");
     }
-    if (e.exposure <= 0) fail("sensor exposure (" + side + ") must be positive");
+    if (!(e.exposure > 0 && e.exposure <= 1000)) fail("sensor exposure (" + side + ") must be in (0, 1000]");
   }
-  if (s.sensor.shutter_ms < 0) fail("sensor.shutter_ms must not be negative");
+  if (!(s.sensor.shutter_ms >= 0)) fail("sensor.shutter_ms must not be negative");
   if (s.sensor.shutter_ms * s.rig.fps > 1000.0) fail("sensor.shutter_ms is longer than a frame");
-  if (s.background.kind == BackgroundConfig::Kind::Plane && s.background.z_mm <= 0)
+  if (s.background.kind == BackgroundConfig::Kind::Plane &&
+      !(s.background.z_mm > 0 && s.background.z_mm < 1e7))
     fail("background.z_mm must be positive");
-  if (s.background.kind == BackgroundConfig::Kind::Stereo && s.background.disparity_scale <= 0) {
+  if (s.background.kind == BackgroundConfig::Kind::Stereo && !(s.background.disparity_scale > 0)) {
     fail("background.disparity_scale must be positive");
   }
   if (s.people.size() > 254) fail("at most 254 people (label maps are 8-bit)");
   for (size_t i = 0; i < s.people.size(); ++i) {
     const PersonConfig& p = s.people[i];
     const std::string who = fmt::format("people[{}] ({})", i, p.name);
-    if (p.face_width_mm <= 0 || p.head_width_mm <= 0)
+    if (!(p.face_width_mm > 0 && p.head_width_mm > 0 && p.face_width_mm < 1e4 && p.head_width_mm < 1e4))
       fail(who + ": face_width_mm and head_width_mm must be positive");
-    if (p.mask_scale <= 0 || p.mask_soft < 0 || p.mask_soft > 1)
+    if (!(p.mask_scale > 0 && p.mask_scale < 100 && p.mask_soft >= 0 && p.mask_soft <= 1))
       fail(who + ": mask_scale > 0 and mask_soft in [0, 1]");
-    if (p.gain <= 0) fail(who + ": gain must be positive");
-    if (p.video_rate < 0 || p.start_frame < 0)
+    if (!(p.gain > 0 && p.gain < 1000)) fail(who + ": gain must be positive (under 1000)");
+    if (!(p.video_rate >= 0) || p.start_frame < 0)
       fail(who + ": start_frame and video_rate must not be negative");
-    if (p.key_high <= p.key_low) fail(who + ": key_high must be above key_low");
+    if (!(p.key_high > p.key_low)) fail(who + ": key_high must be above key_low");
   }
 }
 

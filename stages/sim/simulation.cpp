@@ -4,10 +4,11 @@
 
 #include <fmt/format.h>
 
-#include <fstream>
 #include <opencv2/imgcodecs.hpp>
 
 #include "calib/stereo_calibration.hpp"
+#include "eval/truth.hpp"
+#include "io/atomic_file.hpp"
 #include "io/recording.hpp"
 
 namespace headtrack::sim {
@@ -59,60 +60,29 @@ std::string truth_csv_row(const TruthRow& r) {
 }
 
 std::vector<TruthRow> read_truth_csv(const fs::path& file) {
-  std::ifstream in(file);
-  if (!in) throw io::InputError(fmt::format("{}: cannot read the truth file", file.string()));
-  static const std::string kColumns =
-      "frame,time_s,person,name,visible,x_mm,y_mm,z_mm,left_x,left_y,right_x,right_y,face_w,face_h,disparity,"
-      "visible_left,visible_right,fraction_left,fraction_right";
+  // One reader of the format (eval/truth.hpp, strict), its rows in the simulator's shape.
+  const eval::Truth truth = eval::read_truth_csv(file);
   std::vector<TruthRow> rows;
-  std::string line;
-  int line_no = 0;
-  bool header = false;
-  while (std::getline(in, line)) {
-    ++line_no;
-    if (!line.empty() && line.back() == '\r') line.pop_back();
-    if (line.empty() || line[0] == '#') continue;
-    if (!header) {
-      if (line != kColumns)
-        throw io::InputError(
-            fmt::format("{}:{}: expected the column row '{}'", file.string(), line_no, kColumns));
-      header = true;
-      continue;
-    }
-    std::vector<std::string> f;
-    size_t pos = 0;
-    while (true) {
-      const size_t end = line.find(',', pos);
-      f.push_back(line.substr(pos, end == std::string::npos ? std::string::npos : end - pos));
-      if (end == std::string::npos) break;
-      pos = end + 1;
-    }
-    if (f.size() != 19)
-      throw io::InputError(
-          fmt::format("{}:{}: expected 19 columns, got {}", file.string(), line_no, f.size()));
-    try {
+  for (const auto& [frame, persons] : truth.frames) {
+    for (const eval::TruthRow& e : persons) {
       TruthRow r;
-      r.frame = std::stoll(f[0]);
-      r.time_s = std::stod(f[1]);
-      r.person = std::stoi(f[2]);
-      r.name = f[3];
-      r.visible = f[4] == "1";
-      r.position_mm = {std::stod(f[5]), std::stod(f[6]), std::stod(f[7])};
-      r.left = {std::stod(f[8]), std::stod(f[9])};
-      r.right = {std::stod(f[10]), std::stod(f[11])};
-      r.face_px = {std::stod(f[12]), std::stod(f[13])};
-      r.disparity = std::stod(f[14]);
-      r.visible_left = f[15] == "1";
-      r.visible_right = f[16] == "1";
-      r.fraction_left = std::stod(f[17]);
-      r.fraction_right = std::stod(f[18]);
+      r.frame = e.frame;
+      r.time_s = e.time_s;
+      r.person = e.person;
+      r.name = e.name;
+      r.visible = e.visible;
+      r.position_mm = {e.position_mm.x, e.position_mm.y, e.position_mm.z};
+      r.left = e.left;
+      r.right = e.right;
+      r.face_px = {e.face_w, e.face_h};
+      r.disparity = e.disparity;
+      r.visible_left = e.visible_left;
+      r.visible_right = e.visible_right;
+      r.fraction_left = e.fraction_left;
+      r.fraction_right = e.fraction_right;
       rows.push_back(std::move(r));
-    } catch (const std::logic_error&) {
-      throw io::InputError(fmt::format("{}:{}: not a number where one is expected", file.string(), line_no));
     }
   }
-  if (!header)
-    throw io::InputError(fmt::format("{}: no column row (empty or not a truth file)", file.string()));
   return rows;
 }
 
@@ -258,16 +228,16 @@ void write_simulation(const Scene& scene, const SimulationOptions& options) {
     if (options.progress) options.progress(i + 1, scene.frames);
   }
   auto write_text = [&](const fs::path& file, const std::string& text) {
-    std::ofstream out(file, std::ios::binary);
-    out << text;
-    if (!out.flush()) throw io::InputError(fmt::format("{}: cannot write", file.string()));
+    io::write_file_atomically(file, text);
   };
   write_text(dir / "truth.csv", truth);
   write_text(dir / "scene.yml", scene_to_yaml(scene));
   if (!renderer.background().disparity_left.empty()) {
     cv::Mat d16;
     renderer.background().disparity_left.convertTo(d16, CV_16U, 16.0);
-    cv::imwrite((dir / "background_disparity.png").string(), d16);
+    std::vector<uchar> bytes;
+    if (!cv::imencode(".png", d16, bytes)) throw io::InputError("cannot encode background_disparity.png");
+    write_text(dir / "background_disparity.png", std::string(bytes.begin(), bytes.end()));
   }
   calib::save_calibration(rig.calibration(), dir / "calib.yml");
   writer.finish();

@@ -4,11 +4,12 @@
 
 #include <algorithm>
 #include <cmath>
-#include <fstream>
 #include <numbers>
-#include <sstream>
+#include <optional>
 
 #include "io/frame_source.hpp"
+#include "io/strict_number.hpp"
+#include "io/text_input.hpp"
 
 namespace headtrack::sim {
 
@@ -22,27 +23,28 @@ int axis_index(char a) {
 
 void read_csv(const std::filesystem::path& file, std::vector<double>& frames,
               std::vector<cv::Vec3d>& points) {
-  std::ifstream in(file);
-  if (!in) throw io::InputError(fmt::format("{}: cannot read the trajectory file", file.string()));
+  io::TextLines in(file, "trajectory file");
   std::string line;
-  int line_no = 0;
-  while (std::getline(in, line)) {
-    ++line_no;
-    if (!line.empty() && line.back() == '\r') line.pop_back();
+  while (in.next(line)) {
     if (line.empty() || line[0] == '#') continue;
-    std::replace(line.begin(), line.end(), ',', ' ');
-    std::istringstream ls(line);
-    double f = 0, x = 0, y = 0, z = 0;
-    if (!(ls >> f >> x >> y >> z)) {
-      if (line_no == 1 && frames.empty()) continue;  // a header row
-      throw io::InputError(fmt::format("{}:{}: expected frame,x_mm,y_mm,z_mm", file.string(), line_no));
+    const auto f = io::split_fields(line, ',');
+    std::optional<double> v[4];
+    bool ok = f.size() == 4;
+    for (size_t i = 0; ok && i < 4; ++i) {
+      v[i] = io::parse_real(f[i]);
+      ok = v[i].has_value() && std::abs(*v[i]) <= 1e7;
     }
-    if (z <= 0) throw io::InputError(fmt::format("{}:{}: z_mm must be positive", file.string(), line_no));
-    if (!frames.empty() && f <= frames.back()) {
-      throw io::InputError(fmt::format("{}:{}: frames must increase", file.string(), line_no));
+    if (!ok) {
+      if (in.line_number() == 1 && frames.empty()) continue;  // a header row
+      throw io::InputError(fmt::format("{}: expected frame,x_mm,y_mm,z_mm (finite numbers)", in.where()));
     }
-    frames.push_back(f);
-    points.emplace_back(x, y, z);
+    if (!(*v[3] > 0)) throw io::InputError(fmt::format("{}: z_mm must be positive", in.where()));
+    if (*v[0] < 0) throw io::InputError(fmt::format("{}: frame must not be negative", in.where()));
+    if (!frames.empty() && *v[0] <= frames.back()) {
+      throw io::InputError(fmt::format("{}: frames must increase", in.where()));
+    }
+    frames.push_back(*v[0]);
+    points.emplace_back(*v[1], *v[2], *v[3]);
   }
   if (frames.empty()) throw io::InputError(fmt::format("{}: no trajectory rows", file.string()));
 }

@@ -1,11 +1,12 @@
 #include "track/pose_csv.hpp"
 
-#include <unistd.h>
+#include <fmt/format.h>
 
 #include <cstdio>
-#include <sstream>
 
 #include "io/frame_source.hpp"
+#include "io/strict_number.hpp"
+#include "io/text_input.hpp"
 
 namespace headtrack::track {
 namespace fs = std::filesystem;
@@ -15,15 +16,6 @@ std::string num(double v, int digits) {
   char buf[64];
   std::snprintf(buf, sizeof buf, "%.*f", digits, v);
   return buf;
-}
-
-std::vector<std::string> split(const std::string& line) {
-  std::vector<std::string> out;
-  std::string cell;
-  std::istringstream in(line);
-  while (std::getline(in, cell, ',')) out.push_back(cell);
-  if (!line.empty() && line.back() == ',') out.emplace_back();
-  return out;
 }
 
 stereo::Reject parse_reject(const std::string& s, bool& ok) {
@@ -66,92 +58,101 @@ std::string pose_csv_row(const Pose& p) {
   return r;
 }
 
-PoseCsvWriter::PoseCsvWriter(fs::path path) : path_(std::move(path)) {
-  const fs::path dir = path_.has_parent_path() ? path_.parent_path() : fs::path(".");
-  if (!fs::is_directory(dir))
-    throw io::InputError("cannot write '" + path_.string() + "': no folder " + dir.string());
-  std::string name = ".";  // built by appends: GCC 12 warns falsely (-Wrestrict) on "." + string
-  name += path_.filename().string();
-  name += ".tmp.";
-  name += std::to_string(::getpid());
-  tmp_ = dir / name;
-  out_.open(tmp_, std::ios::trunc);
-  if (!out_) throw io::InputError("cannot write '" + tmp_.string() + "'");
-  out_ << pose_csv_header() << '\n';
+PoseCsvWriter::PoseCsvWriter(fs::path path) : path_(std::move(path)), out_(path_, "poses file") {
+  out_.write(pose_csv_header());
+  out_.write("\n");
 }
 
-PoseCsvWriter::~PoseCsvWriter() {
-  if (!finished_) {
-    out_.close();
-    std::error_code ec;
-    fs::remove(tmp_, ec);
-  }
-}
+PoseCsvWriter::~PoseCsvWriter() = default;  // without finish(): the temporary file is removed
 
 void PoseCsvWriter::write(const Pose& p) {
-  out_ << pose_csv_row(p) << '\n';
+  row_ = pose_csv_row(p);
+  row_ += '\n';
+  out_.write(row_);
 }
 
 void PoseCsvWriter::finish() {
-  out_.flush();
-  if (!out_) throw io::InputError("cannot write '" + tmp_.string() + "' (disk full?)");
-  out_.close();
-  std::error_code ec;
-  fs::rename(tmp_, path_, ec);
-  if (ec)
-    throw io::InputError("cannot move '" + tmp_.string() + "' to '" + path_.string() + "': " + ec.message());
+  out_.commit();
   finished_ = true;
 }
 
-std::vector<Pose> read_pose_csv(const fs::path& path) {
-  std::ifstream in(path);
-  if (!in) throw io::InputError("cannot read '" + path.string() + "'");
+std::vector<Pose> read_pose_csv(const fs::path& path, std::vector<int>* lines) {
+  io::TextLines in(path, "poses file");
   std::string line;
-  if (!std::getline(in, line) || line != pose_csv_header()) {
+  if (!in.next(line) || line != pose_csv_header()) {
     throw io::InputError("'" + path.string() + "': line 1 is not the poses header of headtrack track");
   }
   std::vector<Pose> poses;
-  int n = 1;
-  while (std::getline(in, line)) {
-    ++n;
+  while (in.next(line)) {
     if (line.empty()) continue;
-    const auto c = split(line);
+    const auto c = io::split_fields(line, ',');
     auto bad = [&](const std::string& what) {
-      return io::InputError("'" + path.string() + "' line " + std::to_string(n) + ": " + what);
+      return io::InputError("'" + path.string() + "' line " + std::to_string(in.line_number()) + ": " + what);
     };
     if (c.size() != 19) throw bad("expected 19 columns, found " + std::to_string(c.size()));
-    try {
-      Pose p;
-      p.frame_id = std::stoll(c[0]);
-      if (c[1] == "track") {
-        p.mode = Mode::kTrack;
-      } else if (c[1] == "recognize") {
-        p.mode = Mode::kRecognize;
-      } else {
-        throw bad("mode '" + c[1] + "'");
-      }
-      p.side = c[2] == "left" ? Side::kLeft : c[2] == "right" ? Side::kRight : Side::kNone;
-      if (p.side == Side::kNone && c[2] != "none") throw bad("side '" + c[2] + "'");
-      p.located = c[3] == "1";
-      p.valid = c[4] == "1";
-      if (p.valid) {
-        p.smoothed_mm = {std::stod(c[5]), std::stod(c[6]), std::stod(c[7])};
-        p.raw_mm = {std::stod(c[8]), std::stod(c[9]), std::stod(c[10])};
-        p.disparity = std::stod(c[16]);
-      }
-      p.confidence = std::stod(c[11]);
-      if (p.located) {
-        p.centre = {std::stod(c[12]), std::stod(c[13])};
-        p.window = {std::stoi(c[14]), std::stoi(c[15])};
-      }
-      p.level = std::stoi(c[17]);
-      bool ok = true;
-      p.stereo = parse_reject(c[18], ok);
-      if (!ok) throw bad("stereo '" + c[18] + "'");
-      poses.push_back(p);
-    } catch (const std::logic_error&) {
-      throw bad("a number is malformed");
+    // Numbers as the writer writes them: finite, within +-10^7 (mm, pixels, percent); a field that the
+    // row's flags say is empty must be empty, and one they say is there must be a number.
+    auto real = [&](size_t i, const char* name, double lo = -1e7, double hi = 1e7) {
+      const auto v = io::parse_real(c[i]);
+      if (!v || *v < lo || *v > hi)
+        throw bad(fmt::format("{} '{}' is not a number within [{:g}, {:g}]", name,
+                              std::string(c[i].substr(0, 40)), lo, hi));
+      return *v;
+    };
+    auto integer = [&](size_t i, const char* name, int64_t lo, int64_t hi) {
+      const auto v = io::parse_integer(c[i]);
+      if (!v || *v < lo || *v > hi)
+        throw bad(fmt::format("{} '{}' is not an integer within [{}, {}]", name,
+                              std::string(c[i].substr(0, 40)), lo, hi));
+      return *v;
+    };
+    auto flag = [&](size_t i, const char* name) {
+      const auto v = io::parse_flag(c[i]);
+      if (!v) throw bad(fmt::format("{} '{}' is not 0 or 1", name, std::string(c[i].substr(0, 40))));
+      return *v;
+    };
+    auto empty = [&](size_t from, size_t to, const char* why) {
+      for (size_t i = from; i < to; ++i)
+        if (!c[i].empty()) throw bad(fmt::format("column {} must be empty ({})", i + 1, why));
+    };
+    Pose p;
+    p.frame_id = integer(0, "frame_id", 0, INT64_MAX);
+    if (c[1] == "track") {
+      p.mode = Mode::kTrack;
+    } else if (c[1] == "recognize") {
+      p.mode = Mode::kRecognize;
+    } else {
+      throw bad("mode '" + std::string(c[1].substr(0, 40)) + "' (track or recognize)");
     }
+    p.side = c[2] == "left" ? Side::kLeft : c[2] == "right" ? Side::kRight : Side::kNone;
+    if (p.side == Side::kNone && c[2] != "none") throw bad("side '" + std::string(c[2].substr(0, 40)) + "'");
+    p.located = flag(3, "located");
+    p.valid = flag(4, "valid");
+    if (p.valid && !p.located) throw bad("valid without located");
+    if (p.located == (p.side == Side::kNone))
+      throw bad("side must be none exactly when the face is not located");
+    if (p.valid) {
+      p.smoothed_mm = {real(5, "x_mm"), real(6, "y_mm"), real(7, "z_mm")};
+      p.raw_mm = {real(8, "raw_x_mm"), real(9, "raw_y_mm"), real(10, "raw_z_mm")};
+      p.disparity = real(16, "disparity");
+    } else {
+      empty(5, 11, "no 3D position");
+      empty(16, 17, "no 3D position");
+    }
+    p.confidence = real(11, "confidence", 0, 100);
+    if (p.located) {
+      p.centre = {real(12, "centre_x"), real(13, "centre_y")};
+      p.window = {static_cast<int>(integer(14, "window_w", 1, 100000)),
+                  static_cast<int>(integer(15, "window_h", 1, 100000))};
+    } else {
+      empty(12, 16, "not located");
+    }
+    p.level = static_cast<int>(integer(17, "level", -1, 16));
+    bool ok = true;
+    p.stereo = parse_reject(std::string(c[18]), ok);
+    if (!ok) throw bad("stereo '" + std::string(c[18].substr(0, 40)) + "'");
+    poses.push_back(p);
+    if (lines != nullptr) lines->push_back(in.line_number());
   }
   return poses;
 }

@@ -8,10 +8,10 @@
 #pragma once
 
 #include <filesystem>
-#include <fstream>
 #include <string>
 #include <vector>
 
+#include "io/atomic_file.hpp"
 #include "track/tracker.hpp"
 
 namespace headtrack::track {
@@ -20,7 +20,8 @@ std::string pose_csv_header();
 std::string pose_csv_row(const Pose& p);
 
 // Writes rows to a temporary file beside `path`; finish() renames it into place. Without finish() (an
-// error mid-run) the temporary file is removed and an existing `path` is left untouched.
+// error mid-run) the temporary file is removed and an existing `path` is left untouched. A FIFO or
+// /dev/null is written in place; a folder or a device is refused (io/atomic_file.hpp).
 class PoseCsvWriter {
  public:
   explicit PoseCsvWriter(std::filesystem::path path);
@@ -31,12 +32,15 @@ class PoseCsvWriter {
   void finish();
 
  private:
-  std::filesystem::path path_, tmp_;
-  std::ofstream out_;
+  std::filesystem::path path_;
+  io::OutputFile out_;
+  std::string row_;
   bool finished_ = false;
 };
 
-// Reads a poses file; io::InputError naming the file and line on anything malformed.
-std::vector<Pose> read_pose_csv(const std::filesystem::path& path);
+// Reads a poses file; io::InputError naming the file and line on anything malformed (a number that is
+// not finite or not within the writer's ranges, flags other than 0/1, fields the flags say are empty).
+// `lines`, when given, receives the line number of each pose.
+std::vector<Pose> read_pose_csv(const std::filesystem::path& path, std::vector<int>* lines = nullptr);
 
 }  // namespace headtrack::track

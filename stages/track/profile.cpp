@@ -5,6 +5,9 @@
 
 #include "io/atomic_file.hpp"
 #include "io/frame_source.hpp"
+#include "io/image_input.hpp"
+#include "io/limits.hpp"
+#include "io/yaml_file.hpp"
 #include "net/bank_image.hpp"
 
 namespace headtrack::track {
@@ -28,19 +31,6 @@ struct BankFile {
 constexpr BankFile kBanks[] = {{"recognizer", kRecognizerSize, &CameraNets::recognizer},
                                {"detector", kDetectorSize, &CameraNets::detector},
                                {"tracker", kTrackerSize, &CameraNets::tracker}};
-
-template <typename T>
-T read_field(const cv::FileNode& root, const char* key, const fs::path& file) {
-  const cv::FileNode n = root[key];
-  if (n.empty()) throw io::InputError(q(file) + ": missing field '" + key + "'");
-  T value{};
-  try {
-    n >> value;
-  } catch (const cv::Exception&) {
-    throw io::InputError(q(file) + ": field '" + key + "' has the wrong type");
-  }
-  return value;
-}
 
 }  // namespace
 
@@ -77,8 +67,7 @@ void save_profile(const fs::path& profiles, const Profile& p) {
         net::save_bank_image(staging.path() / (std::string(side) + "_" + b.name + ".png"), nets.*(b.bank));
       }
     }
-    cv::FileStorage fsw((staging.path() / "profile.yml").string(), cv::FileStorage::WRITE);
-    if (!fsw.isOpened()) throw io::InputError("cannot write " + q(staging.path() / "profile.yml"));
+    cv::FileStorage fsw(".yml", cv::FileStorage::WRITE | cv::FileStorage::MEMORY);
     fsw << "version" << kProfileVersion << "user" << p.user;
     fsw << "face_width" << p.face.width << "face_height" << p.face.height;
     fsw << "image_width" << p.rig.image_size.width << "image_height" << p.rig.image_size.height;
@@ -96,7 +85,7 @@ void save_profile(const fs::path& profiles, const Profile& p) {
         << "{";
     for (const BankFile& b : kBanks) fsw << b.name << static_cast<int>((p.left.*(b.bank)).count());
     fsw << "}";
-    fsw.release();
+    io::write_file_atomically(staging.path() / "profile.yml", fsw.releaseAndGetString());
     staging.commit();
   } catch (const io::InputError&) {
     throw;
@@ -109,64 +98,78 @@ Profile load_profile(const fs::path& profiles, const std::string& user, const st
   if (!valid_user_name(user)) throw io::InputError("user name '" + user + "' is not a valid folder name");
   const fs::path dir = profiles / user;
   const fs::path file = dir / "profile.yml";
+  // A replace that a kill interrupted may have left the profile under a hidden name: put it back.
+  io::recover_interrupted(dir);
   if (!fs::is_directory(dir)) {
     throw io::InputError("no profile for user '" + user + "' in " + q(profiles) +
                          " (train one with headtrack train)");
   }
   if (!fs::exists(file)) throw io::InputError(q(file) + ": missing");
-  cv::FileStorage fsr;
-  try {
-    fsr.open(file.string(), cv::FileStorage::READ);
-  } catch (const cv::Exception&) {
-    throw io::InputError(q(file) + ": not a valid YAML file");
-  }
-  if (!fsr.isOpened()) throw io::InputError(q(file) + ": cannot be read");
-  const cv::FileNode root = fsr.root();
-  const int version = read_field<int>(root, "version", file);
+  const io::YamlFile y(file, "profile");
+  const cv::FileNode& root = y.root();
+  const int64_t version = y.integer(root, "version", 0, INT32_MAX);
   if (version != kProfileVersion) {
     throw io::InputError(q(file) + ": profile version " + std::to_string(version) +
                          ", this headtrack reads " + std::to_string(kProfileVersion));
   }
   Profile p;
-  p.user = read_field<std::string>(root, "user", file);
+  p.user = y.text(root, "user");
   if (p.user != user)
     throw io::InputError(q(file) + ": belongs to user '" + p.user + "', not '" + user + "'");
-  p.face = {read_field<int>(root, "face_width", file), read_field<int>(root, "face_height", file)};
-  if (p.face.width < 8 || p.face.height < 8 || p.face.width > 1024 || p.face.height > 1024) {
-    throw io::InputError(q(file) + ": face size " + std::to_string(p.face.width) + "x" +
-                         std::to_string(p.face.height) + " is not plausible");
-  }
-  p.rig.image_size = {read_field<int>(root, "image_width", file),
-                      read_field<int>(root, "image_height", file)};
-  p.rig.focal_px = read_field<double>(root, "focal_px", file);
-  p.rig.baseline_mm = read_field<double>(root, "baseline_mm", file);
-  p.trained_at = read_field<std::string>(root, "trained_at", file);
-  p.trained_from = read_field<std::string>(root, "trained_from", file);
-  p.training_frames = read_field<int>(root, "training_frames", file);
-  p.training_seconds = read_field<double>(root, "training_seconds", file);
-  p.first_left = read_field<cv::Point>(root, "first_left", file);
-  p.first_right = read_field<cv::Point>(root, "first_right", file);
-  p.corrections = read_field<int>(root, "corrections", file);
-  p.recognizer_confidence_median = read_field<double>(root, "recognizer_confidence_median", file);
-  p.recognizer_confidence_max = read_field<double>(root, "recognizer_confidence_max", file);
-  p.detector_confidence_median = read_field<double>(root, "detector_confidence_median", file);
-  p.detector_confidence_max = read_field<double>(root, "detector_confidence_max", file);
+  p.face = {static_cast<int>(y.integer(root, "face_width", 8, 1024)),
+            static_cast<int>(y.integer(root, "face_height", 8, 1024))};
+  const int64_t iw = y.integer(root, "image_width", 1, INT32_MAX);
+  const int64_t ih = y.integer(root, "image_height", 1, INT32_MAX);
+  io::check_frame_size(iw, ih, q(file) + ": image_width x image_height");
+  p.rig.image_size = {static_cast<int>(iw), static_cast<int>(ih)};
+  p.rig.focal_px = y.real(root, "focal_px", 1e-3, 1e7);
+  p.rig.baseline_mm = y.real(root, "baseline_mm", 1e-3, 1e7);
+  p.trained_at = y.text(root, "trained_at");
+  p.trained_from = y.text(root, "trained_from");
+  p.training_frames = static_cast<int>(y.integer(root, "training_frames", 0, INT32_MAX));
+  p.training_seconds = y.real(root, "training_seconds", 0, 1e9);
+  p.first_left = y.point(root, "first_left", -1'000'000, 1'000'000);
+  p.first_right = y.point(root, "first_right", -1'000'000, 1'000'000);
+  p.corrections = static_cast<int>(y.integer(root, "corrections", 0, INT32_MAX));
+  // Confidences are thesis percents: 0 is a perfect match, 100 the worst.
+  p.recognizer_confidence_median = y.real(root, "recognizer_confidence_median", 0, 100);
+  p.recognizer_confidence_max = y.real(root, "recognizer_confidence_max", 0, 100);
+  p.detector_confidence_median = y.real(root, "detector_confidence_median", 0, 100);
+  p.detector_confidence_max = y.real(root, "detector_confidence_max", 0, 100);
   if (rig && !p.rig.matches(*rig)) {
     throw io::InputError(q(file) + ": trained on another rig (" + p.rig.describe() + "), this input is " +
                          rig->describe() + ": train the user again on this rig");
   }
-  const cv::FileNode banks = root["banks"];
-  if (!banks.isMap()) throw io::InputError(q(file) + ": missing field 'banks'");
+  const cv::FileNode banks = y.required(root, "banks");
+  if (!banks.isMap()) y.fail("'banks' is not a map of the bank sizes");
+  y.only(banks, {"recognizer", "detector", "tracker"}, "banks");
+  y.only(root, {"version",
+                "user",
+                "face_width",
+                "face_height",
+                "image_width",
+                "image_height",
+                "focal_px",
+                "baseline_mm",
+                "trained_at",
+                "trained_from",
+                "training_frames",
+                "training_seconds",
+                "first_left",
+                "first_right",
+                "corrections",
+                "recognizer_confidence_median",
+                "recognizer_confidence_max",
+                "detector_confidence_median",
+                "detector_confidence_max",
+                "banks"});
   for (const auto* side : {"left", "right"}) {
     CameraNets& nets = std::string(side) == "left" ? p.left : p.right;
     for (const BankFile& b : kBanks) {
-      const int count = read_field<int>(banks, b.name, file);
-      if (count < 1 || static_cast<size_t>(count) > b.count) {
-        throw io::InputError(q(file) + ": banks." + b.name + " = " + std::to_string(count) +
-                             " is outside [1, " + std::to_string(b.count) + "]");
-      }
+      const auto count =
+          static_cast<size_t>(y.integer(banks, b.name, 1, static_cast<int64_t>(b.count), "banks"));
       nets.*(b.bank) = net::load_bank_image(dir / (std::string(side) + "_" + b.name + ".png"), p.face.width,
-                                            p.face.height, static_cast<size_t>(count));
+                                            p.face.height, count);
     }
   }
   return p;
@@ -181,35 +184,35 @@ void save_background(const fs::path& profiles, const Background& bg) {
   if (ec) throw io::InputError("cannot create profiles folder " + q(profiles) + ": " + ec.message());
   io::StagingFolder staging(profiles / "background", /*overwrite=*/true);
   for (auto [name, img] : {std::pair{"left.png", &bg.left}, std::pair{"right.png", &bg.right}}) {
-    if (!cv::imwrite((staging.path() / name).string(), *img)) {
-      throw io::InputError("cannot write " + q(staging.path() / name));
-    }
+    std::vector<uchar> png;
+    if (!cv::imencode(".png", *img, png)) throw io::InputError("cannot encode " + q(staging.path() / name));
+    io::write_file_atomically(staging.path() / name,
+                              std::string_view(reinterpret_cast<const char*>(png.data()), png.size()));
   }
-  cv::FileStorage fsw((staging.path() / "background.yml").string(), cv::FileStorage::WRITE);
-  if (!fsw.isOpened()) throw io::InputError("cannot write " + q(staging.path() / "background.yml"));
+  cv::FileStorage fsw(".yml", cv::FileStorage::WRITE | cv::FileStorage::MEMORY);
   fsw << "image_width" << bg.left.cols << "image_height" << bg.left.rows << "frames" << bg.frames;
   fsw << "taken_at" << bg.taken_at << "taken_from" << bg.taken_from;
-  fsw.release();
+  io::write_file_atomically(staging.path() / "background.yml", fsw.releaseAndGetString());
   staging.commit();
 }
 
 std::optional<Background> load_background(const fs::path& profiles, cv::Size image_size) {
   const fs::path dir = profiles / "background";
+  io::recover_interrupted(dir);
   if (!fs::exists(dir)) return std::nullopt;
   const fs::path file = dir / "background.yml";
-  cv::FileStorage fsr;
-  try {
-    fsr.open(file.string(), cv::FileStorage::READ);
-  } catch (const cv::Exception&) {
-    throw io::InputError(q(file) + ": not a valid YAML file");
-  }
-  if (!fsr.isOpened()) throw io::InputError(q(file) + ": missing or unreadable");
+  if (!fs::exists(file)) throw io::InputError(q(file) + ": missing");
+  const io::YamlFile y(file, "background description");
+  const cv::FileNode& root = y.root();
+  y.only(root, {"image_width", "image_height", "frames", "taken_at", "taken_from"});
   Background bg;
-  const cv::Size size(read_field<int>(fsr.root(), "image_width", file),
-                      read_field<int>(fsr.root(), "image_height", file));
-  bg.frames = read_field<int>(fsr.root(), "frames", file);
-  bg.taken_at = read_field<std::string>(fsr.root(), "taken_at", file);
-  bg.taken_from = read_field<std::string>(fsr.root(), "taken_from", file);
+  const int64_t w = y.integer(root, "image_width", 1, INT32_MAX);
+  const int64_t h = y.integer(root, "image_height", 1, INT32_MAX);
+  io::check_frame_size(w, h, q(file));
+  const cv::Size size(static_cast<int>(w), static_cast<int>(h));
+  bg.frames = static_cast<int>(y.integer(root, "frames", 1, INT32_MAX));
+  bg.taken_at = y.text(root, "taken_at");
+  bg.taken_from = y.text(root, "taken_from");
   if (size != image_size) {
     throw io::InputError(q(file) + ": background of " + std::to_string(size.width) + "x" +
                          std::to_string(size.height) + ", the input is " + std::to_string(image_size.width) +
@@ -217,10 +220,10 @@ std::optional<Background> load_background(const fs::path& profiles, cv::Size ima
                          ": take it again with headtrack background");
   }
   for (auto [name, img] : {std::pair{"left.png", &bg.left}, std::pair{"right.png", &bg.right}}) {
-    *img = cv::imread((dir / name).string(), cv::IMREAD_UNCHANGED);
-    if (img->empty() || img->type() != CV_8UC1 || img->size() != size) {
-      throw io::InputError(q(dir / name) +
-                           ": missing, unreadable or not an 8-bit image of the background's size");
+    *img = io::read_image(dir / name, cv::IMREAD_UNCHANGED, "background image");
+    if (img->type() != CV_8UC1 || img->size() != size) {
+      throw io::InputError(q(dir / name) + ": not an 8-bit grayscale image of the background's size (" +
+                           std::to_string(size.width) + "x" + std::to_string(size.height) + ")");
     }
   }
   return bg;

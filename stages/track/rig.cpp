@@ -33,7 +33,11 @@ Rig open_rig(const std::string& spec, cv::Size size, const std::optional<fs::pat
                          std::to_string(rig.calibration.image_size.height) + ", the frames are " +
                          std::to_string(size.width) + "x" + std::to_string(size.height));
   }
-  rig.rectification = calib::rectify(rig.calibration);
+  try {
+    rig.rectification = calib::rectify(rig.calibration);
+  } catch (const io::InputError& e) {
+    throw io::InputError("'" + file->string() + "': " + e.what());
+  }
   rig.id = {size, rig.rectification.focal_px, rig.rectification.baseline};
   std::optional<shading::ShadingCorrection> shade_l, shade_r;
   if (shading_dir) {

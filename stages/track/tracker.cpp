@@ -7,6 +7,7 @@
 
 #include "io/atomic_file.hpp"
 #include "io/frame_source.hpp"
+#include "io/yaml_file.hpp"
 
 namespace headtrack::track {
 namespace fs = std::filesystem;
@@ -40,32 +41,23 @@ constexpr Field kFields[] = {
 TrackerConfig load_tracker_config(const fs::path& file) {
   const std::string q = "'" + file.string() + "'";
   if (!fs::exists(file)) throw io::InputError(q + ": missing");
-  cv::FileStorage in;
-  try {
-    in.open(file.string(), cv::FileStorage::READ);
-  } catch (const cv::Exception&) {
-    throw io::InputError(q + ": not a valid YAML file");
-  }
-  if (!in.isOpened()) throw io::InputError(q + ": cannot be read");
+  // Strict: a key given twice, a fraction where an integer belongs, a flag other than 0/1/true/false
+  // are errors (io/yaml_file.hpp).
+  const io::YamlFile y(file, "tracker config");
   TrackerConfig c;
   std::set<std::string> known;
   for (const Field& f : kFields) known.insert(f.name);
-  const cv::FileNode root = in.root();
-  for (const auto& key : root.keys()) {
+  const cv::FileNode& root = y.root();
+  for (const auto& key : root.isMap() ? root.keys() : std::vector<std::string>{}) {
     if (!known.count(key)) throw io::InputError(q + ": unknown field '" + key + "'");
   }
   for (const Field& f : kFields) {
-    const cv::FileNode n = root[f.name];
-    if (n.empty()) continue;
-    if (!n.isReal() && !n.isInt()) throw io::InputError(q + ": field '" + f.name + "' is not a number");
-    const double v = n.real();
-    if (!(v >= f.lo && v <= f.hi)) {
-      throw io::InputError(q + ": field '" + f.name + "' = " + std::to_string(v) + " is outside [" +
-                           std::to_string(f.lo) + ", " + std::to_string(f.hi) + "]");
-    }
-    if (f.d) c.*(f.d) = v;
-    if (f.i) c.*(f.i) = static_cast<int>(v);
-    if (f.b) c.*(f.b) = v != 0;
+    if (!y.has(root, f.name)) continue;
+    if (f.d) c.*(f.d) = y.real(root, f.name, f.lo, f.hi);
+    if (f.i)
+      c.*(f.i) = static_cast<int>(y.integer(root, f.name, static_cast<int64_t>(std::ceil(f.lo)),
+                                            static_cast<int64_t>(std::floor(f.hi))));
+    if (f.b) c.*(f.b) = y.flag(root, f.name);
   }
   if (c.min_depth_mm >= c.max_depth_mm) throw io::InputError(q + ": min_depth_mm must be below max_depth_mm");
   return c;

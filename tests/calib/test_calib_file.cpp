@@ -155,7 +155,7 @@ class CorruptCalib : public ::testing::Test {
 TEST_F(CorruptCalib, MissingMatrix) {
   const std::string e = error_with("K2", "");
   EXPECT_NE(e.find(file_.string()), std::string::npos) << e;
-  EXPECT_NE(e.find("K2 is missing"), std::string::npos) << e;
+  EXPECT_NE(e.find("missing 'K2'"), std::string::npos) << e;
 }
 
 TEST_F(CorruptCalib, WrongShapes) {
@@ -188,7 +188,7 @@ TEST_F(CorruptCalib, BadValues) {
                 .find("T is zero"),
             std::string::npos);
   EXPECT_NE(error_with("image_size", "image_size: [320]").find("image_size must be"), std::string::npos);
-  EXPECT_NE(error_with("image_size", "").find("image_size is missing"), std::string::npos);
+  EXPECT_NE(error_with("image_size", "").find("missing 'image_size'"), std::string::npos);
   EXPECT_NE(error_with("image_size", "image_size: [0, 240]").find("not a positive size"), std::string::npos);
 }
 

@@ -94,7 +94,7 @@ TEST_F(CalibrateCli, UnreadableImageIsNamedAndNothingIsWritten) {
   std::ofstream(pairs_ / "left03.png") << "this is not a png";
   const auto r = calibrate(pairs_, out_);
   EXPECT_EQ(r.status, 1) << r.output;
-  EXPECT_NE(r.output.find((pairs_ / "left03.png").string() + ": cannot read the image"), std::string::npos)
+  EXPECT_NE(r.output.find((pairs_ / "left03.png").string() + ": cannot decode the image"), std::string::npos)
       << r.output;
   EXPECT_EQ(entries(out_dir_), 0u);
 }
@@ -147,13 +147,13 @@ TEST_F(CalibrateCli, CorruptCalibYmlIsNamedByCheck) {
   auto r = test::run_command(q(test::headtrack_binary()) + " calibrate check --calib " +
                              q(out_dir_ / "nok2.yml") + " --pairs " + q(pairs_) + " --square 25");
   EXPECT_EQ(r.status, 1) << r.output;
-  EXPECT_NE(r.output.find((out_dir_ / "nok2.yml").string() + ": K2 is missing"), std::string::npos)
+  EXPECT_NE(r.output.find((out_dir_ / "nok2.yml").string() + ": missing 'K2'"), std::string::npos)
       << r.output;
   std::ofstream(out_dir_ / "garbage.yml") << "{{{ not yaml";
   r = test::run_command(q(test::headtrack_binary()) + " calibrate check --calib " +
                         q(out_dir_ / "garbage.yml") + " --pairs " + q(pairs_) + " --square 25");
   EXPECT_EQ(r.status, 1) << r.output;
-  EXPECT_NE(r.output.find("garbage.yml: not a readable"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("garbage.yml: not readable as YAML"), std::string::npos) << r.output;
   // The truth itself checks out: its squares come back 25 mm within a fraction of a percent.
   r = test::run_command(q(test::headtrack_binary()) + " calibrate check --calib " + q(out_) + " --pairs " +
                         q(pairs_) + " --square 25");

@@ -241,7 +241,8 @@ TEST(Chessboard, PairDiscoveryErrorsNameTheFolderOrFile) {
     detect_views(pairs, {9, 6});
     FAIL();
   } catch (const io::InputError& e) {
-    EXPECT_NE(std::string(e.what()).find("right01.png: cannot read"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("right01.png: cannot decode the image"), std::string::npos)
+        << e.what();
   }
 }
 

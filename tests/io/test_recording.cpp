@@ -268,7 +268,7 @@ TEST_F(BadRecording, MetaYmlWithABadValue) {
   write_text(dir_ / "meta.yml", "%YAML:1.0\n---\nwidth: sixteen\nheight: 12\nfps: 30\nframe_count: 4\n");
   EXPECT_THAT(open_error(), HasSubstr((dir_ / "meta.yml").string() + ": 'width' is not a number"));
   write_text(dir_ / "meta.yml", "%YAML:1.0\n---\nwidth: 16\nheight: 12\nfps: -1\nframe_count: 4\n");
-  EXPECT_THAT(open_error(), HasSubstr("'fps' must be positive"));
+  EXPECT_THAT(open_error(), HasSubstr("'fps' = -1 is outside"));
 }
 
 TEST_F(BadRecording, MetaYmlMissing) {
@@ -296,14 +296,14 @@ TEST_F(BadRecording, TimestampsWithABadRow) {
   std::string csv = read_text(dir_ / "timestamps.csv");
   csv += "5,abc,7\n";
   write_text(dir_ / "timestamps.csv", csv);
-  EXPECT_THAT(open_error(), HasSubstr((dir_ / "timestamps.csv").string() + ": line 6"));
+  EXPECT_THAT(open_error(), HasSubstr((dir_ / "timestamps.csv").string() + " line 6"));
   write_text(dir_ / "timestamps.csv", "id,l,r\n");
   EXPECT_THAT(open_error(), HasSubstr((dir_ / "timestamps.csv").string() + ": first line"));
 }
 
 TEST_F(BadRecording, TimestampsMissing) {
   fs::remove(dir_ / "timestamps.csv");
-  EXPECT_THAT(open_error(), HasSubstr((dir_ / "timestamps.csv").string() + ": missing"));
+  EXPECT_THAT(open_error(), HasSubstr((dir_ / "timestamps.csv").string() + ": no such file"));
 }
 
 TEST_F(BadRecording, FramesFolderMissing) {

@@ -245,20 +245,22 @@ TEST(ShadingFolder, BadInputIsNamed) {
             std::string::npos);
   save_shading(c, out);
   fs::remove(out / "right_white.png");
-  EXPECT_NE(message_of([&] { load_shading(out); }).find((out / "right_white.png").string() + ": missing"),
-            std::string::npos);
+  EXPECT_NE(
+      message_of([&] { load_shading(out); }).find((out / "right_white.png").string() + ": no such file"),
+      std::string::npos);
   cv::imwrite((out / "right_white.png").string(), cv::Mat(24, 31, CV_8UC1, cv::Scalar(200)));
   EXPECT_NE(message_of([&] { load_shading(out); }).find("is 31x24, but shading.yml says 32x24"),
             std::string::npos);
   cv::imwrite((out / "right_white.png").string(), cv::Mat(24, 32, CV_8UC3, cv::Scalar(200)));
   EXPECT_NE(message_of([&] { load_shading(out); }).find("not an 8-bit grayscale image"), std::string::npos);
   std::ofstream(out / "right_white.png") << "garbage";
-  EXPECT_NE(message_of([&] { load_shading(out); }).find("right_white.png: cannot read"), std::string::npos);
+  EXPECT_NE(message_of([&] { load_shading(out); }).find("right_white.png: cannot decode the image"),
+            std::string::npos);
   std::ofstream(out / "shading.yml") << "%YAML:1.0\n---\nwhat: x\n";
   EXPECT_NE(message_of([&] { load_shading(out); }).find("shading.yml: missing 'image_size'"),
             std::string::npos);
   std::ofstream(out / "shading.yml") << "%YAML:1.0\n---\nimage_size: [32, 24]\nconstant: 300\n";
-  EXPECT_NE(message_of([&] { load_shading(out); }).find("'constant' must be in (0, 255]"), std::string::npos);
+  EXPECT_NE(message_of([&] { load_shading(out); }).find("'constant' = 300 is outside"), std::string::npos);
 }
 
 }  // namespace

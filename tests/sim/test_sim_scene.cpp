@@ -92,7 +92,7 @@ TEST(SimScene, BadSceneFilesNameTheFileAndTheKey) {
   test::TempDir tmp;
   const fs::path f = tmp.path() / "bad.yml";
   write(f, "rig: {width: 320\npeople: [ {a: 1\n");
-  expect_input_error([&] { load_scene(f, {}); }, {f.string(), "not a valid YAML"});
+  expect_input_error([&] { load_scene(f, {}); }, {f.string(), "not readable as YAML"});
   write(f, "frames: 10\nrigg: {width: 320}\n");
   expect_input_error([&] { load_scene(f, {}); }, {f.string(), "rigg", "unknown key"});
   write(f, "people:\n  - image: x.png\n    trajectory: {type: zigzag}\n");
@@ -105,7 +105,7 @@ TEST(SimScene, BadSceneFilesNameTheFileAndTheKey) {
   expect_input_error([&] { load_scene(f, {}); }, {f.string(), "shared data"});
   write(f, "rig: {width: ten}\n");
   expect_input_error([&] { load_scene(f, {}); }, {f.string(), "width"});
-  expect_input_error([&] { load_scene(tmp.path() / "missing.yml", {}); }, {"missing.yml", "cannot read"});
+  expect_input_error([&] { load_scene(tmp.path() / "missing.yml", {}); }, {"missing.yml", "no such file"});
 }
 
 TEST(SimScene, MissingFaceImageFailsBeforeAnythingIsWritten) {
@@ -117,7 +117,7 @@ TEST(SimScene, MissingFaceImageFailsBeforeAnythingIsWritten) {
   s.people.push_back(p);
   SimulationOptions o;
   o.out = tmp.path() / "rec";
-  expect_input_error([&] { write_simulation(s, o); }, {"no_such_face.png", "cannot read"});
+  expect_input_error([&] { write_simulation(s, o); }, {"no_such_face.png", "no such file"});
   EXPECT_TRUE(fs::is_empty(tmp.path())) << "nothing written, not even a temporary folder";
   // A rectangle outside the image, and a CSV trajectory that is not there.
   cv::Rect rect;
@@ -130,7 +130,7 @@ TEST(SimScene, MissingFaceImageFailsBeforeAnythingIsWritten) {
   expect_input_error([&] { write_simulation(s, o); }, {"nope.csv"});
   write(tmp.path() / "bad.csv", "frame,x,y,z\n0,1,2,1500\n5,1,2\n");
   s.people[0].trajectory.csv = tmp.path() / "bad.csv";
-  expect_input_error([&] { write_simulation(s, o); }, {"bad.csv:3"});
+  expect_input_error([&] { write_simulation(s, o); }, {"bad.csv line 3"});
   EXPECT_FALSE(fs::exists(o.out));
   // A person behind a plane background.
   s.people[0].trajectory = TrajectoryConfig{};
@@ -198,7 +198,8 @@ TEST(SimScene, WritesARecordingWithTruthLabelsAndCalibration) {
     EXPECT_NEAR(a.fraction_left, b.fraction_left, 1e-4);
   }
   write(tmp.path() / "broken.csv", "# x\nframe,time_s\n");
-  expect_input_error([&] { read_truth_csv(tmp.path() / "broken.csv"); }, {"broken.csv:2", "column row"});
+  expect_input_error([&] { read_truth_csv(tmp.path() / "broken.csv"); },
+                     {"broken.csv' line 2", "column header"});
   // The label maps read back as they were rendered.
   Renderer r(s);
   RenderedFrame f;

@@ -1,0 +1,207 @@
+// Strict, bounded reading of every kind of input (issue 14): numbers, text files, YAML files, image
+// headers; each case here is one of the bad inputs that got through before (the finding's number in
+// brackets).
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+#include <sys/stat.h>
+
+#include <fstream>
+#include <opencv2/imgcodecs.hpp>
+#include <sstream>
+
+#include "io/frame_source.hpp"
+#include "io/image_input.hpp"
+#include "io/limits.hpp"
+#include "io/strict_number.hpp"
+#include "io/text_input.hpp"
+#include "io/yaml_file.hpp"
+#include "support/test_support.hpp"
+
+namespace headtrack::io {
+namespace {
+
+namespace fs = std::filesystem;
+using ::testing::HasSubstr;
+
+void write_text(const fs::path& file, const std::string& text) {
+  std::ofstream(file, std::ios::binary | std::ios::trunc) << text;
+}
+
+template <typename F>
+std::string error_of(F&& f) {
+  try {
+    f();
+  } catch (const InputError& e) {
+    return e.what();
+  }
+  return "(no error)";
+}
+
+TEST(StrictNumber, RealsAreFiniteDecimalsAndNothingElse) {
+  EXPECT_EQ(parse_real("1677.24"), 1677.24);
+  EXPECT_EQ(parse_real("-0.5"), -0.5);
+  EXPECT_EQ(parse_real("1e3"), 1000.0);
+  for (const char* bad : {"", "nan", "NaN", "inf", "-inf", "infinity", "1e400", "1677.24abc", " 1", "1 ",
+                          "+1", "0x10", "1,5", "--1"}) {
+    EXPECT_FALSE(parse_real(bad).has_value()) << bad;
+  }
+}
+
+TEST(StrictNumber, IntegersAreIntegersAndFlagsZeroOrOne) {
+  EXPECT_EQ(parse_integer("-42"), -42);
+  for (const char* bad : {"", "2.5", "1e3", "2.0", "12abc", "99999999999999999999", " 3"})
+    EXPECT_FALSE(parse_integer(bad).has_value()) << bad;
+  EXPECT_EQ(parse_flag("1"), true);
+  EXPECT_EQ(parse_flag("0"), false);
+  for (const char* bad : {"2", "true", "", "01", "-1"}) EXPECT_FALSE(parse_flag(bad).has_value()) << bad;
+}
+
+TEST(TextInput, DevicesFifosAndFoldersAreRefusedBeforeAnyRead) {  // [4]
+  EXPECT_THAT(error_of([] { TextLines lines(fs::path("/dev/zero"), "truth file"); }),
+              HasSubstr("/dev/zero: is a character device, not a truth file"));
+  test::TempDir tmp;
+  const fs::path fifo = tmp.path() / "fifo";
+  ASSERT_EQ(::mkfifo(fifo.c_str(), 0600), 0);
+  EXPECT_THAT(error_of([&] { TextLines lines(fifo, "latency log"); }), HasSubstr("is a FIFO"));
+  EXPECT_THAT(error_of([&] { TextLines lines(tmp.path(), "poses file"); }), HasSubstr("is a folder"));
+  EXPECT_THAT(error_of([&] { TextLines lines(tmp.path() / "none.csv", "poses file"); }),
+              HasSubstr("none.csv: no such file"));
+}
+
+TEST(TextInput, FileSizeAndLineLengthAreBounded) {
+  test::TempDir tmp;
+  write_text(tmp.path() / "big.csv", std::string(2000, 'x'));
+  EXPECT_THAT(error_of([&] { TextLines lines(tmp.path() / "big.csv", "poses file", 1000); }),
+              HasSubstr("more than a poses file may have"));
+  std::istringstream in("short\n" + std::string(100, 'y') + "\nnext\n");
+  TextLines lines(in, "mem.csv", 1 << 20, 64);
+  std::string line;
+  ASSERT_TRUE(lines.next(line));
+  EXPECT_EQ(line, "short");
+  EXPECT_THAT(error_of([&] { lines.next(line); }), HasSubstr("mem.csv line 2: longer than 64 bytes"));
+  std::istringstream nul(std::string("a,b\n1,\0\n", 8));
+  TextLines nul_lines(nul, "nul.csv");
+  ASSERT_TRUE(nul_lines.next(line));
+  EXPECT_THAT(error_of([&] { nul_lines.next(line); }), HasSubstr("NUL byte"));
+  std::istringstream crlf("a\r\nb");
+  TextLines crlf_lines(crlf, "crlf");
+  ASSERT_TRUE(crlf_lines.next(line));
+  EXPECT_EQ(line, "a");
+  ASSERT_TRUE(crlf_lines.next(line));
+  EXPECT_EQ(line, "b");
+  EXPECT_FALSE(crlf_lines.next(line));
+}
+
+TEST(YamlFile, DuplicateKeysAreRefusedAtAnyDepth) {  // [14]
+  EXPECT_THAT(error_of([] { YamlFile::from_text("a: 1\nb: 2\na: 3\n", "dup.yml"); }),
+              HasSubstr("dup.yml: 'a' is given twice"));
+  EXPECT_THAT(error_of([] { YamlFile::from_text("banks:\n  x: 1\n  x: 2\n", "dup.yml"); }),
+              HasSubstr("'banks.x' is given twice"));
+}
+
+TEST(YamlFile, NumbersFlagsAndTextAreReadStrictly) {  // [14]
+  const YamlFile y = YamlFile::from_text(
+      "i: 2\nr: 2.5\nt: true\nhalf: 0.5\ns: abc\nn: .nan\nbig: 1e400\nf: 3.0\nflag: 1\n", "c.yml");
+  const cv::FileNode& root = y.root();
+  EXPECT_EQ(y.integer(root, "i", 0, 10), 2);
+  EXPECT_EQ(y.integer(root, "f", 0, 10), 3);  // 3.0 is the integer 3
+  EXPECT_THAT(error_of([&] { y.integer(root, "r", 0, 10); }), HasSubstr("'r' = 2.5 is not an integer"));
+  EXPECT_THAT(error_of([&] { y.integer(root, "s", 0, INT32_MAX); }), HasSubstr("'s' is not a number"));
+  EXPECT_THAT(error_of([&] { y.real(root, "s", 0, 1e9); }), HasSubstr("'s' is not a number"));
+  EXPECT_THAT(error_of([&] { y.real(root, "n", -1e9, 1e9); }), HasSubstr("not a finite number"));
+  EXPECT_THAT(error_of([&] { y.real(root, "big", -1e9, 1e9); }), HasSubstr("not a finite number"));
+  EXPECT_THAT(error_of([&] { y.integer(root, "i", 3, 10); }), HasSubstr("'i' = 2 is outside [3, 10]"));
+  EXPECT_TRUE(y.flag(root, "t"));
+  EXPECT_TRUE(y.flag(root, "flag"));
+  EXPECT_THAT(error_of([&] { y.flag(root, "half"); }), HasSubstr("not 0, 1, true or false"));
+  EXPECT_THAT(error_of([&] { y.flag(root, "i"); }), HasSubstr("not 0, 1, true or false"));
+  EXPECT_THAT(error_of([&] { y.text(root, "i"); }), HasSubstr("'i' is an integer, not text"));
+  EXPECT_THAT(error_of([&] { y.integer(root, "missing", 0, 1); }), HasSubstr("missing 'missing'"));
+}
+
+TEST(YamlFile, AMatrixIsCheckedBeforeItIsAllocated) {
+  const YamlFile y = YamlFile::from_text(
+      "huge: !!opencv-matrix\n  rows: 100000\n  cols: 100000\n  dt: d\n  data: [1, 2]\n"
+      "short: !!opencv-matrix\n  rows: 2\n  cols: 2\n  dt: d\n  data: [1, 2, 3]\n"
+      "nan: !!opencv-matrix\n  rows: 1\n  cols: 2\n  dt: d\n  data: [1, .nan]\n",
+      "m.yml");
+  EXPECT_THAT(error_of([&] { y.matrix(y.root(), "huge", 3, 3); }),
+              HasSubstr("'huge.rows' = 100000 is outside"));
+  EXPECT_THAT(error_of([&] { y.matrix(y.root(), "short", 3, 3); }),
+              HasSubstr("has 3 numbers, rows x cols is 4"));
+  EXPECT_THAT(error_of([&] { y.matrix(y.root(), "nan", 3, 3); }), HasSubstr("not a finite number"));
+}
+
+TEST(YamlFile, FilesAreBoundedAndNotDevices) {
+  EXPECT_THAT(error_of([] { YamlFile y(fs::path("/dev/zero"), "tracker config"); }),
+              HasSubstr("is a character device"));
+  test::TempDir tmp;
+  write_text(tmp.path() / "big.yml", "a: " + std::string(kMaxYamlBytes, '1') + "\n");
+  EXPECT_THAT(error_of([&] { YamlFile y(tmp.path() / "big.yml", "tracker config"); }),
+              HasSubstr("more than a tracker config may have"));
+  write_text(tmp.path() / "deep.yml", "a: " + std::string(200, '[') + std::string(200, ']') + "\n");
+  EXPECT_THAT(error_of([&] { YamlFile y(tmp.path() / "deep.yml", "scene file"); }), HasSubstr("deep.yml"));
+}
+
+// A PNG signature and IHDR chunk claiming `w` x `h`: what a 1 MB file that decodes to gigapixels starts
+// with. The CRC and the data do not matter: the size is refused before anything is decoded.
+std::string png_header(uint32_t w, uint32_t h) {
+  std::string s("\x89PNG\r\n\x1a\n", 8);
+  auto be32 = [&](uint32_t v) {
+    for (int i = 3; i >= 0; --i) s += static_cast<char>((v >> (8 * i)) & 0xFF);
+  };
+  be32(13);
+  s += "IHDR";
+  be32(w);
+  be32(h);
+  s += std::string("\x08\x00\x00\x00\x00", 5);
+  be32(0);
+  return s + std::string(1000, '\0');
+}
+
+TEST(ImageInput, AnImageBeyondTheFrameLimitsIsRefusedFromItsHeader) {  // [3]
+  test::TempDir tmp;
+  write_text(tmp.path() / "bomb.png", png_header(32768, 32768));
+  EXPECT_THAT(error_of([&] { read_image(tmp.path() / "bomb.png", cv::IMREAD_UNCHANGED, "image"); }),
+              HasSubstr("bomb.png (PNG image): frame size 32768x32768 is larger than 8192 pixels a side"));
+  write_text(tmp.path() / "wide.png", png_header(8000, 8000));
+  EXPECT_THAT(error_of([&] { read_image(tmp.path() / "wide.png", cv::IMREAD_UNCHANGED, "image"); }),
+              HasSubstr("has more than 8388608 pixels"));
+  // Within the limits the header passes and the broken data is the decoder's error.
+  write_text(tmp.path() / "small.png", png_header(64, 48));
+  EXPECT_THAT(error_of([&] { read_image(tmp.path() / "small.png", cv::IMREAD_UNCHANGED, "image"); }),
+              HasSubstr("small.png: cannot decode the image"));
+}
+
+TEST(ImageInput, EveryFormatsHeaderGivesItsSize) {
+  test::TempDir tmp;
+  const cv::Mat img(23, 37, CV_8UC1, cv::Scalar(90));
+  for (const char* ext : {".png", ".jpg", ".bmp", ".pgm", ".tif", ".webp"}) {
+    std::vector<uchar> bytes;
+    ASSERT_TRUE(cv::imencode(ext, img, bytes)) << ext;
+    const ProbeResult p = probe_image(bytes.data(), bytes.size());
+    ASSERT_TRUE(p.header.has_value()) << ext << ": " << p.error;
+    EXPECT_EQ(p.header->size, img.size()) << ext;
+  }
+  const std::string sun = "\x59\xa6\x6a\x95" + std::string(60, '\x7f');  // Sun raster: decodable, refused
+  EXPECT_THAT(probe_image(reinterpret_cast<const unsigned char*>(sun.data()), sun.size()).error,
+              HasSubstr("not an image of a format headtrack reads"));
+  const std::string pgm = "P5\n# comment\n 40000 3\n255\n";
+  const ProbeResult big = probe_image(reinterpret_cast<const unsigned char*>(pgm.data()), pgm.size());
+  ASSERT_TRUE(big.header.has_value());
+  EXPECT_EQ(big.header->size, cv::Size(40000, 3));
+}
+
+TEST(ImageInput, LimitsCanBeRaised) {
+  const InputLimits saved = input_limits();
+  InputLimits l;
+  l.max_frame_side = 40000;
+  l.max_frame_pixels = int64_t{1} << 31;
+  set_input_limits(l);
+  EXPECT_NO_THROW(check_frame_size(cv::Size(32768, 32768), "x"));
+  set_input_limits(saved);
+  EXPECT_THAT(error_of([] { check_frame_size(cv::Size(32768, 2), "x"); }), HasSubstr("--max-frame-side"));
+}
+
+}  // namespace
+}  // namespace headtrack::io
