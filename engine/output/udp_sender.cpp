@@ -67,6 +67,15 @@ Endpoint parse_endpoint(std::string_view spec) {
   return Endpoint{std::string(host), static_cast<uint16_t>(value)};
 }
 
+Endpoint next_port(const Endpoint& e) {
+  if (e.port >= 65535) {
+    throw EndpointError("bad UDP destination '" + e.to_string() +
+                        "': the headtrack packet goes to port + 1, and there is no port 65536 (give "
+                        "--udp-headtrack HOST:PORT)");
+  }
+  return Endpoint{e.host, static_cast<uint16_t>(e.port + 1)};
+}
+
 UdpSender::UdpSender(Endpoint destination) : destination_(std::move(destination)) {
   addrinfo hints{};
   hints.ai_family = AF_UNSPEC;
@@ -98,6 +107,19 @@ UdpSender::UdpSender(Endpoint destination) : destination_(std::move(destination)
     throw std::runtime_error("UDP destination " + destination_.to_string() +
                              ": cannot open a socket: " + std::strerror(errno));
   }
+  // Connected: the kernel checks the route and the permission now, and only the destination's answers
+  // (ICMP errors) reach this socket.
+  if (::connect(fd_, reinterpret_cast<const sockaddr*>(address_), static_cast<socklen_t>(address_len_)) !=
+      0) {
+    const int err = errno;
+    ::close(fd_);
+    fd_ = -1;
+    const std::string why =
+        err == EACCES ? "it is a broadcast address (sending there needs a permission headtrack does "
+                        "not ask for; give the receiver's own address)"
+                      : std::string(std::strerror(err));
+    throw EndpointError("bad UDP destination '" + destination_.to_string() + "': cannot send there: " + why);
+  }
 }
 
 UdpSender::~UdpSender() {
@@ -107,15 +129,45 @@ UdpSender::~UdpSender() {
 }
 
 bool UdpSender::send(std::span<const uint8_t> bytes) noexcept {
-  const ssize_t n =
-      ::sendto(fd_, bytes.data(), bytes.size(), MSG_DONTWAIT | MSG_NOSIGNAL,
-               reinterpret_cast<const sockaddr*>(address_), static_cast<socklen_t>(address_len_));
+  const ssize_t n = ::send(fd_, bytes.data(), bytes.size(), MSG_DONTWAIT | MSG_NOSIGNAL);
   if (n == static_cast<ssize_t>(bytes.size())) {
     ++sent_;
     return true;
   }
-  ++failed_;
+  const int err = n < 0 ? errno : EMSGSIZE;
+  last_errno_ = err;
+  if (err == ECONNREFUSED) {
+    ++refused_;
+  } else {
+    ++failed_;
+  }
+  if (!warned_ && warn_) {
+    warned_ = true;
+    try {
+      warn_(err == ECONNREFUSED
+                ? "UDP " + destination_.to_string() +
+                      ": nobody is listening (connection refused); still sending, the refusals "
+                      "are counted in the end report"
+                : "UDP " + destination_.to_string() + ": a packet could not be sent (" + std::strerror(err) +
+                      "); the failures are counted in the end report");
+    } catch (...) {
+      // A warning that cannot be printed is not worth stopping the output for.
+    }
+  }
   return false;
+}
+
+std::string UdpSender::summary() const {
+  std::string s = std::to_string(sent_) + " sent, " + std::to_string(refused_) +
+                  " refused (nobody listening), " + std::to_string(failed_) + " failed";
+  if (failed_ > 0 && last_errno_ != 0 && last_errno_ != ECONNREFUSED)
+    s += std::string(" (") + std::strerror(last_errno_) + ")";
+  return s;
+}
+
+void PoseOutput::set_warning(const std::function<void(const std::string&)>& warn) {
+  opentrack_.set_warning(warn);
+  if (headtrack_) headtrack_->set_warning(warn);
 }
 
 PoseOutput::PoseOutput(const UdpOutputConfig& config) : opentrack_(config.opentrack) {
