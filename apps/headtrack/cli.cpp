@@ -1,11 +1,10 @@
 #include "cli.hpp"
 
-#include <unistd.h>
-
 #include <algorithm>
 #include <cerrno>
-#include <cstring>
-#include <fstream>
+#include <cmath>
+#include <cstdlib>
+#include <opencv2/core.hpp>
 #include <utility>
 #include <vector>
 
@@ -15,6 +14,30 @@ namespace {
 std::vector<std::pair<int, AddCommandFn>>& registry() {
   static std::vector<std::pair<int, AddCommandFn>> commands;
   return commands;
+}
+
+// "nan", "inf", "1e999": CLI11 reads them into a double, and CLI::Range(a, b) lets NaN through.
+std::string finite_or_why(std::string& value) {
+  // Lists ("x,y,z") are checked item by item; what is not a number at all is left to CLI11's own check.
+  for (size_t begin = 0; begin <= value.size();) {
+    const size_t end = std::min(value.find(',', begin), value.size());
+    const std::string item = value.substr(begin, end - begin);
+    errno = 0;
+    char* stop = nullptr;
+    const double v = std::strtod(item.c_str(), &stop);
+    if (!item.empty() && stop == item.c_str() + item.size() && (!std::isfinite(v) || errno == ERANGE))
+      return "'" + item + "' is not a finite number";
+    begin = end + 1;
+  }
+  return {};
+}
+
+void require_finite_numbers(CLI::App& app) {
+  for (CLI::Option* opt : app.get_options()) {
+    if (opt->get_type_name().find("FLOAT") == std::string::npos) continue;
+    opt->check(CLI::Validator(finite_or_why, "FINITE"));
+  }
+  for (CLI::App* sub : app.get_subcommands({})) require_finite_numbers(*sub);
 }
 
 }  // namespace
@@ -28,6 +51,16 @@ void add_registered_commands(CLI::App& app) {
   std::stable_sort(commands.begin(), commands.end(),
                    [](const auto& a, const auto& b) { return a.first < b.first; });
   for (const auto& [order, add] : commands) add(app);
+  require_finite_numbers(app);
+}
+
+std::string user_message(const std::exception& e) {
+  if (const auto* cv = dynamic_cast<const cv::Exception*>(&e)) {
+    std::string text = cv->err.empty() ? std::string("an internal failure") : cv->err;
+    if (!cv->func.empty()) text += " (in OpenCV's " + cv->func + ")";
+    return "OpenCV: " + text;
+  }
+  return e.what();
 }
 
 }  // namespace headtrack::app

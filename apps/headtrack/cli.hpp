@@ -24,7 +24,13 @@ using AddCommandFn = void (*)(CLI::App& app);
 struct CommandRegistration {
   CommandRegistration(int order, AddCommandFn add);
 };
-// Adds every registered subcommand to the app, by order.
+// Adds every registered subcommand to the app, by order. Every floating-point option of every command
+// then takes only finite numbers ("nan", "inf" are refused with the flag's name; a range check alone
+// lets NaN through).
 void add_registered_commands(CLI::App& app);
+
+// The text main() prints after "headtrack: error: ": the exception's message, or for an OpenCV
+// exception that reached the top its reason without the source path of OpenCV's build.
+std::string user_message(const std::exception& e);
 
 }  // namespace headtrack::app

@@ -29,6 +29,7 @@
 #include "engine/output/udp_sender.hpp"
 #include "eval/evaluation.hpp"
 #include "eval/truth.hpp"
+#include "interrupt.hpp"
 #include "io/atomic_file.hpp"
 #include "io/frame_source.hpp"
 #include "profiling/latency_log.hpp"
@@ -250,6 +251,7 @@ void simulate_all(const DemoScenes& scenes, const fs::path& out, Steps& steps) {
   const sim::Scene training = scenes.training(), empty = scenes.empty(), test = scenes.test();
   auto others = std::async(std::launch::async, [&] {
     sim::SimulationOptions so;
+    so.progress = [](int64_t, int64_t) { throw_if_interrupted(); };  // Ctrl-C stops this thread too
     so.out = out / "empty";
     sim::write_simulation(empty, so);
     so.out = out / "test";

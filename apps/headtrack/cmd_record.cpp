@@ -29,9 +29,9 @@ struct RecordOptions {
   bool force = false;
 };
 
-// Ctrl-C (or SIGTERM) is seen between frames (InterruptGuard). A file source is then abandoned: the
-// temporary folder is removed and DIR left as it was. A live source has no end, so there it ends the
-// recording, which is kept.
+// Ctrl-C (or SIGTERM) is seen between frames (interrupt.hpp). A file source is then abandoned: the
+// temporary folder is removed, DIR left as it was, exit 130/143. A live source has no end, so there it
+// ends the recording, which is kept (and the exit status still says it was interrupted).
 
 // "LABEL: done/total frames (N%)" on the shared terminal progress line.
 class Progress {
@@ -51,24 +51,55 @@ class Progress {
   }
 
  private:
-  TerminalProgress line_;
+  TerminalProgress line_{/*interruptible=*/false};  // the loop below checks for signals itself
   std::string label_;
   int64_t total_;
 };
+
+// A recording's own file or folder, never one it links to: a truth.csv linked to /etc/shadow, or a
+// labels/ linked to another tree, is refused rather than copied into the new recording.
+fs::file_type own_entry(const fs::path& p) {
+  std::error_code ec;
+  const fs::file_status st = fs::symlink_status(p, ec);
+  if (fs::is_symlink(st))
+    throw Error(p.string() +
+                ": a symbolic link inside the recording; a recording is copied only with its own files");
+  return st.type();
+}
+
+// labels/ entry by entry: folders and regular files only, no link followed.
+void copy_tree(const fs::path& from, const fs::path& to) {
+  std::error_code ec;
+  fs::create_directory(to, ec);
+  if (ec) throw Error("cannot create " + to.string() + ": " + ec.message());
+  for (const auto& entry : fs::directory_iterator(from, ec)) {
+    const fs::path target = to / entry.path().filename();
+    const fs::file_type type = own_entry(entry.path());
+    if (type == fs::file_type::directory) {
+      copy_tree(entry.path(), target);
+    } else if (type == fs::file_type::regular) {
+      fs::copy_file(entry.path(), target, ec);
+      if (ec) throw Error("cannot copy " + entry.path().string() + ": " + ec.message());
+    } else {
+      throw Error(entry.path().string() + ": not a regular file or folder; not copied");
+    }
+  }
+  if (ec) throw Error("cannot list " + from.string() + ": " + ec.message());
+}
 
 // calib.yml belongs to the rig and is valid for any subset of frames; truth.csv and labels/ describe
 // frames one by one, so they are copied only when every frame is.
 void carry_along(const io::RecordingSource& source, const fs::path& staging, bool all_frames) {
   const fs::path calib = source.dir() / "calib.yml";
   std::error_code ec;
-  if (fs::is_regular_file(calib, ec)) {
+  if (own_entry(calib) == fs::file_type::regular) {
     fs::copy_file(calib, staging / "calib.yml", ec);
     if (ec) throw Error("cannot copy " + calib.string() + ": " + ec.message());
   }
   const fs::path truth = source.dir() / "truth.csv";
   const fs::path labels = source.dir() / "labels";
-  const bool has_truth = fs::is_regular_file(truth, ec);
-  const bool has_labels = fs::is_directory(labels, ec);
+  const bool has_truth = own_entry(truth) == fs::file_type::regular;
+  const bool has_labels = own_entry(labels) == fs::file_type::directory;
   if (!has_truth && !has_labels) return;
   if (!all_frames) {
     fmt::print(stderr, "note: truth.csv and labels/ of {} not copied (not every frame was recorded)\n",
@@ -79,10 +110,7 @@ void carry_along(const io::RecordingSource& source, const fs::path& staging, boo
     fs::copy_file(truth, staging / "truth.csv", ec);
     if (ec) throw Error("cannot copy " + truth.string() + ": " + ec.message());
   }
-  if (has_labels) {
-    fs::copy(labels, staging / "labels", fs::copy_options::recursive, ec);
-    if (ec) throw Error("cannot copy " + labels.string() + ": " + ec.message());
-  }
+  if (has_labels) copy_tree(labels, staging / "labels");
 }
 
 // The next pair. A live camera is polled so that Ctrl-C is seen while it waits for frames.
@@ -97,8 +125,6 @@ bool next_pair(const input::Input& in, cv::Mat& left, cv::Mat& right, io::FrameI
 }
 
 void run_record(const RecordOptions& opt) {
-  // Held to the end: a Ctrl-C while the recording is finished or copied along is not left half done.
-  const InterruptGuard interrupts;
   const fs::path out(opt.out);
   std::error_code ec;
   if (fs::exists(fs::symlink_status(out, ec)) && !opt.force) {
@@ -133,7 +159,8 @@ void run_record(const RecordOptions& opt) {
         continue;
       }
       if (InterruptGuard::interrupted() && !live)
-        throw Error("interrupted; " + out.string() + " not written");
+        throw Interrupted(std::string("interrupted by ") + interrupt_name() + ": " + out.string() +
+                          " not written");
       source_ended = !InterruptGuard::interrupted();
       break;
     }

@@ -11,6 +11,7 @@
 #include <string>
 
 #include "cli.hpp"
+#include "progress.hpp"
 #include "io/frame_source.hpp"
 #include "sim/scene.hpp"
 #include "sim/scene_flags.hpp"
@@ -43,29 +44,6 @@ fs::path data_folder(const SimulateOptions& o) {
   return {};
 }
 
-class Progress {
- public:
-  explicit Progress(int64_t total) : total_(total), on_(::isatty(STDERR_FILENO)) {}
-  ~Progress() {
-    if (on_ && drawn_) fmt::print(stderr, "\n");
-  }
-  Progress(const Progress&) = delete;
-  Progress& operator=(const Progress&) = delete;
-  void update(int64_t done) {
-    if (!on_) return;
-    const auto now = std::chrono::steady_clock::now();
-    if (drawn_ && done < total_ && now - last_ < std::chrono::milliseconds(100)) return;
-    last_ = now;
-    drawn_ = true;
-    fmt::print(stderr, "\rsimulate: {}/{} frames\x1b[K", done, total_);
-    std::fflush(stderr);
-  }
-
- private:
-  int64_t total_;
-  bool on_;
-  bool drawn_ = false;
-  std::chrono::steady_clock::time_point last_{};
 };
 
 void run_simulate(const SimulateOptions& o) {
@@ -78,11 +56,13 @@ void run_simulate(const SimulateOptions& o) {
     throw Error(e.what());
   }
   const auto start = std::chrono::steady_clock::now();
-  Progress progress(scene.frames);
+  TerminalProgress progress;  // also where a Ctrl-C is seen: the half-written recording is removed
   sim::SimulationOptions so;
   so.out = o.out;
   so.overwrite = o.force;
-  so.progress = [&](int64_t done, int64_t) { progress.update(done); };
+  so.progress = [&](int64_t done, int64_t total) {
+    progress.show(fmt::format("simulate: {}/{} frames", done, total), done == total);
+  };
   sim::write_simulation(scene, so);
   const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   fmt::print("wrote {}: {} frames {}x{}, {} people, in {:.2f} s\n", o.out, scene.frames, scene.rig.size.width,

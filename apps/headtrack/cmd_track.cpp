@@ -108,6 +108,10 @@ void run_track(const TrackArgs& a) {
   if (!a.no_udp) {
     try {
       d.udp = engine::output::udp_config(a.udp, a.udp_headtrack);
+      d.udp_warning = [](const std::string& line) {
+        std::fprintf(stderr, "%sheadtrack: warning: %s\n", ::isatty(STDERR_FILENO) != 0 ? "\r\x1b[K" : "",
+                     line.c_str());
+      };
     } catch (const std::invalid_argument& e) {
       throw Error(std::string("--udp/--udp-headtrack: ") + e.what());
     }
@@ -130,13 +134,15 @@ void run_track(const TrackArgs& a) {
     throw Error(std::string("--roi-fps ") + fmt::format("{:g}", a.roi_fps) + ": " + e.what());
   }
   const bool live = session->is_live();
-  TerminalProgress progress;
+  TerminalProgress progress(/*interruptible=*/false);  // a signal stops the session instead
   const int64_t total = a.frames >= 0 ? a.frames : session->source().frame_count();
   engine::flow::SessionResult r;
   {
     std::optional<InterruptGuard> signals;
     g_live_session.store(&*session);
-    if (live) signals.emplace(&stop_live_session);
+    // Ctrl-C or SIGTERM ends the run as the end of the input would: the frames read so far are finished,
+    // the outputs closed and the report printed (then main exits 130/143).
+    signals.emplace(&stop_live_session);
     r = session->run([&](const engine::flow::FrameWork& w) {
       progress.show(fmt::format("tracking: frame {}/{} ({})", w.pose.frame_id + 1, total,
                                 headtrack::to_string(w.pose.mode)));
@@ -150,7 +156,10 @@ void run_track(const TrackArgs& a) {
              stats.seconds > 0 ? static_cast<double>(stats.frames) / stats.seconds : 0.0, r.runner);
   fmt::print("face located in {} frames, 3D position in {}; tracking mode in {}; first lock at frame {}\n",
              r.located, r.valid, r.tracking, r.first_lock);
+  if (interrupted())
+    fmt::print("interrupted by {}: the outputs hold the {} frames processed\n", interrupt_name(), stats.frames);
   if (d.poses) fmt::print("poses: {}\n", a.poses);
+  if (!r.udp.empty()) fmt::print("{}", r.udp);
   if (d.latency_log) fmt::print("latency log: {} ({} records lost)\n", a.latency_log, r.latency_lost);
   if (live) {
     std::string heads;

@@ -50,6 +50,12 @@ void run_train(const TrainArgs& a) {
     throw Error("--user '" + a.user + "': use letters, digits, '-', '_' and '.', not starting with '.'");
   }
   const fs::path profiles(a.profiles);
+  // Where the profile goes is checked before the work, not after it.
+  if (fs::exists(profiles) && !fs::is_directory(profiles))
+    throw Error("--profiles " + a.profiles + ": exists and is not a folder");
+  if (!fs::exists(profiles) && !fs::is_directory(fs::absolute(profiles).parent_path()))
+    throw Error("--profiles " + a.profiles + ": its folder " + fs::absolute(profiles).parent_path().string() +
+                " does not exist");
   if (!a.force && fs::exists(profiles / a.user)) {
     throw Error("a profile for '" + a.user + "' exists in " + a.profiles + " (--force replaces it)");
   }

@@ -1,48 +1,63 @@
-// Ctrl-C and SIGTERM for commands that end cleanly on them (a live recording, live tracking, the fake
-// cameras): while an InterruptGuard lives, either signal raises interrupted() and calls the guard's
-// hook (which must be async-signal-safe, e.g. an atomic store); a second one kills at once.
+// Ctrl-C (SIGINT) and SIGTERM end every command cleanly. main() installs the handler before anything
+// else, so a signal at any moment is seen: it records the signal and calls the hook of the InterruptGuard
+// that lives at that moment (async-signal-safe, e.g. an atomic store that stops a live camera); a second
+// signal kills at once (SA_RESETHAND). Long loops see it through throw_if_interrupted() (TerminalProgress
+// calls it on every update): an Interrupted exception unwinds them, every staging folder and temporary
+// file is removed on the way, and main() prints what was not written and exits 128 + the signal's number
+// (130 for SIGINT, 143 for SIGTERM). Commands that end on a signal with what they have (track, a live
+// record, fake-cameras) check interrupted() instead, finish their outputs and report, and main() then
+// exits with the same status. SIGPIPE is ignored: a closed pipe is a write error, not a silent death.
 #pragma once
 
 #include <atomic>
 #include <csignal>
+#include <stdexcept>
+#include <string>
 
 namespace headtrack::app {
 
 namespace interrupt_detail {
-inline volatile std::sig_atomic_t interrupted = 0;
+inline volatile std::sig_atomic_t signal_number = 0;
 inline std::atomic<void (*)()> hook{nullptr};
 }  // namespace interrupt_detail
 
-extern "C" inline void headtrack_on_interrupt(int) {
-  interrupt_detail::interrupted = 1;
+extern "C" inline void headtrack_on_interrupt(int sig) {
+  if (interrupt_detail::signal_number == 0) interrupt_detail::signal_number = sig;
   if (auto* f = interrupt_detail::hook.load()) f();
 }
 
+// Once, first thing in main().
+void install_interrupt_handlers();
+
+inline bool interrupted() {
+  return interrupt_detail::signal_number != 0;
+}
+// 128 + the signal's number once one came, else 0.
+inline int interrupted_exit_status() {
+  return interrupted() ? 128 + static_cast<int>(interrupt_detail::signal_number) : 0;
+}
+// "SIGINT" or "SIGTERM".
+const char* interrupt_name();
+
+// Thrown by throw_if_interrupted; main() prints "headtrack: interrupted by SIGINT: WHAT" and exits 130/143.
+class Interrupted : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+void throw_if_interrupted();
+
+// While it lives, a signal also calls `hook` (async-signal-safe).
 class InterruptGuard {
  public:
   explicit InterruptGuard(void (*hook)() = nullptr) {
-    interrupt_detail::interrupted = 0;
     interrupt_detail::hook.store(hook);
-    struct sigaction sa {};
-    sa.sa_handler = headtrack_on_interrupt;
-    sa.sa_flags = SA_RESETHAND;  // a second Ctrl-C kills at once, should the first one not be enough
-    sigemptyset(&sa.sa_mask);
-    sigaction(SIGINT, &sa, &old_int_);
-    sigaction(SIGTERM, &sa, &old_term_);
+    if (hook != nullptr && interrupted()) hook();  // a signal before the guard: act on it now
   }
-  ~InterruptGuard() {
-    sigaction(SIGINT, &old_int_, nullptr);
-    sigaction(SIGTERM, &old_term_, nullptr);
-    interrupt_detail::hook.store(nullptr);
-  }
+  ~InterruptGuard() { interrupt_detail::hook.store(nullptr); }
   InterruptGuard(const InterruptGuard&) = delete;
   InterruptGuard& operator=(const InterruptGuard&) = delete;
 
-  static bool interrupted() { return interrupt_detail::interrupted != 0; }
-
- private:
-  struct sigaction old_int_ {};
-  struct sigaction old_term_ {};
+  static bool interrupted() { return app::interrupted(); }
 };
 
 }  // namespace headtrack::app

@@ -1,9 +1,13 @@
 // headtrack: one program, one subcommand per job (DESIGN.md, "Interfaces that others rely on").
 #include <cstdio>
 #include <exception>
+#include <new>
+#include <string>
 
 #include "cli.hpp"
 #include "headtrack/kernels/cpu.hpp"
+#include "interrupt.hpp"
+#include "io/limits.hpp"
 
 namespace {
 
@@ -20,6 +24,27 @@ int run(int argc, char** argv) {
       ->check(CLI::IsMember({"scalar", "sse2", "avx2", "avx512", "native"}))
       ->each([](const std::string& v) { k::select_level(*k::parse_level(v)); });
 
+  // Limits on what any input may make headtrack allocate (io/limits.hpp), raised only on request.
+  // (Set as each is parsed, before the subcommand runs, as --cpu is.)
+  int max_side = headtrack::io::input_limits().max_frame_side;
+  int64_t max_pixels = headtrack::io::input_limits().max_frame_pixels;
+  app.add_option("--max-frame-side", max_side,
+                 "Largest frame width or height any input may have, in pixels (default 8192)")
+      ->check(CLI::Range(16, 1 << 20))
+      ->each([](const std::string& v) {
+        auto l = headtrack::io::input_limits();
+        l.max_frame_side = std::stoi(v);
+        headtrack::io::set_input_limits(l);
+      });
+  app.add_option("--max-frame-pixels", max_pixels,
+                 "Largest frame any input may have, in pixels (default 8388608 = 8 Mpx)")
+      ->check(CLI::Range(int64_t{256}, int64_t{1} << 32))
+      ->each([](const std::string& v) {
+        auto l = headtrack::io::input_limits();
+        l.max_frame_pixels = std::stoll(v);
+        headtrack::io::set_input_limits(l);
+      });
+
   headtrack::app::add_registered_commands(app);
 
   try {
@@ -28,16 +53,26 @@ int run(int argc, char** argv) {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
     return app.exit(e);
+  } catch (const headtrack::app::Interrupted& e) {
+    // Whatever was being written was removed as the exception unwound: say so.
+    std::fprintf(stderr, "headtrack: %s; nothing was left half-written\n", e.what());
+    return headtrack::app::interrupted_exit_status();
+  } catch (const std::bad_alloc&) {
+    std::fprintf(stderr, "headtrack: error: out of memory\n");
+    return 1;
   } catch (const std::exception& e) {
-    std::fprintf(stderr, "headtrack: error: %s\n", e.what());
+    std::fprintf(stderr, "headtrack: error: %s\n", headtrack::app::user_message(e).c_str());
     return 1;
   }
-  return 0;
+  // A command that ends on a signal with what it has (track, a live record) finished its outputs and its
+  // report; the status still says that it was interrupted.
+  return headtrack::app::interrupted_exit_status();
 }
 
 }  // namespace
 
 int main(int argc, char** argv) {
+  headtrack::app::install_interrupt_handlers();
   try {
     return run(argc, argv);
   } catch (const std::exception& e) {

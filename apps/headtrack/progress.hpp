@@ -1,5 +1,6 @@
 // A one-line progress display on stderr, shown only when stderr is a terminal, redrawn at most ten times
-// a second; the line is ended when the display is destroyed. Shared by every long subcommand.
+// a second; the line is ended when the display is destroyed. Shared by every long subcommand, and where
+// their loops see Ctrl-C.
 #pragma once
 
 #include <chrono>
@@ -9,7 +10,9 @@ namespace headtrack::app {
 
 class TerminalProgress {
  public:
-  TerminalProgress();
+  // interruptible: show() throws Interrupted once SIGINT or SIGTERM came (interrupt.hpp); commands that
+  // end on a signal with what they have (track) pass false and stop by their own check.
+  explicit TerminalProgress(bool interruptible = true);
   ~TerminalProgress();
   TerminalProgress(const TerminalProgress&) = delete;
   TerminalProgress& operator=(const TerminalProgress&) = delete;
@@ -20,6 +23,7 @@ class TerminalProgress {
 
  private:
   bool on_;
+  bool interruptible_;
   bool drawn_ = false;
   std::chrono::steady_clock::time_point last_{};
 };

@@ -5,6 +5,7 @@
 #include <utility>
 
 #include "engine/core/threading.hpp"
+#include "io/atomic_file.hpp"
 
 namespace headtrack::engine::flow {
 
@@ -72,7 +73,13 @@ void Session::build(std::optional<track::Background> background) {
   }
   tracker_ = std::make_unique<track::Tracker>(*profile_, d_.tracker, rig_->rectification.Q, source_->size(),
                                               std::move(background));
-  if (d_.udp) udp_.emplace(*d_.udp);
+  // Two outputs of one name would each replace the other's file.
+  io::check_distinct_outputs({{"the poses file", d_.poses.value_or("")},
+                              {"the latency log", d_.latency_log.value_or("")}});
+  if (d_.udp) {
+    udp_.emplace(*d_.udp);  // the sockets connect here: a destination they cannot reach is refused now
+    if (d_.udp_warning) udp_->set_warning(d_.udp_warning);
+  }
   if (d_.latency_log) {
     LatencyLogOptions lo;
     lo.source = d_.source_name.empty() ? source_->describe() : d_.source_name;
@@ -136,9 +143,14 @@ SessionResult Session::run(const std::function<void(const FrameWork&)>& on_pose)
   if (udp_) {
     r.opentrack_sent = udp_->opentrack().sent();
     r.opentrack_failed = udp_->opentrack().failed();
+    r.opentrack_refused = udp_->opentrack().refused();
+    r.udp = fmt::format("udp: opentrack packet to {}: {}\n", udp_->opentrack().destination().to_string(),
+                        udp_->opentrack().summary());
     if (const auto* h = udp_->headtrack()) {
       r.headtrack_sent = h->sent();
       r.headtrack_failed = h->failed();
+      r.headtrack_refused = h->refused();
+      r.udp += fmt::format("udp: headtrack packet to {}: {}\n", h->destination().to_string(), h->summary());
     }
   }
   if (live_ != nullptr) r.capture = live_->stats();

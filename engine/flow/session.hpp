@@ -45,8 +45,10 @@ struct SessionDescription {
   std::string user;
   track::TrackerConfig tracker;
 
-  // Outputs, each off unless given.
+  // Outputs, each off unless given. The poses file and the latency log must be two files.
   std::optional<output::UdpOutputConfig> udp;
+  // Said once per packet kind on its first datagram not sent (output::UdpSender::set_warning).
+  std::function<void(const std::string&)> udp_warning;
   std::optional<std::filesystem::path> poses;        // one CSV row per frame
   std::optional<std::filesystem::path> latency_log;  // per-frame latency records
   // How the latency log names the input (default: the source's own description).
@@ -80,6 +82,10 @@ struct SessionResult {
   uint64_t latency_lost = 0;  // latency records the log could not take
   // UDP: datagrams sent and sends that failed, per packet (0 when not sent).
   uint64_t opentrack_sent = 0, opentrack_failed = 0, headtrack_sent = 0, headtrack_failed = 0;
+  // Of the sends not made, those refused because nobody listened (ICMP port unreachable).
+  uint64_t opentrack_refused = 0, headtrack_refused = 0;
+  // The end report's UDP lines ("udp: opentrack packet to HOST:PORT: N sent, ...\n"), empty without UDP.
+  std::string udp;
   std::optional<capture::CaptureStats> capture;           // live cameras: every frame they delivered
   std::optional<capture::RegionRequests::Stats> regions;  // region feedback: the changes it asked for
 };

@@ -67,15 +67,6 @@ Endpoint parse_endpoint(std::string_view spec) {
   return Endpoint{std::string(host), static_cast<uint16_t>(value)};
 }
 
-Endpoint next_port(const Endpoint& e) {
-  if (e.port >= 65535) {
-    throw EndpointError("bad UDP destination '" + e.to_string() +
-                        "': the headtrack packet goes to port + 1, and there is no port 65536 (give "
-                        "--udp-headtrack HOST:PORT)");
-  }
-  return Endpoint{e.host, static_cast<uint16_t>(e.port + 1)};
-}
-
 UdpSender::UdpSender(Endpoint destination) : destination_(std::move(destination)) {
   addrinfo hints{};
   hints.ai_family = AF_UNSPEC;

@@ -41,9 +41,6 @@ struct Endpoint {
 
 // "HOST:PORT" with HOST a name or an IPv4 address, or "[IPV6]:PORT"; PORT 1..65535.
 Endpoint parse_endpoint(std::string_view spec);
-// The same host, port + 1 (the headtrack packet's default beside the opentrack one); EndpointError when
-// the port is 65535 (it would wrap to 0).
-Endpoint next_port(const Endpoint& e);
 
 class UdpSender {
  public:

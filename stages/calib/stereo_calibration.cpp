@@ -9,6 +9,7 @@
 #include <fstream>
 #include <opencv2/calib3d.hpp>
 #include <stdexcept>
+#include <vector>
 
 #include "io/atomic_file.hpp"
 #include "io/frame_source.hpp"
@@ -90,6 +91,37 @@ std::string check_plausible_intrinsics(const cv::Mat& K, const cv::Mat& D, const
     if (std::abs(d.at<double>(i)) > 1000) {
       return fmt::format("{} coefficient {} is {:g}, beyond any lens model's range (|d| <= 1000)", d_name, i,
                          d.at<double>(i));
+    }
+  }
+  // A lens maps rays further from the axis to points further from the principal point until they leave
+  // the image; a distortion that turns back inside the image folds it (two rays on one pixel), which no
+  // lens does. Checked along 8 directions out to where the rays leave the image.
+  const double reach =
+      2.0 * std::hypot(std::max(cx, size.width - cx) / fx, std::max(cy, size.height - cy) / fy);
+  constexpr int kSteps = 256;
+  std::vector<cv::Point3d> rays;
+  for (int dir = 0; dir < 8; ++dir) {
+    const double a = dir * CV_PI / 4;
+    for (int i = 1; i <= kSteps; ++i) {
+      const double r = reach * i / kSteps;
+      rays.emplace_back(r * std::cos(a), r * std::sin(a), 1.0);
+    }
+  }
+  std::vector<cv::Point2d> px;
+  cv::projectPoints(rays, cv::Vec3d(0, 0, 0), cv::Vec3d(0, 0, 0), k, d, px);
+  const double image_radius = std::hypot(std::max(cx, size.width - cx), std::max(cy, size.height - cy));
+  for (int dir = 0; dir < 8; ++dir) {
+    double last = 0;
+    for (int i = 0; i < kSteps; ++i) {
+      const cv::Point2d p = px[static_cast<size_t>(dir * kSteps + i)];
+      const double dist = std::hypot(p.x - cx, p.y - cy);
+      if (!std::isfinite(dist)) return fmt::format("{} maps rays inside the image to no point", d_name);
+      if (last >= image_radius) break;  // the ray has left the image
+      if (dist <= last)
+        return fmt::format(
+            "{} folds the image: rays further out land nearer the centre, inside the {}x{} image", d_name,
+            size.width, size.height);
+      last = dist;
     }
   }
   return {};

@@ -2,6 +2,7 @@
 
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <cmath>
 #include <set>
 
@@ -49,6 +50,19 @@ std::string kind(const cv::FileNode& n) {
   return "empty";
 }
 
+// OpenCV's parse errors read "NAME(LINE): WHAT", NAME being the text itself for text in memory: "line
+// LINE: WHAT" (the directive this reader adds takes the first line; it is counted back out).
+std::string parse_error_text(const std::string& err, int added_lines) {
+  const size_t close = err.rfind("): ");
+  const size_t open = close == std::string::npos ? std::string::npos : err.rfind('(', close);
+  if (open == std::string::npos) return err.substr(0, 200);
+  const std::string number = err.substr(open + 1, close - open - 1);
+  const std::string what = err.substr(close + 3, 200);
+  if (number.empty() || number.size() > 9 || number.find_first_not_of("0123456789") != std::string::npos)
+    return what;
+  return "line " + std::to_string(std::max(1, std::stoi(number) - added_lines)) + ": " + what;
+}
+
 std::string number_text(double v) {
   return fmt::format("{:g}", v);
 }
@@ -73,12 +87,16 @@ YamlFile::YamlFile(const std::string& text_in, std::string name) : name_(std::mo
   std::string text = text_in.rfind("\xEF\xBB\xBF", 0) == 0 ? text_in.substr(3) : text_in;
   const size_t first = text.find_first_not_of(" \t\r\n");
   const bool xml_or_json = first != std::string::npos && (text[first] == '<' || text[first] == '{');
-  if (text.rfind("%YAML", 0) != 0 && !xml_or_json) text.insert(0, "%YAML:1.0\n");
+  int added_lines = 0;
+  if (text.rfind("%YAML", 0) != 0 && !xml_or_json) {
+    text.insert(0, "%YAML:1.0\n");
+    added_lines = 1;
+  }
   try {
     if (!storage_.open(text, cv::FileStorage::READ | cv::FileStorage::MEMORY | cv::FileStorage::FORMAT_AUTO))
       fail("cannot be parsed (not YAML, JSON or XML of OpenCV's FileStorage)");
   } catch (const cv::Exception& e) {
-    fail(fmt::format("not readable as YAML: {}", e.msg));
+    fail(fmt::format("not readable as YAML: {}", parse_error_text(e.err, added_lines)));
   }
   root_ = storage_.root();
   // An empty document is a map without fields; a list or a value at the top is not a file of fields.

@@ -478,26 +478,31 @@ Scene load_scene(const fs::path& file, const fs::path& data_dir) {
 
 void validate(const Scene& s, const std::string& where) {
   auto fail = [&](const std::string& what) { throw InputError(fmt::format("{}: {}", where, what)); };
-  if (s.rig.size.width < 16 || s.rig.size.height < 16) fail("rig size must be at least 16 pixels per side");
-  io::check_frame_size(s.rig.size, where + ": rig size");
+  if (s.rig.size.width < 16 || s.rig.size.height < 16)
+    fail("rig size (--size) must be at least 16 pixels per side");
+  io::check_frame_size(s.rig.size, where + ": rig size (--size)");
   if (!(s.rig.baseline_mm > 0 && s.rig.baseline_mm < 1e6))
-    fail("rig.baseline_mm must be positive (and under a kilometre)");
-  if (!(s.rig.hfov_deg > 1 && s.rig.hfov_deg < 170)) fail("rig.hfov_deg must be between 1 and 170 degrees");
-  if (!(s.rig.fps > 0 && s.rig.fps <= 1e6)) fail("rig.fps must be positive (at most 10^6)");
-  if (s.frames < 1 || s.frames > 10'000'000) fail("frames must be 1 to 10^7");
-  if (!(s.white_level >= 0 && s.white_level <= 255)) fail("white_level must be within 0..255");
+    fail("rig.baseline_mm (--baseline) must be positive (and under a kilometre)");
+  if (!(s.rig.hfov_deg > 1 && s.rig.hfov_deg < 170))
+    fail("rig.hfov_deg (--hfov) must be between 1 and 170 degrees");
+  if (!(s.rig.fps > 0 && s.rig.fps <= 1e6)) fail("rig.fps (--fps) must be positive (at most 10^6)");
+  if (s.frames < 1 || s.frames > 10'000'000) fail("frames (--frames) must be 1 to 10^7");
+  if (!(s.white_level >= 0 && s.white_level <= 255))
+    fail("white_level (--white-level) must be within 0..255");
   for (int cam = 0; cam < 2; ++cam) {
     const SensorConfig::Effective e = s.sensor.effective(cam);
     const std::string side = cam == 0 ? "left" : "right";
     if (!(e.vignetting >= 0 && e.vignetting < 1))
-      fail("sensor vignetting (" + side + ") must be within [0, 1)");
+      fail("sensor vignetting (" + side + ", --vignetting) must be within [0, 1)");
     if (!(e.gain_sigma >= 0 && e.offset_sigma >= 0 && e.noise_sigma >= 0 && e.offset >= 0) ||
         !(e.gain_sigma <= 10 && e.offset_sigma <= 255 && e.noise_sigma <= 255 && e.offset <= 255)) {
-      fail("sensor offsets, spreads and noise (" + side + ") must be within 0..255 DN (gain spread 0..10)");
+      fail("sensor offsets, spreads and noise (" + side +
+           "; --offset, --offset-sigma, --noise, --gain-sigma) must be within 0..255 DN (gain spread 0..10)");
     }
-    if (!(e.exposure > 0 && e.exposure <= 1000)) fail("sensor exposure (" + side + ") must be in (0, 1000]");
+    if (!(e.exposure > 0 && e.exposure <= 1000))
+      fail("sensor exposure (" + side + ", --exposure-" + side + ") must be in (0, 1000]");
   }
-  if (!(s.sensor.shutter_ms >= 0)) fail("sensor.shutter_ms must not be negative");
+  if (!(s.sensor.shutter_ms >= 0)) fail("sensor.shutter_ms (--shutter) must not be negative");
   if (s.sensor.shutter_ms * s.rig.fps > 1000.0) fail("sensor.shutter_ms is longer than a frame");
   if (s.background.kind == BackgroundConfig::Kind::Plane &&
       !(s.background.z_mm > 0 && s.background.z_mm < 1e7))

@@ -7,6 +7,8 @@
 #include <vector>
 
 #include "io/frame_source.hpp"
+#include "io/limits.hpp"
+#include "io/strict_number.hpp"
 
 namespace headtrack::sim {
 
@@ -28,12 +30,9 @@ std::vector<double> numbers(const std::string& text, const std::string& flag, si
   while (pos <= text.size()) {
     const size_t end = text.find(',', pos);
     const std::string part = text.substr(pos, end == std::string::npos ? std::string::npos : end - pos);
-    char* stop = nullptr;
-    const double x = std::strtod(part.c_str(), &stop);
-    if (part.empty() || stop == part.c_str() || *stop != '\0') {
-      throw Error(fmt::format("{} {}: expected {} comma-separated numbers", flag, text, count));
-    }
-    v.push_back(x);
+    const auto x = io::parse_real(part);
+    if (!x) throw Error(fmt::format("{} {}: expected {} comma-separated finite numbers", flag, text, count));
+    v.push_back(*x);
     if (end == std::string::npos) break;
     pos = end + 1;
   }
@@ -164,11 +163,12 @@ Scene build_scene(const SceneFlags& o, const fs::path& data) {
   if (o.frames) s.frames = *o.frames;
   if (o.seed) s.seed = *o.seed;
   if (o.size) {
-    int w = 0, h = 0;
-    char extra = 0;
-    if (std::sscanf(o.size->c_str(), "%dx%d%c", &w, &h, &extra) != 2)
-      throw Error("--size " + *o.size + ": expected WxH");
-    s.rig.size = {w, h};
+    const size_t x = o.size->find('x');
+    const auto w = x == std::string::npos ? std::nullopt : io::parse_integer(o.size->substr(0, x));
+    const auto h = x == std::string::npos ? std::nullopt : io::parse_integer(o.size->substr(x + 1));
+    if (!w || !h) throw Error("--size " + *o.size + ": expected WxH, two integers");
+    io::check_frame_size(*w, *h, "--size " + *o.size);
+    s.rig.size = {static_cast<int>(*w), static_cast<int>(*h)};
   }
   if (o.baseline) s.rig.baseline_mm = *o.baseline;
   if (o.hfov) s.rig.hfov_deg = *o.hfov;

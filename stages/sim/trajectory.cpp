@@ -35,7 +35,8 @@ void read_csv(const std::filesystem::path& file, std::vector<double>& frames,
       ok = v[i].has_value() && std::abs(*v[i]) <= 1e7;
     }
     if (!ok) {
-      if (in.line_number() == 1 && frames.empty()) continue;  // a header row
+      // A header row: line 1, whose first field is a name, not a number.
+      if (in.line_number() == 1 && !f.empty() && !io::parse_real(f[0])) continue;
       throw io::InputError(fmt::format("{}: expected frame,x_mm,y_mm,z_mm (finite numbers)", in.where()));
     }
     if (!(*v[3] > 0)) throw io::InputError(fmt::format("{}: z_mm must be positive", in.where()));
