@@ -23,7 +23,10 @@ function(headtrack_add_test name)
   endif()
   # One CTest test per program (gtest_discover_tests of CMake 3.25 cannot carry several labels).
   add_test(NAME ${name} COMMAND ${name})
-  set_tests_properties(${name} PROPERTIES LABELS "${T_LABELS}" TIMEOUT ${T_TIMEOUT})
+  # A program whose every test skipped (no data, no network namespace) shows as Skipped, not Passed;
+  # under HEADTRACK_REQUIRE_DATA=1 (CI) those tests fail instead (support/test_support.hpp).
+  set_tests_properties(${name} PROPERTIES LABELS "${T_LABELS}" TIMEOUT ${T_TIMEOUT}
+                                          SKIP_REGULAR_EXPRESSION "headtrack-tests: every test of this program skipped")
 endfunction()
 
 file(GLOB _test_dirs LIST_DIRECTORIES true CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*)

@@ -22,7 +22,12 @@ int run(int argc, char** argv) {
                  "Instruction set the kernels may use: scalar, sse2, avx2, avx512 or native "
                  "(default: native, or the environment variable HEADTRACK_CPU)")
       ->check(CLI::IsMember({"scalar", "sse2", "avx2", "avx512", "native"}))
-      ->each([](const std::string& v) { k::select_level(*k::parse_level(v)); });
+      ->each([](const std::string& v) {
+        const auto asked = *k::parse_level(v);
+        if (k::select_level(asked) < asked)
+          std::fprintf(stderr, "headtrack: warning: --cpu %s: this CPU has %s at most; the kernels use it\n",
+                       v.c_str(), std::string(k::level_name(k::hardware_level())).c_str());
+      });
 
   // Limits on what any input may make headtrack allocate (io/limits.hpp), raised only on request.
   // (Set as each is parsed, before the subcommand runs, as --cpu is.)
@@ -50,6 +55,7 @@ int run(int argc, char** argv) {
   try {
     const auto env = k::level_from_environment();
     if (!env.error.empty()) throw headtrack::app::Error(env.error);
+    if (!env.warning.empty()) std::fprintf(stderr, "headtrack: warning: %s\n", env.warning.c_str());
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
     return app.exit(e);

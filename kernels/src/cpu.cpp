@@ -115,13 +115,23 @@ std::optional<CpuLevel> parse_level(std::string_view text) {
 
 EnvLevel level_from_environment() {
   const char* env = std::getenv("HEADTRACK_CPU");
-  if (env == nullptr || *env == '\0') return {hardware_level(), {}};
+  if (env == nullptr || *env == '\0') return {hardware_level(), {}, {}};
   const auto parsed = parse_level(env);
   if (!parsed) {
     return {hardware_level(),
-            std::string("HEADTRACK_CPU='") + env + "' is not one of scalar, sse2, avx2, avx512, native"};
+            std::string("HEADTRACK_CPU='") + env + "' is not one of scalar, sse2, avx2, avx512, native",
+            {}};
   }
-  return {std::min(*parsed, hardware_level()), {}};
+  // Asked for more than the CPU has: the kernels run one level lower, said so (a CI that forces every
+  // level must not pass a level it never ran: tests/kernels checks it under HEADTRACK_REQUIRE_DATA).
+  if (*parsed > hardware_level()) {
+    return {hardware_level(),
+            {},
+            std::string("HEADTRACK_CPU=") + env + ": this CPU has " +
+                std::string(level_name(hardware_level())) + " at most; the kernels use " +
+                std::string(level_name(hardware_level()))};
+  }
+  return {*parsed, {}, {}};
 }
 
 CpuLevel select_level(CpuLevel requested) {

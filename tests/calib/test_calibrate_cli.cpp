@@ -162,7 +162,8 @@ TEST_F(CalibrateCli, CorruptCalibYmlIsNamedByCheck) {
 
 TEST(CalibrateCliData, OpenCvStereoSampleBelowHalfAPixel) {
   const auto d = test::data_dir();
-  if (!d || !fs::is_directory(*d / "calib" / "opencv_stereo_case1")) GTEST_SKIP() << test::data_dir_hint();
+  if (!d || !fs::is_directory(*d / "calib" / "opencv_stereo_case1"))
+    HEADTRACK_MISSING() << test::data_dir_hint();
   test::TempDir tmp;
   const auto r = calibrate(*d / "calib" / "opencv_stereo_case1", tmp.path() / "calib.yml");
   ASSERT_EQ(r.status, 0) << r.output;
@@ -174,7 +175,8 @@ TEST(CalibrateCliData, OpenCvStereoSampleBelowHalfAPixel) {
 // pairs (links in a temporary folder), the 13th triangulated with it.
 TEST(CalibrateCliData, HeldOutPairThroughTheWrittenCalibYml) {
   const auto d = test::data_dir();
-  if (!d || !fs::is_directory(*d / "calib" / "opencv_stereo_case1")) GTEST_SKIP() << test::data_dir_hint();
+  if (!d || !fs::is_directory(*d / "calib" / "opencv_stereo_case1"))
+    HEADTRACK_MISSING() << test::data_dir_hint();
   const fs::path src = *d / "calib" / "opencv_stereo_case1";
   test::TempDir tmp;
   const fs::path train = tmp.path() / "train", held = tmp.path() / "held";

@@ -29,7 +29,7 @@ const Board kCase1Board{{9, 6}, 25.0};  // 9x6 inner corners; the square size on
 
 TEST(Chessboard, FindsTheThirteenPairsOfTheOpenCvSample) {
   const auto dir = calib_data("opencv_stereo_case1");
-  if (!dir) GTEST_SKIP() << test::data_dir_hint();
+  if (!dir) HEADTRACK_MISSING() << test::data_dir_hint();
   const auto pairs = find_image_pairs(*dir);
   ASSERT_EQ(pairs.size(), 13u);  // pair 10 is missing upstream
   EXPECT_EQ(pairs.front().name, "01");
@@ -47,7 +47,7 @@ const StereoViews& case1_views() {
 }
 
 TEST(Chessboard, StereoRmsOnTheOpenCvSampleIsBelowHalfAPixel) {
-  if (!calib_data("opencv_stereo_case1")) GTEST_SKIP() << test::data_dir_hint();
+  if (!calib_data("opencv_stereo_case1")) HEADTRACK_MISSING() << test::data_dir_hint();
   const StereoViews& views = case1_views();
   EXPECT_EQ(views.image_size, cv::Size(640, 480));
   for (const auto& s : views.skipped) std::printf("skipped %s\n", s.c_str());
@@ -71,7 +71,7 @@ TEST(Chessboard, StereoRmsOnTheOpenCvSampleIsBelowHalfAPixel) {
 // Holds each pair out in turn, calibrates on the rest, triangulates the held-out pair's corners:
 // adjacent corners must lie one square apart.
 TEST(Chessboard, HeldOutPairTriangulatesToTheBoardGeometry) {
-  if (!calib_data("opencv_stereo_case1")) GTEST_SKIP() << test::data_dir_hint();
+  if (!calib_data("opencv_stereo_case1")) HEADTRACK_MISSING() << test::data_dir_hint();
   const StereoViews& all = case1_views();
   ASSERT_GE(all.views.size(), 3u);
   // Three held-out views spread over the set keep the test short; each gets its own calibration.
@@ -132,7 +132,7 @@ BouguetData read_bouguet(const fs::path& file) {
 
 TEST(Chessboard, IntrinsicsMatchBouguetsToolbox) {
   const auto dir = calib_data("calib1_bouguet");
-  if (!dir) GTEST_SKIP() << test::data_dir_hint();
+  if (!dir) HEADTRACK_MISSING() << test::data_dir_hint();
   const BouguetData b = read_bouguet(*dir / "calib1.dat");
   ASSERT_EQ(b.image_size, cv::Size(640, 480));
   ASSERT_EQ(b.object.size(), 7u);
@@ -154,7 +154,7 @@ TEST(Chessboard, IntrinsicsMatchBouguetsToolbox) {
 // chess_cornersN.dat: OpenCV FileStorage with isFound and corners (cols x rows of 2f).
 TEST(Chessboard, CornersMatchOpenCvsReferenceCorners) {
   const auto dir = calib_data("chess_corners");
-  if (!dir) GTEST_SKIP() << test::data_dir_hint();
+  if (!dir) HEADTRACK_MISSING() << test::data_dir_hint();
   int compared = 0;
   for (int i = 1; i <= 9; ++i) {
     const fs::path img = *dir / ("chess" + std::to_string(i) + ".png");

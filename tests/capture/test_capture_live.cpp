@@ -40,7 +40,8 @@ class LiveCapture : public ::testing::Test {
     netns_ = nullptr;
   }
   void SetUp() override {
-    if (!netns_->ok()) GTEST_SKIP() << "live capture tests need a network namespace: " << netns_->error();
+    if (!netns_->ok())
+      HEADTRACK_MISSING() << "live capture tests need a network namespace: " << netns_->error();
   }
 
   static fs::path recording() { return dir_->path() / "rec"; }

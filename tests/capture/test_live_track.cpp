@@ -157,7 +157,7 @@ class LiveTrack : public ::testing::Test {
     netns_ = nullptr;
   }
   void SetUp() override {
-    if (!netns_->ok()) GTEST_SKIP() << "live tracking needs a network namespace: " << netns_->error();
+    if (!netns_->ok()) HEADTRACK_MISSING() << "live tracking needs a network namespace: " << netns_->error();
     ASSERT_EQ(truth_->size(), static_cast<size_t>(kRecordingFrames)) << "the set-up failed (see above)";
   }
 

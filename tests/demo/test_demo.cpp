@@ -169,7 +169,7 @@ void expect_sane(const DemoRun& r, const fs::path& out) {
 
 TEST(Demo, FromTheSharedData) {
   const auto data = test::data_dir();
-  if (!data) GTEST_SKIP() << test::data_dir_hint();
+  if (!data) HEADTRACK_MISSING() << test::data_dir_hint();
   test::TempDir dir;
   const fs::path out = dir.path() / "out";
   const DemoRun r =
@@ -184,8 +184,9 @@ TEST(Demo, FromTheSharedData) {
 // pair), made from the shared data; dpkg-deb and tar are the real ones.
 TEST(Demo, FetchesOnceIntoTheCache) {
   const auto data = test::data_dir();
-  if (!data) GTEST_SKIP() << test::data_dir_hint() << " (the stand-in packages are made from it)";
-  if (test::run_command("command -v dpkg-deb >/dev/null").status != 0) GTEST_SKIP() << "no dpkg-deb here";
+  if (!data) HEADTRACK_MISSING() << test::data_dir_hint() << " (the stand-in packages are made from it)";
+  if (test::run_command("command -v dpkg-deb >/dev/null").status != 0)
+    HEADTRACK_MISSING() << "no dpkg-deb here";
   test::TempDir dir;
   const fs::path d = dir.path();
   // The package contents.

@@ -3,8 +3,12 @@
 // three other people, a ruler and a static sequence), with assertions on the thesis's measures.
 //
 // The issue's goals are printed beside each measure ("GOAL ... MET" or "GOAL ... MISSED by ...");
-// where the current tracker misses one, the assertion is on what it reaches (measured on this build,
-// with a margin), so a regression fails and an improvement shows in the output.
+// the assertions are on what this build measures, at about 1.5-2x the measured error (or the missed
+// frames), so a regression fails and an improvement shows in the output. Every measure asserted is
+// asserted to exist (a depth error over n > 0 frames, jitter over measured frames): a run that
+// locks nothing cannot pass. The recordings, the training and the tracker are deterministic (fixed
+// seeds, the graph gives the serial runner's poses bit for bit), so the measures repeat exactly;
+// where one of them changes, the comment's figures are to be measured again.
 // Sizes: training needs its 512 frames (two users side by side in one profiles folder: the video
 // person "u" and the dummy head "d"); the test recordings are short (150, 230, 60 frames) to keep the
 // whole test near a minute. The video person is also measured standing still (ruler, static).
@@ -95,7 +99,7 @@ class E2eTracking : public ::testing::Test {
     dir_ = nullptr;
   }
   void SetUp() override {
-    if (!test::data_dir()) GTEST_SKIP() << test::data_dir_hint();
+    if (!test::data_dir()) HEADTRACK_MISSING() << test::data_dir_hint();
     ASSERT_TRUE(ready_) << "training or background failed (see above)";
   }
 
@@ -137,18 +141,19 @@ TEST_F(E2eTracking, SweepWithThreeOtherPeople) {
     goal("dynamic jitter y (max)", (*e.dynamic_max_mm)[1], 8, false, "mm");
     goal("dynamic jitter z (max)", (*e.dynamic_max_mm)[2], 8, false, "mm");
   }
-  // Measured 2026-12-13 (after the training fix): 98.0 % correct of 150 visible frames (147, none
-  // wrong), first lock at once, dynamic jitter max x 6.65, y 2.94, z 2.17 mm (p95 2.44, 1.57, 0.75)
-  // over 85 measured frames, depth error median 1.20 mm. Floors with a margin.
-  EXPECT_GE(*e.tracker_performance, 0.90);
-  EXPECT_LE(*e.wrong_face_rate, 0.01);
+  // Measured 2026-12-17 (main 2fb68b7 + issue 14): 98.0 % correct of 150 visible frames (147, none
+  // wrong), first lock at frame 0, dynamic jitter max x 6.65, y 2.94, z 2.17 mm, depth error median
+  // 1.20 mm over 85 frames. Asserted at about 2x the 3 frames missed and 1.5-2x the errors.
+  EXPECT_GE(*e.tracker_performance, 0.96);
+  EXPECT_LE(e.wrong_face, 1);
   ASSERT_TRUE(e.time_to_lock_frames) << "the target was never locked";
-  EXPECT_LE(*e.time_to_lock_frames, 10);
-  if (e.depth.n > 0) {
-    EXPECT_LE(e.depth.median_mm, 5);
-  }
+  EXPECT_LE(*e.time_to_lock_frames, 2);
+  ASSERT_GT(e.depth.n, 60) << "depth measured in too few frames";
+  EXPECT_LE(e.depth.median_mm, 2.4);
   ASSERT_TRUE(e.dynamic_max_mm) << "no moving frame measured";
   EXPECT_LE((*e.dynamic_max_mm)[0], 10);
+  EXPECT_LE((*e.dynamic_max_mm)[1], 5);
+  EXPECT_LE((*e.dynamic_max_mm)[2], 4);
 }
 
 TEST_F(E2eTracking, RulerXyz) {
@@ -159,13 +164,18 @@ TEST_F(E2eTracking, RulerXyz) {
   goal("correct lock where the target is visible", 100 * *e.tracker_performance, 97, true, "%");
   print_static_precision(e);
   // The video person is not still at a mark (the video plays on), and its truth is a silhouette
-  // estimate. Measured 2026-12-13: 89.5 % correct of 190 visible frames, no wrong face, 8 marks,
-  // static precision x 5.7, y 2.6, z 5.4 mm. Asserted: what is solid.
-  EXPECT_GE(e.correct, 2);
+  // estimate. Measured 2026-12-17: 89.5 % correct of 190 visible frames (170; 20 missed), no wrong
+  // face, 8 marks, static precision x 5.67, y 2.55, z 5.37 mm, depth error median 1.13 mm over 150
+  // frames. Asserted at about 1.5x.
+  EXPECT_GE(*e.tracker_performance, 0.84);
   EXPECT_EQ(e.wrong_face, 0);  // nobody else in view
-  if (e.depth.n > 0) {
-    EXPECT_LE(e.depth.median_mm, 10);
-  }
+  EXPECT_GE(e.marks.size(), 6u) << "ruler marks measured";
+  ASSERT_TRUE(e.worst_precision_mm) << "no static precision measured";
+  EXPECT_LE((*e.worst_precision_mm)[0], 8.5);
+  EXPECT_LE((*e.worst_precision_mm)[1], 4);
+  EXPECT_LE((*e.worst_precision_mm)[2], 8);
+  ASSERT_GT(e.depth.n, 100) << "depth measured in too few frames";
+  EXPECT_LE(e.depth.median_mm, 2);
 }
 
 TEST_F(E2eTracking, Static) {
@@ -177,12 +187,21 @@ TEST_F(E2eTracking, Static) {
     goal("static jitter y", (*e.worst_static_jitter_mm)[1], 1, false, "mm");
     goal("static jitter z", (*e.worst_static_jitter_mm)[2], 1.5, false, "mm");
   }
-  // Measured 2026-12-13: the tracker located no face in the 60 frames (target at the sweet spot,
-  // 1540 mm), so no jitter could be measured; nobody else is in view, so no wrong face is possible.
+  // Measured 2026-12-17: 100 % correct of the 60 frames, static jitter x 0.009, y 0.000, z 0.051 mm,
+  // depth error median 1.93 mm over 60 frames. (Until 2026-12-13 it located no face here, and passed:
+  // now a run without locks fails.)
   if (!e.worst_static_jitter_mm)
     fmt::print("GOAL static jitter: NOT MEASURED (no valid correct lock after settling)\n");
   EXPECT_EQ(e.wrong_face, 0);
   EXPECT_EQ(e.target_visible, 60);
+  ASSERT_TRUE(e.tracker_performance);
+  EXPECT_GE(*e.tracker_performance, 0.95);
+  ASSERT_TRUE(e.worst_static_jitter_mm) << "no static jitter measured: the target was not tracked";
+  EXPECT_LE((*e.worst_static_jitter_mm)[0], 0.02);
+  EXPECT_LE((*e.worst_static_jitter_mm)[1], 0.01);
+  EXPECT_LE((*e.worst_static_jitter_mm)[2], 0.1);
+  ASSERT_GT(e.depth.n, 50) << "depth measured in too few frames";
+  EXPECT_LE(e.depth.median_mm, 3);
 }
 
 // The thesis's dummy head (a still face, its own profile "d"), with the sensor's temporal noise.
@@ -195,19 +214,21 @@ TEST_F(E2eTracking, DummyRulerXyz) {
   goal("correct lock where the target is visible", 100 * *e.tracker_performance, 97, true, "%");
   goal("correct-lock rate (of located visible frames)", 100 * *e.correct_lock_rate, 97, true, "%");
   print_static_precision(e);
-  // Measured 2026-12-13 (training anchored on the user's centre, re-recognition in the frame that
-  // loses the track): 94.7 % of the 190 visible frames correct, 100 % of the located ones; the 10
-  // frames missed are the y = -300 mm mark, where the face is cut by the top of the image (truth
-  // counts the target visible while its centre is in view). Static precision over the 15 marks with
-  // the whole face in view: x 1.8, y 4.2, z 4.7 mm. Asserted with a margin.
-  EXPECT_GE(*e.tracker_performance, 0.90);
-  EXPECT_GE(*e.correct_lock_rate, 0.97);
+  // Measured 2026-12-17: 94.7 % of the 190 visible frames correct (10 missed), 100 % of the located
+  // ones; the 10 frames missed are the y = -300 mm mark, where the face is cut by the top of the image
+  // (truth counts the target visible while its centre is in view). Static precision over the marks
+  // with the whole face in view: x 1.84, y 4.17, z 4.65 mm; depth error median 0.36 mm over 158
+  // frames. Asserted at about 1.5-2x.
+  EXPECT_GE(*e.tracker_performance, 0.89);
+  EXPECT_GE(*e.correct_lock_rate, 0.99);
   EXPECT_EQ(e.wrong_face, 0);
-  EXPECT_GE(e.marks.size(), 12u) << "ruler marks measured";
+  EXPECT_GE(e.marks.size(), 14u) << "ruler marks measured";
   ASSERT_TRUE(e.worst_precision_mm) << "no static precision measured";
-  for (int a = 0; a < 3; ++a)
-    EXPECT_LE((*e.worst_precision_mm)[a], 7) << "axis "
-                                             << "xyz"[a];
+  EXPECT_LE((*e.worst_precision_mm)[0], 3);
+  EXPECT_LE((*e.worst_precision_mm)[1], 6.5);
+  EXPECT_LE((*e.worst_precision_mm)[2], 7);
+  ASSERT_GT(e.depth.n, 100) << "depth measured in too few frames";
+  EXPECT_LE(e.depth.median_mm, 0.7);
 }
 
 TEST_F(E2eTracking, DummyStaticOffCentre) {
@@ -225,17 +246,17 @@ TEST_F(E2eTracking, DummyStaticOffCentre) {
   }
   goal("correct lock where the target is visible", 100 * *e.tracker_performance, 97, true, "%");
   // One position, so no ruler displacement (5.3.9): the absolute error is the figure here. Measured
-  // 2026-12-13 after the training fix (the windows taken at the user's centre, not at the head
-  // tracker's refinement of it, and kept on the face): 100 % correct locks, error x -2.5, y +0.8,
-  // z +0.5 mm (before: +13.2, +12.7, +0.5), jitter 0.02 / 0.01 / 0.14 mm.
+  // 2026-12-17: 100 % correct locks, |error| x 2.54, y 0.79, z 0.62 mm, jitter 0.023 / 0.010 /
+  // 0.123 mm, depth error median 0.61 mm over 60 frames. Asserted at about 1.5-2x.
   EXPECT_GE(*e.tracker_performance, 0.97);
-  for (int a = 0; a < 3; ++a)
-    EXPECT_LE(std::abs(e.marks[0].mean_error_mm[a]), 5) << "axis "
-                                                        << "xyz"[a];
-  EXPECT_LE(e.marks[0].jitter_mm[0], 1);
-  EXPECT_LE(e.marks[0].jitter_mm[1], 1);
-  EXPECT_LE(e.marks[0].jitter_mm[2], 1.5);
-  EXPECT_LE(e.depth.median_mm, 5);
+  EXPECT_LE(std::abs(e.marks[0].mean_error_mm[0]), 4);
+  EXPECT_LE(std::abs(e.marks[0].mean_error_mm[1]), 1.5);
+  EXPECT_LE(std::abs(e.marks[0].mean_error_mm[2]), 1.2);
+  EXPECT_LE(e.marks[0].jitter_mm[0], 0.05);
+  EXPECT_LE(e.marks[0].jitter_mm[1], 0.02);
+  EXPECT_LE(e.marks[0].jitter_mm[2], 0.25);
+  ASSERT_GT(e.depth.n, 50) << "depth measured in too few frames";
+  EXPECT_LE(e.depth.median_mm, 1.2);
 }
 
 }  // namespace

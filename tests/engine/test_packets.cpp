@@ -2,6 +2,9 @@
 
 #include <gtest/gtest.h>
 
+#include <cstring>
+#include <string>
+#include <type_traits>
 #include <vector>
 
 namespace headtrack::engine::output {
@@ -72,6 +75,62 @@ TEST(HeadtrackPacket, LayoutMatchesTheHeader) {
   EXPECT_EQ(b[63], 0x40);
   EXPECT_EQ(b[62], 0x82);
   EXPECT_EQ(b[61], 0xC0);
+}
+
+// Every field read back at the offset packets.hpp documents, by this test's own little-endian reader
+// (not the project's decoder, which could share a mistake with the encoder). Each field holds a value
+// whose bytes are all different, so a field at a wrong offset or of a wrong width cannot match.
+template <typename T>
+T read_le(const uint8_t* p) {
+  using U =
+      std::conditional_t<sizeof(T) == 8, uint64_t, std::conditional_t<sizeof(T) == 4, uint32_t, uint16_t>>;
+  U u = 0;
+  for (size_t i = 0; i < sizeof(T); ++i) u |= static_cast<U>(static_cast<U>(p[i]) << (8 * i));
+  T v;
+  std::memcpy(&v, &u, sizeof v);
+  return v;
+}
+
+TEST(HeadtrackPacket, EveryFieldAtItsDocumentedOffset) {
+  HeadtrackPacket p;
+  p.frame_id = 0x1112131415161718;
+  p.camera_ns = -0x2122232425262728;
+  p.send_ns = 0x3132333435363738;
+  p.mode = Mode::recognize;
+  p.side = Side::left;
+  p.valid = true;
+  p.confidence = 12.375f;
+  p.raw_mm = {-101.0625, 202.125, 1303.25};
+  p.smoothed_mm = {-104.5, 205.75, 1306.875};
+  const auto b = encode_headtrack(p);
+  ASSERT_EQ(b.size(), 88u);
+  EXPECT_EQ(std::string(b.begin(), b.begin() + 4), "HTRK");
+  EXPECT_EQ(read_le<uint16_t>(&b[4]), 1);
+  EXPECT_EQ(read_le<uint16_t>(&b[6]), 88);
+  EXPECT_EQ(read_le<int64_t>(&b[8]), p.frame_id);
+  EXPECT_EQ(read_le<int64_t>(&b[16]), p.camera_ns);
+  EXPECT_EQ(read_le<int64_t>(&b[24]), p.send_ns);
+  EXPECT_EQ(b[32], 1);  // recognize
+  EXPECT_EQ(b[33], 1);  // left
+  EXPECT_EQ(b[34], 1);  // bit 0: valid
+  EXPECT_EQ(b[35], 0);
+  EXPECT_EQ(read_le<float>(&b[36]), p.confidence);
+  EXPECT_EQ(read_le<double>(&b[40]), p.raw_mm.x);
+  EXPECT_EQ(read_le<double>(&b[48]), p.raw_mm.y);
+  EXPECT_EQ(read_le<double>(&b[56]), p.raw_mm.z);
+  EXPECT_EQ(read_le<double>(&b[64]), p.smoothed_mm.x);
+  EXPECT_EQ(read_le<double>(&b[72]), p.smoothed_mm.y);
+  EXPECT_EQ(read_le<double>(&b[80]), p.smoothed_mm.z);
+  p.valid = false;
+  EXPECT_EQ(encode_headtrack(p)[34], 0);
+}
+
+TEST(OpentrackPacket, EveryFieldAtItsDocumentedOffset) {
+  const OpentrackPose pose{-1.0625, 2.125, 63.25, 4.5, -5.75, 6.875};
+  const auto b = encode_opentrack(pose);
+  ASSERT_EQ(b.size(), 48u);
+  const double want[6] = {pose.x_cm, pose.y_cm, pose.z_cm, pose.yaw_deg, pose.pitch_deg, pose.roll_deg};
+  for (int i = 0; i < 6; ++i) EXPECT_EQ(read_le<double>(&b[8 * i]), want[i]) << "field " << i;
 }
 
 TEST(HeadtrackPacket, RoundTrips) {

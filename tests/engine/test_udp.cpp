@@ -5,6 +5,7 @@
 #include <sys/socket.h>
 #include <unistd.h>
 
+#include <string>
 #include <vector>
 
 #include "engine/output/udp_sender.hpp"
@@ -15,13 +16,13 @@ namespace {
 // A real UDP socket bound to 127.0.0.1 on a free port (port 0: the kernel picks one).
 class Receiver {
  public:
-  Receiver() {
+  explicit Receiver(uint16_t port = 0) {
     fd_ = ::socket(AF_INET, SOCK_DGRAM | SOCK_CLOEXEC, 0);
     EXPECT_GE(fd_, 0);
     sockaddr_in a{};
     a.sin_family = AF_INET;
     a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
-    a.sin_port = 0;
+    a.sin_port = htons(port);
     EXPECT_EQ(::bind(fd_, reinterpret_cast<sockaddr*>(&a), sizeof(a)), 0);
     socklen_t len = sizeof(a);
     EXPECT_EQ(::getsockname(fd_, reinterpret_cast<sockaddr*>(&a), &len), 0);
@@ -35,9 +36,9 @@ class Receiver {
 
   // The next datagram, or empty if none came within 5 s (a generous bound so a loaded machine passes;
   // on loopback the datagram is there at once).
-  std::vector<uint8_t> receive() {
+  std::vector<uint8_t> receive(int timeout_ms = 5000) {
     pollfd p{fd_, POLLIN, 0};
-    if (::poll(&p, 1, 5000) != 1) {
+    if (::poll(&p, 1, timeout_ms) != 1) {
       return {};
     }
     std::vector<uint8_t> buf(2048);
@@ -105,16 +106,52 @@ TEST(UdpSender, ResolvesLocalhostToIpv4) {
   EXPECT_EQ(rx.receive(), bytes) << "localhost should reach a receiver bound to 127.0.0.1";
 }
 
-TEST(UdpSender, NobodyListeningIsNotAnError) {
+// Connected, the socket learns from the ICMP port-unreachable that nobody listens: the next send is
+// refused (ECONNREFUSED), counted as such, warned once, and sending goes on; a receiver that starts
+// later gets the packets (issue 14, finding 15: send errors were not reported).
+TEST(UdpSender, NobodyListeningIsCountedWarnedOnceAndSendingGoesOn) {
   uint16_t port = 0;
   {
     Receiver gone;
     port = gone.port();
   }
   UdpSender tx(Endpoint{"127.0.0.1", port});
+  std::vector<std::string> warnings;
+  tx.set_warning([&](const std::string& w) { warnings.push_back(w); });
   const std::vector<uint8_t> bytes = {1};
-  EXPECT_TRUE(tx.send(bytes));
-  EXPECT_TRUE(tx.send(bytes)) << "an ICMP port-unreachable must not fail later sends";
+  for (int i = 0; i < 20; ++i) tx.send(bytes);
+  EXPECT_GT(tx.refused(), 0u);
+  EXPECT_EQ(tx.failed(), 0u);
+  EXPECT_EQ(tx.sent() + tx.refused(), 20u);
+  ASSERT_EQ(warnings.size(), 1u);
+  EXPECT_NE(warnings[0].find("nobody is listening"), std::string::npos) << warnings[0];
+  EXPECT_NE(tx.summary().find("refused (nobody listening)"), std::string::npos) << tx.summary();
+
+  Receiver late(port);
+  bool arrived = false;
+  for (int i = 0; i < 5 && !arrived; ++i) {
+    tx.send(bytes);
+    arrived = late.receive(200) == bytes;
+  }
+  EXPECT_TRUE(arrived) << "a receiver that starts later gets the packets";
+  EXPECT_EQ(warnings.size(), 1u) << "warned once";
+}
+
+// A destination the packets cannot reach is refused before the run, not failed silently on every send
+// (finding 15: --udp 255.255.255.255:4242 sent nothing, EACCES on every packet).
+TEST(UdpSender, ABroadcastDestinationIsRefusedAtStart) {
+  try {
+    UdpSender tx(Endpoint{"255.255.255.255", 4242});
+    ADD_FAILURE() << "a broadcast destination was accepted";
+  } catch (const EndpointError& e) {
+    EXPECT_NE(std::string(e.what()).find("broadcast address"), std::string::npos) << e.what();
+  }
+}
+
+TEST(UdpConfig, TheHeadtrackPortNeverWrapsToZero) {
+  EXPECT_EQ(udp_config("127.0.0.1:65534").headtrack->port, 65535);
+  EXPECT_THROW(udp_config("127.0.0.1:65535"), std::invalid_argument);
+  EXPECT_EQ(udp_config("127.0.0.1:65535", "127.0.0.1:4000").headtrack->port, 4000);
 }
 
 TEST(PoseOutput, SendsBothPacketsToTheirPorts) {

@@ -347,7 +347,7 @@ TEST_F(GraphRunner, WorkerPriorityHoldsWhileTheThreadsWorkInTheGraph) {
     sched_param probe{};
     probe.sched_priority = 1;
     if (pthread_setschedparam(pthread_self(), SCHED_FIFO, &probe) != 0)
-      GTEST_SKIP() << "SCHED_FIFO refused here (not root): the worker priority cannot be checked";
+      HEADTRACK_MISSING() << "SCHED_FIFO refused here (not root): the worker priority cannot be checked";
     probe.sched_priority = 0;
     pthread_setschedparam(pthread_self(), SCHED_OTHER, &probe);
   }

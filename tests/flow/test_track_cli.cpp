@@ -1,6 +1,7 @@
 // `headtrack track`: the flow graph by default, the serial runner with --serial, the same poses file.
 #include <gtest/gtest.h>
 
+#include <cstdio>
 #include <fstream>
 #include <sstream>
 #include <string>
@@ -56,6 +57,24 @@ TEST(TrackCli, RunsTheGraphByDefaultAndTheSerialRunnerOnRequest) {
   const auto s = test::run_command(base + " --serial --poses " + q(root / "serial.csv"));
   ASSERT_EQ(s.status, 0) << s.output;
   EXPECT_NE(s.output.find("serial runner"), std::string::npos) << s.output;
+  // The poses must be of a tracker that found the face, not of one that never locked (which passed
+  // before: two empty-handed runs give equal files too).
+  int located = -1, valid = -1, tracking = -1;
+  long first = -2;
+  const size_t at = g.output.find("face located in ");
+  ASSERT_NE(at, std::string::npos) << g.output;
+  ASSERT_EQ(std::sscanf(
+                g.output.c_str() + at,
+                "face located in %d frames, 3D position in %d; tracking mode in %d; first lock at frame %ld",
+                &located, &valid, &tracking, &first),
+            4)
+      << g.output;
+  EXPECT_GE(first, 0) << "the tracker never locked";
+  EXPECT_LE(first, 2);
+  // The target walks out of the view and back (exit-x). Measured 2026-12-17: located in 26 of the 60
+  // frames, a 3D position in 12, first lock at frame 0; asserted at about 1.5x fewer.
+  EXPECT_GE(located, 18) << g.output;
+  EXPECT_GE(valid, 8) << g.output;
   std::ifstream a(root / "graph.csv"), b(root / "serial.csv");
   const std::string ga((std::istreambuf_iterator<char>(a)), {}), sb((std::istreambuf_iterator<char>(b)), {});
   EXPECT_FALSE(ga.empty());

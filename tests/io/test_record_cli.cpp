@@ -148,7 +148,7 @@ TEST_F(RecordCommand, BadArgumentsAreNamed) {
 TEST_F(RecordCommand, ShowsProgressOnATerminal) {
   // script(1) gives the command a pseudo-terminal; stderr is then a tty and the progress line appears.
   if (headtrack::test::run_command("command -v script").status != 0)
-    GTEST_SKIP() << "script(1) not installed";
+    HEADTRACK_MISSING() << "script(1) not installed";
   const fs::path out = tmp_.path() / "out";
   const std::string command =
       q(headtrack::test::headtrack_binary()) + " record --input " + q(src_) + " --out " + q(out);

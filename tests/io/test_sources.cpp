@@ -274,9 +274,10 @@ TEST(OpenSource, CameraSpellingsAreNotFileSources) {
 
 TEST(OpenSource, RealVideoFromTheSharedData) {
   const auto data = headtrack::test::data_dir();
-  if (!data) GTEST_SKIP() << headtrack::test::data_dir_hint();
+  if (!data) HEADTRACK_MISSING() << headtrack::test::data_dir_hint();
   const fs::path franck = *data / "faces" / "video" / "franck.mp4";
-  if (!fs::exists(franck)) GTEST_SKIP() << franck << " not found; " << headtrack::test::data_dir_hint();
+  if (!fs::exists(franck))
+    HEADTRACK_MISSING() << franck << " not found; " << headtrack::test::data_dir_hint();
   auto source = open_source("video:" + franck.string() + "," + franck.string());
   ASSERT_GT(source->size().area(), 0);
   EXPECT_GT(source->fps(), 0);

@@ -2,6 +2,9 @@
 
 #include "headtrack/kernels/cpu.hpp"
 #include "headtrack/kernels/variants.hpp"
+#include "support/test_support.hpp"
+
+#include <cstdlib>
 
 namespace headtrack::kernels {
 namespace {
@@ -49,6 +52,18 @@ TEST(Cpu, ALevelWithoutItsOwnVariantKeepsTheOneBelow) {
   EXPECT_EQ(variants_of(CpuLevel::kAvx512).sad_run, nullptr);
   EXPECT_EQ(table_for(CpuLevel::kAvx512).sad_run, variants_of(CpuLevel::kAvx2).sad_run);
   EXPECT_STREQ(table_for(CpuLevel::kAvx512).names.sad_run, "avx2");
+}
+
+// HEADTRACK_CPU=avx512 on a CPU without AVX-512 used to run the avx2 kernels in silence, and CI's
+// "every level forced" passed a level that never ran. Now the clamp is said, and under
+// HEADTRACK_REQUIRE_DATA=1 (CI) this test fails on it.
+TEST(Cpu, TheLevelHeadtrackCpuAsksForIsTheOneThatRuns) {
+  const EnvLevel env = level_from_environment();
+  ASSERT_TRUE(env.error.empty()) << env.error;
+  if (!env.warning.empty()) HEADTRACK_MISSING() << env.warning;
+  if (const char* asked = std::getenv("HEADTRACK_CPU"); asked != nullptr && *asked != '\0') {
+    EXPECT_EQ(env.level, *parse_level(asked));
+  }
 }
 
 TEST(Cpu, SelectLevelForcesAndClamps) {

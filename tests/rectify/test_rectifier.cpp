@@ -171,7 +171,7 @@ TEST(Rectifier, SyntheticRigPutsCornersOnTheSameRow) {
 
 TEST(Rectifier, RealChessboardPairHeldOutOfTheCalibration) {
   const auto dir = test::data_dir();
-  if (!dir) GTEST_SKIP() << test::data_dir_hint();
+  if (!dir) HEADTRACK_MISSING() << test::data_dir_hint();
   const auto folder = *dir / "calib" / "opencv_stereo_case1";
   auto pairs = calib::find_image_pairs(folder);
   const auto held = std::find_if(pairs.begin(), pairs.end(), [](const auto& p) { return p.name == "05"; });

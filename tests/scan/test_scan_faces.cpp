@@ -30,7 +30,7 @@ const test::FaceData* face_data() {
 
 #define REQUIRE_FACE_DATA()                 \
   const test::FaceData* data = face_data(); \
-  if (data == nullptr) GTEST_SKIP() << test::data_dir_hint();
+  if (data == nullptr) HEADTRACK_MISSING() << test::data_dir_hint();
 
 const cv::Size kImage(320, 240);  // the thesis's image size
 

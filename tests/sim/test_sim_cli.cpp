@@ -113,7 +113,7 @@ TEST(SimulateCli, ShadingTargetRecording) {
 
 TEST(SimulateCli, TrainingAndTestRecordingsFromSharedData) {
   const auto data = test::data_dir();
-  if (!data) GTEST_SKIP() << test::data_dir_hint();
+  if (!data) HEADTRACK_MISSING() << test::data_dir_hint();
   test::TempDir tmp;
   const fs::path out = tmp.path() / "test";
   const auto r =

@@ -114,7 +114,7 @@ TEST(SimRender, DummyHeadIsWhereTruthSaysInBothImages) {
 
 TEST(SimRender, OrlFaceTemplateMatchesTruthWithinOnePixel) {
   const auto data = test::data_dir();
-  if (!data) GTEST_SKIP() << test::data_dir_hint();
+  if (!data) HEADTRACK_MISSING() << test::data_dir_hint();
   cv::RNG rng(test::seed());
   for (int trial = 0; trial < 6; ++trial) {
     Scene scene;
@@ -408,7 +408,7 @@ TEST(SimSensor, PerCameraSettings) {
 
 TEST(SimRender, MiddleburyBackgroundIsReprojectedWithItsDisparity) {
   const auto data = test::data_dir();
-  if (!data) GTEST_SKIP() << test::data_dir_hint();
+  if (!data) HEADTRACK_MISSING() << test::data_dir_hint();
   Scene scene;
   scene.background = middlebury_background("cones", *data);
   Renderer r(scene);
@@ -442,7 +442,7 @@ TEST(SimRender, MiddleburyBackgroundIsReprojectedWithItsDisparity) {
 
 TEST(SimRender, VideoPersonIsCutOutAndTracked) {
   const auto data = test::data_dir();
-  if (!data) GTEST_SKIP() << test::data_dir_hint();
+  if (!data) HEADTRACK_MISSING() << test::data_dir_hint();
   Scene scene;
   scene.frames = 48;
   scene.background.gray = 0;
@@ -477,10 +477,11 @@ TEST(SimRender, VideoReferenceAgreesWithAFaceDetector) {
   // The video person's x, y is a point of its head silhouette; on frontal frames a face detector's
   // centre lies close to it (the scatter truth.csv reports).
   const auto data = test::data_dir();
-  if (!data) GTEST_SKIP() << test::data_dir_hint();
+  if (!data) HEADTRACK_MISSING() << test::data_dir_hint();
   cv::CascadeClassifier haar;
   const std::string cascade = "/usr/share/opencv4/haarcascades/haarcascade_frontalface_default.xml";
-  if (!std::filesystem::exists(cascade) || !haar.load(cascade)) GTEST_SKIP() << cascade << " not installed";
+  if (!std::filesystem::exists(cascade) || !haar.load(cascade))
+    HEADTRACK_MISSING() << cascade << " not installed";
   PersonConfig p = video_person(*data, 0);
   VideoPerson person(p);
   cv::VideoCapture cap(p.video.string());

@@ -231,7 +231,7 @@ TEST(SimScene, WritesARecordingWithTruthLabelsAndCalibration) {
 
 TEST(SimScene, OtherPeopleAreDistinctAndSeeded) {
   const auto data = test::data_dir();
-  if (!data) GTEST_SKIP() << test::data_dir_hint();
+  if (!data) HEADTRACK_MISSING() << test::data_dir_hint();
   const auto a = other_people(3, 7, RigConfig{}, *data), b = other_people(3, 7, RigConfig{}, *data);
   const auto c = other_people(3, 8, RigConfig{}, *data);
   ASSERT_EQ(a.size(), 3u);
@@ -253,7 +253,7 @@ namespace {
 
 TEST(SimScene, ExampleScenesLoadAndRender) {
   const auto data = test::data_dir();
-  if (!data) GTEST_SKIP() << test::data_dir_hint();
+  if (!data) HEADTRACK_MISSING() << test::data_dir_hint();
   const fs::path dir = fs::path(HEADTRACK_SOURCE_DIR) / "stages" / "sim" / "scenes";
   int n = 0;
   for (const auto& entry : fs::directory_iterator(dir)) {

@@ -242,7 +242,7 @@ class Middlebury : public ::testing::TestWithParam<Dataset> {};
 TEST_P(Middlebury, LeftWindowsBeatQuarterPixelAndStereoBM) {
   const Dataset ds = GetParam();
   Pair p;
-  if (!test::data_dir()) GTEST_SKIP() << test::data_dir_hint();
+  if (!test::data_dir()) HEADTRACK_MISSING() << test::data_dir_hint();
   ASSERT_TRUE(load(ds, p)) << "cannot read the " << ds.name << " pair under " << *test::data_dir();
   for (Subpixel method : {Subpixel::None, Subpixel::Parabola, Subpixel::Equiangular, Subpixel::Plane}) {
     const bool chosen = method == MatcherConfig{}.subpixel;
@@ -269,7 +269,7 @@ TEST_P(Middlebury, LeftWindowsBeatQuarterPixelAndStereoBM) {
 TEST_P(Middlebury, RightWindowsMatchTheLeftImage) {
   const Dataset ds = GetParam();
   Pair p;
-  if (!test::data_dir()) GTEST_SKIP() << test::data_dir_hint();
+  if (!test::data_dir()) HEADTRACK_MISSING() << test::data_dir_hint();
   ASSERT_TRUE(load(ds, p)) << "cannot read the " << ds.name << " pair under " << *test::data_dir();
   if (p.gt_right.empty()) GTEST_SKIP() << ds.name << " has no right-view ground truth (disp6.png)";
   const Result r = evaluate(ds, p, Side::kRight, MatcherConfig{}.subpixel, false);
@@ -289,7 +289,7 @@ TEST_P(Middlebury, RightWindowsMatchTheLeftImage) {
 TEST(MiddleburyPlanar, PlaneRefinementOnPlanarSupports) {
   const Dataset& ds = kDatasets[3];
   Pair p;
-  if (!test::data_dir()) GTEST_SKIP() << test::data_dir_hint();
+  if (!test::data_dir()) HEADTRACK_MISSING() << test::data_dir_hint();
   ASSERT_TRUE(load(ds, p)) << "cannot read the " << ds.name << " pair under " << *test::data_dir();
   const Result plane = evaluate(ds, p, Side::kLeft, Subpixel::Plane, true, 0.5);
   const Result equi = evaluate(ds, p, Side::kLeft, Subpixel::Equiangular, false, 0.5);
@@ -309,7 +309,7 @@ TEST(MiddleburyPlanar, PlaneRefinementOnPlanarSupports) {
 // method, median of 200 runs.
 TEST(MiddleburyTiming, PrintsTheTimeOfOneMatch) {
   Pair p;
-  if (!test::data_dir()) GTEST_SKIP() << test::data_dir_hint();
+  if (!test::data_dir()) HEADTRACK_MISSING() << test::data_dir_hint();
   ASSERT_TRUE(load(kDatasets[3], p));
   for (Subpixel method : {Subpixel::Equiangular, Subpixel::Plane}) {
     MatcherConfig cfg;

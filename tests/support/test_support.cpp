@@ -26,6 +26,31 @@ uint64_t seed() {
   return value;
 }
 
+namespace {
+
+// When every test of a program skipped (and none failed), says so on a line of its own, which CTest's
+// SKIP_REGULAR_EXPRESSION (tests/CMakeLists.txt) turns into "Skipped" rather than "Passed".
+class EverySkippedListener : public ::testing::EmptyTestEventListener {
+  void OnTestProgramEnd(const ::testing::UnitTest& u) override {
+    if (u.test_to_run_count() > 0 && u.failed_test_count() == 0 &&
+        u.skipped_test_count() == u.test_to_run_count())
+      std::printf("\nheadtrack-tests: every test of this program skipped\n");
+  }
+};
+
+const bool kListenerAdded = [] {
+  ::testing::UnitTest::GetInstance()->listeners().Append(new EverySkippedListener);
+  return true;
+}();
+
+}  // namespace
+
+bool require_everything() {
+  (void)kListenerAdded;
+  const char* env = std::getenv("HEADTRACK_REQUIRE_DATA");
+  return env != nullptr && std::string(env) == "1";
+}
+
 std::optional<std::filesystem::path> data_dir() {
   if (const char* env = std::getenv("HEADTRACK_DATA"); env != nullptr && *env != '\0') {
     if (std::filesystem::is_directory(env)) return std::filesystem::path(env);

@@ -67,7 +67,7 @@ struct Scene {
 
 TEST(TrainingCollector, FollowsAFaceMovingSlowlyAcrossARealBackground) {
   const auto data = headtrack::test::data_dir();
-  if (!data) GTEST_SKIP() << headtrack::test::data_dir_hint();
+  if (!data) HEADTRACK_MISSING() << headtrack::test::data_dir_hint();
   const Scene scene(*data);
   ASSERT_TRUE(scene.ok()) << "tsukuba/im2.png or orl/s1/1.pgm missing in " << *data;
   std::mt19937 rng(static_cast<uint32_t>(headtrack::test::seed()));

@@ -49,10 +49,11 @@ CpuLevel active_level();
 CpuLevel select_level(CpuLevel requested);
 
 // The level requested by HEADTRACK_CPU, clamped to the hardware; an error message if it is set to
-// something that is not a level.
+// something that is not a level, a warning if the hardware lacks it.
 struct EnvLevel {
   CpuLevel level;
-  std::string error;  // empty when HEADTRACK_CPU is unset or valid
+  std::string error;    // empty when HEADTRACK_CPU is unset or valid
+  std::string warning;  // when it asks for a level above the hardware's: which level runs instead
 };
 EnvLevel level_from_environment();
 
