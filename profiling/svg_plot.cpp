@@ -156,8 +156,10 @@ std::vector<double> nice_ticks(double lo, double hi, int target) {
     if (hi != lo) ticks.push_back(hi);
     return ticks;
   }
-  for (double k = first; k <= last; k += 1) {
-    const double t = k * step;
+  // The count in an integer: far from zero k + 1 == k in doubles too.
+  const auto count = static_cast<int>(last - first);
+  for (int i = 0; i <= count; ++i) {
+    const double t = (first + i) * step;
     if (!ticks.empty() && t <= ticks.back()) continue;  // steps too fine to tell apart here
     ticks.push_back(t == 0 ? 0 : t);
   }
