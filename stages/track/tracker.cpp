@@ -1,5 +1,7 @@
 #include "track/tracker.hpp"
 
+#include <fmt/format.h>
+
 #include <algorithm>
 #include <cmath>
 #include <set>
@@ -99,9 +101,22 @@ Tracker::Tracker(const Profile& profile, const TrackerConfig& config, const cv::
             const stereo::Triangulator t(q);
             const double far = t.disparity_at_depth(config.max_depth_mm).value_or(0);
             const double near = t.disparity_at_depth(config.min_depth_mm).value_or(image.width - 1);
-            m.min_disparity = std::max(0, static_cast<int>(std::floor(far)));
-            m.max_disparity =
-                std::clamp(static_cast<int>(std::ceil(near)), m.min_disparity + 2, image.width - 1);
+            // (Clamped before the cast: a far depth's disparity can exceed any int for a wild rig.)
+            m.min_disparity = static_cast<int>(std::clamp(std::floor(far), 0.0, 1e9));
+            // The search needs a range of at least 2 pixels inside the image: a depth range that lies
+            // beyond what this rig sees (a focal length or baseline far from the profile's, a config
+            // for another rig) is the input's fault, said in its terms.
+            if (m.min_disparity + 2 > image.width - 1) {
+              throw io::InputError(fmt::format(
+                  "the tracker's depth range {:g}-{:g} mm is not in this rig's view: at {:g} mm the "
+                  "disparity "
+                  "is {:.0f} px, wider than the {} px image (check the calibration's focal length and "
+                  "baseline, "
+                  "or max_depth_mm in --config)",
+                  config.min_depth_mm, config.max_depth_mm, config.max_depth_mm, far, image.width));
+            }
+            m.max_disparity = static_cast<int>(
+                std::clamp(std::ceil(near), static_cast<double>(m.min_disparity + 2), image.width - 1.0));
             return m;
           }(),
           kernels),
