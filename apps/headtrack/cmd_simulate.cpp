@@ -11,8 +11,8 @@
 #include <string>
 
 #include "cli.hpp"
-#include "progress.hpp"
 #include "io/frame_source.hpp"
+#include "progress.hpp"
 #include "sim/scene.hpp"
 #include "sim/scene_flags.hpp"
 #include "sim/simulation.hpp"
@@ -43,8 +43,6 @@ fs::path data_folder(const SimulateOptions& o) {
   }
   return {};
 }
-
-};
 
 void run_simulate(const SimulateOptions& o) {
   sim::Scene scene;
