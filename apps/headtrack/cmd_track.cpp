@@ -74,6 +74,10 @@ void print_capture_report(const capture::CaptureStats& s) {
   fmt::print("capture: {} frame rate changes, {} pairs read across a change\n", s.rate_changes,
              s.rate_unknown);
   for (const auto& c : s.cameras)
+    if (c.refused_packets > 0)
+      fmt::print("camera {}: {} stream packets refused (not from the camera, malformed, or no room)\n",
+                 c.name, c.refused_packets);
+  for (const auto& c : s.cameras)
     if (c.disconnects > 0 || !c.last_error.empty())
       fmt::print("camera {}: {} disconnects, {} reconnects{}\n", c.name, c.disconnects, c.reconnects,
                  c.last_error.empty() ? "" : ", last error: " + c.last_error);
@@ -157,7 +161,8 @@ void run_track(const TrackArgs& a) {
   fmt::print("face located in {} frames, 3D position in {}; tracking mode in {}; first lock at frame {}\n",
              r.located, r.valid, r.tracking, r.first_lock);
   if (interrupted())
-    fmt::print("interrupted by {}: the outputs hold the {} frames processed\n", interrupt_name(), stats.frames);
+    fmt::print("interrupted by {}: the outputs hold the {} frames processed\n", interrupt_name(),
+               stats.frames);
   if (d.poses) fmt::print("poses: {}\n", a.poses);
   if (!r.udp.empty()) fmt::print("{}", r.udp);
   if (d.latency_log) fmt::print("latency log: {} ({} records lost)\n", a.latency_log, r.latency_lost);

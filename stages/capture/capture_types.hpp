@@ -92,7 +92,10 @@ struct CameraStats {
   std::map<std::string, int64_t> incomplete_by_status;  // "missing_packets", "timeout", ...
   int64_t disconnects = 0;                              // times it was found lost
   int64_t reconnects = 0;                               // times it came back after being lost
-  std::string last_error;                               // the last failure to open or to stream, "" if none
+  // Stream packets refused before they reached Aravis (capture/aravis/stream_guard.hpp): not from the
+  // camera, malformed, or no room in the socket's buffer.
+  int64_t refused_packets = 0;
+  std::string last_error;  // the last failure to open or to stream, "" if none
 };
 
 struct CaptureStats {

@@ -1,6 +1,6 @@
 headtrack_add_test(test_capture_unit SOURCES test_capture_unit.cpp test_roi_planner.cpp LIBS headtrack::stages GTest::gmock LABELS unit)
 if(HEADTRACK_WITH_ARAVIS)
-  headtrack_add_test(test_capture_aravis_unit SOURCES test_aravis_unit.cpp LIBS headtrack::input LABELS unit)
+  headtrack_add_test(test_capture_aravis_unit SOURCES test_aravis_unit.cpp test_stream_guard.cpp LIBS headtrack::input LABELS unit)
   # Fake GigE Vision cameras in a network namespace (needs root; skips otherwise). Bounded: each test
   # waits a few seconds at most.
   headtrack_add_test(test_capture_live SOURCES test_capture_live.cpp LIBS headtrack::stages headtrack::engine_flow GTest::gmock

@@ -21,8 +21,11 @@
 #include <algorithm>
 #include <atomic>
 #include <cstdio>
+#include <cstring>
 #include <fstream>
+#include <functional>
 #include <map>
+#include <random>
 #include <sstream>
 #include <thread>
 
@@ -175,8 +178,10 @@ class LiveTrack : public ::testing::Test {
     profiling::LatencyLog latency;
   };
 
-  // Serves the recording and tracks it live with `extra` arguments.
-  static LiveRun track_live(const std::string& name, const std::string& extra) {
+  // Serves the recording and tracks it live with `extra` arguments; `before_track` (if any) is called
+  // with the test's receiving ports just before the track starts.
+  static LiveRun track_live(const std::string& name, const std::string& extra,
+                            const std::function<void(const std::vector<uint16_t>&)>& before_track = {}) {
     LiveRun out;
     const fs::path& d = dir_->path();
     Child cams({headtrack::test::headtrack_binary().string(), "fake-cameras", "--recording",
@@ -186,6 +191,7 @@ class LiveTrack : public ::testing::Test {
     headtrack::test::UdpSink opentrack, headtrack;
     EXPECT_TRUE(opentrack.ok() && headtrack.ok());
     const fs::path log = d / (name + "-latency.csv");
+    if (before_track) before_track({opentrack.port(), headtrack.port()});
     const auto r = headtrack::test::run_command(
         bin() + " track --input aravis:127.0.0.1,127.0.0.2 --calib " + q(d / "exit" / "calib.yml") +
         " --user u --profiles " + q(d / "prof") + " --frames " + std::to_string(kLiveFrames) + " --udp " +
@@ -377,6 +383,152 @@ TEST_F(LiveTrack, TracksServedCamerasAgainstTruthWithAndWithoutRegionsOfInterest
               fast_e.mm.size());
   EXPECT_GT(fast_e.mm.size(), 20u) << fast.output;
   EXPECT_LE(fast_e.median(), reference.median() + 5.0);
+}
+
+// A hostile neighbour (issue 14): while `track` runs, seeded random and mutated GVSP and GVCP packets go
+// from addresses that are not the cameras' (127.0.0.3, 127.0.0.4) to every UDP port open in the namespace
+// (the track's stream and control sockets among them; not the cameras' GVCP port 3956 or the test's
+// receivers). The run ends as any other: no crash, no hang, every frame accounted for, the poses as
+// close to the truth, and both cameras' stream guards count what they refused.
+class Attacker {
+ public:
+  Attacker(uint64_t seed, std::vector<uint16_t> spared) : spared_(std::move(spared)), rng_(seed) {
+    thread_ = std::thread([this] { run(); });
+  }
+  ~Attacker() { stop(); }
+  int64_t stop() {
+    done_ = true;
+    if (thread_.joinable()) thread_.join();
+    return sent_;
+  }
+
+ private:
+  // The local UDP ports open in this thread's namespace (/proc/thread-self/net/udp), but the spared.
+  std::vector<uint16_t> targets() const {
+    std::vector<uint16_t> ports;
+    std::ifstream in("/proc/thread-self/net/udp");
+    std::string line;
+    std::getline(in, line);
+    while (std::getline(in, line)) {
+      unsigned ip = 0, port = 0;
+      if (std::sscanf(line.c_str(), " %*d: %8X:%4X", &ip, &port) != 2) continue;
+      if (port == 3956 || std::find(spared_.begin(), spared_.end(), port) != spared_.end()) continue;
+      if (std::find(ports.begin(), ports.end(), port) == ports.end())
+        ports.push_back(static_cast<uint16_t>(port));
+    }
+    return ports;
+  }
+  std::vector<uint8_t> packet() {
+    std::uniform_int_distribution<int> byte(0, 255), kind(0, 9);
+    auto random_bytes = [&](size_t n) {
+      std::vector<uint8_t> b(n);
+      for (auto& v : b) v = static_cast<uint8_t>(byte(rng_));
+      return b;
+    };
+    const int k = kind(rng_);
+    if (k < 5) {  // GVSP: a leader, payload or trailer (or other content), mutated
+      std::vector<uint8_t> p = random_bytes(8 + static_cast<size_t>(byte(rng_)) * 6);
+      p[0] = p[1] = 0;
+      const int format = std::uniform_int_distribution<int>(0, 8)(rng_);
+      p[4] = static_cast<uint8_t>(format | (byte(rng_) < 64 ? 0x80 : 0));
+      if (byte(rng_) < 192) {  // a packet id a frame could have
+        p[5] = p[6] = 0;
+        p[7] = static_cast<uint8_t>(byte(rng_) % 64);
+      }
+      if (format == 1 && p.size() > 12) {
+        p[10] = 0;
+        p[11] = static_cast<uint8_t>(byte(rng_) < 128 ? 1 : byte(rng_));  // payload type image, or not
+      }
+      return p;
+    }
+    if (k < 8) {  // GVCP: an acknowledgement (a pending ack with a long timeout among them)
+      std::vector<uint8_t> p = random_bytes(8 + static_cast<size_t>(byte(rng_) % 64));
+      static constexpr uint8_t kAcks[] = {0x81, 0x83, 0x85, 0x87, 0x89, 0x99};
+      p[0] = 0;
+      p[1] = 0;
+      p[2] = 0;
+      p[3] = kAcks[static_cast<size_t>(byte(rng_)) % 6];
+      return p;
+    }
+    return random_bytes(1 + static_cast<size_t>(byte(rng_)) * 8);
+  }
+  void run() {
+    int from[2] = {::socket(AF_INET, SOCK_DGRAM, 0), ::socket(AF_INET, SOCK_DGRAM, 0)};
+    const char* addresses[2] = {"127.0.0.3", "127.0.0.4"};
+    for (int i = 0; i < 2; ++i) {
+      sockaddr_in a{};
+      a.sin_family = AF_INET;
+      inet_pton(AF_INET, addresses[i], &a.sin_addr);
+      EXPECT_EQ(::bind(from[i], reinterpret_cast<sockaddr*>(&a), sizeof a), 0) << addresses[i];
+    }
+    std::vector<uint16_t> ports;
+    auto rescan = std::chrono::steady_clock::now();
+    while (!done_) {
+      if (std::chrono::steady_clock::now() >= rescan) {  // the track's sockets come and go
+        ports = targets();
+        rescan = std::chrono::steady_clock::now() + std::chrono::milliseconds(100);
+      }
+      for (uint16_t port : ports) {
+        const auto p = packet();
+        sockaddr_in to{};
+        to.sin_family = AF_INET;
+        to.sin_port = htons(port);
+        to.sin_addr.s_addr = htonl(std::uniform_int_distribution<int>(0, 1)(rng_) ? 0x7f000001 : 0x7f000002);
+        if (::sendto(from[sent_ % 2], p.data(), p.size(), 0, reinterpret_cast<sockaddr*>(&to), sizeof to) > 0)
+          ++sent_;
+      }
+      std::this_thread::sleep_for(std::chrono::milliseconds(2));  // a few thousand a second
+    }
+    for (int fd : from) ::close(fd);
+  }
+
+  std::vector<uint16_t> spared_;
+  std::mt19937_64 rng_;
+  std::atomic<bool> done_{false};
+  int64_t sent_ = 0;
+  std::thread thread_;
+};
+
+TEST_F(LiveTrack, HostilePacketsNeitherCrashItNorReachAFrame) {
+  const uint64_t seed = headtrack::test::seed();
+  // The test's UDP receivers are made in track_live: spare every port open now and theirs (the
+  // Attacker rescans; ports it finds later are the track's and the cameras').
+  std::vector<uint16_t> spared;
+  {
+    std::ifstream in("/proc/thread-self/net/udp");
+    std::string line;
+    std::getline(in, line);
+    while (std::getline(in, line)) {
+      unsigned ip = 0, port = 0;
+      if (std::sscanf(line.c_str(), " %*d: %8X:%4X", &ip, &port) == 2)
+        spared.push_back(static_cast<uint16_t>(port));
+    }
+  }
+  LiveRun run;
+  int64_t sent = 0;
+  {
+    auto sinks_first = [&](const std::vector<uint16_t>& receivers) {
+      std::vector<uint16_t> all = spared;
+      all.insert(all.end(), receivers.begin(), receivers.end());
+      return all;
+    };
+    std::unique_ptr<Attacker> attacker;
+    run = track_live("hostile", "", [&](const std::vector<uint16_t>& receivers) {
+      attacker = std::make_unique<Attacker>(seed, sinks_first(receivers));
+    });
+    sent = attacker ? attacker->stop() : 0;
+  }
+  std::printf("hostile packets: %lld sent (seed %llu)\n", static_cast<long long>(sent),
+              static_cast<unsigned long long>(seed));
+  EXPECT_GT(sent, 1000);
+  const Errors e = check_run(run);
+  EXPECT_GT(e.mm.size(), 20u) << run.output;
+  for (const char* camera : {"127.0.0.1", "127.0.0.2"}) {
+    const auto at = run.output.find(std::string("camera ") + camera + ": ");
+    ASSERT_NE(at, std::string::npos) << "no refused packets reported for " << camera << "\n" << run.output;
+    EXPECT_GT(std::atoll(run.output.c_str() + at + 8 + std::strlen(camera)), 0) << run.output;
+  }
+  EXPECT_THAT(run.output, ::testing::HasSubstr("stream packets refused")) << run.output;
 }
 
 // --roi-fps: refused without --roi-margin, negative, or above what the cameras take, naming the flag.

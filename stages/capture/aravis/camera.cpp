@@ -4,10 +4,12 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <utility>
 
 #include "base/realtime.hpp"
 #include "capture/aravis/aravis_util.hpp"
+#include "capture/aravis/stream_guard.hpp"
 
 namespace headtrack::capture {
 
@@ -95,14 +97,55 @@ extern "C" void on_control_lost(ArvDevice*, gpointer flag) {
 
 }  // namespace
 
+namespace {
+
+in_addr_t ipv4_of(GSocketAddress* s) {
+  GInetAddress* a = s != nullptr ? g_inet_socket_address_get_address(G_INET_SOCKET_ADDRESS(s)) : nullptr;
+  if (a == nullptr || g_inet_address_get_family(a) != G_SOCKET_FAMILY_IPV4) return 0;
+  in_addr_t v = 0;
+  std::memcpy(&v, g_inet_address_to_bytes(a), sizeof v);
+  return v;
+}
+
+// A GigE Vision camera just opened: its control socket (the unconnected UDP socket on its interface's
+// address that the open added) takes datagrams only from the camera's GVCP port (stream_guard.hpp).
+void guard_control(ArvCamera* cam, const std::vector<UdpSocket>& before) {
+  if (!arv_camera_is_gv_device(cam)) return;
+  auto* device = ARV_GV_DEVICE(arv_camera_get_device(cam));
+  const in_addr_t camera = ipv4_of(arv_gv_device_get_device_address(device));
+  const in_addr_t local = ipv4_of(arv_gv_device_get_interface_address(device));
+  if (camera == 0 || local == 0) throw CameraError("cannot guard its control channel: not an IPv4 camera");
+  int guarded = 0;
+  for (const UdpSocket& u : unconnected_udp_sockets()) {
+    if (u.address != local) continue;
+    const bool old = std::any_of(before.begin(), before.end(),
+                                 [&](const UdpSocket& b) { return b.fd == u.fd && b.inode == u.inode; });
+    if (old) continue;
+    attach_control_guard(u.fd, camera);
+    ++guarded;
+  }
+  if (guarded == 0) throw CameraError("cannot guard its control channel: no new socket of this process");
+}
+
+}  // namespace
+
 ArvCamera* AravisCamera::open_by_name(const std::string& name, std::string& open_id, std::string& address) {
   GError* e = nullptr;
   open_id = resolve_camera(name, address);
+  // One open (or stream creation) at a time makes sockets: those this open adds are the camera's.
+  std::lock_guard<std::mutex> lock(control_socket_lock());
+  const std::vector<UdpSocket> before = unconnected_udp_sockets();
   ArvCamera* cam = arv_camera_new(open_id.c_str(), &e);
   if (cam == nullptr) {
     std::string m = e != nullptr ? e->message : "unknown error";
     g_clear_error(&e);
     throw CameraError("cannot open" + (address.empty() ? "" : " " + address) + ": " + m);
+  }
+  try {
+    guard_control(cam, before);
+  } catch (...) {
+    g_object_unref(cam);
+    throw;
   }
   return cam;
 }
@@ -247,6 +290,7 @@ void AravisCamera::configure(const CaptureOptions& o) {
   if (arv_camera_is_gv_device(camera))
     arv_camera_gv_set_stream_options(camera, ARV_GV_STREAM_OPTION_PACKET_SOCKET_DISABLED);
   stream_priority.store(o.realtime_priority);
+  std::unique_lock<std::mutex> sockets(control_socket_lock());  // its socket is not a control socket
   stream = o.realtime_priority > 0 ? arv_camera_create_stream(camera, on_stream_event, &stream_priority, &e)
                                    : arv_camera_create_stream(camera, nullptr, nullptr, &e);
   if (stream == nullptr) {
@@ -254,6 +298,8 @@ void AravisCamera::configure(const CaptureOptions& o) {
     g_clear_error(&e);
     throw CameraError("cannot open its stream: " + m);
   }
+  if (ARV_IS_GV_STREAM(stream)) guard_stream(payload);
+  sockets.unlock();
   lending = std::make_shared<Lending>();
   lending->stream = stream;
   if (ARV_IS_GV_STREAM(stream))
@@ -270,6 +316,33 @@ void AravisCamera::configure(const CaptureOptions& o) {
   check(e, "refuses to start acquisition");
   last_buffer_ns = steady_ns();
   skip_frames = 1;
+}
+
+void AravisCamera::guard_stream(size_t payload) {
+  auto* device = ARV_GV_DEVICE(arv_camera_get_device(camera));
+  StreamGuard g;
+  g.camera_address = ipv4_of(arv_gv_device_get_device_address(device));
+  const in_addr_t local = ipv4_of(arv_gv_device_get_interface_address(device));
+  GError* e = nullptr;
+  // The camera's stream source port, where it has the register (GigE Vision 2.0's SCSP; 0 if unknown).
+  const gint64 source_port = arv_device_get_integer_feature_value(ARV_DEVICE(device), "ArvGevSCSP", &e);
+  g_clear_error(&e);
+  g.camera_port = source_port > 0 && source_port < 65536 ? static_cast<uint16_t>(source_port) : 0;
+  const guint packet_size = arv_camera_gv_get_packet_size(camera, &e);
+  g_clear_error(&e);
+  g.max_packet_id = last_packet_id(payload, packet_size);
+  const uint16_t port = arv_gv_stream_get_port(ARV_GV_STREAM(stream));
+  if (g.camera_address == 0 || local == 0)
+    throw CameraError("cannot guard its stream: not an IPv4 camera and interface");
+  stream_fd = find_udp_socket(local, port);
+  if (stream_fd < 0)
+    throw CameraError("cannot guard its stream: no socket of this process is bound to its port " +
+                      std::to_string(port));
+  attach_stream_guard(stream_fd, g);
+}
+
+int64_t AravisCamera::refused_packets() const {
+  return refused_before + socket_drops(stream_fd);
 }
 
 void AravisCamera::set_region(const cv::Rect& wanted) {
@@ -352,6 +425,8 @@ void AravisCamera::close(bool alive) {
     lending->stream = nullptr;
   }
   lending.reset();
+  refused_before = refused_packets();  // the socket goes with the stream
+  stream_fd = -1;
   ArvStream* s = std::exchange(stream, nullptr);
   ArvCamera* c = std::exchange(camera, nullptr);
   auto release = [s, c] {

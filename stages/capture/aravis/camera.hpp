@@ -37,6 +37,8 @@ struct AravisCamera {
   std::string open_id;  // what arv_camera_new gets
   ArvCamera* camera = nullptr;
   ArvStream* stream = nullptr;
+  int stream_fd = -1;          // a GigE Vision stream's socket (Aravis's; guarded: stream_guard.hpp), or -1
+  int64_t refused_before = 0;  // packets its earlier streams' guards refused (stream_fd's drops)
   std::shared_ptr<Lending> lending;  // the stream's buffers lent to the graph (see Lending)
   gulong lost_handler = 0;
   std::atomic<bool> control_lost{false};
@@ -64,6 +66,10 @@ struct AravisCamera {
   // Configures and starts a camera just opened; on failure closes it and throws CameraError.
   void adopt(ArvCamera* opened, const CaptureOptions& o);
   void configure(const CaptureOptions& o);
+  // A GigE Vision stream: finds its socket and guards it (stream_guard.hpp) before acquisition starts.
+  void guard_stream(size_t payload);
+  // Packets the guards of its streams refused so far (not from the camera, malformed, or no room).
+  int64_t refused_packets() const;
   // Sets the region (widened to the camera's increments) and remembers what the camera took.
   void set_region(const cv::Rect& wanted);
   // Where its present region would move to hold `wanted` (region_policy.hpp's move_target); nullopt

@@ -37,6 +37,7 @@ void AravisSource::service_connections(int64_t now_ns) {
   const int64_t retry_every = int64_t{options_.reconnect_every_ms} * 1'000'000;
   for (int i = 0; i < n_cameras(); ++i) {
     AravisCamera& c = *cams_[i];
+    c.stats->refused_packets = c.refused_packets();
     if (c.connected()) {
       if (c.stream_priority.load() < 0 && c.stats->last_error.empty())
         c.stats->last_error = "its stream thread was refused SCHED_FIFO priority " +
