@@ -448,8 +448,11 @@ TEST_F(LiveCapture, ARegionMoveIsAppliedWhileStreamingWithoutLosingFrames) {
         round, call_ms, stamps.size(), mixed, static_cast<long long>(lost),
         static_cast<double>(stamps.back() - asked_at) / 1e6);
     EXPECT_LE(lost, 2) << "frames lost across the move";
-    // The next frames the cameras filled carry the new offsets (a restart would take ~100 ms).
-    EXPECT_LE(stamps.back() - asked_at, 4 * kPeriodNs) << "the move took effect late";
+    // The frames the cameras filled after the move carry the new offsets: through the old regions came
+    // only frames filled before it, which wait in the streams' buffers (options().buffers per camera),
+    // the one being filled and one the pairer holds. Counted in frames, not in host time (a loaded
+    // machine delays the reader, never the offsets a frame carries).
+    EXPECT_LE(static_cast<int64_t>(stamps.size()) - 1, options().buffers + 2) << "the move took effect late";
     const auto after = read_checked(*src, 20);
     EXPECT_EQ(after.size(), 20u);
     EXPECT_EQ(src->last_pair().left_roi, to.left);
@@ -829,7 +832,7 @@ TEST_F(LiveCapture, FakeCamerasCommandExitsCleanlyAndRejectsBadInput) {
   auto cams = serve({}, "signal.log");
   EXPECT_THAT(cams->output(), HasSubstr("127.0.0.1"));
   EXPECT_THAT(cams->output(), HasSubstr("127.0.0.2"));
-  EXPECT_EQ(cams->stop(SIGTERM), 0);
+  EXPECT_EQ(cams->stop(SIGTERM), 143) << "a clean end by SIGTERM: 128 + 15, as every command";
   EXPECT_THAT(cams->output(), HasSubstr("stopped"));
 
   const std::string bin = headtrack::test::headtrack_binary().string();

@@ -783,7 +783,7 @@ def build_cases(ctx):
         flag_case("track flags", name, tr + more, (exp,))
     udp = ["track", "--input", "{F}/test", "--user", "u", "--profiles", "{F}/profiles", "--frames", "2"]
     for name, more, exp in [
-        ("--udp 127.0.0.1:65535 (headtrack port wrapped to 0)", ["--udp", "127.0.0.1:65535"], "no port 65536"),
+        ("--udp 127.0.0.1:65535 (headtrack port wrapped to 0)", ["--udp", "127.0.0.1:65535"], "leaves no next port"),
         ("--udp 255.255.255.255:4242 (EACCES, silent before)", ["--udp", "255.255.255.255:4242"], "broadcast address"),
         ("--udp-headtrack 255.255.255.255:4243", ["--udp-headtrack", "255.255.255.255:4243"], "broadcast address"),
         ("--udp 127.0.0.1:0", ["--udp", "127.0.0.1:0"], "not in 1..65535"),
