@@ -79,6 +79,31 @@ TEST(RateBook, EachPairCountsAtTheRateItsHalvesWereReadWith) {
 // Two cameras triggered together get one moment; what one of them misses or answers twice does not
 // shift the two apart (with a trigger count per camera, the retrigger below left them one apart for
 // good, as seen in the live software-trigger test on a loaded machine).
+// One stamp per moment; a new moment's a window after the last one's at least, so that frames of two
+// moments never pair by timestamp (half a period apart at most).
+TEST(TriggerMoments, AMomentsFramesShareOneStampAndMomentsLieAWindowApart) {
+  constexpr int64_t ms = 1'000'000;
+  TriggerMoments m(5 * ms);
+  const int left = 0, right = 0;
+  auto a = m.take(&left, 0), b = m.take(&right, 4 * ms);
+  EXPECT_EQ(a.index, 0u);
+  EXPECT_EQ(b.index, 0u);
+  EXPECT_EQ(a.stamp_ns, 0);
+  EXPECT_EQ(b.stamp_ns, 0);
+  // The left camera answered the trigger twice: its second frame, 4.5 ms after its first, is a moment
+  // of its own, stamped at 5 ms (so it cannot pair with the right camera's frame stamped 0).
+  const auto c = m.take(&left, 4 * ms + 500'000);
+  EXPECT_EQ(c.index, 1u);
+  EXPECT_EQ(c.stamp_ns, 5 * ms);
+  const auto d = m.take(&right, 6 * ms);
+  EXPECT_EQ(d.index, 1u);
+  EXPECT_EQ(d.stamp_ns, 5 * ms);
+  // Later moments keep their own time.
+  const auto e = m.take(&left, 30 * ms);
+  EXPECT_EQ(e.index, 2u);
+  EXPECT_EQ(e.stamp_ns, 30 * ms);
+}
+
 TEST(TriggerMoments, CamerasTriggeredTogetherShareAMomentWhateverOneMissed) {
   constexpr int64_t ms = 1'000'000;
   TriggerMoments m(5 * ms);

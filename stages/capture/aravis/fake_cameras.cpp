@@ -6,11 +6,13 @@
 
 #include <algorithm>
 #include <atomic>
+#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <thread>
 
 #include "base/realtime.hpp"
 
@@ -129,11 +131,13 @@ struct FakeCamera::Impl {
     const size_t n = loop.size();
     size_t index = 0;
     if (arv_fake_camera_is_in_software_trigger_mode(self->fake)) {
-      const uint64_t moment =
-          self->moments != nullptr
-              ? self->moments->moment(self, static_cast<int64_t>(arv_buffer_get_timestamp(buffer)))
-              : self->triggered++;
-      index = static_cast<size_t>(moment % n);
+      const auto filled = static_cast<int64_t>(arv_buffer_get_timestamp(buffer));  // CLOCK_REALTIME ns
+      TriggerMoments::Moment m{self->triggered++, filled};
+      if (self->moments != nullptr) m = self->moments->take(self, filled);
+      // One stamp per moment, a frame period apart at least (trigger_moments.hpp): sent no earlier.
+      if (m.stamp_ns > filled) std::this_thread::sleep_for(std::chrono::nanoseconds(m.stamp_ns - filled));
+      arv_buffer_set_timestamp(buffer, static_cast<guint64>(m.stamp_ns));
+      index = static_cast<size_t>(m.index % n);
     } else {
       // The fake camera stamps a frame when it fills it, a little after its frame slot began (later
       // still on a busy machine). Stamp it with the start of its slot (of the period the client set)
