@@ -97,6 +97,10 @@ YamlFile::YamlFile(const std::string& text_in, std::string name) : name_(std::mo
       fail("cannot be parsed (not YAML, JSON or XML of OpenCV's FileStorage)");
   } catch (const cv::Exception& e) {
     fail(fmt::format("not readable as YAML: {}", parse_error_text(e.err, added_lines)));
+  } catch (const std::exception&) {
+    // OpenCV 4.6's parser can also fail with a standard exception: a key cut short before its colon
+    // made it build a string of negative length (std::length_error; found by tests/fuzz/fuzz_scene).
+    fail("not readable as YAML (OpenCV's parser gave up on it: a malformed key or value)");
   }
   root_ = storage_.root();
   // An empty document is a map without fields; a list or a value at the top is not a file of fields.

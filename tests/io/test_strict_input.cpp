@@ -99,6 +99,16 @@ TEST(YamlFile, DuplicateKeysAreRefusedAtAnyDepth) {  // [14]
               HasSubstr("'banks.x' is given twice"));
 }
 
+// Found by tests/fuzz/fuzz_scene (regressions/scene/): OpenCV 4.6's parser threw std::length_error
+// (basic_string::_M_create) on this scene file, which ended headtrack with "terminate called".
+TEST(YamlFile, AParserFailureOutsideOpenCVsOwnErrorsIsAnInputError) {
+  const std::string text =
+      "frames: 2\nb:\n  - type: face\n    \xa7mage: f.png\n    ://jectory:\n      type: sweep\n"
+      "      from: [0, 0, 1000]";
+  EXPECT_THAT(error_of([&] { YamlFile::from_text(text, "scene.yml"); }),
+              HasSubstr("scene.yml: not readable as YAML"));
+}
+
 TEST(YamlFile, NumbersFlagsAndTextAreReadStrictly) {  // [14]
   const YamlFile y = YamlFile::from_text(
       "i: 2\nr: 2.5\nt: true\nhalf: 0.5\ns: abc\nn: .nan\nbig: 1e400\nf: 3.0\nflag: 1\n", "c.yml");
