@@ -74,8 +74,8 @@ void Session::build(std::optional<track::Background> background) {
   tracker_ = std::make_unique<track::Tracker>(*profile_, d_.tracker, rig_->rectification.Q, source_->size(),
                                               std::move(background));
   // Two outputs of one name would each replace the other's file.
-  io::check_distinct_outputs({{"the poses file", d_.poses.value_or("")},
-                              {"the latency log", d_.latency_log.value_or("")}});
+  io::check_distinct_outputs(
+      {{"the poses file", d_.poses.value_or("")}, {"the latency log", d_.latency_log.value_or("")}});
   if (d_.udp) {
     udp_.emplace(*d_.udp);  // the sockets connect here: a destination they cannot reach is refused now
     if (d_.udp_warning) udp_->set_warning(d_.udp_warning);
