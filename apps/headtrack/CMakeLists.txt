@@ -8,9 +8,9 @@ endif()
 if(NOT TARGET headtrack_capture_aravis)
   list(REMOVE_ITEM _cmd_sources ${CMAKE_CURRENT_SOURCE_DIR}/cmd_fake_cameras.cpp)
 endif()
-add_executable(headtrack main.cpp cli.cpp progress.cpp sample_material.cpp ${_cmd_sources})
+add_executable(headtrack main.cpp cli.cpp progress.cpp sample_material.cpp view_page.cpp ${_cmd_sources})
 target_compile_definitions(headtrack PRIVATE HEADTRACK_VERSION="${PROJECT_VERSION}")
-target_link_libraries(headtrack PRIVATE headtrack::engine headtrack::stages headtrack::kernels headtrack::profiling CLI11::CLI11 opencv_objdetect
+target_link_libraries(headtrack PRIVATE headtrack::engine headtrack::engine_view headtrack::stages headtrack::kernels headtrack::profiling CLI11::CLI11 opencv_objdetect
                                         fmt::fmt headtrack_warnings)
 if(HEADTRACK_BUILD_BENCH)
   target_link_libraries(headtrack PRIVATE headtrack_bench)

@@ -17,10 +17,12 @@
 #include "engine/core/latency_record.hpp"
 #include "engine/flow/session.hpp"
 #include "engine/output/udp_sender.hpp"
+#include "engine/view/live_view.hpp"
 #include "input/open_input.hpp"
 #include "interrupt.hpp"
 #include "progress.hpp"
 #include "track/tracker.hpp"
+#include "view_page.hpp"
 
 namespace headtrack::app {
 namespace {
@@ -29,7 +31,7 @@ namespace fs = std::filesystem;
 
 struct TrackArgs {
   std::string input, user, profiles, poses, config, calib, shading, udp = "127.0.0.1:4242", udp_headtrack,
-                                                                    latency_log;
+                                                                    latency_log, view;
   bool no_udp = false;
   bool serial = false;  // the serial runner instead of the graph
   int threads = 0;      // the graph's worker threads (0: every core)
@@ -122,6 +124,8 @@ void run_track(const TrackArgs& a) {
   // The workers one below the threads that receive and read the frames, so those always get a core.
   d.graph.worker_priority = a.realtime > 0 ? std::max(1, a.realtime - 1) : 0;
   d.max_frames = a.frames;
+  std::shared_ptr<engine::view::LiveView> page;  // --view: the live page, a tap on the session
+  if (!a.view.empty()) d.tap = engine::view::live_view_tap({view_address(a.view)}, &page);
 
   std::optional<engine::flow::Session> session;
   try {
@@ -130,6 +134,10 @@ void run_track(const TrackArgs& a) {
     throw Error(std::string("--roi-fps ") + fmt::format("{:g}", a.roi_fps) + ": " + e.what());
   }
   const bool live = session->is_live();
+  if (page) {
+    fmt::print("view: {}\n", page->url());
+    std::fflush(stdout);
+  }
   TerminalProgress progress;
   const int64_t total = a.frames >= 0 ? a.frames : session->source().frame_count();
   engine::flow::SessionResult r;
@@ -164,6 +172,7 @@ void run_track(const TrackArgs& a) {
   if (r.regions)
     fmt::print("regions of interest: {} changes, {} back to the full frame, {} moves (both sizes kept)\n",
                r.regions->changes, r.regions->full_frame_returns, r.regions->moves);
+  if (page && !live) serve_until_interrupted("the run ended; the page shows its last frame", page->url());
 }
 
 void add_track_command(CLI::App& app) {
@@ -212,6 +221,7 @@ void add_track_command(CLI::App& app) {
          "(Aravis's fake cameras), so the latency log has camera -> output")
       ->check(CLI::IsMember({"camera", "realtime"}))
       ->capture_default_str();
+  add_view_option(cmd, a->view);
   auto* serial = cmd->add_flag("--serial", a->serial,
                                "Run every stage one after the other on one thread instead of the flow graph");
   cmd->add_option("--threads", a->threads, "Worker threads of the flow graph (default: every core)")

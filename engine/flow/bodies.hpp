@@ -27,6 +27,7 @@ struct FrameWork {
 };
 
 class RegionFeedback;  // region_feedback.hpp
+class FrameTap;        // frame_tap.hpp
 
 // Where results go, in the output stage, in frame order.
 struct Outputs {
@@ -39,6 +40,9 @@ struct Outputs {
   // The head's position predicted ahead (prediction/pose_predictor.hpp), when set: fed every frame's
   // pose in frame order before the outputs, which then carry the prediction.
   prediction::PosePredictor* predictor = nullptr;
+  // A tap (frame_tap.hpp), when set: told of each frame dropped at the head (the session calls its
+  // on_frame from on_pose).
+  FrameTap* tap = nullptr;
 };
 
 // Reads the next pair into w (stamping capture and arrival). False at the end of the source.

@@ -1,5 +1,7 @@
 #include "engine/flow/graph_runner.hpp"
 
+#include "engine/flow/frame_tap.hpp"
+
 #include <oneapi/tbb/flow_graph.h>
 #include <oneapi/tbb/info.h>
 #include <oneapi/tbb/parallel_for.h>
@@ -103,6 +105,7 @@ class Capture {
       incoming_.record.drop = DropReason::no_token;
       ++stats_.dropped[static_cast<std::size_t>(DropReason::no_token)];
       if (outputs_.latency != nullptr) outputs_.latency->submit(incoming_.record);
+      if (outputs_.tap != nullptr) outputs_.tap->on_drop(DropReason::no_token);
       return nullptr;
     }
     // Swap the image buffers (headers only: every raw buffer has the source's size, none is allocated).

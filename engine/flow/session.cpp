@@ -2,6 +2,7 @@
 
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <utility>
 
 #include "engine/core/threading.hpp"
@@ -97,6 +98,13 @@ void Session::build(std::optional<track::Background> background) {
     live_->set_region_feedback(&*regions_);
   }
   stoppable_ = std::make_unique<StoppableSource>(*source_, stop_);
+  if (d_.tap) tap_ = d_.tap(*this);
+}
+
+int64_t Session::expected_frames() const {
+  const int64_t n = source_->frame_count();
+  if (n < 0) return -1;
+  return d_.max_frames >= 0 ? std::min(n, d_.max_frames) : n;
 }
 
 void Session::request_stop() {
@@ -114,6 +122,8 @@ SessionResult Session::run(const std::function<void(const FrameWork&)>& on_pose)
   out.latency = latency_ ? &*latency_ : nullptr;
   out.regions = regions_ ? &*regions_ : nullptr;
   out.predictor = predictor_ ? &*predictor_ : nullptr;
+  out.tap = tap_.get();
+  const int64_t last_frame = expected_frames() - 1;  // replay numbers every frame: ids 0 .. n - 1
   out.on_pose = [&](const FrameWork& w) {
     const track::Pose& p = w.pose;
     if (csv_) csv_->write(p);
@@ -121,6 +131,7 @@ SessionResult Session::run(const std::function<void(const FrameWork&)>& on_pose)
     r.valid += p.valid;
     r.tracking += p.mode == headtrack::Mode::kTrack;
     if (p.located && r.first_lock < 0) r.first_lock = p.frame_id;
+    if (tap_) tap_->on_frame(w, p.frame_id == last_frame);
     if (on_pose) on_pose(w);
   };
   if (d_.serial) {
@@ -131,6 +142,7 @@ SessionResult Session::run(const std::function<void(const FrameWork&)>& on_pose)
     r.runner = fmt::format("flow graph, {} threads, {} frames in flight{}", r.run.threads, d_.graph.tokens,
                            d_.graph.run_mode == RunMode::live ? ", live" : "");
   }
+  if (tap_) tap_->on_end();
   if (csv_) csv_->finish();
   if (latency_) r.latency_lost = latency_->close().lost;
   if (udp_) {

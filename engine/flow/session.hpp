@@ -21,6 +21,7 @@
 
 #include "capture/capture_types.hpp"
 #include "engine/core/latency_log.hpp"
+#include "engine/flow/frame_tap.hpp"
 #include "engine/flow/graph_runner.hpp"
 #include "engine/flow/region_feedback.hpp"
 #include "engine/output/udp_sender.hpp"
@@ -32,6 +33,8 @@
 #include "track/tracker.hpp"
 
 namespace headtrack::engine::flow {
+
+class Session;
 
 struct SessionDescription {
   // The input: a spelling of stages/input (a recording, videos, images, or cameras NAME:LEFT,RIGHT).
@@ -62,6 +65,10 @@ struct SessionDescription {
   // Prediction of the head's position (prediction/pose_predictor.hpp), when set: every output carries
   // the position predicted `ahead_s` after the frame's camera time (the opentrack packet sends it).
   std::optional<prediction::PredictorConfig> predict;
+  // A tap on the frames (frame_tap.hpp; the live view, engine/view), when set: made once the session is
+  // built (it may read the session's rig, profile and tracker settings), fed every frame after the
+  // outputs, and kept by the session until it is destroyed (a page may go on showing the last frame).
+  std::function<std::shared_ptr<FrameTap>(Session&)> tap;
 
   // The runner: the flow graph (default) or every stage one after the other on this thread.
   bool serial = false;
@@ -115,6 +122,8 @@ class Session {
   const track::Profile& profile() const { return *profile_; }
   track::Tracker& tracker() { return *tracker_; }
   const SessionDescription& description() const { return d_; }
+  // The frames a run will go through: the input's length within max_frames; -1 for live cameras.
+  int64_t expected_frames() const;
 
  private:
   class StoppableSource;
@@ -137,6 +146,7 @@ class Session {
   std::optional<track::PoseCsvWriter> csv_;
   std::optional<RegionFeedback> regions_;
   std::optional<prediction::PosePredictor> predictor_;
+  std::shared_ptr<FrameTap> tap_;
   std::atomic<bool> stop_{false};
   bool ran_ = false;
 };

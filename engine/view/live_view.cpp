@@ -1,0 +1,278 @@
+#include "engine/view/live_view.hpp"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <cmath>
+#include <opencv2/imgcodecs.hpp>
+#include <string_view>
+#include <vector>
+
+#include "engine/flow/session.hpp"
+
+namespace headtrack::engine::view {
+
+namespace {
+
+constexpr int kIndex = 3;
+constexpr size_t kPublishedKept = 4;
+
+std::shared_ptr<const std::string> encode(const cv::Mat& image, int quality) {
+  if (image.empty()) return nullptr;
+  std::vector<uchar> bytes;
+  if (!cv::imencode(".jpg", image, bytes, {cv::IMWRITE_JPEG_QUALITY, quality})) return nullptr;
+  return std::make_shared<const std::string>(bytes.begin(), bytes.end());
+}
+
+// p50 and p99 (nearest rank) of the values, which it sorts; (-1, -1) when empty.
+std::pair<double, double> p50_p99(std::vector<float>& v) {
+  if (v.empty()) return {-1, -1};
+  std::sort(v.begin(), v.end());
+  const auto at = [&](double q) {
+    const auto i = static_cast<size_t>(std::ceil(q * static_cast<double>(v.size()))) - 1;
+    return static_cast<double>(v[std::min(i, v.size() - 1)]);
+  };
+  return {at(0.50), at(0.99)};
+}
+
+// A state JSON ends with "finished":false}; the run's end turns it to true.
+void mark_finished(std::string& state) {
+  const std::string_view tail = ",\"finished\":false}";
+  if (state.size() > tail.size() && std::string_view(state).substr(state.size() - tail.size()) == tail)
+    state.replace(state.size() - tail.size(), tail.size(), ",\"finished\":true}");
+}
+
+}  // namespace
+
+LiveView::LiveView(const ViewOptions& options, SceneInfo scene)
+    : options_(options), scene_(std::move(scene)), info_(view::info_json(scene_)) {
+  if (!(options_.display_fps > 0)) throw std::invalid_argument("the view's display rate must be > 0");
+  period_ns_ = static_cast<int64_t>(1e9 / options_.display_fps);
+  encoder_thread_ = std::thread([this] { encoder(); });
+  try {
+    server_ = std::make_unique<Server>(options_.address, *this);
+  } catch (...) {
+    stop_.store(true);
+    wake_.fetch_add(1);
+    wake_.notify_one();
+    encoder_thread_.join();
+    throw;
+  }
+}
+
+LiveView::~LiveView() {
+  server_.reset();  // no request reads the published frames any more
+  stop_.store(true);
+  wake_.fetch_add(1);
+  wake_.notify_one();
+  encoder_thread_.join();
+}
+
+void LiveView::on_frame(const flow::FrameWork& w, bool last) noexcept {
+  offered_.fetch_add(1, std::memory_order_relaxed);
+  const track::Pose& p = w.pose;
+  const int64_t now = steady_now_ns();
+  ++frames_;
+  located_ += p.located;
+  tracking_ += p.mode == headtrack::Mode::kTrack;
+  if (p.valid)
+    trail_.push({now, static_cast<float>(p.smoothed_mm.x), static_cast<float>(p.smoothed_mm.y),
+                 static_cast<float>(p.smoothed_mm.z)});
+  LatencyPoint lp;
+  lp.t_ns = now;
+  lp.camera_ns = w.info.left_timestamp_ns;
+  for (size_t i = 0; i < kStageCount; ++i) {
+    const auto d = w.record.stage_ns(stage_at(i));
+    lp.stage_us[i] = d ? static_cast<float>(*d) / 1e3F : -1.0F;
+  }
+  if (w.record.arrival_ns != kNoTime && w.record.output_ns != kNoTime)
+    lp.end_to_end_us = static_cast<float>(w.record.output_ns - w.record.arrival_ns) / 1e3F;
+  latency_.push(lp);
+
+  if (last || !taken_any_ || now - last_taken_ns_ >= period_ns_) {
+    taken_any_ = true;
+    last_taken_ns_ = now;
+    Snapshot& s = slots_[static_cast<size_t>(back_)];
+    // copyTo reuses the slot's buffers once they have the frames' size: nothing is allocated after the
+    // first frames.
+    w.left.level[0].copyTo(s.left);
+    w.right.level[0].copyTo(s.right);
+    s.pose = p;
+    s.has_previous = seen_ >= 1;
+    s.has_before = seen_ >= 2;
+    s.previous = previous_;
+    s.before = before_;
+    s.t_ns = now;
+    s.last = last;
+    s.frames = frames_;
+    s.located = located_;
+    s.tracking = tracking_;
+    s.trail = trail_;
+    s.latency = latency_;
+    const int old = middle_.exchange(back_ | kDirty, std::memory_order_acq_rel);
+    if ((old & kDirty) != 0) overwritten_.fetch_add(1, std::memory_order_relaxed);
+    back_ = old & kIndex;
+    taken_.fetch_add(1, std::memory_order_relaxed);
+    wake_.fetch_add(1, std::memory_order_release);
+    wake_.notify_one();
+  }
+  before_ = previous_;
+  previous_ = p;
+  seen_ = std::min(seen_ + 1, 2);
+}
+
+void LiveView::on_drop(DropReason reason) noexcept {
+  dropped_[static_cast<size_t>(reason)].fetch_add(1, std::memory_order_relaxed);
+}
+
+void LiveView::on_end() noexcept {
+  // The page is told the run ended: the newest published state says "finished" from now on (the
+  // encoder marks a state it finishes later itself).
+  std::lock_guard lock(mutex_);
+  finished_.store(true);
+  if (!published_.empty()) mark_finished(published_.back().state);
+  published_cv_.notify_all();
+}
+
+void LiveView::encoder() {
+  lower_this_thread_priority();
+  uint64_t seen = 0;
+  while (true) {
+    wake_.wait(seen, std::memory_order_acquire);
+    seen = wake_.load(std::memory_order_acquire);
+    if (stop_.load()) return;
+    if ((middle_.load(std::memory_order_acquire) & kDirty) == 0) continue;
+    front_ = middle_.exchange(front_, std::memory_order_acq_rel) & kIndex;
+    const Snapshot& s = slots_[static_cast<size_t>(front_)];
+    Published out;
+    out.left = encode(s.left, options_.jpeg_quality);
+    out.right = encode(s.right, options_.jpeg_quality);
+    {
+      std::lock_guard lock(mutex_);
+      out.seq = published_count_;
+    }
+    out.state = state_of(s, out.seq);
+    std::lock_guard lock(mutex_);
+    if (finished_.load()) mark_finished(out.state);
+    ++published_count_;
+    published_.push_back(std::move(out));
+    while (published_.size() > kPublishedKept) published_.pop_front();
+    published_cv_.notify_all();
+  }
+}
+
+std::string LiveView::state_of(const Snapshot& s, int64_t seq) const {
+  const Windows w =
+      windows_of(s.pose, s.has_previous ? &s.previous : nullptr, s.has_before ? &s.before : nullptr);
+  const int64_t since = s.t_ns - static_cast<int64_t>(options_.history_s * 1e9);
+  // The trail: positions of the last seconds, oldest first.
+  std::string trail;
+  for (int k = 0; k < s.trail.size; ++k) {
+    const auto& t =
+        s.trail.items[static_cast<size_t>((s.trail.head - s.trail.size + k + kHistory) % kHistory)];
+    if (t.t_ns < since) continue;
+    trail += fmt::format("{}[{:.1f},{:.1f},{:.1f}]", trail.empty() ? "" : ",", t.x, t.y, t.z);
+  }
+  // Latency percentiles per stage and end to end over the same seconds; the frame rate out and the
+  // cameras' rate (from their timestamps).
+  std::vector<std::vector<float>> per_stage(kStageCount);
+  std::vector<float> e2e;
+  int64_t first_t = 0, last_t = 0, first_cam = 0, last_cam = 0, n = 0;
+  for (int k = 0; k < s.latency.size; ++k) {
+    const auto& l =
+        s.latency.items[static_cast<size_t>((s.latency.head - s.latency.size + k + kHistory) % kHistory)];
+    if (l.t_ns < since) continue;
+    if (n == 0) {
+      first_t = l.t_ns;
+      first_cam = l.camera_ns;
+    }
+    last_t = l.t_ns;
+    last_cam = l.camera_ns;
+    ++n;
+    for (size_t i = 0; i < kStageCount; ++i)
+      if (l.stage_us[i] >= 0) per_stage[i].push_back(l.stage_us[i]);
+    if (l.end_to_end_us >= 0) e2e.push_back(l.end_to_end_us);
+  }
+  std::string stages;
+  for (size_t i = 0; i < kStageCount; ++i) {
+    const auto [p50, p99] = p50_p99(per_stage[i]);
+    if (p50 < 0) continue;
+    stages += fmt::format("{}{{\"name\":\"{}\",\"p50_us\":{:.1f},\"p99_us\":{:.1f}}}",
+                          stages.empty() ? "" : ",", stage_name(stage_at(i)), p50, p99);
+  }
+  const auto [e50, e99] = p50_p99(e2e);
+  const double span_s = static_cast<double>(last_t - first_t) / 1e9;
+  const double cam_span_s = static_cast<double>(last_cam - first_cam) / 1e9;
+  const double out_fps = n > 1 && span_s > 0 ? static_cast<double>(n - 1) / span_s : 0;
+  const double cam_fps = n > 1 && cam_span_s > 0 ? static_cast<double>(n - 1) / cam_span_s : 0;
+  std::string dropped;
+  int64_t dropped_total = 0;
+  for (size_t i = 1; i < kDropReasonCount; ++i) {
+    const int64_t d = dropped_[i].load(std::memory_order_relaxed);
+    dropped_total += d;
+    dropped += fmt::format("{}\"{}\":{}", i > 1 ? "," : "", drop_reason_name(static_cast<DropReason>(i)), d);
+  }
+  return fmt::format(
+      "{{\"seq\":{},{},\"trail\":[{}],\"latency\":{{\"window_s\":{},\"frames\":{},\"stages\":[{}],"
+      "\"end_to_end\":{{\"p50_us\":{:.1f},\"p99_us\":{:.1f}}}}},\"rate_fps\":{:.1f},\"camera_fps\":{:.1f},"
+      "\"counts\":{{\"frames\":{},\"located\":{},\"tracking\":{},\"dropped\":{},\"dropped_by_reason\":{{{}}}}"
+      "},"
+      "\"last\":{},\"finished\":{}}}",
+      seq, pose_json_members(s.pose, w), trail, options_.history_s, n, stages, e50, e99, out_fps, cam_fps,
+      s.frames, s.located, s.tracking, dropped_total, dropped, s.last, false);
+}
+
+std::string LiveView::info_json() {
+  return info_;
+}
+
+std::optional<std::string> LiveView::state_json(int64_t seq) {
+  std::lock_guard lock(mutex_);
+  if (published_.empty()) return std::nullopt;
+  for (const auto& p : published_)
+    if (p.seq == seq) return p.state;
+  return published_.back().state;
+}
+
+std::shared_ptr<const std::string> LiveView::jpeg(Side side, int64_t seq) {
+  std::lock_guard lock(mutex_);
+  if (published_.empty()) return nullptr;
+  const Published* pick = &published_.back();
+  for (const auto& p : published_)
+    if (p.seq == seq) pick = &p;
+  return side == Side::kLeft ? pick->left : pick->right;
+}
+
+std::optional<int64_t> LiveView::wait_newer(int64_t after, std::chrono::milliseconds timeout) {
+  std::unique_lock lock(mutex_);
+  published_cv_.wait_for(lock, timeout, [&] { return published_count_ - 1 > after || stop_.load(); });
+  return published_count_ - 1;
+}
+
+LiveView::Counts LiveView::counts() const {
+  std::lock_guard lock(mutex_);
+  return {offered_.load(), taken_.load(), published_count_};
+}
+
+void LiveView::flush() {
+  std::unique_lock lock(mutex_);
+  published_cv_.wait(lock, [&] { return published_count_ + overwritten_.load() >= taken_.load(); });
+}
+
+std::function<std::shared_ptr<flow::FrameTap>(flow::Session&)> live_view_tap(
+    ViewOptions options, std::shared_ptr<LiveView>* view) {
+  return [options, view](flow::Session& session) -> std::shared_ptr<flow::FrameTap> {
+    SceneInfo scene = scene_info(session.rig(), session.tracker().config(), session.profile().face,
+                                 session.source().size());
+    scene.source = session.source().describe();
+    scene.user = session.profile().user;
+    scene.cameras = session.is_live();
+    scene.fps = session.source().fps();
+    scene.frames = session.expected_frames();
+    auto v = std::make_shared<LiveView>(options, std::move(scene));
+    if (view != nullptr) *view = v;
+    return v;
+  };
+}
+
+}  // namespace headtrack::engine::view

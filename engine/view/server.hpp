@@ -1,0 +1,84 @@
+// The view's HTTP server (cpp-httplib, Debian's libcpp-httplib-dev): the page (page.hpp, embedded in
+// the binary), the state as JSON and the camera images as JPEG, from a backend that is either the
+// live tap (live_view.hpp) or a recording (recording_view.hpp). Nothing is read from disk by path, so
+// a request outside the page's few paths is refused (404).
+//
+//   GET /                       the page (HTML, its script and style inline)
+//   GET /api/info               what does not change: the mode (live/review), image size, rig, thresholds
+//   GET /api/state[?frame=N]    one frame's state (live: the newest; review: frame N)
+//   GET /api/left.jpg[?frame=N] that frame's image (live: N is the state's "seq", the newest if gone)
+//   GET /api/right.jpg[?frame=N]
+//   GET /stream/left.mjpg       live: the images as they come, multipart/x-mixed-replace (MJPEG)
+//   GET /stream/right.mjpg
+//
+// The server's threads (its accepting thread and its pool) run at the lowest priority (nice 19), so
+// the page never takes a core from the tracker.
+#pragma once
+
+#include <atomic>
+#include <chrono>
+#include <cstdint>
+#include <memory>
+#include <optional>
+#include <string>
+#include <thread>
+
+#include "base/vocabulary.hpp"
+
+namespace httplib {
+class Server;
+}
+
+namespace headtrack::engine::view {
+
+// Where the page is served: `--view [HOST:]PORT`.
+struct Address {
+  std::string host = "127.0.0.1";  // loopback unless a host is given
+  int port = 8080;                 // 0: any free port (tests)
+};
+// "8080", "127.0.0.1:8080", "0.0.0.0:8080", "localhost:0"; std::invalid_argument saying what is wrong.
+Address parse_address(const std::string& text);
+
+class Backend {
+ public:
+  virtual ~Backend() = default;
+  virtual std::string info_json() = 0;
+  // A frame's state (frame < 0: the newest); empty when there is none (yet, or out of range).
+  virtual std::optional<std::string> state_json(int64_t frame) = 0;
+  // A frame's JPEG (frame < 0: the newest); null when there is none.
+  virtual std::shared_ptr<const std::string> jpeg(Side side, int64_t frame) = 0;
+  // Live: waits up to `timeout` for a frame newer than `after` and returns the newest's number (or
+  // `after` when none came); a backend without a live stream returns nullopt (streams are refused).
+  virtual std::optional<int64_t> wait_newer(int64_t after, std::chrono::milliseconds timeout) = 0;
+};
+
+class Server {
+ public:
+  // Listens on `address` at once (port 0: a free port, see port()); throws std::runtime_error naming
+  // the address when it cannot. `backend` outlives the server.
+  Server(const Address& address, Backend& backend);
+  ~Server();  // stops: open streams end, the threads are joined
+  Server(const Server&) = delete;
+  Server& operator=(const Server&) = delete;
+
+  int port() const { return port_; }
+  std::string url() const;  // http://HOST:PORT/
+
+  static constexpr int kMaxStreams = 16;  // open image streams at once; more are answered 503
+
+ private:
+  void routes();
+
+  Address address_;
+  Backend& backend_;
+  std::unique_ptr<httplib::Server> http_;
+  std::atomic<bool> stopping_{false};
+  std::atomic<int> streams_{0};
+  int port_ = 0;
+  std::thread thread_;
+};
+
+// This thread at the lowest priority (nice 19): the view's encoder and server threads.
+void lower_this_thread_priority() noexcept;
+
+}  // namespace headtrack::engine::view
