@@ -5,7 +5,10 @@
 #include <sys/resource.h>
 #include <unistd.h>
 
+#include <sys/socket.h>
+
 #include <charconv>
+#include <chrono>
 #include <stdexcept>
 
 #include "engine/view/page.hpp"
@@ -57,6 +60,13 @@ Server::Server(const Address& address, Backend& backend)
   http_->set_keep_alive_timeout(2);
   http_->set_read_timeout(5);
   http_->set_write_timeout(5);
+  // httplib's default socket options add SO_REUSEPORT, with which a second server on the same port
+  // binds as well and the kernel shares the connections between the two: SO_REUSEADDR only, so a port
+  // in use is refused.
+  http_->set_socket_options([](socket_t sock) {
+    int yes = 1;
+    ::setsockopt(sock, SOL_SOCKET, SO_REUSEADDR, &yes, sizeof yes);
+  });
   routes();
   if (address_.port == 0) {
     port_ = http_->bind_to_any_port(address_.host);
@@ -71,7 +81,11 @@ Server::Server(const Address& address, Backend& backend)
   thread_ = std::thread([this] {
     lower_this_thread_priority();
     http_->listen_after_bind();
+    listen_returned_.store(true);
   });
+  // stop() does nothing before the server runs: wait for it, so the destructor always ends it.
+  while (!http_->is_running() && !listen_returned_.load())
+    std::this_thread::sleep_for(std::chrono::milliseconds(1));
 }
 
 Server::~Server() {

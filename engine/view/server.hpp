@@ -74,6 +74,7 @@ class Server {
   std::unique_ptr<httplib::Server> http_;
   std::atomic<bool> stopping_{false};
   std::atomic<int> streams_{0};
+  std::atomic<bool> listen_returned_{false};
   int port_ = 0;
   std::thread thread_;
 };

@@ -1,0 +1,363 @@
+// The live view's server and tap (engine/view) over real sockets: every endpoint, the image stream, a
+// client that goes away mid-stream, many clients at once, paths outside the page, and the tap's rules (at
+// most one frame per display period, the last frame always, the newest frame wins).
+#include <gtest/gtest.h>
+
+#include <httplib.h>
+
+#include <atomic>
+#include <memory>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "engine/flow/bodies.hpp"
+#include "engine/view/live_view.hpp"
+#include "engine/view/server.hpp"
+#include "http_client.hpp"
+
+namespace headtrack {
+namespace {
+
+using engine::view::LiveView;
+using engine::view::SceneInfo;
+using engine::view::ViewOptions;
+
+SceneInfo scene() {
+  SceneInfo s;
+  s.source = "test";
+  s.image = {160, 120};
+  s.face = {20, 24};
+  s.focal_px = 200;
+  s.cx = 79.5;
+  s.cy = 59.5;
+  s.baseline_mm = 300;
+  s.min_depth_mm = 600;
+  s.max_depth_mm = 4000;
+  s.recognition_threshold = 9;
+  s.detection_threshold = 10;
+  return s;
+}
+
+ViewOptions options(double display_fps) {
+  ViewOptions o;
+  o.address.port = 0;  // any free port on 127.0.0.1
+  o.display_fps = display_fps;
+  return o;
+}
+
+// A frame as the output stage has it: level-0 images (a gradient with the frame number in it), a pose
+// with its face window, the latency stamps.
+struct Frames {
+  engine::flow::FrameWork w;
+  explicit Frames(cv::Size size) {
+    w.left.level[0].create(size, CV_8U);
+    w.right.level[0].create(size, CV_8U);
+  }
+  engine::flow::FrameWork& frame(int64_t id) {
+    for (int y = 0; y < w.left.level[0].rows; ++y)
+      for (int x = 0; x < w.left.level[0].cols; ++x) {
+        w.left.level[0].at<uchar>(y, x) = static_cast<uchar>((x + 2 * y + id) % 200 + 20);
+        w.right.level[0].at<uchar>(y, x) = static_cast<uchar>(255 - (x + 2 * y + id) % 200 - 20);
+      }
+    w.info.frame_id = id;
+    w.info.left_timestamp_ns = id * 10'000'000;
+    w.record.clear();
+    w.record.frame_id = id;
+    const int64_t t = engine::steady_now_ns();
+    w.record.arrival_ns = t;
+    for (engine::Stage s : engine::kStages) {
+      w.record.stamp_start(s, t);
+      w.record.stamp_end(s, t + 1000);
+    }
+    w.record.output_ns = t + 5000;
+    w.pose = {};
+    w.pose.frame_id = id;
+    w.pose.mode = Mode::kTrack;
+    w.pose.side = Side::kLeft;
+    w.pose.located = w.pose.valid = true;
+    w.pose.centre = {40.0 + static_cast<double>(id % 50), 60};
+    w.pose.window = {20, 24};
+    w.pose.disparity = 12;
+    w.pose.confidence = 4.5;
+    w.pose.level = 1;
+    w.pose.smoothed_mm = w.pose.raw_mm = {10, -20, 1500};
+    return w;
+  }
+};
+
+std::string get(int port, const std::string& path, int* status = nullptr) {
+  test::HttpSocket s(port);
+  EXPECT_TRUE(s.connected());
+  EXPECT_TRUE(s.get(path));
+  s.read_all();
+  if (status != nullptr) *status = s.status();
+  return s.body();
+}
+
+// The body of a chunked answer, as far as it is complete.
+std::string dechunk(const std::string& body) {
+  std::string out;
+  size_t p = 0;
+  while (true) {
+    const auto eol = body.find("\r\n", p);
+    if (eol == std::string::npos) break;
+    const size_t n = std::stoul(body.substr(p, eol - p), nullptr, 16);
+    if (n == 0 || eol + 2 + n + 2 > body.size()) break;
+    out += body.substr(eol + 2, n);
+    p = eol + 2 + n + 2;
+  }
+  return out;
+}
+
+// The JPEG parts of an MJPEG stream's (dechunked) body that are complete.
+std::vector<cv::Mat> parts(const std::string& stream) {
+  std::vector<cv::Mat> images;
+  size_t p = 0;
+  while (true) {
+    const auto b = stream.find("--frame\r\n", p);
+    if (b == std::string::npos) break;
+    const auto len = stream.find("Content-Length: ", b);
+    const auto head_end = stream.find("\r\n\r\n", b);
+    if (len == std::string::npos || head_end == std::string::npos) break;
+    const size_t n = std::stoul(stream.substr(len + 16, head_end - len - 16));
+    if (head_end + 4 + n > stream.size()) break;
+    const std::vector<uchar> bytes(stream.begin() + static_cast<std::ptrdiff_t>(head_end + 4),
+                                   stream.begin() + static_cast<std::ptrdiff_t>(head_end + 4 + n));
+    images.push_back(cv::imdecode(bytes, cv::IMREAD_GRAYSCALE));
+    p = head_end + 4 + n;
+  }
+  return images;
+}
+
+double mean_abs_diff(const cv::Mat& a, const cv::Mat& b) {
+  if (a.size() != b.size()) return 1e9;
+  cv::Mat d;
+  cv::absdiff(a, b, d);
+  return cv::mean(d)[0];
+}
+
+TEST(ViewAddress, ParsesHostAndPortAndRefusesTheRest) {
+  auto a = engine::view::parse_address("9000");
+  EXPECT_EQ(a.host, "127.0.0.1");
+  EXPECT_EQ(a.port, 9000);
+  a = engine::view::parse_address("0.0.0.0:8080");
+  EXPECT_EQ(a.host, "0.0.0.0");
+  EXPECT_EQ(a.port, 8080);
+  for (const char* bad : {"", "x", ":80", "127.0.0.1:", "127.0.0.1:65536", "1.2.3.4:-1", "80a"})
+    EXPECT_THROW(engine::view::parse_address(bad), std::invalid_argument) << bad;
+}
+
+TEST(ViewServer, RefusesAnAddressInUse) {
+  LiveView a(options(30), scene());
+  ViewOptions o = options(30);
+  o.address.port = a.port();
+  EXPECT_THROW(LiveView(o, scene()), std::runtime_error);
+}
+
+TEST(ViewServer, ServesThePageInfoStateAndImages) {
+  LiveView view(options(1000), scene());
+  int status = 0;
+  const std::string page = get(view.port(), "/", &status);
+  EXPECT_EQ(status, 200);
+  EXPECT_NE(page.find("<canvas id=\"left\""), std::string::npos);
+  EXPECT_EQ(page.find("http://"), std::string::npos) << "the page loads nothing from elsewhere";
+  EXPECT_EQ(page.find("https://"), std::string::npos);
+  const std::string info = get(view.port(), "/api/info", &status);
+  EXPECT_EQ(status, 200);
+  EXPECT_NE(info.find("\"image\":[160,120]"), std::string::npos) << info;
+  EXPECT_NE(info.find("\"thresholds\":{\"recognition\":9,\"detection\":10}"), std::string::npos) << info;
+  // Before the first frame: no state, no image.
+  get(view.port(), "/api/state", &status);
+  EXPECT_EQ(status, 404);
+  get(view.port(), "/api/left.jpg", &status);
+  EXPECT_EQ(status, 404);
+
+  Frames f(scene().image);
+  view.on_frame(f.frame(7), false);
+  view.flush();
+  const std::string state = get(view.port(), "/api/state", &status);
+  EXPECT_EQ(status, 200);
+  EXPECT_NE(state.find("\"frame\":7,"), std::string::npos) << state;
+  EXPECT_NE(state.find("\"mode\":\"track\""), std::string::npos) << state;
+  EXPECT_NE(state.find("\"side\":\"left\""), std::string::npos) << state;
+  EXPECT_NE(state.find("\"face_box\":[37,48,20,24]"), std::string::npos) << state;     // centre 47,60
+  EXPECT_NE(state.find("\"partner_box\":[25,48,20,24]"), std::string::npos) << state;  // - disparity 12
+  EXPECT_NE(state.find("\"position\":[10,-20,1500]"), std::string::npos) << state;
+  EXPECT_NE(state.find("{\"name\":\"tracker\",\"p50_us\":1.0,\"p99_us\":1.0}"), std::string::npos) << state;
+  EXPECT_NE(state.find("\"end_to_end\":{\"p50_us\":5.0"), std::string::npos) << state;
+  EXPECT_NE(state.find("\"finished\":false"), std::string::npos) << state;
+  for (const Side side : {Side::kLeft, Side::kRight}) {
+    const std::string jpeg =
+        get(view.port(), side == Side::kLeft ? "/api/left.jpg" : "/api/right.jpg", &status);
+    EXPECT_EQ(status, 200);
+    const cv::Mat img = cv::imdecode(std::vector<uchar>(jpeg.begin(), jpeg.end()), cv::IMREAD_GRAYSCALE);
+    const cv::Mat& want = side == Side::kLeft ? f.w.left.level[0] : f.w.right.level[0];
+    EXPECT_LT(mean_abs_diff(img, want), 3.0) << "the image served is the frame's (JPEG)";
+  }
+  view.on_end();
+  EXPECT_NE(get(view.port(), "/api/state").find("\"finished\":true"), std::string::npos);
+}
+
+TEST(ViewServer, RefusesPathsOutsideThePage) {
+  LiveView view(options(30), scene());
+  for (const char* path : {"/../../etc/passwd", "/etc/passwd", "/index.html", "/api/", "/api/left.png",
+                           "/stream/left.jpg", "/%2e%2e/%2e%2e/etc/passwd", "/api/../../etc/passwd"}) {
+    int status = 0;
+    const std::string body = get(view.port(), path, &status);
+    EXPECT_EQ(status, 404) << path;
+    EXPECT_EQ(body.find("root:"), std::string::npos) << path;
+  }
+  int status = 0;
+  get(view.port(), "/api/state?frame=abc", &status);
+  EXPECT_EQ(status, 400);
+}
+
+TEST(ViewTap, TakesAtMostOneFramePerDisplayPeriodAndTheLastAlways) {
+  // A display period far longer than the test: only the first frame is due, then the input's last.
+  LiveView view(options(1e-6), scene());
+  Frames f(scene().image);
+  for (int64_t i = 0; i < 200; ++i) view.on_frame(f.frame(i), false);
+  view.flush();
+  EXPECT_EQ(view.counts().offered, 200);
+  EXPECT_EQ(view.counts().taken, 1);
+  EXPECT_NE(get(view.port(), "/api/state").find("\"frame\":0,"), std::string::npos);
+  view.on_frame(f.frame(200), true);
+  view.flush();
+  EXPECT_EQ(view.counts().taken, 2);
+  const std::string state = get(view.port(), "/api/state");
+  EXPECT_NE(state.find("\"frame\":200,"), std::string::npos) << state;
+  // The counts cover every frame, not only those shown.
+  EXPECT_NE(state.find("\"counts\":{\"frames\":201,\"located\":201,\"tracking\":201"), std::string::npos)
+      << state;
+}
+
+TEST(ViewTap, TheNewestFrameWinsAndNothingQueues) {
+  // Every frame due: the tap takes each one, the encoder publishes what it gets to (the others are
+  // overwritten in the middle slot), and what is published last is the newest frame.
+  LiveView view(options(1e9), scene());
+  Frames f(scene().image);
+  for (int64_t i = 0; i < 500; ++i) view.on_frame(f.frame(i), false);
+  view.flush();
+  const auto c = view.counts();
+  EXPECT_EQ(c.taken, 500);
+  EXPECT_LE(c.published, c.taken);
+  EXPECT_GE(c.published, 1);
+  EXPECT_NE(get(view.port(), "/api/state").find("\"frame\":499,"), std::string::npos);
+}
+
+TEST(ViewTap, CountsDropsAtTheHeadByReason) {
+  LiveView view(options(1e9), scene());
+  view.on_drop(engine::DropReason::no_token);
+  view.on_drop(engine::DropReason::no_token);
+  view.on_drop(engine::DropReason::pool_empty);
+  Frames f(scene().image);
+  view.on_frame(f.frame(0), false);
+  view.flush();
+  EXPECT_NE(get(view.port(), "/api/state")
+                .find("\"dropped\":3,\"dropped_by_reason\":{\"pool_empty\":1,\"no_token\":2,"
+                      "\"capture_error\":0}"),
+            std::string::npos)
+      << get(view.port(), "/api/state");
+}
+
+TEST(ViewStream, SendsEachNewFrameAsAJpegPart) {
+  LiveView view(options(1e9), scene());
+  Frames f(scene().image);
+  view.on_frame(f.frame(0), false);
+  view.flush();
+  test::HttpSocket s(view.port());
+  ASSERT_TRUE(s.get("/stream/left.mjpg"));
+  const auto head_end = s.read_until("\r\n\r\n");
+  ASSERT_TRUE(head_end);
+  EXPECT_EQ(s.status(), 200);
+  EXPECT_NE(s.data.find("multipart/x-mixed-replace; boundary=frame"), std::string::npos) << s.data;
+  // Frames 1, 2, ... until the stream has brought three whole parts; the last of them is a newer frame.
+  std::vector<cv::Mat> got;
+  for (int64_t i = 1; got.size() < 3 && i < 10000; ++i) {
+    view.on_frame(f.frame(i), false);
+    view.flush();
+    // Each new frame gives one more part; read as far as it goes.
+    s.read_until("--frame", s.data.size());
+    got = parts(dechunk(s.body()));
+  }
+  ASSERT_GE(got.size(), 3U);
+  for (const auto& img : got) EXPECT_EQ(img.size(), scene().image);
+}
+
+TEST(ViewStream, AClientThatLeavesMidStreamFreesItsStreamAndOthersGoOn) {
+  LiveView view(options(1e9), scene());
+  Frames f(scene().image);
+  view.on_frame(f.frame(0), false);
+  view.flush();
+  {
+    // Kept open: every stream the server allows, then one more, refused with 503.
+    std::vector<std::unique_ptr<test::HttpSocket>> open;
+    for (int i = 0; i < engine::view::Server::kMaxStreams; ++i) {
+      open.push_back(std::make_unique<test::HttpSocket>(view.port()));
+      ASSERT_TRUE(open.back()->get("/stream/right.mjpg"));
+      ASSERT_TRUE(open.back()->read_until("--frame")) << "stream " << i;
+    }
+    test::HttpSocket extra(view.port());
+    ASSERT_TRUE(extra.get("/stream/right.mjpg"));
+    extra.read_all();
+    EXPECT_EQ(extra.status(), 503);
+    // One leaves in the middle of a part: it read the part's head only, then closes.
+    open.front()->close();
+    // The others go on getting frames while the server notices the closed one at its next write.
+    for (int64_t i = 1; i <= 3; ++i) {
+      view.on_frame(f.frame(i), false);
+      view.flush();
+    }
+    for (size_t k = 1; k < open.size(); ++k) EXPECT_TRUE(open[k]->read_until("--frame", 20)) << k;
+  }
+  // Every stream closed: the server frees their threads and slots when it next writes to them; a new
+  // client is then served a stream again (the frames that make the server write come from this loop).
+  bool served = false;
+  for (int64_t i = 4; i < 2000 && !served; ++i) {
+    view.on_frame(f.frame(i), false);
+    view.flush();
+    test::HttpSocket s(view.port());
+    if (!s.get("/stream/left.mjpg")) continue;
+    if (!s.read_until("\r\n\r\n")) continue;
+    if (s.status() == 200) {
+      view.on_frame(f.frame(++i), false);
+      view.flush();
+      served = s.read_until("Content-Type: image/jpeg").has_value();
+    } else {
+      std::this_thread::sleep_for(std::chrono::milliseconds(20));  // the server has not written yet
+    }
+  }
+  EXPECT_TRUE(served);
+  int status = 0;
+  get(view.port(), "/api/state", &status);
+  EXPECT_EQ(status, 200);
+}
+
+TEST(ViewServer, ManyClientsAtOnce) {
+  LiveView view(options(1e9), scene());
+  Frames f(scene().image);
+  view.on_frame(f.frame(3), false);
+  view.flush();
+  constexpr int kClients = 40;
+  std::atomic<int> ok{0};
+  std::vector<std::thread> clients;
+  for (int i = 0; i < kClients; ++i)
+    clients.emplace_back([&, i] {
+      httplib::Client c("127.0.0.1", view.port());
+      c.set_read_timeout(30, 0);
+      const auto state = c.Get("/api/state");
+      const auto image = c.Get(i % 2 ? "/api/left.jpg" : "/api/right.jpg");
+      const auto page = c.Get("/");
+      if (state && state->status == 200 && state->body.find("\"frame\":3,") != std::string::npos && image &&
+          image->status == 200 && image->body.size() > 100 && page && page->status == 200)
+        ok.fetch_add(1);
+    });
+  for (auto& t : clients) t.join();
+  EXPECT_EQ(ok.load(), kClients);
+}
+
+}  // namespace
+}  // namespace headtrack
