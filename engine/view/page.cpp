@@ -85,7 +85,7 @@ function drawCamera(canvas, img, s, isTracked, isPartner, truthBox) {
     canvas.width = img.naturalWidth; canvas.height = img.naturalHeight;
   }
   ctx.drawImage(img, 0, 0);
-  if (truthBox) box(ctx, truthBox, "#ff00ff", 1, [3, 3]);
+  if (truthBox) box(ctx, truthBox, "#ff00ff", 2, [4, 3]);
   if (isTracked) {
     box(ctx, s.search_box, "#ff8800", 1, [6, 4]);
     ellipse(ctx, s.face_box, "#ffff00");
