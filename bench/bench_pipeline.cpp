@@ -34,6 +34,7 @@
 
 #include "engine/flow/memory_source.hpp"
 #include "engine/flow/session.hpp"
+#include "engine/view/live_view.hpp"
 #include "profiling/machine.hpp"
 #include "results_section.hpp"
 #include "scan/background_test.hpp"
@@ -271,6 +272,7 @@ struct Case {
   int tokens;
   int repeat;           // passes over the 200 frames per iteration, each with a fresh tracker
   double pace_fps = 0;  // > 0: frames delivered at this camera rate (PacedSource), graph in live mode
+  bool view = false;    // with the live view's tap (track --view: 30 frames a second encoded for the page)
 };
 
 // A camera at `fps` over a recording in memory: frame k is due at start + k / fps (start: the first
@@ -344,6 +346,11 @@ void bm_pipeline(benchmark::State& state, Case c) {
       d.tracker = config;
       d.serial = c.runner == Runner::serial;
       d.graph.tokens = c.tokens;
+      if (c.view) {
+        engine::view::ViewOptions vo;
+        vo.address.port = 0;  // a free port on 127.0.0.1
+        d.tap = engine::view::live_view_tap(vo, nullptr);
+      }
       engine::flow::Session session(src, *m.rig, m.profile, std::nullopt, d);
       samples.clear();
       const engine::flow::SessionResult r = session.run([&](const engine::flow::FrameWork& w) {
@@ -409,8 +416,8 @@ std::string runner_name(const Case& c) {
 
 std::string case_name(const Case& c) {
   const std::string pace = c.pace_fps > 0 ? fmt::format("/paced{:.0f}", c.pace_fps) : "";
-  return fmt::format("pipeline/{}x{}/{}{}/{}", c.width, c.width * 3 / 4, to_string(c.mode), pace,
-                     runner_name(c));
+  return fmt::format("pipeline/{}x{}/{}{}/{}{}", c.width, c.width * 3 / 4, to_string(c.mode), pace,
+                     runner_name(c), c.view ? "/view" : "");
 }
 
 std::vector<Case> cases() {
@@ -429,6 +436,13 @@ std::vector<Case> cases() {
     const double rate = width == 320 ? 1000 : 500;
     cs.push_back({width, Mode::tracking, Runner::serial, 0, 2, rate});
     for (int tokens : {1, 2, 4}) cs.push_back({width, Mode::tracking, Runner::graph, tokens, 2, rate});
+  }
+  // The same runs with the live view's tap (issue 16: within 3 % of the runs without it).
+  for (int width : {320, 640}) {
+    const int repeat = width == 320 ? 5 : 2;
+    cs.push_back({width, Mode::tracking, Runner::serial, 0, repeat, 0, true});
+    cs.push_back({width, Mode::tracking, Runner::graph, 2, repeat, 0, true});
+    cs.push_back({width, Mode::tracking, Runner::graph, 2, 2, width == 320 ? 1000.0 : 500.0, true});
   }
   return cs;
 }
@@ -489,10 +503,24 @@ std::string results_table(const CollectingReporter& rep, int repetitions) {
   t += "| size | mode | runner | fps | x serial | x thesis fps | p50 us | p99 us | p99 us, frames in TRACK | "
        "thesis 9 ms / p50 | share in TRACK | warm-up |\n";
   t += "|---|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n";
-  std::string paced;
+  std::string paced, view;
   for (const Case& c : cases()) {
     auto it = rep.rows.find(case_name(c));
     if (it == rep.rows.end()) continue;
+    if (c.view) {
+      Case without = c;
+      without.view = false;
+      auto w = rep.rows.find(case_name(without));
+      if (w == rep.rows.end()) continue;
+      const auto& a = w->second;
+      const auto& b = it->second;
+      view += fmt::format(
+          "| {}x{} | {} | {} | {:.0f} | {:.0f} | {:.3f} | {:.0f} | {:.0f} | {:.3f} |\n", c.width,
+          c.width * 3 / 4, c.pace_fps > 0 ? fmt::format("paced {:.0f} fps", c.pace_fps) : "replay",
+          c.runner == Runner::serial ? "serial" : fmt::format("graph, {} tokens", c.tokens), a.fps, b.fps,
+          a.fps > 0 ? b.fps / a.fps : 0.0, a.p99, b.p99, a.p99 > 0 ? b.p99 / a.p99 : 0.0);
+      continue;
+    }
     Case sc = c;
     sc.runner = Runner::serial;
     sc.tokens = 0;
@@ -529,6 +557,15 @@ std::string results_table(const CollectingReporter& rep, int repetitions) {
          "| warm-up | lost |\n";
     t += "|---|---:|---|---:|---:|---:|---:|---:|---:|---:|---:|\n";
     t += paced;
+  }
+  if (!view.empty()) {
+    t += "\nWith the live view (issue 16): the same tracking runs with the view's tap on the session (30 "
+         "frames "
+         "a second copied, encoded as JPEG + JSON on a nice-19 thread, served on 127.0.0.1; no browser "
+         "connected), against the runs without it in the same run. Goal: fps and p99 within 3 %.\n\n";
+    t += "| size | input | runner | fps | fps, view | ratio | p99 us | p99 us, view | ratio |\n";
+    t += "|---|---|---|---:|---:|---:|---:|---:|---:|\n";
+    t += view;
   }
   return t;
 }
