@@ -17,13 +17,6 @@ namespace {
 constexpr int kIndex = 3;
 constexpr size_t kPublishedKept = 4;
 
-std::shared_ptr<const std::string> encode(const cv::Mat& image, int quality) {
-  if (image.empty()) return nullptr;
-  std::vector<uchar> bytes;
-  if (!cv::imencode(".jpg", image, bytes, {cv::IMWRITE_JPEG_QUALITY, quality})) return nullptr;
-  return std::make_shared<const std::string>(bytes.begin(), bytes.end());
-}
-
 // p50 and p99 (nearest rank) of the values, which it sorts; (-1, -1) when empty.
 std::pair<double, double> p50_p99(std::vector<float>& v) {
   if (v.empty()) return {-1, -1};
@@ -145,8 +138,8 @@ void LiveView::encoder() {
     front_ = middle_.exchange(front_, std::memory_order_acq_rel) & kIndex;
     const Snapshot& s = slots_[static_cast<size_t>(front_)];
     Published out;
-    out.left = encode(s.left, options_.jpeg_quality);
-    out.right = encode(s.right, options_.jpeg_quality);
+    out.left = encode_jpeg(s.left, options_.jpeg_quality);
+    out.right = encode_jpeg(s.right, options_.jpeg_quality);
     {
       std::lock_guard lock(mutex_);
       out.seq = published_count_;

@@ -13,12 +13,6 @@ namespace {
 
 constexpr size_t kCached = 64;  // encoded frames kept
 
-std::shared_ptr<const std::string> encode(const cv::Mat& image, int quality) {
-  std::vector<uchar> bytes;
-  if (!cv::imencode(".jpg", image, bytes, {cv::IMWRITE_JPEG_QUALITY, quality})) return nullptr;
-  return std::make_shared<const std::string>(bytes.begin(), bytes.end());
-}
-
 }  // namespace
 
 RecordingView::RecordingView(const RecordingViewOptions& options) : options_(options) {
@@ -98,7 +92,7 @@ RecordingView::Encoded RecordingView::encoded(int64_t frame) {
       (side == Side::kLeft ? rig_->left : rig_->right)->process(raw, pyramid);
       shown = pyramid.level[0];
     }
-    (side == Side::kLeft ? e.left : e.right) = encode(shown, options_.jpeg_quality);
+    (side == Side::kLeft ? e.left : e.right) = encode_jpeg(shown, options_.jpeg_quality);
   }
   cache_[frame] = e;
   order_.push_back(frame);

@@ -3,6 +3,8 @@
 #include <fmt/format.h>
 
 #include <cmath>
+#include <opencv2/imgcodecs.hpp>
+#include <vector>
 
 namespace headtrack::engine::view {
 
@@ -22,6 +24,13 @@ std::string point3_json(const cv::Point3d& p) {
 }
 
 }  // namespace
+
+std::shared_ptr<const std::string> encode_jpeg(const cv::Mat& image, int quality) {
+  if (image.empty()) return nullptr;
+  std::vector<uchar> bytes;
+  if (!cv::imencode(".jpg", image, bytes, {cv::IMWRITE_JPEG_QUALITY, quality})) return nullptr;
+  return std::make_shared<const std::string>(bytes.begin(), bytes.end());
+}
 
 std::string json_string(const std::string& s) {
   std::string out = "\"";

@@ -4,6 +4,7 @@
 // the predicted search window while tracking).
 #pragma once
 
+#include <memory>
 #include <optional>
 #include <string>
 
@@ -50,5 +51,8 @@ Windows windows_of(const track::Pose& p, const track::Pose* previous, const trac
 std::string pose_json_members(const track::Pose& p, const Windows& w);
 
 std::string json_string(const std::string& s);  // quoted, escaped
+
+// An 8-bit image as JPEG bytes (null when it cannot be encoded, or is empty).
+std::shared_ptr<const std::string> encode_jpeg(const cv::Mat& image, int quality);
 
 }  // namespace headtrack::engine::view
