@@ -410,6 +410,29 @@ void bm_pipeline(benchmark::State& state, Case c) {
   state.SetItemsProcessed(frames_done);
 }
 
+// The live view's cost on the tracker's thread: one on_frame call, with a frame not due (the counters and
+// rings only) or due every call (the images copied into the triple buffer, the encoder woken), 320x240.
+void bm_view_tap(benchmark::State& state) {
+  engine::view::ViewOptions vo;
+  vo.address.port = 0;
+  vo.display_fps = state.range(0) != 0 ? 1e9 : 1e-6;
+  engine::view::SceneInfo scene;
+  scene.image = {320, 240};
+  engine::view::LiveView view(vo, scene);
+  engine::flow::FrameWork w;
+  w.left.level[0] = cv::Mat(240, 320, CV_8U, cv::Scalar(100));
+  w.right.level[0] = cv::Mat(240, 320, CV_8U, cv::Scalar(120));
+  w.pose.located = w.pose.valid = true;
+  w.pose.window = {40, 48};
+  w.pose.centre = {160, 120};
+  int64_t id = 0;
+  for (auto _ : state) {
+    w.pose.frame_id = w.info.frame_id = id++;
+    view.on_frame(w, false);
+  }
+  view.flush();
+}
+
 std::string runner_name(const Case& c) {
   return c.runner == Runner::serial ? "serial" : fmt::format("graph_tokens{}", c.tokens);
 }
@@ -605,6 +628,8 @@ int main(int argc, char** argv) {
         ->UseManualTime()
         ->Unit(benchmark::kMillisecond);
   }
+  benchmark::RegisterBenchmark("view_tap/on_frame/not_due", bm_view_tap)->Arg(0);
+  benchmark::RegisterBenchmark("view_tap/on_frame/due", bm_view_tap)->Arg(1);
   benchmark::Initialize(&n, args.data());
   if (benchmark::ReportUnrecognizedArguments(n, args.data())) return 1;
   CollectingReporter rep;

@@ -253,7 +253,7 @@ void LiveView::flush() {
 }
 
 std::function<std::shared_ptr<flow::FrameTap>(flow::Session&)> live_view_tap(
-    ViewOptions options, std::shared_ptr<LiveView>* view) {
+    const ViewOptions& options, std::shared_ptr<LiveView>* view) {
   return [options, view](flow::Session& session) -> std::shared_ptr<flow::FrameTap> {
     SceneInfo scene = scene_info(session.rig(), session.tracker().config(), session.profile().face,
                                  session.source().size());

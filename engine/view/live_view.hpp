@@ -151,8 +151,8 @@ class LiveView final : public flow::FrameTap, public Backend {
 };
 
 // The session's tap (SessionDescription::tap) for `--view`: a LiveView of the session, kept in *view
-// as well (for its url); prints "view: URL" through `log`.
-std::function<std::shared_ptr<flow::FrameTap>(flow::Session&)> live_view_tap(ViewOptions options,
+// as well (for its url).
+std::function<std::shared_ptr<flow::FrameTap>(flow::Session&)> live_view_tap(const ViewOptions& options,
                                                                              std::shared_ptr<LiveView>* view);
 
 }  // namespace headtrack::engine::view
