@@ -433,6 +433,18 @@ void bm_view_tap(benchmark::State& state) {
   view.flush();
 }
 
+// The encoder thread's work per frame taken: one 320x240 image as JPEG (the page's quality), on a frame
+// of the tracking recording's material.
+void bm_view_encode(benchmark::State& state) {
+  Material& m = material(320);
+  cv::Mat left, right;
+  io::FrameInfo info;
+  m.tracking->rewind();
+  m.tracking->read(left, right, info);
+  const int quality = engine::view::ViewOptions{}.jpeg_quality;
+  for (auto _ : state) benchmark::DoNotOptimize(engine::view::encode_jpeg(left, quality));
+}
+
 std::string runner_name(const Case& c) {
   return c.runner == Runner::serial ? "serial" : fmt::format("graph_tokens{}", c.tokens);
 }
@@ -630,6 +642,7 @@ int main(int argc, char** argv) {
   }
   benchmark::RegisterBenchmark("view_tap/on_frame/not_due", bm_view_tap)->Arg(0);
   benchmark::RegisterBenchmark("view_tap/on_frame/due", bm_view_tap)->Arg(1);
+  benchmark::RegisterBenchmark("view_tap/encode_jpeg_320x240", bm_view_encode)->Unit(benchmark::kMicrosecond);
   benchmark::Initialize(&n, args.data());
   if (benchmark::ReportUnrecognizedArguments(n, args.data())) return 1;
   CollectingReporter rep;
