@@ -1,0 +1,1 @@
+target_sources(headtrack_stages PRIVATE face_detector.cpp cascade_detector.cpp yunet_detector.cpp)
