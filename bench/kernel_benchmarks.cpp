@@ -424,6 +424,79 @@ void register_ceiling(k::CpuLevel hw) {
   if (hw >= k::CpuLevel::kAvx512) add("ceiling/avx512", ceiling_sad_avx512);
 }
 
+// --- Kohonen dot product (LAMSTAR modules) -------------------------------------------------------------
+
+// A LAMSTAR module of the thesis's size: 30 neurons of a strip of the 64 x 85 window (512 pixels), int16
+// weights (unit vectors x 16384) against a query of 2e - 255.
+struct DotData {
+  static constexpr size_t kNeurons = 30, kLen = 512;
+  std::vector<int16_t> bank, query;
+  DotData() : bank(kNeurons * kLen), query(kLen) {
+    std::mt19937 rng(4321);
+    std::uniform_int_distribution<int> w(-700, 700), q(-255, 255);
+    for (auto& v : bank) v = static_cast<int16_t>(w(rng));
+    for (auto& v : query) v = static_cast<int16_t>(q(rng));
+  }
+};
+
+const DotData& dot_data() {
+  static const DotData d;
+  return d;
+}
+
+void register_dot(k::CpuLevel level) {
+  const auto fn = k::variants_of(level).bank_dot_max;
+  if (fn == nullptr) return;
+  benchmark::RegisterBenchmark(
+      (std::string("bank_dot_max/") + variant_name(level)).c_str(), [fn](benchmark::State& st) {
+        const DotData& d = dot_data();
+        const auto ref = k::variants_of(k::CpuLevel::kScalar).bank_dot_max;
+        if (!(fn(d.query.data(), d.bank.data(), d.kNeurons, d.kLen, d.kLen) ==
+              ref(d.query.data(), d.bank.data(), d.kNeurons, d.kLen, d.kLen))) {
+          st.SkipWithError("result differs from the scalar reference");
+          return;
+        }
+        const int16_t* q = d.query.data();
+        for (auto _ : st) {
+          benchmark::DoNotOptimize(q);
+          benchmark::DoNotOptimize(fn(q, d.bank.data(), d.kNeurons, d.kLen, d.kLen));
+        }
+        st.SetBytesProcessed(static_cast<int64_t>(st.iterations() * d.kNeurons * d.kLen * 2));
+      });
+}
+
+// OpenCV's baseline: cv::Mat::dot per neuron (it sums in double), the largest kept.
+void register_dot_opencv() {
+  benchmark::RegisterBenchmark("bank_dot_max/opencv", [](benchmark::State& st) {
+    const DotData& d = dot_data();
+    const cv::Mat q(1, static_cast<int>(d.kLen), CV_16S, const_cast<int16_t*>(d.query.data()));
+    std::vector<cv::Mat> rows;
+    for (size_t i = 0; i < d.kNeurons; ++i)
+      rows.emplace_back(1, static_cast<int>(d.kLen), CV_16S,
+                        const_cast<int16_t*>(d.bank.data() + i * d.kLen));
+    const auto run = [&] {
+      size_t best = 0;
+      double top = -1e300;
+      for (size_t i = 0; i < rows.size(); ++i) {
+        const double v = q.dot(rows[i]);
+        if (v > top) {
+          top = v;
+          best = i;
+        }
+      }
+      return std::make_pair(best, top);
+    };
+    const auto want = k::variants_of(k::CpuLevel::kScalar)
+                          .bank_dot_max(d.query.data(), d.bank.data(), d.kNeurons, d.kLen, d.kLen);
+    if (run() != std::make_pair(static_cast<size_t>(want.index), static_cast<double>(want.dot))) {
+      st.SkipWithError("result differs from the scalar reference");
+      return;
+    }
+    for (auto _ : st) benchmark::DoNotOptimize(run());
+    st.SetBytesProcessed(static_cast<int64_t>(st.iterations() * d.kNeurons * d.kLen * 2));
+  });
+}
+
 }  // namespace
 
 void register_kernel_benchmarks() {
@@ -452,6 +525,11 @@ void register_kernel_benchmarks() {
     register_shade(level);
   }
   register_shade_opencv();
+  for (k::CpuLevel level : k::kAllLevels) {
+    if (level > hw) break;
+    register_dot(level);
+  }
+  register_dot_opencv();
   register_opencv_only();
   register_ceiling(hw);
 }

@@ -1,24 +1,26 @@
 #include <algorithm>
 #include <array>
 
+#include "dot.hpp"
 #include "headtrack/kernels/variants.hpp"
 #include "isa.hpp"
 
 namespace headtrack::kernels {
 namespace {
 
-#define HEADTRACK_TABLE_NO_GATHER(ns, name)                                                                 \
-  Table {                                                                                                   \
-    ns::sad, ns::bank_winner, ns::bank_sads, ns::block_sad, ns::sad_run, nullptr, ns::shade_row, nullptr, { \
-      name, name, name, name, name, "", name, ""                                                            \
-    }                                                                                                       \
+#define HEADTRACK_TABLE_NO_GATHER(ns, name)                                                               \
+  Table {                                                                                                 \
+    ns::sad, ns::bank_winner, ns::bank_sads, ns::block_sad, ns::sad_run, nullptr, ns::shade_row, nullptr, \
+        nullptr, {                                                                                        \
+      name, name, name, name, name, "", name, "", ""                                                      \
+    }                                                                                                     \
   }
 
 #define HEADTRACK_TABLE(ns, name)                                                                            \
   Table {                                                                                                    \
     ns::sad, ns::bank_winner, ns::bank_sads, ns::block_sad, ns::sad_run, ns::gather, ns::shade_row, nullptr, \
-    {                                                                                                        \
-      name, name, name, name, name, name, name, ""                                                           \
+        nullptr, {                                                                                           \
+      name, name, name, name, name, name, name, "", ""                                                       \
     }                                                                                                        \
   }
 
@@ -28,7 +30,13 @@ Table with_som_update(Table t, SomUpdateFn fn, const char* name) {
   return t;
 }
 
-Table make_variants(CpuLevel level) {
+Table with_bank_dot_max(Table t, BankDotMaxFn fn, const char* name) {
+  t.bank_dot_max = fn;
+  t.names.bank_dot_max = name;
+  return t;
+}
+
+Table make_variants_without_dot(CpuLevel level) {
   switch (level) {
     case CpuLevel::kScalar:
       return with_som_update(HEADTRACK_TABLE(ref, "scalar"), ref::som_update, "scalar");
@@ -45,6 +53,21 @@ Table make_variants(CpuLevel level) {
     }
   }
   return {};
+}
+
+Table make_variants(CpuLevel level) {
+  const Table t = make_variants_without_dot(level);
+  switch (level) {
+    case CpuLevel::kScalar:
+      return with_bank_dot_max(t, ref::bank_dot_max, "scalar");
+    case CpuLevel::kSse2:
+      return with_bank_dot_max(t, sse2::bank_dot_max, "sse2");
+    case CpuLevel::kAvx2:
+      return with_bank_dot_max(t, avx2::bank_dot_max, "avx2");
+    case CpuLevel::kAvx512:
+      return with_bank_dot_max(t, avx512::bank_dot_max, "avx512");
+  }
+  return t;
 }
 
 // Upgrades level by level, as dav1d does: each level starts from the one below and replaces the kernels
@@ -68,6 +91,7 @@ Table make_table(CpuLevel level) {
     take(t.gather, t.names.gather, v.gather, v.names.gather);
     take(t.shade_row, t.names.shade_row, v.shade_row, v.names.shade_row);
     take(t.som_update, t.names.som_update, v.som_update, v.names.som_update);
+    take(t.bank_dot_max, t.names.bank_dot_max, v.bank_dot_max, v.names.bank_dot_max);
   }
   return t;
 }

@@ -1,5 +1,7 @@
 #include "net/training.hpp"
 
+#include "net/rng.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <stdexcept>
@@ -23,30 +25,6 @@ SomBank train_recognizer(const SomBank& training) {
   return out;
 }
 
-namespace {
-
-// splitmix64: a fixed, documented generator, so a seed gives the same map with any standard library
-// (std::uniform_*_distribution and std::shuffle are implementation-defined).
-class Rng {
- public:
-  explicit Rng(uint64_t seed) : state_(seed) {}
-  uint64_t next() {
-    uint64_t z = (state_ += 0x9E3779B97F4A7C15ull);
-    z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
-    z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
-    return z ^ (z >> 31);
-  }
-  // Uniform in [0, 1).
-  double unit() { return static_cast<double>(next() >> 11) * 0x1.0p-53; }
-  // Uniform in [0, n) (n >= 1); the modulo bias is far below anything that matters here.
-  size_t below(size_t n) { return static_cast<size_t>(next() % n); }
-
- private:
-  uint64_t state_;
-};
-
-}  // namespace
-
 SomBank train_som(const SomBank& training, size_t k, const SomParams& params, uint64_t seed,
                   const kernels::Table& kernels) {
   const size_t n = training.count();
@@ -55,7 +33,7 @@ SomBank train_som(const SomBank& training, size_t k, const SomParams& params, ui
   if (k == 0) throw std::invalid_argument("SOM training: the map needs at least one vector");
   if (params.epochs < 1) throw std::invalid_argument("SOM training: epochs must be at least 1");
 
-  Rng rng(seed);
+  SplitMix64 rng(seed);
   // Weights in floating point for the updates, and their rounded bytes (with sums) for the winner search.
   std::vector<float> weights(k * len);
   SomBank rounded(training.width(), training.height(), k);
@@ -79,7 +57,7 @@ SomBank train_som(const SomBank& training, size_t k, const SomParams& params, ui
     const double alpha = params.alpha_start * std::pow(params.alpha_end / params.alpha_start, t);
     const double sigma = sigma_start * std::pow(sigma_end / sigma_start, t);
     const auto reach = static_cast<ptrdiff_t>(std::ceil(3 * sigma));
-    for (size_t i = n - 1; i > 0; --i) std::swap(order[i], order[rng.below(i + 1)]);  // Fisher-Yates
+    rng.shuffle(order);
 
     for (size_t s : order) {
       const uint8_t* x = training.vector(s);

@@ -1,5 +1,5 @@
 # No AVX instruction leaks into the baseline: the kernels' object files that are not compiled for an
-# ISA level (everything but avx2.cpp.o and avx512.cpp.o) must contain no VEX/EVEX instruction (every
+# ISA level (everything but [NAME_]avx2.cpp.o and [NAME_]avx512.cpp.o) must contain no VEX/EVEX instruction (every
 # such mnemonic starts with 'v') and no ymm/zmm/k register. As a check on the check, the AVX2 and
 # AVX-512 objects must contain them.
 # Usage: cmake -DOBJDUMP=objdump -DOBJECTS="a.o;b.o" -P check_isa_leaks.cmake
@@ -14,7 +14,7 @@ foreach(obj ${OBJECTS})
   string(REGEX MATCHALL "%[yz]mm[0-9]+|%k[1-7]" wide "${asm}")
   list(LENGTH vex nvex)
   list(LENGTH wide nwide)
-  if(name MATCHES "^avx(2|512)\\.cpp\\.o$")
+  if(name MATCHES "^([a-z0-9]+_)?avx(2|512)\\.cpp\\.o$")
     if(nvex EQUAL 0 OR nwide EQUAL 0)
       list(APPEND failures "${name}: expected AVX instructions in an ISA file, found none (is the check blind?)")
     endif()

@@ -413,5 +413,64 @@ TEST_F(Kernels, SomUpdateGivesTheReferenceBitsAndTheByteSum) {
   }
 }
 
+// --- Kohonen dot product (LAMSTAR modules) -------------------------------------------------------------
+
+DotWinner brute_dot_max(const int16_t* q, const int16_t* bank, size_t count, size_t len, size_t stride) {
+  DotWinner best;
+  for (size_t i = 0; i < count; ++i) {
+    int64_t d = 0;
+    for (size_t j = 0; j < len; ++j) d += int64_t{q[j]} * int64_t{bank[i * stride + j]};
+    if (best.index == UINT32_MAX || d > best.dot) best = {static_cast<uint32_t>(i), static_cast<int32_t>(d)};
+  }
+  return best;
+}
+
+// Random banks in the range LAMSTAR uses (queries +-255, weights +-16384), every length around the vector
+// widths, 0-9 vectors, odd strides and element offsets (unaligned), exact-size buffers; ties by
+// duplicated vectors go to the lowest index.
+TEST_F(Kernels, BankDotMaxEqualsBruteForceTiesToLowestIndex) {
+  for (CpuLevel level : levels()) {
+    const BankDotMaxFn fn = variants_of(level).bank_dot_max;
+    ASSERT_NE(fn, nullptr) << name(level);
+    for (size_t len : kLengths) {
+      for (size_t count : {0, 1, 3, 4, 5, 8, 9}) {
+        for (size_t pad : {0, 1, 7}) {
+          const size_t stride = len + pad;
+          const size_t off = (len + count + pad) % 5;
+          std::vector<int16_t> qv(off + len), bv(off + (count == 0 ? 0 : (count - 1) * stride + len));
+          int16_t* q = qv.data() + off;
+          int16_t* bank = bv.data() + off;
+          for (size_t j = 0; j < len; ++j) q[j] = static_cast<int16_t>(static_cast<int>(rng() % 511) - 255);
+          for (size_t i = 0; i < count; ++i)
+            for (size_t j = 0; j < len; ++j)
+              bank[i * stride + j] = static_cast<int16_t>(static_cast<int>(rng() % 32769) - 16384);
+          if (count >= 3 && len > 0) {  // vector 2 repeats vector 1: a tie at the top if 1 wins
+            std::copy(bank + stride, bank + stride + len, bank + 2 * stride);
+          }
+          const DotWinner want = brute_dot_max(q, bank, count, len, stride);
+          ASSERT_EQ(fn(q, bank, count, len, stride), want)
+              << name(level) << " len=" << len << " count=" << count << " stride=" << stride;
+        }
+      }
+    }
+  }
+}
+
+// The largest sums the contract allows are exact (any 16-bit accumulation, or a pairwise sum of two
+// -32768 products, would overflow), negative winners included, and equal vectors pick the first.
+TEST_F(Kernels, BankDotMaxWorstCaseIsExact) {
+  const size_t len = 513;  // 513 * 255 * 16384 = 2,143,272,960 < 2^31
+  std::vector<int16_t> q(len, 255), bank(4 * len + 3, 16384);
+  for (CpuLevel level : levels()) {
+    const BankDotMaxFn fn = variants_of(level).bank_dot_max;
+    EXPECT_EQ(fn(q.data(), bank.data(), 4, len, len), (DotWinner{0, 2143272960})) << name(level);
+    std::vector<int16_t> neg(q.size(), -255);
+    EXPECT_EQ(fn(neg.data(), bank.data(), 4, len, len), (DotWinner{0, -2143272960})) << name(level);
+    const int16_t full[2] = {32767, 32767}, full_neg[2] = {-32767, -32767};
+    EXPECT_EQ(fn(full, full_neg, 1, 2, 2), (DotWinner{0, -2 * 32767 * 32767})) << name(level);
+    EXPECT_EQ(fn(q.data(), bank.data(), 0, len, len), DotWinner{}) << name(level);
+  }
+}
+
 }  // namespace
 }  // namespace headtrack::kernels

@@ -81,6 +81,20 @@ using ShadeRowFn = void (*)(const uint8_t* in, const uint8_t* black, const uint1
 // multiply-adds and do the same operations in the same order), so a seed trains the same map anywhere.
 using SomUpdateFn = uint32_t (*)(float* w, const uint8_t* x, float rate, size_t n, uint8_t* bytes);
 
+// The Kohonen layer's output (thesis eq. 6.1-6.2, the LAMSTAR modules of chapter 6): the dot product of
+// a query with each of `count` weight vectors of `len` int16 values (vector i at bank + i * stride
+// elements, stride >= len), and the largest one wins. Exact integer arithmetic: every variant gives the
+// reference's winner and dot. Ties go to the lowest index; an empty bank gives DotWinner{}.
+// Range: values in [-32767, 32767] (not -32768), and sum |query[j] * v[j]| below 2^31 for every vector,
+// so that no order of summation overflows.
+struct DotWinner {
+  uint32_t index = UINT32_MAX;
+  int32_t dot = INT32_MIN;
+  friend bool operator==(const DotWinner&, const DotWinner&) = default;
+};
+using BankDotMaxFn = DotWinner (*)(const int16_t* query, const int16_t* bank, size_t count, size_t len,
+                                   size_t stride);
+
 // A weight rounded to a byte: trunc(clamp(v + 0.5, 0, 255)).
 inline uint8_t weight_to_byte(float v) {
   const float r = v + 0.5f;
@@ -96,6 +110,7 @@ struct Table {
   GatherFn gather = nullptr;
   ShadeRowFn shade_row = nullptr;
   SomUpdateFn som_update = nullptr;
+  BankDotMaxFn bank_dot_max = nullptr;
 
   // The variant chosen for each kernel ("scalar", "sse2", "avx2", "avx512"): a level keeps the variant
   // of the level below for a kernel where its own does not beat it.
@@ -108,6 +123,7 @@ struct Table {
     const char* gather = "";
     const char* shade_row = "";
     const char* som_update = "";
+    const char* bank_dot_max = "";
   } names;
 };
 
