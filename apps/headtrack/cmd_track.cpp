@@ -20,6 +20,7 @@
 #include "input/open_input.hpp"
 #include "interrupt.hpp"
 #include "progress.hpp"
+#include "track/lamstar_recognizer.hpp"
 #include "track/tracker.hpp"
 
 namespace headtrack::app {
@@ -39,6 +40,7 @@ struct TrackArgs {
   int roi_margin = -1;                  // >= 0: region-of-interest feedback with this margin (cameras)
   double roi_fps = -1;                  // >= 0 given: the cameras' rate while a region is held (0: fps)
   std::string camera_clock = "camera";  // or "realtime": camera timestamps are this host's CLOCK_REALTIME
+  std::string recognizer = "som";       // or "lamstar": the chapter 6 detector recognizes (track/lamstar_recognizer)
 };
 
 // Ctrl-C or SIGTERM ends a live run cleanly (the poses file and the latency log are finished): the
@@ -129,6 +131,8 @@ void run_track(const TrackArgs& a) {
   } catch (const capture::RegionRateError& e) {
     throw Error(std::string("--roi-fps ") + fmt::format("{:g}", a.roi_fps) + ": " + e.what());
   }
+  if (a.recognizer == "lamstar")
+    session->tracker().set_recognizer(track::load_lamstar_recognizer(d.profiles, session->profile()));
   const bool live = session->is_live();
   TerminalProgress progress;
   const int64_t total = a.frames >= 0 ? a.frames : session->source().frame_count();
@@ -211,6 +215,12 @@ void add_track_command(CLI::App& app) {
          "camera: the cameras' timestamps are on their own clock; realtime: on this host's wall clock "
          "(Aravis's fake cameras), so the latency log has camera -> output")
       ->check(CLI::IsMember({"camera", "realtime"}))
+      ->capture_default_str();
+  cmd->add_option("--recognizer", a->recognizer,
+                  "som: the profile's SOM recognizers lock on the user (thesis 5.2); lamstar: its LAMSTAR detector "
+                  "(thesis chapter 6; a profile trained with `train --recognizer lamstar`) does; tracking is the SOM "
+                  "detector's and tracker's either way")
+      ->check(CLI::IsMember({"som", "lamstar"}))
       ->capture_default_str();
   auto* serial = cmd->add_flag("--serial", a->serial,
                                "Run every stage one after the other on one thread instead of the flow graph");

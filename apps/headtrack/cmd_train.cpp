@@ -1,6 +1,9 @@
 // `headtrack train`: a user's profile from a training recording (thesis 5.2.1, 5.2.2).
 #include <fmt/format.h>
 
+#include <cstdio>
+#include <optional>
+
 #include <opencv2/imgproc.hpp>
 #include <opencv2/objdetect.hpp>
 
@@ -8,6 +11,7 @@
 #include "input/open_input.hpp"
 #include "io/frame_source.hpp"
 #include "progress.hpp"
+#include "track/lamstar_recognizer.hpp"
 #include "track/profile.hpp"
 #include "track/rig.hpp"
 #include "track/training.hpp"
@@ -19,6 +23,7 @@ namespace fs = std::filesystem;
 
 struct TrainArgs {
   std::string input, user, profiles, ellipse_left, ellipse_right, calib, shading, cascade;
+  std::string recognizer = "som", lamstar_window = "64x85";
   bool auto_ellipse = false;
   bool force = false;
   int frames = 512;
@@ -43,6 +48,23 @@ track::Ellipse auto_ellipse(const std::string& input, const std::string& cascade
       faces.begin(), faces.end(), [](const cv::Rect& a, const cv::Rect& b) { return a.area() < b.area(); });
   const int w = std::max(8, f.width * 3 / 4), h = std::max(8, f.height * 5 / 4);
   return {{f.x + f.width / 2, f.y + f.height / 2}, {w & ~1, h & ~1}};
+}
+
+void print_lamstar_report(const track::LamstarTraining::Result& r) {
+  fmt::print("LAMSTAR networks (thesis chapter 6) trained in {:.2f} s more, window {}x{}:\n", r.seconds,
+             r.left.params().window.width, r.left.params().window.height);
+  for (const auto* rep : {&r.left_report, &r.right_report}) {
+    std::string neurons;
+    for (size_t n : rep->neurons) neurons += fmt::format("{}{}", neurons.empty() ? "" : " ", n);
+    size_t overflow = 0;
+    for (size_t o : rep->overflows) overflow += o;
+    fmt::print(
+        "  {}: {} face and {} background windows; neurons per module {} ({} background sub-patterns found "
+        "their "
+        "module full); threshold {:.3f}; training faces below it {}, median margin {:.3f}\n",
+        rep == &r.left_report ? "left" : "right", rep->faces, rep->backgrounds, neurons, overflow,
+        rep->threshold, rep->faces_missed, rep->face_margin_median);
+  }
 }
 
 void run_train(const TrainArgs& a) {
@@ -73,16 +95,52 @@ void run_train(const TrainArgs& a) {
   track::Rig rig = track::open_rig(a.input, source->size(),
                                    a.calib.empty() ? std::nullopt : std::optional<fs::path>(a.calib),
                                    a.shading.empty() ? std::nullopt : std::optional<fs::path>(a.shading));
+  // --recognizer lamstar: the chapter 6 detector trained beside the SOM networks (which still track).
+  std::optional<track::LamstarTraining> lamstar;
+  std::optional<track::Background> background;
+  if (a.recognizer == "lamstar") {
+    background = track::load_background(profiles, source->size());
+    if (!background) {
+      throw Error(
+          "--recognizer lamstar trains on the rig's background snapshot as the non-face cases (thesis 6.9), "
+          "and " +
+          (profiles / "background").string() +
+          " does not exist: take it first with "
+          "`headtrack background --input EMPTY --profiles " +
+          a.profiles + "`");
+    }
+    lamstar::LamstarParams lp;
+    lp.seed = a.seed;
+    int w = 0, h = 0;
+    char extra = 0;
+    if (std::sscanf(a.lamstar_window.c_str(), "%dx%d%c", &w, &h, &extra) != 2 || w < 8 || h < 8 || w > 512 ||
+        h > 512)
+      throw Error("--lamstar-window " + a.lamstar_window + ": expected WxH, 8 to 128 pixels each");
+    lp.window = {w, h};
+    try {
+      lamstar.emplace(opt.left.size, lp);
+    } catch (const std::invalid_argument& e) {
+      throw Error(std::string("--lamstar-window ") + a.lamstar_window + ": " + e.what());
+    }
+    opt.on_frame = lamstar->hook();
+  }
   TerminalProgress progress;
   track::Profile p;
+  std::optional<track::LamstarTraining::Result> lamstar_result;
   try {
     p = track::train_user(*source, rig, opt, [&](int done, int total, const char* what) {
       progress.show(fmt::format("training {}: {} {}/{}", a.user, what, done, total), false);
     });
+    if (lamstar) {
+      progress.show(fmt::format("training {}: LAMSTAR networks", a.user), false);
+      lamstar_result.emplace(lamstar->train(*background));
+    }
   } catch (const std::invalid_argument& e) {
     throw Error(e.what());
   }
-  track::save_profile(profiles, p);
+  track::save_profile(profiles, p, [&](const fs::path& folder) {
+    if (lamstar_result) track::LamstarTraining::save(*lamstar_result, folder);
+  });
   progress.show(fmt::format("training {}: done", a.user), true);
   fmt::print("trained '{}' from {} frames of {} in {:.2f} s\n", p.user, p.training_frames, p.trained_from,
              p.training_seconds);
@@ -94,6 +152,7 @@ void run_train(const TrainArgs& a) {
   fmt::print(
       "first frame: face centre left ({},{}) right ({},{}) after the head tracker; {} corrections by it\n",
       p.first_left.x, p.first_left.y, p.first_right.x, p.first_right.y, p.corrections);
+  if (lamstar_result) print_lamstar_report(*lamstar_result);
   fmt::print("profile: {}\n", (profiles / p.user).string());
 }
 
@@ -117,7 +176,19 @@ void add_train_command(CLI::App& app) {
   cmd->add_option("--frames", a->frames, "Training frames")->default_val(512)->check(CLI::Range(16, 100000));
   cmd->add_option("--calib", a->calib, "Stereo calibration (default: calib.yml of the recording)");
   cmd->add_option("--shading", a->shading, "Shading calibration folder (headtrack calibrate shading)");
-  cmd->add_option("--seed", a->seed, "Seed of the SOM training")->default_val(1);
+  cmd->add_option("--seed", a->seed, "Seed of the SOM training (and of the LAMSTAR presentation order)")
+      ->default_val(1);
+  cmd->add_option(
+         "--recognizer", a->recognizer,
+         "som: the SOM recognizers of thesis 5.2; lamstar: also the modified LAMSTAR detector of thesis "
+         "chapter 6, trained on the same face windows and on the background snapshot (take it first with "
+         "`headtrack background`), for `track --recognizer lamstar`")
+      ->check(CLI::IsMember({"som", "lamstar"}))
+      ->capture_default_str();
+  cmd->add_option(
+         "--lamstar-window", a->lamstar_window,
+         "The LAMSTAR detector's internal window WxH (thesis 6.9: 64x85); face windows are resized to it")
+      ->capture_default_str();
   cmd->add_flag("--force", a->force, "Replace an existing profile of the same user");
   cmd->callback([a] {
     if (a->ellipse_left.empty() && !a->auto_ellipse)

@@ -25,27 +25,15 @@ SomBank train_recognizer(const SomBank& training) {
   return out;
 }
 
-SomBank train_som(const SomBank& training, size_t k, const SomParams& params, uint64_t seed,
-                  const kernels::Table& kernels) {
+namespace {
+
+// The epochs and the convergence phase of train_som, from the map `weights` (floats) and `rounded` (its
+// bytes) as they are.
+void run_som(std::vector<float>& weights, SomBank& rounded, const SomBank& training, const SomParams& params,
+             SplitMix64& rng, const kernels::Table& kernels) {
   const size_t n = training.count();
   const size_t len = training.length();
-  if (n == 0) throw std::invalid_argument("SOM training: the training set is empty");
-  if (k == 0) throw std::invalid_argument("SOM training: the map needs at least one vector");
-  if (params.epochs < 1) throw std::invalid_argument("SOM training: epochs must be at least 1");
-
-  SplitMix64 rng(seed);
-  // Weights in floating point for the updates, and their rounded bytes (with sums) for the winner search.
-  std::vector<float> weights(k * len);
-  SomBank rounded(training.width(), training.height(), k);
-  for (size_t j = 0; j < k; ++j) {
-    const double pos =
-        (static_cast<double>(j) + rng.unit()) * static_cast<double>(n) / static_cast<double>(k);
-    const size_t src = std::min(n - 1, static_cast<size_t>(pos));
-    const uint8_t* v = training.vector(src);
-    for (size_t i = 0; i < len; ++i) weights[j * len + i] = v[i];
-    rounded.push_back(v);
-  }
-
+  const size_t k = rounded.count();
   const double sigma_start =
       params.sigma_start > 0 ? params.sigma_start : std::max(1.0, static_cast<double>(k) / 32);
   const double sigma_end = std::min(params.sigma_end, sigma_start);
@@ -102,6 +90,46 @@ SomBank train_som(const SomBank& training, size_t k, const SomParams& params, ui
       });
     }
   }
+}
+
+}  // namespace
+
+SomBank train_som(const SomBank& training, size_t k, const SomParams& params, uint64_t seed,
+                  const kernels::Table& kernels) {
+  const size_t n = training.count();
+  const size_t len = training.length();
+  if (n == 0) throw std::invalid_argument("SOM training: the training set is empty");
+  if (k == 0) throw std::invalid_argument("SOM training: the map needs at least one vector");
+  if (params.epochs < 1) throw std::invalid_argument("SOM training: epochs must be at least 1");
+
+  SplitMix64 rng(seed);
+  // Weights in floating point for the updates, and their rounded bytes (with sums) for the winner search.
+  std::vector<float> weights(k * len);
+  SomBank rounded(training.width(), training.height(), k);
+  for (size_t j = 0; j < k; ++j) {
+    const double pos =
+        (static_cast<double>(j) + rng.unit()) * static_cast<double>(n) / static_cast<double>(k);
+    const size_t src = std::min(n - 1, static_cast<size_t>(pos));
+    const uint8_t* v = training.vector(src);
+    for (size_t i = 0; i < len; ++i) weights[j * len + i] = v[i];
+    rounded.push_back(v);
+  }
+
+  run_som(weights, rounded, training, params, rng, kernels);
+  return rounded;
+}
+
+SomBank continue_som(const SomBank& map, const SomBank& training, const SomParams& params, uint64_t seed,
+                     const kernels::Table& kernels) {
+  if (training.count() == 0) throw std::invalid_argument("SOM training: the training set is empty");
+  if (map.count() == 0) throw std::invalid_argument("SOM training: the map to continue is empty");
+  if (map.width() != training.width() || map.height() != training.height())
+    throw std::invalid_argument("SOM training: the map and the training set differ in face size");
+  if (params.epochs < 1) throw std::invalid_argument("SOM training: epochs must be at least 1");
+  SplitMix64 rng(seed);
+  std::vector<float> weights(map.data().begin(), map.data().end());
+  SomBank rounded = map;
+  run_som(weights, rounded, training, params, rng, kernels);
   return rounded;
 }
 

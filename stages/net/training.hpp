@@ -42,6 +42,14 @@ struct SomParams {
 SomBank train_som(const SomBank& training, size_t k, const SomParams& params, uint64_t seed,
                   const kernels::Table& kernels = kernels::active());
 
+// Continues the training of `map` on another training set with the same schedule (epochs, then the
+// convergence phase), starting from map's vectors instead of an initialization from the set: the
+// detector-only mode of thesis 5.3.3 trains one detector network on many people "not initializing the
+// Detecting NN between training sessions". Deterministic for a seed. std::invalid_argument for an empty
+// map or set, or a set of another face size.
+SomBank continue_som(const SomBank& map, const SomBank& training, const SomParams& params, uint64_t seed,
+                     const kernels::Table& kernels = kernels::active());
+
 // Mean winner SAD of the samples against the bank, as a confidence percentage (0 % when every sample is
 // in the bank). Both must have the same face size.
 double quantization_error(const SomBank& bank, const SomBank& samples,

@@ -64,7 +64,8 @@ bool valid_user_name(const std::string& user) {
   return true;
 }
 
-void save_profile(const fs::path& profiles, const Profile& p) {
+void save_profile(const fs::path& profiles, const Profile& p,
+                  const std::function<void(const fs::path&)>& extra) {
   if (!valid_user_name(p.user)) throw io::InputError("user name '" + p.user + "' is not a valid folder name");
   std::error_code ec;
   fs::create_directories(profiles, ec);
@@ -97,6 +98,7 @@ void save_profile(const fs::path& profiles, const Profile& p) {
     for (const BankFile& b : kBanks) fsw << b.name << static_cast<int>((p.left.*(b.bank)).count());
     fsw << "}";
     fsw.release();
+    if (extra) extra(staging.path());
     staging.commit();
   } catch (const io::InputError&) {
     throw;

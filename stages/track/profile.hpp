@@ -8,6 +8,7 @@
 #pragma once
 
 #include <filesystem>
+#include <functional>
 #include <opencv2/core.hpp>
 #include <optional>
 #include <string>
@@ -57,7 +58,10 @@ bool valid_user_name(const std::string& user);
 
 // Writes PROFILES/USER/ through a temporary folder renamed into place: an existing profile is replaced
 // whole or not at all. Throws io::InputError naming the folder on failure.
-void save_profile(const std::filesystem::path& profiles, const Profile& profile);
+// `extra` (may be empty) writes more files into the folder before it is renamed into place (e.g. the
+// LAMSTAR models of `train --recognizer lamstar`), so that they too are replaced with it or not at all.
+void save_profile(const std::filesystem::path& profiles, const Profile& profile,
+                  const std::function<void(const std::filesystem::path& folder)>& extra = {});
 
 // Loads PROFILES/USER/. Throws io::InputError naming the file on a missing or corrupt profile, on
 // banks of another face size or count, and, when `rig` is given, on a profile from another rig.

@@ -153,8 +153,19 @@ void Tracker::set_task_runner(TaskRunner run) {
   run_ = std::move(run);
 }
 
+void Tracker::set_recognizer(std::unique_ptr<Recognizer> r) {
+  recognizer_ = std::move(r);
+}
+
 void Tracker::recognize(const ImagePyramid& left, const ImagePyramid& right, SideCandidate& l,
                         SideCandidate& r) {
+  if (recognizer_) {
+    static const TaskRunner in_order = [](int n, const std::function<void(int)>& task) {
+      for (int i = 0; i < n; ++i) task(i);
+    };
+    recognizer_->recognize(left, right, run_ ? run_ : in_order, l, r);
+    return;
+  }
   scan::RecognitionParams params;
   params.threshold_percent = config_.recognition_threshold;
   const auto image = [&](int side, int level) -> const cv::Mat& {

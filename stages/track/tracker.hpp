@@ -86,6 +86,18 @@ struct Pose {
 // and in any order. The tracker's default runs them in order on the calling thread.
 using TaskRunner = std::function<void(int n, const std::function<void(int)>& task)>;
 
+// A recognizer given to the tracker in place of its own (the SOM recognizers of 5.2 (4)-(6)), e.g. the
+// LAMSTAR detector of chapter 6 (lamstar_recognizer.hpp): each side's best window of one frame over
+// every level, at or under its own threshold (`found`). The arbitration compares the sides' `sad`
+// (lower is better: any ordering key of the recognizer's), and `confidence` (percent, 0 perfect) is
+// reported at the lock. `run` runs independent tasks (the engine's threads, or in order).
+class Recognizer {
+ public:
+  virtual ~Recognizer() = default;
+  virtual void recognize(const ImagePyramid& left, const ImagePyramid& right, const TaskRunner& run,
+                         SideCandidate& l, SideCandidate& r) = 0;
+};
+
 class Tracker {
  public:
   // q: the rectification's disparity-to-depth matrix. image: the level-0 size of both cameras.
@@ -101,6 +113,8 @@ class Tracker {
 
   // Who runs a frame's recognition scans (see TaskRunner); an empty one restores the default.
   void set_task_runner(TaskRunner run);
+  // Recognition by `r` instead of the profile's SOM recognizers (null: back to those).
+  void set_recognizer(std::unique_ptr<Recognizer> r);
 
   // One frame: recognition of both sides in RECOGNIZE mode, the search in TRACK mode, then stereo.
   Pose process(int64_t frame_id, const ImagePyramid& left, const ImagePyramid& right);
@@ -126,6 +140,7 @@ class Tracker {
   const kernels::Table* kernels_;
   std::unique_ptr<SideState> left_, right_;
   TaskRunner run_;
+  std::unique_ptr<Recognizer> recognizer_;
   stereo::StereoMatcher matcher_;
   stereo::Triangulator triangulator_;
   pyramid::Pyramid pyramid_;

@@ -117,8 +117,9 @@ CollectedTraining collect_training(io::FrameSource& source, Rig& rig, const Trai
       collect_l.emplace(options.left.centre, face, static_cast<size_t>(options.frames), kernels);
       collect_r.emplace(right_centre, face, static_cast<size_t>(options.frames), kernels);
     }
-    collect_l->add(left.level[0]);
-    collect_r->add(right.level[0]);
+    const cv::Point cl = collect_l->add(left.level[0]).centre;
+    const cv::Point cr = collect_r->add(right.level[0]).centre;
+    if (options.on_frame) options.on_frame(left.level[0], right.level[0], cl, cr);
     if (progress) progress(n + 1, options.frames, "frames");
   }
   c.frames = n;

@@ -29,6 +29,11 @@ struct TrainOptions {
   std::optional<Ellipse> right;  // found by stereo matching of the left window when absent
   int frames = 512;
   uint64_t seed = 1;
+  // Called after each training frame with its level-0 images (rectified, corrected) and where the
+  // collectors took that frame's face windows (e.g. for another recognizer's training); may be empty.
+  std::function<void(const cv::Mat& left, const cv::Mat& right, cv::Point left_centre,
+                     cv::Point right_centre)>
+      on_frame;
 };
 
 // Called after each training frame, and once per bank trained (frame = frames).

@@ -185,5 +185,23 @@ TEST(TrainSom, RejectsBadArguments) {
   EXPECT_THROW(quantization_error(SomBank(11, 12), set), std::invalid_argument);
 }
 
+// Thesis 5.3.3: one detector network trained on person after person without re-initializing. Continuing
+// on a second set keeps the map's size, is deterministic for a seed, fits the second set far better than
+// the first map did, and is not the map a fresh training on the second set gives (it started elsewhere).
+TEST(ContinueSom, LearnsTheNextSetFromTheCurrentMap) {
+  const uint64_t seed = test::seed();
+  const SomBank a = recording(20, 24, 256, seed), b = recording(20, 24, 256, seed + 1000);
+  const SomBank first = train_som(a, 16, {}, 5);
+  const SomBank both = continue_som(first, b, {}, 6);
+  EXPECT_EQ(both.count(), 16u);
+  EXPECT_EQ(digest(both), digest(continue_som(first, b, {}, 6)));
+  EXPECT_NE(digest(both), digest(continue_som(first, b, {}, 7)));
+  EXPECT_LT(quantization_error(both, b), 0.5 * quantization_error(first, b));
+  EXPECT_NE(digest(both), digest(train_som(b, 16, {}, 6)));
+  EXPECT_THROW(continue_som(first, SomBank(20, 24), {}, 1), std::invalid_argument);
+  EXPECT_THROW(continue_som(SomBank(20, 24), b, {}, 1), std::invalid_argument);
+  EXPECT_THROW(continue_som(first, recording(22, 24, 16, 1), {}, 1), std::invalid_argument);
+}
+
 }  // namespace
 }  // namespace headtrack::net

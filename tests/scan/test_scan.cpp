@@ -6,6 +6,7 @@
 
 #include "net/som_bank.hpp"
 #include "scan/background_test.hpp"
+#include "scan/detector_scan.hpp"
 #include "scan/recognition_scan.hpp"
 #include "scan/window_scorer.hpp"
 #include "scan/window_search.hpp"
@@ -390,6 +391,44 @@ TEST(WindowSearch, BoundedSearchEqualsTheFullRasterSearchTiesIncluded) {
     EXPECT_EQ(got.position, want.position) << "trial " << t;
     EXPECT_EQ(got.tracker_sad, want.tracker_sad) << "trial " << t;
   }
+}
+
+// Detector-only mode (thesis 5.3.3): every pasted face is found at its place, once, and nothing of a
+// textured background is at or under the threshold.
+TEST(AllMaximaScan, MarksEveryFaceOnceAndNothingElse) {
+  std::mt19937_64 rng(test::seed());
+  WindowScorer scorer(kW, kH);
+  cv::Mat face(120, 160, CV_8UC1, cv::Scalar(128));
+  paste_face(face, {80, 60});
+  const net::SomBank detector = face_bank(scorer, face, {80, 60});
+  AllMaximaScan scan(kW, kH);
+  const double kThreshold = 8.0;  // the grid's nearest centre to a face is up to 1.5, 2 px off it
+  for (int t = 0; t < 10; ++t) {
+    cv::Mat img = texture({320, 240}, 2.0, rng);
+    std::vector<cv::Point> faces;
+    for (int k = 0; k < 4; ++k) {
+      // One face per quadrant, anywhere inside it.
+      const cv::Point p(20 + (k % 2) * 160 + static_cast<int>(rng() % 120),
+                        25 + (k / 2) * 120 + static_cast<int>(rng() % 70));
+      paste_face(img, p);
+      faces.push_back(p);
+    }
+    const auto& found = scan.scan(img, detector, kThreshold);
+    std::string where;
+    for (const FaceWindow& f : found)
+      where += " (" + std::to_string(f.centre.x) + "," + std::to_string(f.centre.y) + " " +
+               std::to_string(f.confidence) + "%)";
+    std::string truth;
+    for (const cv::Point& p : faces) truth += " (" + std::to_string(p.x) + "," + std::to_string(p.y) + ")";
+    ASSERT_EQ(found.size(), faces.size()) << "trial " << t << ": found" << where << ", faces at" << truth;
+    for (const cv::Point& p : faces) {
+      const bool hit = std::any_of(found.begin(), found.end(),
+                                   [&](const FaceWindow& f) { return f.centre == p && f.sad == 0; });
+      EXPECT_TRUE(hit) << "trial " << t << ": no exact window at " << p;
+    }
+  }
+  EXPECT_TRUE(scan.scan(texture({320, 240}, 2.0, rng), detector, kThreshold).empty());
+  EXPECT_TRUE(scan.scan(cv::Mat(20, 20, CV_8UC1, cv::Scalar(0)), detector, 100.0).empty());
 }
 
 }  // namespace
