@@ -34,3 +34,16 @@ add_executable(bench_prediction bench_prediction.cpp)
 target_link_libraries(bench_prediction PRIVATE headtrack_bench headtrack::engine headtrack::profiling fmt::fmt
                                                headtrack_warnings)
 target_compile_definitions(bench_prediction PRIVATE HEADTRACK_DATA_DEFAULT="${PROJECT_SOURCE_DIR}/../shared/data")
+
+# Detector-only mode (thesis 5.3.3, issue 18): the SOM detector network trained on many people, the
+# LAMSTAR detector, OpenCV's Haar and LBP cascades and YuNet on the same simulated frames.
+add_executable(bench_detectors bench_detectors.cpp)
+target_link_libraries(bench_detectors PRIVATE benchmark::benchmark headtrack::stages headtrack::profiling
+                                              opencv_imgcodecs fmt::fmt headtrack_warnings)
+target_compile_definitions(bench_detectors PRIVATE HEADTRACK_DATA_DEFAULT="${PROJECT_SOURCE_DIR}/../shared/data")
+
+# The SOM and LAMSTAR recognizers on the same simulated recordings (issue 18).
+add_executable(bench_recognizers bench_recognizers.cpp)
+target_link_libraries(bench_recognizers PRIVATE benchmark::benchmark headtrack::engine headtrack::profiling fmt::fmt
+                                                headtrack_warnings)
+target_compile_definitions(bench_recognizers PRIVATE HEADTRACK_DATA_DEFAULT="${PROJECT_SOURCE_DIR}/../shared/data")

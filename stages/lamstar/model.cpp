@@ -30,6 +30,18 @@ Model::Model(cv::Size face, const LamstarParams& params) : face_(face) {
   network_ = std::make_unique<Network>(*layout_, params);
 }
 
+Model::Model(const Model& other)
+    : face_(other.face_),
+      layout_(std::make_unique<WindowLayout>(*other.layout_)),
+      network_(std::make_unique<Network>(*other.network_)) {
+  network_->set_layout(*layout_);
+}
+
+Model& Model::operator=(const Model& other) {
+  if (this != &other) *this = Model(other);
+  return *this;
+}
+
 cv::Size Model::scaled_size(cv::Size image) const {
   const LamstarParams& p = params();
   return {static_cast<int>(std::lround(static_cast<double>(image.width) * p.window.width / face_.width)),

@@ -30,6 +30,8 @@ class Model {
   Model(cv::Size face, const LamstarParams& params);
   Model(Model&&) noexcept = default;
   Model& operator=(Model&&) noexcept = default;
+  Model(const Model& other);  // a deep copy (its network refers to the copy's layout)
+  Model& operator=(const Model& other);
 
   cv::Size face() const { return face_; }
   const LamstarParams& params() const { return network_->params(); }

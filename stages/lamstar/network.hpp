@@ -122,6 +122,8 @@ class Network {
             std::vector<ModuleWinner>& scratch);
 
   void set_threshold(double t) { params_.threshold = t; }
+  // For a copied network: the layout it refers to (the same strips as its own).
+  void set_layout(const WindowLayout& layout) { layout_ = &layout; }
 
   // Rebuilds the quantized weights and their lengths from the float weights (after loading).
   void quantize();

@@ -56,14 +56,17 @@ void Preprocessor::process_gathered(const uint8_t* g) {
   // Corrected value in half grey levels: round(2 (g - plane)), plane = (a X + b Y) / 2^16. A least-squares
   // plane of values in [0, 255] stays within a few hundred grey levels over the ellipse, so every term
   // is far inside 32 bits.
-  int32_t* corrected = corrected_.data();
+  // |plane| < 2^30 / 2^17 = 8192 grey levels after the clamp, so the corrected values fit in 16 bits
+  // (|2 (g - plane)| < 16894), and 16-bit minima and maxima are SSE2 instructions.
+  int16_t* corrected = corrected_.data();
   for (size_t i = 0; i < n; ++i)
-    corrected[i] = ((int32_t{g[i]} << 17) - 2 * (a * xs[i] + b * ys[i]) + 32768) >> 16;
-  int32_t lo = INT32_MAX, hi = INT32_MIN;
+    corrected[i] = static_cast<int16_t>(((int32_t{g[i]} << 17) - 2 * (a * xs[i] + b * ys[i]) + 32768) >> 16);
+  int16_t lo16 = INT16_MAX, hi16 = INT16_MIN;
   for (size_t i = 0; i < n; ++i) {
-    lo = std::min(lo, corrected[i]);
-    hi = std::max(hi, corrected[i]);
+    lo16 = std::min(lo16, corrected[i]);
+    hi16 = std::max(hi16, corrected[i]);
   }
+  const int32_t lo = lo16, hi = hi16;
   // 3. Histogram equalization over [lo, hi].
   if (n == 0 || lo == hi) {
     std::fill(query_.begin(), query_.end(), int16_t{0});
@@ -90,9 +93,11 @@ void Preprocessor::process_gathered(const uint8_t* g) {
   const uint32_t cdf_min = histogram_[0];
   // 4. e = round(255 (cdf - cdf_min) / (n - cdf_min)) in [0, 255] -> 2e - 255, per bin first (a window has
   // fewer bins than pixels); n - cdf_min > 0 since lo != hi.
-  const double scale = 255.0 / static_cast<double>(n - cdf_min);
+  // round(255 x / span) as (x * ceil(255 * 2^32 / span) + 2^31) >> 32: no division or call per bin.
+  const uint64_t span = n - cdf_min;
+  const uint64_t k = ((uint64_t{255} << 32) + span - 1) / span;
   for (uint32_t& h : histogram_)
-    h = 2 * static_cast<uint32_t>(std::lround(static_cast<double>(h - cdf_min) * scale));
+    h = 2 * static_cast<uint32_t>((uint64_t{h - cdf_min} * k + (uint64_t{1} << 31)) >> 32);
   int16_t* q = query_.data();
   for (i = 0; i < n; ++i)
     q[i] =

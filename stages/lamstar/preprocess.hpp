@@ -48,7 +48,7 @@ class Preprocessor {
   int64_t sum_x2_ = 0, sum_y2_ = 0;
   int32_t slope_limit_ = 0;
   std::vector<uint8_t> gathered_;
-  std::vector<int32_t> corrected_;
+  std::vector<int16_t> corrected_;
   std::vector<uint32_t> histogram_, odd_;
   std::vector<int16_t> query_;
   std::vector<double> norms_;

@@ -7,44 +7,17 @@
 #include <fstream>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
-#include <regex>
-#include <sstream>
 
 #include "io/frame_source.hpp"
 #include "peers/face_detector.hpp"
+#include "peers/labelled_photos.hpp"
 #include "support/test_support.hpp"
 
 namespace headtrack::peers {
 namespace {
 namespace fs = std::filesystem;
 
-struct LabelledImage {
-  fs::path file;
-  std::vector<cv::Rect> faces;
-};
-
-// dlib's imglab XML: <image file='F'> <box top='T' left='L' width='W' height='H'/> ... </image>.
-std::vector<LabelledImage> read_imglab(const fs::path& xml) {
-  std::ifstream in(xml);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  const std::string text = ss.str();
-  std::vector<LabelledImage> out;
-  const std::regex image_re("<image file='([^']+)'[^>]*>([\\s\\S]*?)</image>");
-  const std::regex box_re("<box top='(-?\\d+)' left='(-?\\d+)' width='(\\d+)' height='(\\d+)'");
-  for (auto it = std::sregex_iterator(text.begin(), text.end(), image_re); it != std::sregex_iterator();
-       ++it) {
-    LabelledImage li;
-    li.file = xml.parent_path() / (*it)[1].str();
-    const std::string body = (*it)[2].str();
-    for (auto b = std::sregex_iterator(body.begin(), body.end(), box_re); b != std::sregex_iterator(); ++b) {
-      li.faces.emplace_back(std::stoi((*b)[2].str()), std::stoi((*b)[1].str()), std::stoi((*b)[3].str()),
-                            std::stoi((*b)[4].str()));
-    }
-    out.push_back(std::move(li));
-  }
-  return out;
-}
+using LabelledImage = LabelledPhoto;
 
 struct Score {
   int faces = 0, found = 0, false_positives = 0;
