@@ -20,7 +20,6 @@
 #include "input/open_input.hpp"
 #include "interrupt.hpp"
 #include "progress.hpp"
-#include "track/lamstar_recognizer.hpp"
 #include "track/tracker.hpp"
 
 namespace headtrack::app {
@@ -40,7 +39,7 @@ struct TrackArgs {
   int roi_margin = -1;                  // >= 0: region-of-interest feedback with this margin (cameras)
   double roi_fps = -1;                  // >= 0 given: the cameras' rate while a region is held (0: fps)
   std::string camera_clock = "camera";  // or "realtime": camera timestamps are this host's CLOCK_REALTIME
-  std::string recognizer = "som";       // or "lamstar": the chapter 6 detector recognizes (track/lamstar_recognizer)
+  std::string recognizer = "som";       // or "lamstar": chapter 6's detector locks on (session.hpp)
 };
 
 // Ctrl-C or SIGTERM ends a live run cleanly (the poses file and the latency log are finished): the
@@ -124,6 +123,7 @@ void run_track(const TrackArgs& a) {
   // The workers one below the threads that receive and read the frames, so those always get a core.
   d.graph.worker_priority = a.realtime > 0 ? std::max(1, a.realtime - 1) : 0;
   d.max_frames = a.frames;
+  d.lamstar_recognizer = a.recognizer == "lamstar";
 
   std::optional<engine::flow::Session> session;
   try {
@@ -131,8 +131,6 @@ void run_track(const TrackArgs& a) {
   } catch (const capture::RegionRateError& e) {
     throw Error(std::string("--roi-fps ") + fmt::format("{:g}", a.roi_fps) + ": " + e.what());
   }
-  if (a.recognizer == "lamstar")
-    session->tracker().set_recognizer(track::load_lamstar_recognizer(d.profiles, session->profile()));
   const bool live = session->is_live();
   TerminalProgress progress;
   const int64_t total = a.frames >= 0 ? a.frames : session->source().frame_count();
@@ -216,10 +214,11 @@ void add_track_command(CLI::App& app) {
          "(Aravis's fake cameras), so the latency log has camera -> output")
       ->check(CLI::IsMember({"camera", "realtime"}))
       ->capture_default_str();
-  cmd->add_option("--recognizer", a->recognizer,
-                  "som: the profile's SOM recognizers lock on the user (thesis 5.2); lamstar: its LAMSTAR detector "
-                  "(thesis chapter 6; a profile trained with `train --recognizer lamstar`) does; tracking is the SOM "
-                  "detector's and tracker's either way")
+  cmd->add_option(
+         "--recognizer", a->recognizer,
+         "som: the profile's SOM recognizers lock on the user (thesis 5.2); lamstar: its LAMSTAR detector "
+         "(thesis chapter 6; a profile trained with `train --recognizer lamstar`) does; tracking is the SOM "
+         "detector's and tracker's either way")
       ->check(CLI::IsMember({"som", "lamstar"}))
       ->capture_default_str();
   auto* serial = cmd->add_flag("--serial", a->serial,

@@ -113,8 +113,8 @@ void run_train(const TrainArgs& a) {
     lp.seed = a.seed;
     int w = 0, h = 0;
     char extra = 0;
-    if (std::sscanf(a.lamstar_window.c_str(), "%dx%d%c", &w, &h, &extra) != 2 || w < 8 || h < 8 || w > 512 ||
-        h > 512)
+    if (std::sscanf(a.lamstar_window.c_str(), "%dx%d%c", &w, &h, &extra) != 2 || w < 8 || h < 8 || w > 128 ||
+        h > 128)
       throw Error("--lamstar-window " + a.lamstar_window + ": expected WxH, 8 to 128 pixels each");
     lp.window = {w, h};
     try {

@@ -5,6 +5,7 @@
 #include <utility>
 
 #include "engine/core/threading.hpp"
+#include "track/lamstar_recognizer.hpp"
 
 namespace headtrack::engine::flow {
 
@@ -50,7 +51,11 @@ Session::Session(const SessionDescription& description) : d_(description) {
   rig_ = &*owned_rig_;
   owned_profile_.emplace(track::load_profile(d_.profiles, d_.user, rig_->id));
   profile_ = &*owned_profile_;
+  // Loaded before any output is opened: a missing or bad model leaves nothing behind.
+  std::unique_ptr<track::Recognizer> recognizer;
+  if (d_.lamstar_recognizer) recognizer = track::load_lamstar_recognizer(d_.profiles, *profile_);
   build(track::load_background(d_.profiles, source_->size()));
+  if (recognizer) tracker_->set_recognizer(std::move(recognizer));
 }
 
 Session::Session(io::FrameSource& source, track::Rig& rig, const track::Profile& profile,

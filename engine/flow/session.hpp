@@ -44,6 +44,11 @@ struct SessionDescription {
   std::filesystem::path profiles;
   std::string user;
   track::TrackerConfig tracker;
+  // Who locks on the user in RECOGNIZE mode: the profile's SOM recognizers (thesis 5.2), or with
+  // `lamstar_recognizer` its LAMSTAR detectors (thesis chapter 6: a profile trained with
+  // `train --recognizer lamstar`; track/lamstar_recognizer.hpp). The TRACK mode is the SOM detector's and
+  // tracker's either way. The constructor from parts leaves this to its caller (Tracker::set_recognizer).
+  bool lamstar_recognizer = false;
 
   // Outputs, each off unless given.
   std::optional<output::UdpOutputConfig> udp;
