@@ -75,12 +75,15 @@ TEST(LamstarCli, TrainsTracksAndRefusesWhatItCannotUse) {
   ASSERT_TRUE(e.time_to_lock_frames);
   EXPECT_LE(*e.time_to_lock_frames, 10);
 
-  // A profile without LAMSTAR models, and a truncated model, are refused naming the file.
-  r = run(track + " --user plain --recognizer lamstar");
+  // A profile without LAMSTAR models, and a truncated model, are refused naming the file, before any
+  // output is opened: no poses file, not even a temporary one, is left behind.
+  r = run(track + " --user plain --recognizer lamstar --poses " + q(d / "refused.csv"));
   EXPECT_EQ(r.status, 1) << r.output;
   EXPECT_NE(r.output.find((d / "prof" / "plain" / "left_lamstar.bin").string()), std::string::npos)
       << r.output;
   EXPECT_NE(r.output.find("--recognizer lamstar"), std::string::npos) << r.output;
+  for (const auto& entry : fs::directory_iterator(d))
+    EXPECT_EQ(entry.path().filename().string().find("refused.csv"), std::string::npos) << entry.path();
   const fs::path model = d / "prof" / "u" / "right_lamstar.bin";
   fs::resize_file(model, fs::file_size(model) / 2);
   r = run(track + " --user u --recognizer lamstar");
