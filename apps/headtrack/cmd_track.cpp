@@ -41,6 +41,7 @@ struct TrackArgs {
   int roi_margin = -1;                  // >= 0: region-of-interest feedback with this margin (cameras)
   double roi_fps = -1;                  // >= 0 given: the cameras' rate while a region is held (0: fps)
   std::string camera_clock = "camera";  // or "realtime": camera timestamps are this host's CLOCK_REALTIME
+  std::string recognizer = "som";       // or "lamstar": chapter 6's detector locks on (session.hpp)
 };
 
 // Ctrl-C or SIGTERM ends a live run cleanly (the poses file and the latency log are finished): the
@@ -134,6 +135,7 @@ void run_track(const TrackArgs& a) {
   d.max_frames = a.frames;
   std::shared_ptr<engine::view::LiveView> page;  // --view: the live page, a tap on the session
   if (!a.view.empty()) d.tap = engine::view::live_view_tap({view_address(a.view)}, &page);
+  d.lamstar_recognizer = a.recognizer == "lamstar";
 
   std::optional<engine::flow::Session> session;
   try {
@@ -236,6 +238,13 @@ void add_track_command(CLI::App& app) {
       ->check(CLI::IsMember({"camera", "realtime"}))
       ->capture_default_str();
   add_view_option(cmd, a->view);
+  cmd->add_option(
+         "--recognizer", a->recognizer,
+         "som: the profile's SOM recognizers lock on the user (thesis 5.2); lamstar: its LAMSTAR detector "
+         "(thesis chapter 6; a profile trained with `train --recognizer lamstar`) does; tracking is the SOM "
+         "detector's and tracker's either way")
+      ->check(CLI::IsMember({"som", "lamstar"}))
+      ->capture_default_str();
   auto* serial = cmd->add_flag("--serial", a->serial,
                                "Run every stage one after the other on one thread instead of the flow graph");
   cmd->add_option("--threads", a->threads, "Worker threads of the flow graph (default: every core)")

@@ -54,7 +54,8 @@ bool valid_user_name(const std::string& user) {
   return true;
 }
 
-void save_profile(const fs::path& profiles, const Profile& p) {
+void save_profile(const fs::path& profiles, const Profile& p,
+                  const std::function<void(const fs::path&)>& extra) {
   if (!valid_user_name(p.user)) throw io::InputError("user name '" + p.user + "' is not a valid folder name");
   std::error_code ec;
   fs::create_directories(profiles, ec);
@@ -86,6 +87,7 @@ void save_profile(const fs::path& profiles, const Profile& p) {
     for (const BankFile& b : kBanks) fsw << b.name << static_cast<int>((p.left.*(b.bank)).count());
     fsw << "}";
     io::write_file_atomically(staging.path() / "profile.yml", fsw.releaseAndGetString());
+    if (extra) extra(staging.path());
     staging.commit();
   } catch (const io::InputError&) {
     throw;
