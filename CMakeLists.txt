@@ -1,5 +1,5 @@
 cmake_minimum_required(VERSION 3.25)
-project(headtrack VERSION 0.1.0 DESCRIPTION "Markerless stereo head tracker" LANGUAGES CXX)
+project(headtrack VERSION 0.1.0 DESCRIPTION "Markerless stereo head tracker" LANGUAGES C CXX)  # C: the DDS types idlc generates
 
 set(CMAKE_CXX_STANDARD 20)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
@@ -23,6 +23,7 @@ find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs videoio calib3d
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(TBB REQUIRED)
 find_package(CLI11 REQUIRED)
+find_package(CycloneDDS 0.10 REQUIRED)  # DDS output and headtrack fuse (cyclonedds-dev, idlc: cyclonedds-tools)
 if(HEADTRACK_WITH_ARAVIS)
   find_package(PkgConfig REQUIRED)
   pkg_check_modules(ARAVIS REQUIRED IMPORTED_TARGET aravis-0.8)

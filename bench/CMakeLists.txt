@@ -34,3 +34,7 @@ add_executable(bench_prediction bench_prediction.cpp)
 target_link_libraries(bench_prediction PRIVATE headtrack_bench headtrack::engine headtrack::profiling fmt::fmt
                                                headtrack_warnings)
 target_compile_definitions(bench_prediction PRIVATE HEADTRACK_DATA_DEFAULT="${PROJECT_SOURCE_DIR}/../shared/data")
+
+# Camera -> subscriber latency of the DDS output beside UDP's (issue 20): a receiver for a live track run.
+add_executable(dds_udp_latency dds_udp_latency.cpp)
+target_link_libraries(dds_udp_latency PRIVATE headtrack::engine_output Threads::Threads fmt::fmt headtrack_warnings)

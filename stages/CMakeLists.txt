@@ -20,6 +20,7 @@ set(_stage_dirs
   train       # the training collector and the elliptical head tracker
   track       # the tracker, rig, front end, profile, training driver
   eval        # the thesis's measures against the simulator's truth
+  room        # several rigs in one room: their placements, the fusion of their poses
   sim)        # the stereo rig simulator
 foreach(dir IN LISTS _stage_dirs)
   add_subdirectory(${dir})

@@ -31,6 +31,10 @@ struct TrackArgs {
   std::string input, user, profiles, poses, config, calib, shading, udp = "127.0.0.1:4242", udp_headtrack,
                                                                     latency_log;
   bool no_udp = false;
+  bool dds = false;  // --dds given (with or without a topic)
+  std::string dds_topic, dds_frame = "headtrack";
+  bool dds_reliable = false;
+  int dds_wait = 0;
   bool serial = false;  // the serial runner instead of the graph
   int threads = 0;      // the graph's worker threads (0: every core)
   int64_t frames = -1;
@@ -112,6 +116,20 @@ void run_track(const TrackArgs& a) {
       throw Error(std::string("--udp/--udp-headtrack: ") + e.what());
     }
   }
+  if (a.dds) {
+    engine::output::DdsOutputConfig c;
+    if (!a.dds_topic.empty()) c.topic = a.dds_topic;
+    c.frame_id = a.dds_frame;
+    if (a.dds_reliable) c.reliability = engine::output::DdsReliability::reliable;
+    c.wait_for_readers = a.dds_wait;
+    try {
+      (void)engine::output::dds_topic_name(c.topic);
+      c.domain = engine::output::ros_domain_id();
+    } catch (const std::invalid_argument& e) {
+      throw Error(std::string("--dds: ") + e.what());
+    }
+    d.dds = c;
+  }
   if (!a.poses.empty()) d.poses = a.poses;
   if (!a.latency_log.empty()) d.latency_log = a.latency_log;
   d.camera_clock_is_host = a.camera_clock == "realtime";
@@ -152,6 +170,11 @@ void run_track(const TrackArgs& a) {
              r.located, r.valid, r.tracking, r.first_lock);
   if (d.poses) fmt::print("poses: {}\n", a.poses);
   if (d.latency_log) fmt::print("latency log: {} ({} records lost)\n", a.latency_log, r.latency_lost);
+  if (d.dds)
+    fmt::print("dds: {} poses on {}, {} states on {}, {} writes failed (domain {}, frame_id {})\n",
+               r.dds_poses_sent, engine::output::dds_topic_name(d.dds->topic), r.dds_states_sent,
+               engine::output::dds_state_topic_name(d.dds->topic), r.dds_failed, *d.dds->domain,
+               d.dds->frame_id);
   if (live) {
     std::string heads;
     for (size_t i = 1; i < stats.dropped.size(); ++i)
@@ -182,6 +205,26 @@ void add_track_command(CLI::App& app) {
   cmd->add_option("--udp-headtrack", a->udp_headtrack,
                   "Where the headtrack packet goes (default: the --udp host, port + 1)");
   cmd->add_flag("--no-udp", a->no_udp, "Send nothing over UDP");
+  auto* dds =
+      cmd->add_option("--dds", a->dds_topic,
+                      "Publish every pose on DDS (Cyclone DDS) as a ROS 2 geometry_msgs/msg/PoseStamped "
+                      "on this ROS 2 topic (default headtrack/pose, DDS topic rt/headtrack/pose; metres, "
+                      "the rig's optical frame, stamp the camera time) and headtrack_msgs/msg/TrackState "
+                      "on TOPIC/state; domain ROS_DOMAIN_ID, network CYCLONEDDS_URI")
+          ->expected(0, 1);
+  cmd->add_option("--dds-frame", a->dds_frame, "The rig's name: header.frame_id of the DDS samples")
+      ->capture_default_str()
+      ->needs(dds);
+  cmd->add_flag("--dds-reliable", a->dds_reliable,
+                "DDS reliable, keep-all QoS (every sample reaches the readers; a write waits while they are "
+                "behind) instead of best effort, keep last")
+      ->needs(dds);
+  cmd->add_option("--dds-wait", a->dds_wait,
+                  "Before the first frame, wait (up to 10 s) until this many readers have matched, those of "
+                  "the pose and the "
+                  "state topic counted together")
+      ->check(CLI::Range(1, 1000))
+      ->needs(dds);
   cmd->add_option("--latency-log", a->latency_log, "Write per-frame latency records to this file");
   cmd->add_option("--frames", a->frames,
                   "Stop after this many frames (live: pairs read, dropped ones included)")
@@ -217,7 +260,10 @@ void add_track_command(CLI::App& app) {
   cmd->add_option("--threads", a->threads, "Worker threads of the flow graph (default: every core)")
       ->check(CLI::Range(1, 1024))
       ->excludes(serial);
-  cmd->callback([a] { run_track(*a); });
+  cmd->callback([a, dds] {
+    a->dds = dds->count() > 0;
+    run_track(*a);
+  });
 }
 
 const CommandRegistration kRegistration{70, add_track_command};

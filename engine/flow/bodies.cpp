@@ -1,5 +1,6 @@
 #include "engine/flow/bodies.hpp"
 
+#include <algorithm>
 #include <chrono>
 
 #include "engine/core/threading.hpp"
@@ -54,11 +55,28 @@ void predict(prediction::PosePredictor& predictor, const io::FrameInfo& info, tr
   if (ahead) pose.predicted_mm = *ahead;
 }
 
+// The face window's distance from the nearest edge of the images, in face widths: the tracked image and,
+// with a stereo match, the other one (the same rows, shifted by the disparity). -1 when not located.
+float edge_distance(const track::Pose& p, cv::Size image) {
+  if (!p.located || p.window.width <= 0) return -1;
+  const double half_w = p.window.width / 2.0, half_h = p.window.height / 2.0;
+  // disparity = left x - right x
+  double left_x = p.centre.x, right_x = p.centre.x;
+  if (p.valid && p.side == headtrack::Side::kRight)
+    left_x += p.disparity;
+  else if (p.valid)
+    right_x -= p.disparity;
+  const double d =
+      std::min({std::min(left_x, right_x) - half_w, p.centre.y - half_h,
+                image.width - (std::max(left_x, right_x) + half_w), image.height - (p.centre.y + half_h)});
+  return static_cast<float>(std::max(0.0, d) / p.window.width);
+}
+
 void output(Outputs& out, FrameWork& w) {
   w.record.stamp_start(Stage::output);
   if (out.predictor != nullptr) predict(*out.predictor, w.info, w.pose);
-  if (out.udp != nullptr) {
-    output::HeadtrackPacket p;
+  output::HeadtrackPacket p;
+  if (out.udp != nullptr || out.dds != nullptr) {
     p.frame_id = w.info.frame_id;
     p.camera_ns = w.info.left_timestamp_ns;
     p.mode = w.record.mode;
@@ -67,9 +85,10 @@ void output(Outputs& out, FrameWork& w) {
     p.confidence = static_cast<float>(w.pose.confidence);
     p.raw_mm = {w.pose.raw_mm.x, w.pose.raw_mm.y, w.pose.raw_mm.z};
     p.smoothed_mm = {w.pose.smoothed_mm.x, w.pose.smoothed_mm.y, w.pose.smoothed_mm.z};
-    w.record.output_ns = out.udp->send(p);
-  } else {
-    w.record.output_ns = steady_now_ns();
+  }
+  w.record.output_ns = out.udp != nullptr ? out.udp->send(p) : steady_now_ns();
+  if (out.dds != nullptr) {
+    out.dds->publish(p, edge_distance(w.pose, w.left.level[0].size()));
   }
   w.record.stamp_end(Stage::output);
   if (out.latency != nullptr) out.latency->submit(w.record);

@@ -8,6 +8,7 @@
 
 #include "engine/core/latency_log.hpp"
 #include "engine/core/latency_record.hpp"
+#include "engine/output/dds_output.hpp"
 #include "engine/output/udp_sender.hpp"
 #include "io/frame_source.hpp"
 #include "prediction/pose_predictor.hpp"
@@ -31,6 +32,7 @@ class RegionFeedback;  // region_feedback.hpp
 // Where results go, in the output stage, in frame order.
 struct Outputs {
   output::PoseOutput* udp = nullptr;              // both UDP packets, when set
+  output::DdsPoseOutput* dds = nullptr;           // the DDS topics, when set (after UDP)
   LatencyLogWriter* latency = nullptr;            // the latency log, when set
   std::function<void(const FrameWork&)> on_pose;  // e.g. the poses CSV; may be empty
   // The feedback edge to live cameras (region_feedback.hpp), when set: fed every frame's pose after its

@@ -73,6 +73,11 @@ void Session::build(std::optional<track::Background> background) {
   tracker_ = std::make_unique<track::Tracker>(*profile_, d_.tracker, rig_->rectification.Q, source_->size(),
                                               std::move(background));
   if (d_.udp) udp_.emplace(*d_.udp);
+  if (d_.dds) {
+    output::DdsOutputConfig c = *d_.dds;
+    if (c.user.empty()) c.user = profile_->user;
+    dds_.emplace(c);
+  }
   if (d_.latency_log) {
     LatencyLogOptions lo;
     lo.source = d_.source_name.empty() ? source_->describe() : d_.source_name;
@@ -111,6 +116,7 @@ SessionResult Session::run(const std::function<void(const FrameWork&)>& on_pose)
   SessionResult r;
   Outputs out;
   out.udp = udp_ ? &*udp_ : nullptr;
+  out.dds = dds_ ? &*dds_ : nullptr;
   out.latency = latency_ ? &*latency_ : nullptr;
   out.regions = regions_ ? &*regions_ : nullptr;
   out.predictor = predictor_ ? &*predictor_ : nullptr;
@@ -140,6 +146,11 @@ SessionResult Session::run(const std::function<void(const FrameWork&)>& on_pose)
       r.headtrack_sent = h->sent();
       r.headtrack_failed = h->failed();
     }
+  }
+  if (dds_) {
+    r.dds_poses_sent = dds_->poses_sent();
+    r.dds_states_sent = dds_->states_sent();
+    r.dds_failed = dds_->failed();
   }
   if (live_ != nullptr) r.capture = live_->stats();
   if (regions_) r.regions = regions_->stats();

@@ -23,6 +23,7 @@
 #include "engine/core/latency_log.hpp"
 #include "engine/flow/graph_runner.hpp"
 #include "engine/flow/region_feedback.hpp"
+#include "engine/output/dds_output.hpp"
 #include "engine/output/udp_sender.hpp"
 #include "input/open_input.hpp"
 #include "prediction/pose_predictor.hpp"
@@ -47,6 +48,9 @@ struct SessionDescription {
 
   // Outputs, each off unless given.
   std::optional<output::UdpOutputConfig> udp;
+  // Poses on DDS as ROS 2 PoseStamped and TrackState (engine/output/dds_output.hpp); the config's user
+  // is the session's user when left empty.
+  std::optional<output::DdsOutputConfig> dds;
   std::optional<std::filesystem::path> poses;        // one CSV row per frame
   std::optional<std::filesystem::path> latency_log;  // per-frame latency records
   // How the latency log names the input (default: the source's own description).
@@ -80,6 +84,8 @@ struct SessionResult {
   uint64_t latency_lost = 0;  // latency records the log could not take
   // UDP: datagrams sent and sends that failed, per packet (0 when not sent).
   uint64_t opentrack_sent = 0, opentrack_failed = 0, headtrack_sent = 0, headtrack_failed = 0;
+  // DDS: PoseStamped and TrackState samples written, writes that failed (0 when not published).
+  uint64_t dds_poses_sent = 0, dds_states_sent = 0, dds_failed = 0;
   std::optional<capture::CaptureStats> capture;           // live cameras: every frame they delivered
   std::optional<capture::RegionRequests::Stats> regions;  // region feedback: the changes it asked for
 };
@@ -133,6 +139,7 @@ class Session {
   std::unique_ptr<StoppableSource> stoppable_;
   std::unique_ptr<track::Tracker> tracker_;
   std::optional<output::PoseOutput> udp_;
+  std::optional<output::DdsPoseOutput> dds_;
   std::optional<LatencyLogWriter> latency_;
   std::optional<track::PoseCsvWriter> csv_;
   std::optional<RegionFeedback> regions_;
