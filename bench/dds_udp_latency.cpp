@@ -108,7 +108,7 @@ int main(int argc, char** argv) {
   stop = true;
   udp_thread.join();
   dds_thread.join();
-  std::vector<int64_t> u, d;
+  std::vector<int64_t> u, d, diff;
   int64_t first = -1;
   for (const auto& [f, l] : udp) {
     const auto it = dds.find(f);
@@ -117,6 +117,7 @@ int main(int argc, char** argv) {
     if (f - first < warmup) continue;
     u.push_back(l);
     d.push_back(it->second);
+    diff.push_back(it->second - l);
   }
   fmt::print("received: UDP {} frames, DDS {} frames, both {} (after {} warm-up frames)\n", udp.size(),
              dds.size(), u.size(), warmup);
@@ -125,6 +126,8 @@ int main(int argc, char** argv) {
              pct(u, 99), pct(u, 100));
   fmt::print("| DDS TrackState (best effort) | {:.3f} | {:.3f} | {:.3f} | {:.3f} |\n", pct(d, 50), pct(d, 90),
              pct(d, 99), pct(d, 100));
+  fmt::print("| DDS - UDP, same frame | {:.3f} | {:.3f} | {:.3f} | {:.3f} |\n", pct(diff, 50), pct(diff, 90),
+             pct(diff, 99), pct(diff, 100));
   ::close(fd);
   return u.empty() ? 1 : 0;
 }

@@ -75,10 +75,12 @@ class DdsTestParticipant {
   DdsTestParticipant(const DdsTestParticipant&) = delete;
   DdsTestParticipant& operator=(const DdsTestParticipant&) = delete;
 
-  dds_entity_t reader(const dds_topic_descriptor_t& type, const std::string& topic) {
+  // A reader keeping every sample: reliable (the default) or best effort, keep all.
+  dds_entity_t reader(const dds_topic_descriptor_t& type, const std::string& topic, bool reliable = true) {
     const dds_entity_t t = dds_create_topic(pp_, &type, topic.c_str(), nullptr, nullptr);
     if (t < 0) throw std::runtime_error("dds_create_topic " + topic + ": " + dds_strretcode(t));
     dds_qos_t* q = every_sample_qos();
+    if (!reliable) dds_qset_reliability(q, DDS_RELIABILITY_BEST_EFFORT, 0);
     const dds_entity_t r = dds_create_reader(pp_, t, q, nullptr);
     dds_delete_qos(q);
     if (r < 0) throw std::runtime_error("dds_create_reader " + topic + ": " + dds_strretcode(r));

@@ -224,6 +224,34 @@ TEST_F(DdsTrackTest, TrackStateDecodesFieldByFieldInItsMessageOrder) {
   }
 }
 
+TEST_F(DdsTrackTest, DefaultQosIsBestEffortKeepLastAsSensorStreamsAre) {
+  const fs::path root = dir_->path();
+  const std::string topic = "headtrack_qos_" + std::to_string(::getpid()) + "/pose";
+  const std::string track = q(headtrack_binary()) + " track --input " + q(root / "sweep") +
+                            " --user blob --profiles " + q(root / "profiles") +
+                            " --no-udp --frames 30 --dds " + topic + " --dds-wait 1";
+  {
+    // A reliable reader does not match a best-effort writer: nobody to wait for.
+    DdsTestParticipant pp(domain_);
+    pp.reader(headtrack_msgs_msg_dds__TrackState__desc, "rt/" + topic + "/state", true);
+    const auto r = run_command(track);
+    EXPECT_NE(r.status, 0);
+    EXPECT_THAT(r.output, HasSubstr("0 reader(s) on rt/" + topic + " and 0 on rt/" + topic + "/state"));
+  }
+  // A best-effort one matches, and what arrives (on loopback: every frame, but best effort promises
+  // nothing) is the replay's frames in order.
+  DdsTestParticipant pp(domain_);
+  const dds_entity_t states =
+      pp.reader(headtrack_msgs_msg_dds__TrackState__desc, "rt/" + topic + "/state", false);
+  const auto r = run_command(track);
+  ASSERT_EQ(r.status, 0) << r.output;
+  const auto got = take_all<headtrack_msgs_msg_dds__TrackState_, int64_t>(
+      states, [](const auto& m) { return m.frame_id; });
+  ASSERT_FALSE(got.empty());
+  EXPECT_LE(got.size(), 30U);
+  EXPECT_TRUE(std::is_sorted(got.begin(), got.end()));
+}
+
 TEST(DdsTopicNames, Ros2NamesGetTheRtPrefixAndBadNamesAreRefused) {
   EXPECT_EQ(engine::output::dds_topic_name("headtrack/pose"), "rt/headtrack/pose");
   EXPECT_EQ(engine::output::dds_topic_name("/rig_a/head"), "rt/rig_a/head");

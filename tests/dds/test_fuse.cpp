@@ -76,6 +76,18 @@ TEST(RoomFile, SavedRoomLoadsBackAndBadOnesAreRefusedNamingTheRig) {
   EXPECT_THROW(room::load_room(dir.path() / "none.yml"), io::InputError);
 }
 
+TEST(FuseCli, ABadRoomFileIsRefusedNamingIt) {
+  TempDir dir;
+  write(dir.path() / "room.yml", "%YAML:1.0\nrigs:\n  - { name: a, topic: 'x//y' }\n");
+  const auto r = run_command(q(headtrack_binary()) + " fuse --room " + q(dir.path() / "room.yml"));
+  EXPECT_NE(r.status, 0);
+  EXPECT_THAT(r.output, HasSubstr("headtrack: error: "));
+  EXPECT_THAT(r.output, HasSubstr("'x//y' is not a ROS 2 topic name"));
+  const auto m = run_command(q(headtrack_binary()) + " fuse --room " + q(dir.path() / "none.yml"));
+  EXPECT_NE(m.status, 0);
+  EXPECT_THAT(m.output, HasSubstr("none.yml: no such room file"));
+}
+
 // Two rigs seeing one walk along x with their own errors; rig A's view ends where rig B's has begun.
 struct Walk {
   std::vector<room::RigSample> a, b;
