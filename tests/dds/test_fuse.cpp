@@ -12,11 +12,13 @@
 
 #include <fmt/format.h>
 
+#include "calib/synthetic_board.hpp"
 #include "dds_test_support.hpp"
 #include "eval/truth.hpp"
 #include "headtrack_dds.h"
 #include "io/frame_source.hpp"
 #include "room/room.hpp"
+#include "room/room_calibration.hpp"
 #include "support/test_support.hpp"
 #include "track/pose_csv.hpp"
 
@@ -86,6 +88,58 @@ TEST(FuseCli, ABadRoomFileIsRefusedNamingIt) {
   const auto m = run_command(q(headtrack_binary()) + " fuse --room " + q(dir.path() / "none.yml"));
   EXPECT_NE(m.status, 0);
   EXPECT_THAT(m.output, HasSubstr("none.yml: no such room file"));
+}
+
+// Two rigs (the calibration of tests/calib's synthetic rig: its rectification turns the left camera) in
+// one room, rig B 400 mm to the right of rig A and turned towards it; one board both left cameras see.
+TEST(CalibrateRoom, PlacesTheSecondRigFromOneBoardBothSee) {
+  TempDir dir;
+  const SyntheticRig rig;
+  const calib::Rectification rect = calib::rectify(rig.truth);
+  const cv::Matx33d r1(rect.R1);
+  cv::Matx33d rb_room;
+  cv::Rodrigues(cv::Vec3d(0.02, -0.25, 0.03), rb_room);  // rig B -> room
+  const cv::Vec3d tb_room(400, 12, -60);
+  cv::Matx33d board_r;
+  cv::Rodrigues(cv::Vec3d(0.15, -0.12, 0.05), board_r);  // board -> room (rig A's frame)
+  const cv::Vec3d centre(rig.square * (rig.inner_corners.width - 1) / 2,
+                         rig.square * (rig.inner_corners.height - 1) / 2, 0);
+  const cv::Vec3d board_t = cv::Vec3d(180, 20, 850) - board_r * centre;
+  // Each left camera's view: board -> rig (rectified) -> left camera (x_cam = R1^T x_rect).
+  auto render = [&](const cv::Matx33d& r, const cv::Vec3d& t) {
+    return rig.render(rig.truth.K1, cv::Mat(r1.t() * r), cv::Mat(r1.t() * t));
+  };
+  cv::imwrite((dir.path() / "a.png").string(), render(board_r, board_t));
+  cv::imwrite((dir.path() / "b.png").string(),
+              render(rb_room.t() * board_r, rb_room.t() * (board_t - tb_room)));
+  calib::save_calibration(rig.truth, dir.path() / "calib.yml");
+  const std::string c = (dir.path() / "calib.yml").string();
+  const auto r =
+      run_command(q(headtrack_binary()) + " calibrate room --square 25 --out " + q(dir.path() / "room.yml") +
+                  " --rig rig_a,rig_a/pose," + c + "," + (dir.path() / "a.png").string() +
+                  " --rig rig_b,rig_b/pose," + c + "," + (dir.path() / "b.png").string());
+  ASSERT_EQ(r.status, 0) << r.output;
+  std::printf("%s", r.output.c_str());
+  const room::Room room = room::load_room(dir.path() / "room.yml");
+  ASSERT_EQ(room.rigs.size(), 2U);
+  EXPECT_EQ(room.rigs[0].t_mm, cv::Vec3d(0, 0, 0));
+  EXPECT_LT(cv::norm(room.rigs[0].R - cv::Matx33d::eye()), 1e-12);
+  EXPECT_EQ(room.rigs[1].topic, "rig_b/pose");
+  EXPECT_LT(cv::norm(room.rigs[1].t_mm - tb_room), 4.0) << r.output;  // mm, from one board 0.85 m away
+  EXPECT_LT(cv::norm(room.rigs[1].R - rb_room), 0.005) << r.output;   // about 0.3 degrees
+  // A point in front of rig B lands where the truth puts it in the room.
+  const cv::Vec3d p(-100, 30, 1500);
+  EXPECT_LT(cv::norm(room.rigs[1].to_room(p) - (rb_room * p + tb_room)), 8.0);
+
+  // A board that is not in the image is said so, naming the image.
+  cv::imwrite((dir.path() / "blank.png").string(), cv::Mat(rig.image_size, CV_8UC1, cv::Scalar(128)));
+  const auto bad =
+      run_command(q(headtrack_binary()) + " calibrate room --square 25 --out " + q(dir.path() / "room2.yml") +
+                  " --rig rig_a,rig_a/pose," + c + "," + (dir.path() / "a.png").string() +
+                  " --rig rig_b,rig_b/pose," + c + "," + (dir.path() / "blank.png").string());
+  EXPECT_NE(bad.status, 0);
+  EXPECT_THAT(bad.output, HasSubstr("blank.png: no 9x6 chessboard found (rig rig_b)"));
+  EXPECT_FALSE(fs::exists(dir.path() / "room2.yml"));
 }
 
 // Two rigs seeing one walk along x with their own errors; rig A's view ends where rig B's has begun.
