@@ -47,3 +47,7 @@ add_executable(bench_recognizers bench_recognizers.cpp)
 target_link_libraries(bench_recognizers PRIVATE benchmark::benchmark headtrack::engine headtrack::profiling fmt::fmt
                                                 headtrack_warnings)
 target_compile_definitions(bench_recognizers PRIVATE HEADTRACK_DATA_DEFAULT="${PROJECT_SOURCE_DIR}/../shared/data")
+
+# Camera -> subscriber latency of the DDS output beside UDP's (issue 20): a receiver for a live track run.
+add_executable(dds_udp_latency dds_udp_latency.cpp)
+target_link_libraries(dds_udp_latency PRIVATE headtrack::engine_output Threads::Threads fmt::fmt headtrack_warnings)

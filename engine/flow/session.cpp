@@ -86,6 +86,11 @@ void Session::build(std::optional<track::Background> background) {
     udp_.emplace(*d_.udp);  // the sockets connect here: a destination they cannot reach is refused now
     if (d_.udp_warning) udp_->set_warning(d_.udp_warning);
   }
+  if (d_.dds) {
+    output::DdsOutputConfig c = *d_.dds;
+    if (c.user.empty()) c.user = profile_->user;
+    dds_.emplace(c);
+  }
   if (d_.latency_log) {
     LatencyLogOptions lo;
     lo.source = d_.source_name.empty() ? source_->describe() : d_.source_name;
@@ -131,6 +136,7 @@ SessionResult Session::run(const std::function<void(const FrameWork&)>& on_pose)
   SessionResult r;
   Outputs out;
   out.udp = udp_ ? &*udp_ : nullptr;
+  out.dds = dds_ ? &*dds_ : nullptr;
   out.latency = latency_ ? &*latency_ : nullptr;
   out.regions = regions_ ? &*regions_ : nullptr;
   out.predictor = predictor_ ? &*predictor_ : nullptr;
@@ -169,6 +175,11 @@ SessionResult Session::run(const std::function<void(const FrameWork&)>& on_pose)
       r.headtrack_refused = h->refused();
       r.udp += fmt::format("udp: headtrack packet to {}: {}\n", h->destination().to_string(), h->summary());
     }
+  }
+  if (dds_) {
+    r.dds_poses_sent = dds_->poses_sent();
+    r.dds_states_sent = dds_->states_sent();
+    r.dds_failed = dds_->failed();
   }
   if (live_ != nullptr) r.capture = live_->stats();
   if (regions_) r.regions = regions_->stats();
