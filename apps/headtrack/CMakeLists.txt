@@ -1,4 +1,5 @@
 find_package(fmt REQUIRED)
+find_package(spdlog REQUIRED)
 # One file per subcommand (cmd_NAME.cpp), each registering itself (cli.hpp). Commands that belong to a
 # camera backend or to the benchmarks are built only with them.
 file(GLOB _cmd_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cmd_*.cpp)
@@ -8,10 +9,10 @@ endif()
 if(NOT TARGET headtrack_capture_aravis)
   list(REMOVE_ITEM _cmd_sources ${CMAKE_CURRENT_SOURCE_DIR}/cmd_fake_cameras.cpp)
 endif()
-add_executable(headtrack main.cpp cli.cpp progress.cpp sample_material.cpp ${_cmd_sources})
+add_executable(headtrack main.cpp cli.cpp log.cpp progress.cpp sample_material.cpp ${_cmd_sources})
 target_compile_definitions(headtrack PRIVATE HEADTRACK_VERSION="${PROJECT_VERSION}")
 target_link_libraries(headtrack PRIVATE headtrack::engine headtrack::stages headtrack::kernels headtrack::profiling CLI11::CLI11 opencv_objdetect
-                                        fmt::fmt headtrack_warnings)
+                                        fmt::fmt spdlog::spdlog headtrack_warnings)
 if(HEADTRACK_BUILD_BENCH)
   target_link_libraries(headtrack PRIVATE headtrack_bench)
 endif()

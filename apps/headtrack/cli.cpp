@@ -1,11 +1,10 @@
 #include "cli.hpp"
 
-#include <unistd.h>
+#include <fmt/format.h>
 
 #include <algorithm>
-#include <cerrno>
-#include <cstring>
-#include <fstream>
+#include <charconv>
+#include <cmath>
 #include <utility>
 #include <vector>
 
@@ -18,6 +17,32 @@ std::vector<std::pair<int, AddCommandFn>>& registry() {
 }
 
 }  // namespace
+
+CLI::Validator at_least(double lo) {
+  return CLI::Validator(
+      [lo](std::string& text) -> std::string {
+        double v = 0;
+        const auto [end, ec] = std::from_chars(text.data(), text.data() + text.size(), v);
+        if (ec != std::errc() || end != text.data() + text.size() || !std::isfinite(v))
+          return fmt::format("'{}' is not a number", text);
+        if (v < lo) return fmt::format("{} is below {:g}", text, lo);
+        return {};
+      },
+      fmt::format("NUMBER >= {:g}", lo));
+}
+
+CLI::Validator whole_at_least(long long lo) {
+  return CLI::Validator(
+      [lo](std::string& text) -> std::string {
+        long long v = 0;
+        const auto [end, ec] = std::from_chars(text.data(), text.data() + text.size(), v);
+        if (ec != std::errc() || end != text.data() + text.size())
+          return fmt::format("'{}' is not a whole number", text);
+        if (v < lo) return fmt::format("{} is below {}", text, lo);
+        return {};
+      },
+      fmt::format("INT >= {}", lo));
+}
 
 CommandRegistration::CommandRegistration(int order, AddCommandFn add) {
   registry().emplace_back(order, add);

@@ -10,16 +10,34 @@
 namespace headtrack::app {
 
 // A user-facing failure: the message names the file or flag and what is wrong. main() prints it as
-// "headtrack: error: MESSAGE" and exits with status 1.
+// "headtrack: error: MESSAGE" and exits with status 1 (a run-time error: a file, a camera, the data).
 class Error : public std::runtime_error {
  public:
   using std::runtime_error::runtime_error;
 };
 
+// A command line that cannot be run as given (a flag's value or a combination of flags CLI11 cannot
+// check by itself): printed like Error, but the exit status is 2, as for a missing or unknown flag.
+class UsageError : public Error {
+ public:
+  using Error::Error;
+};
+
+// Exit statuses (README, "Exit status").
+inline constexpr int kExitOk = 0;
+inline constexpr int kExitRuntimeError = 1;
+inline constexpr int kExitUsageError = 2;
+
+// Validators whose messages read well ("--frames: -3 is not a whole number of at least 1"), instead of
+// CLI::PositiveNumber's range up to 1.8e308.
+CLI::Validator at_least(double lo);
+CLI::Validator whole_at_least(long long lo);
+
 // Every subcommand lives in its own file cmd_NAME.cpp and registers itself at start-up:
 //   const CommandRegistration kRegistration{70, add_track_command};
 // `order` sets its place in --help: demo 10, simulate 20, calibrate 30, record 40, train 50,
-// background 60, track 70, eval 75, fake-cameras 80, latency-report 90, cpu 100, bench-kernels 110.
+// background 60, track 70, config 72, eval 75, fake-cameras 80, latency-report 90, cpu 100,
+// bench-kernels 110.
 using AddCommandFn = void (*)(CLI::App& app);
 struct CommandRegistration {
   CommandRegistration(int order, AddCommandFn add);

@@ -5,6 +5,7 @@
 #include "headtrack/kernels/cpu.hpp"
 #include "io/atomic_file.hpp"
 #include "kernel_benchmarks.hpp"
+#include "log.hpp"
 #include "profiling/machine.hpp"
 #include "report.hpp"
 #include "results_section.hpp"
@@ -34,7 +35,7 @@ void add_bench_kernels_command(CLI::App& app) {
   cmd->callback([opts, results] {
     bench::register_kernel_benchmarks();
     const std::string machine = profiling::describe_machine();
-    fmt::print(stderr, "Running kernel benchmarks ({} repetitions each) on {}\n", opts->repetitions, machine);
+    log::info("running kernel benchmarks ({} repetitions each) on {}", opts->repetitions, machine);
     const auto ms = bench::run_benchmarks(*opts);
     if (ms.empty()) throw Error("--filter '" + opts->filter + "' matches no benchmark");
     const std::string table = bench::ratio_table(ms);

@@ -28,12 +28,12 @@ calib::Board parse_board(const std::string& board, double square) {
   static const std::regex kBoard(R"((\d{1,3})[xX](\d{1,3}))");
   std::smatch m;
   if (!std::regex_match(board, m, kBoard)) {
-    throw Error(fmt::format("--board {}: expected COLUMNSxROWS of inner corners, e.g. 9x6", board));
+    throw UsageError(fmt::format("--board {}: expected COLUMNSxROWS of inner corners, e.g. 9x6", board));
   }
   const int cols = std::stoi(m[1]), rows = std::stoi(m[2]);
-  if (cols < 2 || rows < 2) throw Error(fmt::format("--board {}: at least 2x2 inner corners", board));
+  if (cols < 2 || rows < 2) throw UsageError(fmt::format("--board {}: at least 2x2 inner corners", board));
   if (!(square > 0) || !std::isfinite(square))
-    throw Error(fmt::format("--square {}: must be a positive size", square));
+    throw UsageError(fmt::format("--square {}: must be a positive size", square));
   return calib::Board{{cols, rows}, square};
 }
 

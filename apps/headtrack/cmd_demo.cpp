@@ -281,7 +281,7 @@ void run_demo(const DemoArgs& a) {
     opentrack_at = uc.opentrack;
     headtrack_at = *uc.headtrack;
   } catch (const std::invalid_argument& e) {
-    throw Error(std::string("--udp: ") + e.what());
+    throw UsageError(std::string("--udp: ") + e.what());
   }
   const fs::path final_out = fs::absolute(a.out);
   // A previous demo's output is replaced (so that ./scripts/run can be run again); anything else only

@@ -72,7 +72,7 @@ void run_eval(const EvalArgs& a) {
   try {
     e = eval::evaluate(truth, poses.poses, labels.get(), a.config);
   } catch (const std::invalid_argument& x) {
-    throw Error(std::string("--settle/--min-static/--median-window: ") + x.what());
+    throw UsageError(std::string("--settle/--min-static/--median-window: ") + x.what());
   }
   if (a.json) {
     fmt::print("{}", eval::format_json(e));
@@ -93,13 +93,13 @@ void add_eval_command(CLI::App& app) {
   cmd->add_flag("--json", args->json, "Machine-readable output (schema headtrack-eval/1)");
   cmd->add_option("--settle", args->config.settle_frames,
                   "Frames skipped at the start of a static segment (default 5)")
-      ->check(CLI::NonNegativeNumber);
+      ->check(whole_at_least(0));
   cmd->add_option("--min-static", args->config.min_static_frames,
                   "Fewest measured frames for a static segment to be reported (default 2)")
-      ->check(CLI::PositiveNumber);
+      ->check(whole_at_least(1));
   cmd->add_option("--median-window", args->config.median_window,
                   "Running-median window of the dynamic jitter, odd (default 9)")
-      ->check(CLI::PositiveNumber);
+      ->check(whole_at_least(1));
   cmd->footer(kMeasures);
   cmd->callback([args] { run_eval(*args); });
 }

@@ -135,15 +135,15 @@ void add_fake_cameras_command(CLI::App& app) {
          "on a busy machine")
       ->check(CLI::Range(1, 99));
   cmd->add_option("--max-frames", opts->max_frames, "Load at most this many frames of the recording")
-      ->check(CLI::PositiveNumber)
+      ->check(whole_at_least(1))
       ->capture_default_str();
   cmd->callback([opts] {
     if (!opts->only.empty() || opts->left_address != opts->right_address) {
       run_fake_cameras(*opts);
       return;
     }
-    throw Error("--left-address and --right-address are both " + opts->left_address +
-                ": two cameras need two addresses (see scripts/netns)");
+    throw UsageError("--left-address and --right-address are both " + opts->left_address +
+                     ": two cameras need two addresses (see scripts/netns)");
   });
 }
 

@@ -23,7 +23,7 @@ void run_latency_report(const LatencyReportOptions& o) {
   try {
     warmup = profiling::parse_warmup(o.warmup);
   } catch (const profiling::ReportError& e) {
-    throw Error(std::string("--warmup: ") + e.what());
+    throw UsageError(std::string("--warmup: ") + e.what());
   }
   try {
     const auto log = profiling::read_latency_log(o.log);

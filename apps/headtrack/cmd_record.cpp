@@ -13,6 +13,7 @@
 #include "interrupt.hpp"
 #include "io/frame_source.hpp"
 #include "io/recording.hpp"
+#include "log.hpp"
 #include "progress.hpp"
 
 namespace headtrack::app {
@@ -71,8 +72,7 @@ void carry_along(const io::RecordingSource& source, const fs::path& staging, boo
   const bool has_labels = fs::is_directory(labels, ec);
   if (!has_truth && !has_labels) return;
   if (!all_frames) {
-    fmt::print(stderr, "note: truth.csv and labels/ of {} not copied (not every frame was recorded)\n",
-               source.dir().string());
+    log::info("truth.csv and labels/ of {} not copied (not every frame was recorded)", source.dir().string());
     return;
   }
   if (has_truth) {
@@ -161,12 +161,11 @@ void add_record_command(CLI::App& app) {
       ->required();
   cmd->add_option("--out", opt->out, "Recording folder to write (meta.yml, left/, right/, timestamps.csv)")
       ->required();
-  cmd->add_option("--frames", opt->frames, "Copy at most N frames (default: all)")
-      ->check(CLI::PositiveNumber);
+  cmd->add_option("--frames", opt->frames, "Copy at most N frames (default: all)")->check(whole_at_least(1));
   cmd->add_option("--fps", opt->fps,
                   "Frame rate (default: the video's own; images: 30; cameras: the capture default); sets the "
                   "timestamps of video and image sources and the rate of cameras")
-      ->check(CLI::PositiveNumber);
+      ->check(CLI::Range(0.1, 100000.0));
   cmd->add_flag("--force", opt->force,
                 "Replace --out if it already exists (only a recording or an empty folder)");
   cmd->callback([opt] { run_record(*opt); });

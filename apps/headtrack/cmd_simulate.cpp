@@ -12,6 +12,7 @@
 
 #include "cli.hpp"
 #include "io/frame_source.hpp"
+#include "progress.hpp"
 #include "sim/scene.hpp"
 #include "sim/scene_flags.hpp"
 #include "sim/simulation.hpp"
@@ -43,31 +44,6 @@ fs::path data_folder(const SimulateOptions& o) {
   return {};
 }
 
-class Progress {
- public:
-  explicit Progress(int64_t total) : total_(total), on_(::isatty(STDERR_FILENO)) {}
-  ~Progress() {
-    if (on_ && drawn_) fmt::print(stderr, "\n");
-  }
-  Progress(const Progress&) = delete;
-  Progress& operator=(const Progress&) = delete;
-  void update(int64_t done) {
-    if (!on_) return;
-    const auto now = std::chrono::steady_clock::now();
-    if (drawn_ && done < total_ && now - last_ < std::chrono::milliseconds(100)) return;
-    last_ = now;
-    drawn_ = true;
-    fmt::print(stderr, "\rsimulate: {}/{} frames\x1b[K", done, total_);
-    std::fflush(stderr);
-  }
-
- private:
-  int64_t total_;
-  bool on_;
-  bool drawn_ = false;
-  std::chrono::steady_clock::time_point last_{};
-};
-
 void run_simulate(const SimulateOptions& o) {
   sim::Scene scene;
   try {
@@ -78,11 +54,13 @@ void run_simulate(const SimulateOptions& o) {
     throw Error(e.what());
   }
   const auto start = std::chrono::steady_clock::now();
-  Progress progress(scene.frames);
+  TerminalProgress progress;
   sim::SimulationOptions so;
   so.out = o.out;
   so.overwrite = o.force;
-  so.progress = [&](int64_t done, int64_t) { progress.update(done); };
+  so.progress = [&](int64_t done, int64_t total) {
+    progress.show(fmt::format("simulate: {}/{} frames", done, total), done == total);
+  };
   sim::write_simulation(scene, so);
   const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   fmt::print("wrote {}: {} frames {}x{}, {} people, in {:.2f} s\n", o.out, scene.frames, scene.rig.size.width,
@@ -112,8 +90,7 @@ void add_simulate_command(CLI::App& app) {
   cmd->add_option("--data", opts->data,
                   "Shared data folder for $DATA paths, faces, videos, Middlebury (default: "
                   "HEADTRACK_DATA, ../shared/data)");
-  cmd->add_option("--frames", opts->flags.frames, "Number of frames (default 512)")
-      ->check(CLI::PositiveNumber);
+  cmd->add_option("--frames", opts->flags.frames, "Number of frames (default 512)")->check(whole_at_least(1));
   cmd->add_option("--seed", opts->flags.seed, "Seed of every random choice (default 1)");
   cmd->add_option("--size", opts->flags.size, "Image size WxH (default 320x240)");
   cmd->add_option("--baseline", opts->flags.baseline, "Baseline in mm (default 300)");

@@ -19,6 +19,7 @@
 #include "engine/output/udp_sender.hpp"
 #include "input/open_input.hpp"
 #include "interrupt.hpp"
+#include "log.hpp"
 #include "progress.hpp"
 #include "track/tracker.hpp"
 
@@ -81,14 +82,15 @@ void print_capture_report(const capture::CaptureStats& s) {
 
 void run_track(const TrackArgs& a) {
   if (a.roi_fps >= 0 && a.roi_margin < 0)
-    throw Error(
+    throw UsageError(
         "--roi-fps needs --roi-margin: the region rate is the cameras' rate while they read a region "
         "of interest");
   if (a.roi_margin >= 0 && (!input::is_camera_input(a.input) ||
                             capture::parse_camera_spec(a.input).layout != capture::CameraSpec::Layout::kPair))
-    throw Error("--roi-margin: regions of interest need two live cameras (--input NAME:LEFT,RIGHT), not " +
-                a.input);
-  if (a.roi_margin >= 0 && a.serial) throw Error("--roi-margin needs the flow graph (leave out --serial)");
+    throw UsageError(
+        "--roi-margin: regions of interest need two live cameras (--input NAME:LEFT,RIGHT), not " + a.input);
+  if (a.roi_margin >= 0 && a.serial)
+    throw UsageError("--roi-margin needs the flow graph (leave out --serial)");
   engine::flow::SessionDescription d;
   d.input = a.input;
   d.input_options.files.fps = a.fps;
@@ -96,10 +98,8 @@ void run_track(const TrackArgs& a) {
   if (a.fps > 0) co.fps = a.fps;
   co.realtime_priority = a.realtime;
   co.roi_fps = std::max(0.0, a.roi_fps);
-  co.log = [](const std::string& line) {
-    // Each change of frame rate, once, on its own line (above the progress line, if one is drawn).
-    std::fprintf(stderr, "%s%s\n", ::isatty(STDERR_FILENO) != 0 ? "\r\x1b[K" : "", line.c_str());
-  };
+  // Each change of frame rate, once, on its own line (the progress line is cleared first).
+  co.log = [](const std::string& line) { log::info_line(line); };
   if (!a.calib.empty()) d.calib = a.calib;
   if (!a.shading.empty()) d.shading = a.shading;
   d.profiles = a.profiles;
@@ -109,7 +109,7 @@ void run_track(const TrackArgs& a) {
     try {
       d.udp = engine::output::udp_config(a.udp, a.udp_headtrack);
     } catch (const std::invalid_argument& e) {
-      throw Error(std::string("--udp/--udp-headtrack: ") + e.what());
+      throw UsageError(std::string("--udp/--udp-headtrack: ") + e.what());
     }
   }
   if (!a.poses.empty()) d.poses = a.poses;
@@ -185,7 +185,7 @@ void add_track_command(CLI::App& app) {
   cmd->add_option("--latency-log", a->latency_log, "Write per-frame latency records to this file");
   cmd->add_option("--frames", a->frames,
                   "Stop after this many frames (live: pairs read, dropped ones included)")
-      ->check(CLI::PositiveNumber);
+      ->check(whole_at_least(1));
   cmd->add_option("--fps", a->fps, "Frame rate the cameras are set to (aravis inputs; default 200)")
       ->check(CLI::Range(0.1, 100000.0));
   cmd->add_option(

@@ -7,6 +7,7 @@
 #include "cli.hpp"
 #include "input/open_input.hpp"
 #include "io/frame_source.hpp"
+#include "log.hpp"
 #include "progress.hpp"
 #include "track/profile.hpp"
 #include "track/rig.hpp"
@@ -47,7 +48,7 @@ track::Ellipse auto_ellipse(const std::string& input, const std::string& cascade
 
 void run_train(const TrainArgs& a) {
   if (!track::valid_user_name(a.user)) {
-    throw Error("--user '" + a.user + "': use letters, digits, '-', '_' and '.', not starting with '.'");
+    throw UsageError("--user '" + a.user + "': use letters, digits, '-', '_' and '.', not starting with '.'");
   }
   const fs::path profiles(a.profiles);
   if (!a.force && fs::exists(profiles / a.user)) {
@@ -62,12 +63,12 @@ void run_train(const TrainArgs& a) {
       opt.left = track::parse_ellipse(a.ellipse_left);
     } else {
       opt.left = auto_ellipse(a.input, a.cascade);
-      fmt::print(stderr, "auto ellipse (left): {},{},{},{}\n", opt.left.centre.x, opt.left.centre.y,
-                 opt.left.size.width, opt.left.size.height);
+      log::info("auto ellipse (left): {},{},{},{}", opt.left.centre.x, opt.left.centre.y, opt.left.size.width,
+                opt.left.size.height);
     }
     if (!a.ellipse_right.empty()) opt.right = track::parse_ellipse(a.ellipse_right);
   } catch (const std::invalid_argument& e) {
-    throw Error(std::string("--ellipse-left/--ellipse-right: ") + e.what());
+    throw UsageError(std::string("--ellipse-left/--ellipse-right: ") + e.what());
   }
   auto source = input::open_input(a.input).source;
   track::Rig rig = track::open_rig(a.input, source->size(),
@@ -121,7 +122,7 @@ void add_train_command(CLI::App& app) {
   cmd->add_flag("--force", a->force, "Replace an existing profile of the same user");
   cmd->callback([a] {
     if (a->ellipse_left.empty() && !a->auto_ellipse)
-      throw Error("give --ellipse-left cx,cy,w,h or --auto-ellipse");
+      throw UsageError("give --ellipse-left cx,cy,w,h or --auto-ellipse");
     run_train(*a);
   });
 }

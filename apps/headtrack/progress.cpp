@@ -4,12 +4,18 @@
 
 #include <cstdio>
 
+#include "log.hpp"
+
 namespace headtrack::app {
 
-TerminalProgress::TerminalProgress() : on_(::isatty(STDERR_FILENO) != 0) {}
+TerminalProgress::TerminalProgress()
+    : on_(::isatty(STDERR_FILENO) != 0 && log::level() != log::Level::quiet) {}
 
 TerminalProgress::~TerminalProgress() {
-  if (on_ && drawn_) std::fputs("\n", stderr);
+  if (on_ && drawn_) {
+    std::fputs("\n", stderr);
+    log::set_progress_drawn(false);
+  }
 }
 
 void TerminalProgress::show(const std::string& line, bool last) {
@@ -20,6 +26,7 @@ void TerminalProgress::show(const std::string& line, bool last) {
   drawn_ = true;
   std::fprintf(stderr, "\r%s\x1b[K", line.c_str());
   std::fflush(stderr);
+  log::set_progress_drawn(!line.empty());
 }
 
 }  // namespace headtrack::app

@@ -1,5 +1,6 @@
-// A one-line progress display on stderr, shown only when stderr is a terminal, redrawn at most ten times
-// a second; the line is ended when the display is destroyed. Shared by every long subcommand.
+// A one-line progress display on stderr, shown only when stderr is a terminal and the log level is not
+// --quiet, redrawn at most ten times a second; the line is ended when the display is destroyed. Shared
+// by every long subcommand. Log messages (log.hpp) clear a drawn line before they are printed.
 #pragma once
 
 #include <chrono>

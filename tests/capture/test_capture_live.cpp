@@ -838,7 +838,7 @@ TEST_F(LiveCapture, FakeCamerasCommandExitsCleanlyAndRejectsBadInput) {
   EXPECT_THAT(r.output, HasSubstr("--recording"));
   r = headtrack::test::run_command(bin + " fake-cameras --recording " + recording().string() +
                                    " --left-address 127.0.0.1 --right-address 127.0.0.1");
-  EXPECT_EQ(r.status, 1);
+  EXPECT_EQ(r.status, 2);  // a usage error
   EXPECT_THAT(r.output, HasSubstr("two addresses"));
   r = headtrack::test::run_command(bin + " fake-cameras --recording " + recording().string() +
                                    " --left-address 10.1.2.3");

@@ -88,7 +88,7 @@ TEST(EvalCli, ErrorsNameTheFileAndLine) {
   EXPECT_NE(r.output.find("nope.csv"), std::string::npos) << r.output;
   write_files(dir.path(), 3, {0, 1});
   r = test::run_command(eval_cmd(dir.path(), "--median-window 4"));
-  EXPECT_EQ(r.status, 1);
+  EXPECT_EQ(r.status, 2);  // a usage error
   EXPECT_NE(r.output.find("--median-window"), std::string::npos) << r.output;
   r = test::run_command(eval_cmd(dir.path(), "--labels " + (dir.path() / "nolabels").string()));
   EXPECT_EQ(r.status, 1);

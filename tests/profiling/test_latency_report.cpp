@@ -239,7 +239,7 @@ TEST_F(LatencyReportCli, ErrorsNameTheFileOrFlag) {
   EXPECT_NE(res.output.find("corrupt.csv:1: not a headtrack latency log"), std::string::npos) << res.output;
 
   res = run(log_.string() + " --out " + out.string() + " --warmup soon");
-  EXPECT_EQ(res.status, 1);
+  EXPECT_EQ(res.status, 2);  // a usage error
   EXPECT_NE(res.output.find("--warmup"), std::string::npos) << res.output;
 
   res = run(log_.string() + " --out " + out.string() + " --warmup 5000");

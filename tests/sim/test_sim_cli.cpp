@@ -92,7 +92,7 @@ TEST(SimulateCli, BadInputNamesTheProblemAndWritesNothing) {
   EXPECT_NE(r.status, 0);
   EXPECT_NE(r.output.find("zigzag"), std::string::npos) << r.output;
   r = test::run_command(bin() + " simulate --out " + out.string() + " --size 320by240 --target none");
-  EXPECT_EQ(r.status, 1);
+  EXPECT_EQ(r.status, 2);  // a usage error
   EXPECT_NE(r.output.find("--size"), std::string::npos) << r.output;
   EXPECT_FALSE(fs::exists(out));
   EXPECT_TRUE(fs::is_empty(tmp.path() / "") || fs::exists(tmp.path() / "bad.yml"));
