@@ -173,8 +173,10 @@ void add_track_command(CLI::App& app) {
   cmd->add_option("--user", a->user, "The trained user")->required();
   cmd->add_option("--profiles", a->profiles, "The profiles folder")->required();
   cmd->add_option("--poses", a->poses, "Write one row per frame to this CSV file");
-  cmd->add_option("--config", a->config,
-                  "Tracker thresholds and ranges (YAML; defaults suit the simulator's rig)");
+  cmd->add_option(
+      "--config", a->config,
+      "Tracker thresholds and ranges (YAML; defaults suit the simulator's rig): `headtrack config "
+      "defaults` prints every field with its default and range");
   cmd->add_option("--calib", a->calib, "Stereo calibration (default: calib.yml of the recording)");
   cmd->add_option("--shading", a->shading, "Shading calibration folder (headtrack calibrate shading)");
   cmd->add_option("--udp", a->udp, "Where the opentrack packet goes (HOST:PORT)")

@@ -7,6 +7,7 @@
 #include <sstream>
 
 #include "io/frame_source.hpp"
+#include "io/yaml.hpp"
 
 namespace headtrack::sim {
 
@@ -406,9 +407,8 @@ Scene load_scene(const fs::path& file, const fs::path& data_dir) {
   if (!in) throw InputError(fmt::format("{}: cannot read the scene file", file.string()));
   std::stringstream ss;
   ss << in.rdbuf();
-  std::string text = ss.str();
   // cv::FileStorage wants the YAML directive on the first line; plain YAML files lack it.
-  if (text.rfind("%YAML", 0) != 0) text = "%YAML:1.0\n" + text;
+  const std::string text = io::with_yaml_directive(ss.str());
   cv::FileStorage storage;
   try {
     storage.open(text, cv::FileStorage::READ | cv::FileStorage::MEMORY | cv::FileStorage::FORMAT_YAML);

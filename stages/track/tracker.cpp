@@ -2,11 +2,14 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
+#include <cstring>
 #include <set>
 #include <stdexcept>
 
 #include "io/atomic_file.hpp"
 #include "io/frame_source.hpp"
+#include "io/yaml.hpp"
 
 namespace headtrack::track {
 namespace fs = std::filesystem;
@@ -16,52 +19,136 @@ namespace fs = std::filesystem;
 namespace {
 
 struct Field {
-  const char* name;
+  TrackerConfigField doc;
   double TrackerConfig::*d;
   int TrackerConfig::*i;
   bool TrackerConfig::*b;
-  double lo, hi;
 };
 
+using K = TrackerConfigField::Kind;
 constexpr Field kFields[] = {
-    {"recognition_threshold", &TrackerConfig::recognition_threshold, nullptr, nullptr, 0, 100},
-    {"detection_threshold", &TrackerConfig::detection_threshold, nullptr, nullptr, 0, 100},
-    {"background_test", nullptr, nullptr, &TrackerConfig::background_test, 0, 1},
-    {"recognize_on_loss", nullptr, nullptr, &TrackerConfig::recognize_on_loss, 0, 1},
-    {"min_depth_mm", &TrackerConfig::min_depth_mm, nullptr, nullptr, 50, 100000},
-    {"max_depth_mm", &TrackerConfig::max_depth_mm, nullptr, nullptr, 50, 100000},
-    {"disparity_margin", nullptr, &TrackerConfig::disparity_margin, nullptr, 1, 256},
-    {"smoothing_window", nullptr, &TrackerConfig::smoothing_window, nullptr, 1,
-     smoothing::MedianFilter::kMaxWindow},
+    {{"recognition_threshold", K::real, 0, 100, "%",
+      "recognizer confidence at or under which a window is the user and the tracker locks on (0 % is a "
+      "perfect match; thesis 5.2 (7))"},
+     &TrackerConfig::recognition_threshold,
+     nullptr,
+     nullptr},
+    {{"detection_threshold", K::real, 0, 100, "%",
+      "detector confidence over which the track is lost and recognition starts again (thesis 5.2 (8))"},
+     &TrackerConfig::detection_threshold,
+     nullptr,
+     nullptr},
+    {{"background_test", K::boolean, 0, 1, "",
+      "a window is a face only if it is closer to the recognizer than to the background snapshot at the "
+      "same place (thesis 5.2 (6)); only when the profiles folder has a background snapshot"},
+     nullptr,
+     nullptr,
+     &TrackerConfig::background_test},
+    {{"recognize_on_loss", K::boolean, 0, 1, "",
+      "a frame that loses the track is recognized again at once instead of on the next frame"},
+     nullptr,
+     nullptr,
+     &TrackerConfig::recognize_on_loss},
+    {{"min_depth_mm", K::real, 50, 100000, "mm",
+      "nearest head distance the stereo match searches (sets the largest disparity); below max_depth_mm"},
+     &TrackerConfig::min_depth_mm,
+     nullptr,
+     nullptr},
+    {{"max_depth_mm", K::real, 50, 100000, "mm",
+      "farthest head distance the stereo match searches (sets the smallest disparity)"},
+     &TrackerConfig::max_depth_mm,
+     nullptr,
+     nullptr},
+    {{"disparity_margin", K::integer, 1, 256, "px",
+      "while tracking, the stereo match searches this many pixels either side of the predicted disparity"},
+     nullptr,
+     &TrackerConfig::disparity_margin,
+     nullptr},
+    {{"smoothing_window", K::integer, 1, smoothing::MedianFilter::kMaxWindow, "positions",
+      "the output is the median of this many last 3D positions (thesis 5.2 (12): 4); 1 is no smoothing"},
+     nullptr,
+     &TrackerConfig::smoothing_window,
+     nullptr},
 };
+
+const std::array<TrackerConfigField, std::size(kFields)> kDocs = [] {
+  std::array<TrackerConfigField, std::size(kFields)> d{};
+  for (std::size_t i = 0; i < std::size(kFields); ++i) d[i] = kFields[i].doc;
+  return d;
+}();
+
+const Field& field_of(const TrackerConfigField& doc) {
+  for (const Field& f : kFields)
+    if (std::strcmp(f.doc.name, doc.name) == 0) return f;
+  throw std::logic_error(std::string("tracker config: no field ") + doc.name);
+}
+
+std::string number(double v) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.10g", v);
+  return buf;
+}
+
+// `text` as YAML comment lines of at most `width` columns.
+std::string comment(const std::string& text, std::size_t width = 100) {
+  std::string out, line = "#";
+  std::size_t i = 0;
+  while (i < text.size()) {
+    const std::size_t j = std::min(text.find(' ', i), text.size());
+    const std::string word = text.substr(i, j - i);
+    if (line.size() > 1 && line.size() + 1 + word.size() > width) {
+      out += line + "\n";
+      line = "#";
+    }
+    line += " " + word;
+    i = j + 1;
+  }
+  return out + line + "\n";
+}
+
+std::string value_text(const TrackerConfigField& f, double v) {
+  if (f.kind == K::boolean) return v != 0 ? "true" : "false";
+  return number(v);
+}
 
 }  // namespace
 
+double TrackerConfigField::value(const TrackerConfig& c) const {
+  const Field& f = field_of(*this);
+  if (f.d) return c.*(f.d);
+  if (f.i) return c.*(f.i);
+  return (c.*(f.b)) ? 1 : 0;
+}
+
+std::span<const TrackerConfigField> tracker_config_fields() {
+  return kDocs;
+}
+
 TrackerConfig load_tracker_config(const fs::path& file) {
   const std::string q = "'" + file.string() + "'";
-  if (!fs::exists(file)) throw io::InputError(q + ": missing");
-  cv::FileStorage in;
-  try {
-    in.open(file.string(), cv::FileStorage::READ);
-  } catch (const cv::Exception&) {
-    throw io::InputError(q + ": not a valid YAML file");
-  }
-  if (!in.isOpened()) throw io::InputError(q + ": cannot be read");
+  cv::FileStorage in = io::open_yaml(file, "tracker config");
   TrackerConfig c;
   std::set<std::string> known;
-  for (const Field& f : kFields) known.insert(f.name);
+  for (const Field& f : kFields) known.insert(f.doc.name);
   const cv::FileNode root = in.root();
   for (const auto& key : root.keys()) {
     if (!known.count(key)) throw io::InputError(q + ": unknown field '" + key + "'");
   }
   for (const Field& f : kFields) {
-    const cv::FileNode n = root[f.name];
+    const cv::FileNode n = root[f.doc.name];
     if (n.empty()) continue;
-    if (!n.isReal() && !n.isInt()) throw io::InputError(q + ": field '" + f.name + "' is not a number");
-    const double v = n.real();
-    if (!(v >= f.lo && v <= f.hi)) {
-      throw io::InputError(q + ": field '" + f.name + "' = " + std::to_string(v) + " is outside [" +
-                           std::to_string(f.lo) + ", " + std::to_string(f.hi) + "]");
+    double v = 0;
+    if (f.b && n.isString() && (n.string() == "true" || n.string() == "false")) {
+      v = n.string() == "true" ? 1 : 0;
+    } else if (!n.isReal() && !n.isInt()) {
+      throw io::InputError(q + ": field '" + f.doc.name + "' is not " +
+                           (f.b ? "true, false, 1 or 0" : "a number"));
+    } else {
+      v = n.real();
+    }
+    if (!(v >= f.doc.lo && v <= f.doc.hi)) {
+      throw io::InputError(q + ": field '" + f.doc.name + "' = " + std::to_string(v) + " is outside [" +
+                           std::to_string(f.doc.lo) + ", " + std::to_string(f.doc.hi) + "]");
     }
     if (f.d) c.*(f.d) = v;
     if (f.i) c.*(f.i) = static_cast<int>(v);
@@ -71,14 +158,27 @@ TrackerConfig load_tracker_config(const fs::path& file) {
   return c;
 }
 
-void save_tracker_config(const TrackerConfig& c, const fs::path& file) {
-  cv::FileStorage out(".yml", cv::FileStorage::WRITE | cv::FileStorage::MEMORY);
-  for (const Field& f : kFields) {
-    if (f.d) out << f.name << c.*(f.d);
-    if (f.i) out << f.name << c.*(f.i);
-    if (f.b) out << f.name << static_cast<int>(c.*(f.b));
+std::string tracker_config_yaml(const TrackerConfig& c) {
+  const TrackerConfig defaults;
+  std::string s =
+      "# headtrack tracker config: headtrack track --config FILE. Every field is optional (a missing one\n"
+      "# keeps its default); confidences are percent, 0 % a perfect match. Plain YAML: the %YAML:1.0 line\n"
+      "# OpenCV writes is not needed.\n";
+  for (const auto& f : kDocs) {
+    std::string range = f.kind == K::boolean ? std::string("true or false")
+                                             : number(f.lo) + " .. " + number(f.hi) +
+                                                   (*f.unit != '\0' ? std::string(" ") + f.unit : "");
+    if (f.kind == K::integer) range += ", whole";
+    s += "\n" +
+         comment(std::string(f.help) + ". Range " + range + "; default " + value_text(f, f.value(defaults)) +
+                 ".") +
+         f.name + ": " + value_text(f, f.value(c)) + "\n";
   }
-  io::write_file_atomically(file, out.releaseAndGetString());
+  return s;
+}
+
+void save_tracker_config(const TrackerConfig& c, const fs::path& file) {
+  io::write_file_atomically(file, tracker_config_yaml(c));
 }
 
 // --- Tracker -----------------------------------------------------------------------------------------

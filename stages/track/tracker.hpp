@@ -24,6 +24,7 @@
 #include <functional>
 #include <memory>
 #include <optional>
+#include <span>
 #include <string>
 
 #include "base/vocabulary.hpp"
@@ -56,9 +57,29 @@ struct TrackerConfig {
   int smoothing_window = 4;  // the median of the last four
 };
 
-// A config file (OpenCV FileStorage YAML) with the fields above; missing fields keep their defaults,
-// unknown fields and out-of-range values are errors naming the file and the field.
+// One field of the config file, for its documentation (`headtrack config`, README "Tracker config"):
+// name, what it does, the range a value must lie in, and whether it is a number, a whole number or
+// on/off.
+struct TrackerConfigField {
+  enum class Kind { real, integer, boolean };
+  const char* name;
+  Kind kind;
+  double lo, hi;  // the accepted range (booleans 0..1)
+  const char* unit;
+  const char* help;
+  double value(const TrackerConfig& c) const;  // this field's value in `c`
+};
+// Every field, in the order of the file.
+std::span<const TrackerConfigField> tracker_config_fields();
+
+// A config file (YAML, with or without OpenCV's "%YAML:1.0" line) with the fields above; missing fields
+// keep their defaults, booleans are true/false or 1/0, unknown fields and out-of-range values are errors
+// naming the file and the field.
 TrackerConfig load_tracker_config(const std::filesystem::path& file);
+// The config as a YAML file to edit: every field with its value, and a comment with what it does, its
+// range and its default (the text `headtrack config defaults` prints; load_tracker_config reads it).
+std::string tracker_config_yaml(const TrackerConfig& config);
+// tracker_config_yaml, written to a temporary file and renamed into place.
 void save_tracker_config(const TrackerConfig& config, const std::filesystem::path& file);
 
 struct Pose {
