@@ -50,6 +50,8 @@ void run_simulate(const SimulateOptions& o) {
     sim::SceneFlags flags = o.flags;
     flags.scene = o.scene;
     scene = sim::build_scene(flags, data_folder(o));
+  } catch (const sim::FlagError& e) {
+    throw UsageError(e.what());
   } catch (const io::InputError& e) {
     throw Error(e.what());
   }

@@ -31,14 +31,14 @@ std::vector<double> numbers(const std::string& text, const std::string& flag, si
     char* stop = nullptr;
     const double x = std::strtod(part.c_str(), &stop);
     if (part.empty() || stop == part.c_str() || *stop != '\0') {
-      throw Error(fmt::format("{} {}: expected {} comma-separated numbers", flag, text, count));
+      throw FlagError(fmt::format("{} {}: expected {} comma-separated numbers", flag, text, count));
     }
     v.push_back(x);
     if (end == std::string::npos) break;
     pos = end + 1;
   }
   if (v.size() != count)
-    throw Error(fmt::format("{} {}: expected {} comma-separated numbers", flag, text, count));
+    throw FlagError(fmt::format("{} {}: expected {} comma-separated numbers", flag, text, count));
   return v;
 }
 
@@ -77,7 +77,7 @@ PersonConfig target_person(const std::string& spec, const fs::path& data) {
     p.image = file;
     return p;
   }
-  throw Error(fmt::format(
+  throw FlagError(fmt::format(
       "--target {}: expected video[:START], dummy, orl:S[/V], image:FILE[@x,y,w,h] or none", spec));
 }
 
@@ -89,7 +89,7 @@ TrajectoryConfig trajectory(const std::string& spec, const std::optional<cv::Vec
   const cv::Vec3d c = at.value_or(sweet_spot(rig));
   auto axis_of = [&](const std::string& s) -> char {
     if (s == "x" || s == "y" || s == "z") return s[0];
-    throw Error(fmt::format("--trajectory {}: the axis must be x, y or z", spec));
+    throw FlagError(fmt::format("--trajectory {}: the axis must be x, y or z", spec));
   };
   if (spec == "static") {
     t.kind = K::Static;
@@ -112,12 +112,12 @@ TrajectoryConfig trajectory(const std::string& spec, const std::optional<cv::Vec
   } else if (spec.rfind("exit-", 0) == 0) {
     t.kind = K::Exit;
     t.axis = axis_of(spec.substr(5));
-    if (t.axis == 'z') throw Error("--trajectory exit-z: a person leaves the view along x or y");
+    if (t.axis == 'z') throw FlagError("--trajectory exit-z: a person leaves the view along x or y");
   } else if (spec.rfind("csv:", 0) == 0) {
     t.kind = K::Csv;
     t.csv = spec.substr(4);
   } else {
-    throw Error(
+    throw FlagError(
         fmt::format("--trajectory {}: expected static, training, ruler-x|y|z|xyz, sweep-x|y|z, exit-x|y or "
                     "csv:FILE",
                     spec));
@@ -145,7 +145,7 @@ BackgroundConfig background(const std::string& spec, const fs::path& data) {
     b.describe = "plane:" + file;
     return b;
   }
-  throw Error(
+  throw FlagError(
       fmt::format("--background {}: expected uniform[:GRAY], middlebury:NAME or plane:FILE[@Z_MM]", spec));
 }
 
@@ -155,7 +155,7 @@ Scene build_scene(const SceneFlags& o, const fs::path& data) {
   Scene s;
   if (!o.scene.empty()) {
     if (o.target || o.trajectory || o.at) {
-      throw Error(
+      throw FlagError(
           "--target, --trajectory and --at describe the target without a scene file; with --scene, put the "
           "people in the file");
     }
@@ -167,7 +167,7 @@ Scene build_scene(const SceneFlags& o, const fs::path& data) {
     int w = 0, h = 0;
     char extra = 0;
     if (std::sscanf(o.size->c_str(), "%dx%d%c", &w, &h, &extra) != 2)
-      throw Error("--size " + *o.size + ": expected WxH");
+      throw FlagError("--size " + *o.size + ": expected WxH");
     s.rig.size = {w, h};
   }
   if (o.baseline) s.rig.baseline_mm = *o.baseline;
@@ -198,7 +198,7 @@ Scene build_scene(const SceneFlags& o, const fs::path& data) {
       p.trajectory = trajectory(o.trajectory.value_or("training"), at, s.rig);
       s.people.push_back(std::move(p));
     } else if (o.trajectory || o.at) {
-      throw Error("--trajectory and --at need a target (not --target none)");
+      throw FlagError("--trajectory and --at need a target (not --target none)");
     }
   }
   if (o.others && *o.others > 0) {

@@ -9,6 +9,7 @@
 #include <optional>
 #include <string>
 
+#include "io/frame_source.hpp"
 #include "sim/scene.hpp"
 
 namespace headtrack::sim {
@@ -34,9 +35,16 @@ struct SceneFlags {
   std::optional<double> white_level;
 };
 
+// A flag's value that cannot be read or flags that do not go together (a usage error of the command
+// line, which exits 2), as opposed to a file that is missing or malformed.
+class FlagError : public io::InputError {
+ public:
+  using io::InputError::InputError;
+};
+
 // The scene the flags describe. `data`: the shared data folder (faces, videos, Middlebury; empty when
-// there is none). Throws io::InputError naming the flag (--target, --trajectory, ...) and what is wrong,
-// or the scene file's own errors.
+// there is none). Throws FlagError naming the flag (--target, --trajectory, ...) and what is wrong, or
+// io::InputError with the scene file's own errors.
 Scene build_scene(const SceneFlags& flags, const std::filesystem::path& data);
 
 }  // namespace headtrack::sim
