@@ -16,6 +16,7 @@ set(HEADTRACK_SANITIZE "" CACHE STRING "Sanitizers: empty, address (address+unde
 set_property(CACHE HEADTRACK_SANITIZE PROPERTY STRINGS "" address thread)
 
 list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)
+include(GNUInstallDirs)
 include(HeadtrackBuild)
 
 find_package(Threads REQUIRED)

@@ -16,3 +16,5 @@ target_link_libraries(headtrack PRIVATE headtrack::engine headtrack::stages head
 if(HEADTRACK_BUILD_BENCH)
   target_link_libraries(headtrack PRIVATE headtrack_bench)
 endif()
+# cmake --install: the program (the receiver library installs itself, engine/output/receiver).
+install(TARGETS headtrack RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

@@ -61,7 +61,7 @@ void output(Outputs& out, FrameWork& w) {
     output::HeadtrackPacket p;
     p.frame_id = w.info.frame_id;
     p.camera_ns = w.info.left_timestamp_ns;
-    p.mode = w.record.mode;
+    p.mode = output::packet_mode(w.record.mode);
     p.side = output::wire_side(w.pose.side);
     p.valid = w.pose.valid;
     p.confidence = static_cast<float>(w.pose.confidence);

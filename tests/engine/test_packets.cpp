@@ -2,6 +2,11 @@
 
 #include <gtest/gtest.h>
 
+#include <filesystem>
+#include <fstream>
+#include <regex>
+#include <sstream>
+#include <string>
 #include <vector>
 
 namespace headtrack::engine::output {
@@ -35,7 +40,7 @@ HeadtrackPacket sample() {
   p.frame_id = 0x0102030405060708;
   p.camera_ns = -5;
   p.send_ns = 123456789;
-  p.mode = Mode::track;
+  p.mode = packet::Mode::track;
   p.side = Side::right;
   p.valid = true;
   p.confidence = 3.25f;
@@ -79,11 +84,11 @@ TEST(HeadtrackPacket, RoundTrips) {
   EXPECT_EQ(decode_headtrack(encode_headtrack(p)), p);
   HeadtrackPacket lost;
   lost.frame_id = 3;
-  lost.mode = Mode::recognize;
+  lost.mode = packet::Mode::recognize;
   EXPECT_EQ(decode_headtrack(encode_headtrack(lost)), lost);
 }
 
-TEST(HeadtrackPacket, LongerPacketsOfALaterLayoutAreRead) {
+TEST(HeadtrackPacket, LongerPacketsAreRead) {
   auto b = encode_headtrack(sample());
   std::vector<uint8_t> longer(b.begin(), b.end());
   longer.resize(100, 0xAA);
@@ -109,8 +114,11 @@ TEST(HeadtrackPacket, BadPacketsSayWhy) {
   magic[0] = 'X';
   expect_error(magic, "magic");
   auto version = g;
-  version[4] = 2;
-  expect_error(version, "version 2");
+  version[4] = 0;
+  expect_error(version, "version 0");
+  auto declared = g;
+  declared[6] = 80;  // a size that does not cover version 1
+  expect_error(declared, "header says 80");
   auto mode = g;
   mode[32] = 9;
   expect_error(mode, "mode 9");
@@ -119,14 +127,53 @@ TEST(HeadtrackPacket, BadPacketsSayWhy) {
   expect_error(side, "side 3");
 }
 
-TEST(HeadtrackPacket, OpentrackPoseIsTheSmoothedPositionInCm) {
+TEST(HeadtrackPacket, ALaterVersionIsReadForTheFieldsOfVersionOne) {
+  auto b = encode_headtrack(sample());
+  std::vector<uint8_t> v2(b.begin(), b.end());
+  v2.resize(96, 0x55);  // a later version appends fields
+  v2[4] = 2;
+  v2[6] = 96;
+  auto want = sample();
+  want.version = 2;
+  EXPECT_EQ(decode_headtrack(v2), want);
+}
+
+TEST(HeadtrackPacket, OpentrackPoseIsTheSmoothedPositionInOpentracksConvention) {
+  // The camera frame has y down; opentrack's trackers send y up (TY = -y), x and z as the camera's.
   const auto o = to_opentrack(sample());
   EXPECT_DOUBLE_EQ(o.x_cm, 1.1);
-  EXPECT_DOUBLE_EQ(o.y_cm, -2.1);
+  EXPECT_DOUBLE_EQ(o.y_cm, 2.1);
   EXPECT_DOUBLE_EQ(o.z_cm, 60.15);
   EXPECT_EQ(o.yaw_deg, 0);
   EXPECT_EQ(o.pitch_deg, 0);
   EXPECT_EQ(o.roll_deg, 0);
+  // A head above the camera's axis (negative camera y) is positive TY.
+  EXPECT_GT(packet::opentrack_pose({0, -100, 600}).y_cm, 0);
+}
+
+std::string readme() {
+  std::ifstream in(std::filesystem::path(HEADTRACK_SOURCE_DIR) / "README.md");
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+// The packet is specified once, in packet.hpp (kLayout); README.md's table for users must say the same.
+TEST(HeadtrackPacket, TheReadmeTableIsTheLayout) {
+  const std::string text = readme();
+  ASSERT_FALSE(text.empty());
+  std::size_t covered = 0;
+  for (const auto& f : packet::kLayout) {
+    const std::regex row("\\| (\\d+) \\| (\\d+) \\| `" + std::string(f.name) + "` \\|");
+    std::smatch m;
+    ASSERT_TRUE(std::regex_search(text, m, row)) << "README.md has no row for " << f.name;
+    EXPECT_EQ(std::stoul(m[1].str()), f.offset) << f.name;
+    EXPECT_EQ(std::stoul(m[2].str()), f.size) << f.name;
+    EXPECT_EQ(f.offset, covered) << f.name << " follows the field before it";
+    covered = f.offset + f.size;
+  }
+  EXPECT_EQ(covered, kHeadtrackPacketSize);
+  EXPECT_NE(text.find("headtrack packet, version " + std::to_string(kHeadtrackVersion)), std::string::npos);
 }
 
 }  // namespace

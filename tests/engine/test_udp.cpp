@@ -126,14 +126,14 @@ TEST(PoseOutput, SendsBothPacketsToTheirPorts) {
   // A frame without a position: the headtrack packet only.
   HeadtrackPacket lost;
   lost.frame_id = 1;
-  lost.mode = Mode::recognize;
+  lost.mode = packet::Mode::recognize;
   lost.valid = false;
   const int64_t sent_lost = out.send(lost);
 
   HeadtrackPacket found;
   found.frame_id = 2;
   found.camera_ns = 777;
-  found.mode = Mode::track;
+  found.mode = packet::Mode::track;
   found.side = Side::left;
   found.valid = true;
   found.confidence = 4.5f;
@@ -159,7 +159,7 @@ TEST(PoseOutput, SendsBothPacketsToTheirPorts) {
   ASSERT_EQ(o.size(), kOpentrackPacketSize);
   const auto pose = decode_opentrack(o);
   EXPECT_DOUBLE_EQ(pose.x_cm, 10.2);
-  EXPECT_DOUBLE_EQ(pose.y_cm, 4.8);
+  EXPECT_DOUBLE_EQ(pose.y_cm, -4.8);  // opentrack: y up
   EXPECT_DOUBLE_EQ(pose.z_cm, 64.0);
   EXPECT_EQ(pose.yaw_deg, 0);
   EXPECT_EQ(out.opentrack().sent(), 1u);
