@@ -71,10 +71,6 @@ Sizes sizes_of(const DemoArgs& a) {
   return a.quick ? Sizes{128, 16, 120} : Sizes{512, 32, 300};
 }
 
-double seconds_since(Clock::time_point t) {
-  return std::chrono::duration<double>(Clock::now() - t).count();
-}
-
 // Counts the datagrams that arrive on one local UDP port, on its own thread, while the tracker sends.
 class UdpCounter {
  public:

@@ -9,6 +9,7 @@
 
 #include <algorithm>
 #include <atomic>
+#include <chrono>
 #include <cstdio>
 
 #include "capture/backend.hpp"
@@ -17,6 +18,7 @@
 #include "engine/core/latency_record.hpp"
 #include "engine/flow/session.hpp"
 #include "engine/output/udp_sender.hpp"
+#include "headtrack/kernels/cpu.hpp"
 #include "input/open_input.hpp"
 #include "interrupt.hpp"
 #include "log.hpp"
@@ -40,6 +42,7 @@ struct TrackArgs {
   int roi_margin = -1;                  // >= 0: region-of-interest feedback with this margin (cameras)
   double roi_fps = -1;                  // >= 0 given: the cameras' rate while a region is held (0: fps)
   std::string camera_clock = "camera";  // or "realtime": camera timestamps are this host's CLOCK_REALTIME
+  double pace = 0;                      // > 0: replay at this multiple of the recorded pace (io::PacedSource)
 };
 
 // Ctrl-C or SIGTERM ends a live run cleanly (the poses file and the latency log are finished): the
@@ -47,6 +50,21 @@ struct TrackArgs {
 std::atomic<engine::flow::Session*> g_live_session{nullptr};
 void stop_live_session() {
   if (auto* session = g_live_session.load()) session->request_stop();  // atomic stores: signal-safe
+}
+
+// The calibration a run uses (for --verbose).
+std::string rig_calibration_file(const TrackArgs& a) {
+  const auto f =
+      track::find_calibration(a.input, a.calib.empty() ? std::nullopt : std::optional<fs::path>(a.calib));
+  return f ? f->string() : std::string("none");
+}
+
+// The config in force on one line (for --verbose).
+std::string config_line(const track::TrackerConfig& c) {
+  std::string s;
+  for (const auto& f : track::tracker_config_fields())
+    s += fmt::format("{}{}={:g}", s.empty() ? "" : " ", f.name, f.value(c));
+  return s;
 }
 
 // What became of every frame the cameras delivered: received = 2 x paired + dropped + waiting.
@@ -85,6 +103,8 @@ void run_track(const TrackArgs& a) {
     throw UsageError(
         "--roi-fps needs --roi-margin: the region rate is the cameras' rate while they read a region "
         "of interest");
+  if (a.pace > 0 && input::is_camera_input(a.input))
+    throw UsageError("--pace replays a recording at its own rate; live cameras keep theirs: " + a.input);
   if (a.roi_margin >= 0 && (!input::is_camera_input(a.input) ||
                             capture::parse_camera_spec(a.input).layout != capture::CameraSpec::Layout::kPair))
     throw UsageError(
@@ -94,6 +114,7 @@ void run_track(const TrackArgs& a) {
   engine::flow::SessionDescription d;
   d.input = a.input;
   d.input_options.files.fps = a.fps;
+  d.pace = a.pace;
   capture::CaptureOptions& co = d.input_options.cameras;
   if (a.fps > 0) co.fps = a.fps;
   co.realtime_priority = a.realtime;
@@ -130,16 +151,32 @@ void run_track(const TrackArgs& a) {
     throw Error(std::string("--roi-fps ") + fmt::format("{:g}", a.roi_fps) + ": " + e.what());
   }
   const bool live = session->is_live();
+  const io::FrameSource& source = session->source();
+  log::debug("source {}: {}x{}, {:g} fps, {}", source.describe(), source.size().width, source.size().height,
+             source.fps(), live ? "live" : fmt::format("{} frames", source.frame_count()));
+  if (a.pace > 0) log::debug("paced at {:g} x the recorded rate", a.pace);
+  const track::Rig& rig = session->rig();
+  log::debug("calibration {}: focal {:.2f} px, baseline {:.2f}{}", rig_calibration_file(a),
+             rig.rectification.focal_px, rig.rectification.baseline,
+             a.shading.empty() ? "" : ", shading " + a.shading);
+  const track::Profile& profile = session->profile();
+  log::debug("profile {} in {}: face {}x{}; tracker config {}: {}", a.user, a.profiles, profile.face.width,
+             profile.face.height, a.config.empty() ? "the defaults" : a.config, config_line(d.tracker));
+  log::debug("kernels: {}", kernels::level_name(kernels::active_level()));
+  if (d.udp)
+    log::debug("UDP: opentrack packets to {}, headtrack packets to {}", d.udp->opentrack.to_string(),
+               d.udp->headtrack ? d.udp->headtrack->to_string() : std::string("nowhere"));
   TerminalProgress progress;
-  const int64_t total = a.frames >= 0 ? a.frames : session->source().frame_count();
+  const auto started = std::chrono::steady_clock::now();
+  const int64_t total = a.frames >= 0 ? a.frames : source.frame_count();
   engine::flow::SessionResult r;
   {
     std::optional<InterruptGuard> signals;
     g_live_session.store(&*session);
     if (live) signals.emplace(&stop_live_session);
     r = session->run([&](const engine::flow::FrameWork& w) {
-      progress.show(fmt::format("tracking: frame {}/{} ({})", w.pose.frame_id + 1, total,
-                                headtrack::to_string(w.pose.mode)));
+      progress.show(tracking_progress(w.pose.frame_id + 1, total, seconds_since(started),
+                                      headtrack::to_string(w.pose.mode)));
     });
     signals.reset();
     g_live_session.store(nullptr);
@@ -152,6 +189,9 @@ void run_track(const TrackArgs& a) {
              r.located, r.valid, r.tracking, r.first_lock);
   if (d.poses) fmt::print("poses: {}\n", a.poses);
   if (d.latency_log) fmt::print("latency log: {} ({} records lost)\n", a.latency_log, r.latency_lost);
+  if (r.paced)
+    fmt::print("paced at {:g} x the recorded rate: {} frames late by more than 2 ms (latest {:.1f} ms)\n",
+               a.pace, r.paced->late, static_cast<double>(r.paced->max_late_ns) / 1e6);
   if (live) {
     std::string heads;
     for (size_t i = 1; i < stats.dropped.size(); ++i)
@@ -214,6 +254,11 @@ void add_track_command(CLI::App& app) {
          "(Aravis's fake cameras), so the latency log has camera -> output")
       ->check(CLI::IsMember({"camera", "realtime"}))
       ->capture_default_str();
+  cmd->add_flag("--pace{1}", a->pace,
+                "Replay the recording at its own frame rate (each frame handed to the tracker at its "
+                "timestamp), to drive opentrack or a display in real time; --pace=2 twice as fast, "
+                "--pace=0.5 half (default: as fast as it goes)")
+      ->check(CLI::Range(0.01, 100.0));
   auto* serial = cmd->add_flag("--serial", a->serial,
                                "Run every stage one after the other on one thread instead of the flow graph");
   cmd->add_option("--threads", a->threads, "Worker threads of the flow graph (default: every core)")

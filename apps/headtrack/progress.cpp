@@ -4,6 +4,8 @@
 
 #include <cstdio>
 
+#include <fmt/format.h>
+
 #include "log.hpp"
 
 namespace headtrack::app {
@@ -27,6 +29,16 @@ void TerminalProgress::show(const std::string& line, bool last) {
   std::fprintf(stderr, "\r%s\x1b[K", line.c_str());
   std::fflush(stderr);
   log::set_progress_drawn(!line.empty());
+}
+
+std::string tracking_progress(int64_t frames, int64_t total, double seconds, const char* mode) {
+  if (total >= 0) return fmt::format("tracking: frame {}/{} ({})", frames, total, mode);
+  return fmt::format("tracking: frame {}, {:.1f} s, {:.0f} fps ({})", frames, seconds,
+                     seconds > 0 ? static_cast<double>(frames) / seconds : 0.0, mode);
+}
+
+double seconds_since(std::chrono::steady_clock::time_point t) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t).count();
 }
 
 }  // namespace headtrack::app

@@ -4,6 +4,7 @@
 #pragma once
 
 #include <chrono>
+#include <cstdint>
 #include <string>
 
 namespace headtrack::app {
@@ -24,5 +25,11 @@ class TerminalProgress {
   bool drawn_ = false;
   std::chrono::steady_clock::time_point last_{};
 };
+
+// The progress line of a tracking run: "frame 120/300 (track)" when the length is known, else (live
+// cameras) "frame 5230, 26.1 s, 200 fps (track)".
+std::string tracking_progress(int64_t frames, int64_t total, double seconds, const char* mode);
+
+double seconds_since(std::chrono::steady_clock::time_point t);
 
 }  // namespace headtrack::app

@@ -44,8 +44,18 @@ capture::RoiPlanner make_roi_planner(const track::Rig& rig, const track::Tracker
 
 Session::Session(const SessionDescription& description) : d_(description) {
   input_ = input::open_input(d_.input, d_.input_options);
-  source_ = input_.source.get();
   live_ = input_.live;
+  if (d_.pace > 0) {
+    if (live_ != nullptr || input_.source->frame_count() < 0)
+      throw io::InputError("--pace replays a recording at its own rate; live cameras keep theirs: " +
+                           d_.input);
+    io::PaceOptions po;
+    po.speed = d_.pace;
+    auto paced = std::make_unique<io::PacedSource>(std::move(input_.source), po);
+    paced_ = paced.get();
+    input_.source = std::move(paced);
+  }
+  source_ = input_.source.get();
   owned_rig_.emplace(track::open_rig(d_.input, source_->size(), d_.calib, d_.shading));
   rig_ = &*owned_rig_;
   owned_profile_.emplace(track::load_profile(d_.profiles, d_.user, rig_->id));
@@ -143,6 +153,7 @@ SessionResult Session::run(const std::function<void(const FrameWork&)>& on_pose)
   }
   if (live_ != nullptr) r.capture = live_->stats();
   if (regions_) r.regions = regions_->stats();
+  if (paced_ != nullptr) r.paced = paced_->stats();
   if (live_ != nullptr) live_->set_region_feedback(nullptr);
   return r;
 }

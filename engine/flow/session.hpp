@@ -25,6 +25,7 @@
 #include "engine/flow/region_feedback.hpp"
 #include "engine/output/udp_sender.hpp"
 #include "input/open_input.hpp"
+#include "io/paced_source.hpp"
 #include "prediction/pose_predictor.hpp"
 #include "track/pose_csv.hpp"
 #include "track/profile.hpp"
@@ -37,6 +38,10 @@ struct SessionDescription {
   // The input: a spelling of stages/input (a recording, videos, images, or cameras NAME:LEFT,RIGHT).
   std::string input;
   input::InputOptions input_options;
+  // > 0: a recording is handed to the runner at its own frame rate times this (io::PacedSource: frame
+  // i at its timestamp / pace), to drive opentrack or a display in real time; 0: as fast as it goes.
+  // Live cameras keep their own rate (refused).
+  double pace = 0;
   // The rig: the stereo calibration (default: calib.yml of a recording) and a shading calibration.
   std::optional<std::filesystem::path> calib;
   std::optional<std::filesystem::path> shading;
@@ -82,6 +87,7 @@ struct SessionResult {
   uint64_t opentrack_sent = 0, opentrack_failed = 0, headtrack_sent = 0, headtrack_failed = 0;
   std::optional<capture::CaptureStats> capture;           // live cameras: every frame they delivered
   std::optional<capture::RegionRequests::Stats> regions;  // region feedback: the changes it asked for
+  std::optional<io::PacedSource::Stats> paced;            // pace > 0: frames late against the recording
 };
 
 class Session {
@@ -92,7 +98,7 @@ class Session {
   explicit Session(const SessionDescription& description);
 
   // From parts the caller owns and keeps alive (a preloaded recording, a rig and profile built once: the
-  // benchmarks and tests). The description's input, calib, shading, profiles and user are not used.
+  // benchmarks and tests). The description's input, calib, shading, profiles, user and pace are not used.
   Session(io::FrameSource& source, track::Rig& rig, const track::Profile& profile,
           std::optional<track::Background> background, const SessionDescription& description);
 
@@ -127,6 +133,7 @@ class Session {
   std::optional<track::Profile> owned_profile_;
   io::FrameSource* source_ = nullptr;
   capture::LiveSource* live_ = nullptr;
+  io::PacedSource* paced_ = nullptr;  // pace > 0: the source, wrapping the input's
   track::Rig* rig_ = nullptr;
   const track::Profile* profile_ = nullptr;
 

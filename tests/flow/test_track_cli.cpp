@@ -1,6 +1,7 @@
 // `headtrack track`: the flow graph by default, the serial runner with --serial, the same poses file.
 #include <gtest/gtest.h>
 
+#include <chrono>
 #include <fstream>
 #include <sstream>
 #include <string>
@@ -64,6 +65,25 @@ TEST(TrackCli, RunsTheGraphByDefaultAndTheSerialRunnerOnRequest) {
   const auto bad = test::run_command(base + " --serial --threads 2");
   EXPECT_NE(bad.status, 0) << bad.output;
   EXPECT_NE(bad.output.find("--threads"), std::string::npos) << bad.output;
+
+  // --pace: the recording's 60 frames at 30 fps, at 4 x: no sooner than 59 / 30 / 4 s after the first
+  // frame (a lower bound only), and the same poses as the run at full speed.
+  const auto t0 = std::chrono::steady_clock::now();
+  const auto paced = test::run_command(base + " --pace=4 -v --poses " + q(root / "paced.csv"));
+  const double took = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  ASSERT_EQ(paced.status, 0) << paced.output;
+  EXPECT_GE(took, 59.0 / 30.0 / 4.0) << paced.output;
+  EXPECT_NE(paced.output.find("paced at 4 x the recorded rate"), std::string::npos) << paced.output;
+  std::ifstream c(root / "paced.csv");
+  EXPECT_EQ(std::string((std::istreambuf_iterator<char>(c)), {}), ga);
+  // --verbose says what the run opened; --quiet leaves the notes and debug lines out.
+  EXPECT_NE(paced.output.find("headtrack: debug: source recording:"), std::string::npos) << paced.output;
+  EXPECT_NE(paced.output.find("headtrack: debug: profile u"), std::string::npos) << paced.output;
+  const auto quiet = test::run_command(base + " -q --frames 5");
+  ASSERT_EQ(quiet.status, 0) << quiet.output;
+  EXPECT_EQ(quiet.output.find("headtrack: "), std::string::npos) << quiet.output;
+  EXPECT_NE(quiet.output.find("5 frames in"), std::string::npos)
+      << "the results still print: " << quiet.output;
 }
 
 }  // namespace
