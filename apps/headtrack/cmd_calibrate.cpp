@@ -8,6 +8,7 @@
 #include <cmath>
 #include <filesystem>
 #include <memory>
+#include <optional>
 #include <regex>
 #include <string>
 
@@ -98,8 +99,8 @@ struct CheckOptions {
 // and after rectification a corner should sit on the same row in both images.
 void run_check(const CheckOptions& o) {
   const calib::Board board = parse_board(o.board, o.square);
-  const calib::StereoCalibration c = calib::load_calibration(o.calib);
   const calib::StereoViews views = detect(o.pairs, board);
+  const calib::StereoCalibration c = calib::load_calibration_spec(o.calib, views.image_size);
   if (views.image_size != c.image_size) {
     throw Error(fmt::format("--pairs {}: images are {}x{} but {} is for {}x{}", o.pairs,
                             views.image_size.width, views.image_size.height, o.calib, c.image_size.width,
@@ -114,6 +115,70 @@ void run_check(const CheckOptions& o) {
     fmt::print("  {:>8} {:>12.4f} {:>9.3f} {:>9.2f} {:>11.3f} {:>9.1f}\n", v.name, k.mean_square,
                100 * k.mean_error, 100 * k.worst_error, k.row_diff_px, k.depth);
   }
+}
+
+// ---- calibrate import / export (OpenCV's stereo_calib files) --------------------------------------
+
+std::optional<cv::Size> parse_size(const std::string& text, const char* flag) {
+  if (text.empty()) return std::nullopt;
+  static const std::regex kSize(R"((\d{1,5})[xX](\d{1,5}))");
+  std::smatch m;
+  if (!std::regex_match(text, m, kSize) || std::stoi(m[1]) < 1 || std::stoi(m[2]) < 1)
+    throw UsageError(fmt::format("{} {}: expected WIDTHxHEIGHT in pixels, e.g. 640x480", flag, text));
+  return cv::Size(std::stoi(m[1]), std::stoi(m[2]));
+}
+
+// Refuses an existing output without --force, and an output folder that does not exist.
+void check_output(const fs::path& out, bool force, const char* flag) {
+  std::error_code ec;
+  if (fs::exists(out, ec) && !force)
+    throw Error(fmt::format("{} {} already exists (use --force to replace it)", flag, out.string()));
+  const fs::path dir = out.has_parent_path() ? out.parent_path() : fs::path(".");
+  if (!fs::is_directory(dir, ec))
+    throw Error(fmt::format("{} {}: folder {} does not exist", flag, out.string(), dir.string()));
+}
+
+void print_summary(const calib::StereoCalibration& c) {
+  const calib::Rectification r = calib::rectify(c);
+  fmt::print(
+      "{}x{}, focal lengths {:.2f} / {:.2f} px, baseline {:.4f} (units of the board), rectified focal "
+      "length {:.2f} px\n",
+      c.image_size.width, c.image_size.height, c.K1.at<double>(0, 0), c.K2.at<double>(0, 0), r.baseline,
+      r.focal_px);
+}
+
+struct ImportOptions {
+  std::string intrinsics, extrinsics, image_size, out;
+  bool force = false;
+};
+
+void run_import(const ImportOptions& o) {
+  const fs::path out(o.out);
+  check_output(out, o.force, "--out");
+  const calib::StereoCalibration c =
+      calib::load_opencv_calibration(o.intrinsics, o.extrinsics, parse_size(o.image_size, "--image-size"));
+  print_summary(c);
+  calib::save_calibration(c, out);
+  fmt::print("wrote {}\n", o.out);
+}
+
+struct ExportOptions {
+  std::string calib, out_dir;
+  bool force = false;
+};
+
+void run_export(const ExportOptions& o) {
+  const fs::path dir(o.out_dir);
+  std::error_code ec;
+  if (!fs::is_directory(dir, ec)) throw Error(fmt::format("--out-dir {}: no such folder", o.out_dir));
+  const fs::path in = dir / "intrinsics.yml", ex = dir / "extrinsics.yml";
+  check_output(in, o.force, "--out-dir");
+  check_output(ex, o.force, "--out-dir");
+  const calib::StereoCalibration c = calib::load_calibration_spec(o.calib);
+  print_summary(c);
+  calib::save_opencv_calibration(c, in, ex);
+  fmt::print("wrote {} and {} (OpenCV's stereo_match reads them: -i={} -e={})\n", in.string(), ex.string(),
+             in.string(), ex.string());
 }
 
 // ---- calibrate shading ------------------------------------------------------------------------------
@@ -179,7 +244,9 @@ void run_shading(const ShadingOptions& o) {
 
 void add_calibrate_command(CLI::App& app) {
   auto* cmd = app.add_subcommand(
-      "calibrate", "Calibrate the stereo rig (chessboard pairs) or the shading (black and white recordings)");
+      "calibrate",
+      "Calibrate the stereo rig (chessboard pairs) or the shading (black and white recordings); import or "
+      "export OpenCV's stereo calibration files");
   cmd->require_subcommand(1);
 
   auto so = std::make_shared<StereoOptions>();
@@ -213,33 +280,61 @@ void add_calibrate_command(CLI::App& app) {
       ->required();
   check->callback([co] { run_check(*co); });
 
-  auto sh = std::make_shared<ShadingOptions>();
-  auto* shading = cmd->add_subcommand("shading",
-                                      "Shading calibration (thesis 4.2.3): per camera BLACK and WHITE, "
-                                      "each a 3x3 median of every frame, then their average");
-  shading->add_option("--black", sh->black, "Recording (or any source) of the covered lenses")->required();
-  shading
-      ->add_option("--white", sh->white, "Recording (or any source) of a flat matte board filling the view")
+  auto im = std::make_shared<ImportOptions>();
+  auto* import = cmd->add_subcommand("import",
+                                     "Import OpenCV's stereo calibration (samples/cpp/stereo_calib.cpp's "
+                                     "intrinsics.yml and extrinsics.yml) as a calib.yml");
+  import->add_option("--intrinsics", im->intrinsics, "OpenCV's intrinsics.yml (M1 D1 M2 D2)")->required();
+  import
+      ->add_option("--extrinsics", im->extrinsics,
+                   "OpenCV's extrinsics.yml (R T; R1 R2 P1 P2 Q are not read)")
       ->required();
-  shading
-      ->add_option(
-          "--out", sh->out,
-          "Folder to write: left_black.png left_white.png right_black.png right_white.png shading.yml")
-      ->required();
-  shading->add_option("--frames", sh->frames, "Frames averaged from each recording, at most (default 512)")
-      ->check(CLI::Range(1, 1 << 20));
-  shading->add_option("--constant", sh->constant, "Grey level of the corrected white field (default 230)")
-      ->check(CLI::Range(1.0, 255.0));
-  shading
-      ->add_option("--median-threshold", sh->median_threshold,
-                   "0 (default, the thesis): 3x3 median of every pixel; T > 0: only pixels that differ from "
-                   "their 3x3 median by more than T (keeps a per-pixel fixed pattern); -1: no median")
-      ->check(CLI::Range(-1, 255));
-  shading->add_flag("--force", sh->force, "Replace --out if it exists");
-  shading->callback([sh] { run_shading(*sh); });
-}
+  import->add_option("--image-size", im->image_size,
+                     "WIDTHxHEIGHT of the images it was made from (OpenCV's files do not say; needed unless "
+                     "intrinsics.yml has image_size)");
+  import->add_option("--out", im->out, "calib.yml to write")->required();
+  import->add_flag("--force", im->force, "Replace --out if it exists");
+  import->callback([im] { run_import(*im);
+});
+import->footer(
+    "track, train, background and calibrate check also take the pair directly, the image size then\n"
+    "from the frames: --calib intrinsics.yml,extrinsics.yml");
+
+auto ex = std::make_shared<ExportOptions>();
+auto* exp =
+    cmd->add_subcommand("export",
+                        "Write a calibration as OpenCV's intrinsics.yml and extrinsics.yml, which its "
+                        "stereo_match sample (and anything reading those names) reads");
+exp->add_option("--calib", ex->calib, "The calibration (calib.yml)")->required();
+exp->add_option("--out-dir", ex->out_dir, "Folder for intrinsics.yml and extrinsics.yml")->required();
+exp->add_flag("--force", ex->force, "Replace them if they exist");
+exp->callback([ex] { run_export(*ex); });
+
+auto sh = std::make_shared<ShadingOptions>();
+auto* shading = cmd->add_subcommand("shading",
+                                    "Shading calibration (thesis 4.2.3): per camera BLACK and WHITE, "
+                                    "each a 3x3 median of every frame, then their average");
+shading->add_option("--black", sh->black, "Recording (or any source) of the covered lenses")->required();
+shading->add_option("--white", sh->white, "Recording (or any source) of a flat matte board filling the view")
+    ->required();
+shading
+    ->add_option("--out", sh->out,
+                 "Folder to write: left_black.png left_white.png right_black.png right_white.png shading.yml")
+    ->required();
+shading->add_option("--frames", sh->frames, "Frames averaged from each recording, at most (default 512)")
+    ->check(CLI::Range(1, 1 << 20));
+shading->add_option("--constant", sh->constant, "Grey level of the corrected white field (default 230)")
+    ->check(CLI::Range(1.0, 255.0));
+shading
+    ->add_option("--median-threshold", sh->median_threshold,
+                 "0 (default, the thesis): 3x3 median of every pixel; T > 0: only pixels that differ from "
+                 "their 3x3 median by more than T (keeps a per-pixel fixed pattern); -1: no median")
+    ->check(CLI::Range(-1, 255));
+shading->add_flag("--force", sh->force, "Replace --out if it exists");
+shading->callback([sh] { run_shading(*sh); });
+}  // namespace
 
 const CommandRegistration kRegistration{30, add_calibrate_command};
 
-}  // namespace
+}  // namespace headtrack::app
 }  // namespace headtrack::app

@@ -12,6 +12,7 @@
 
 #include "io/atomic_file.hpp"
 #include "io/frame_source.hpp"
+#include "io/yaml.hpp"
 
 namespace headtrack::calib {
 namespace {
@@ -101,9 +102,7 @@ cv::Mat read_matrix(const cv::FileStorage& store, const char* name, const fs::pa
   return m;
 }
 
-}  // namespace
-
-StereoCalibration load_calibration(const fs::path& file) {
+cv::FileStorage open_store(const fs::path& file) {
   std::error_code ec;
   if (!fs::exists(file, ec)) throw io::InputError(fmt::format("{}: no such calibration file", file.string()));
   if (fs::is_directory(file, ec))
@@ -111,24 +110,45 @@ StereoCalibration load_calibration(const fs::path& file) {
   if (::access(file.c_str(), R_OK) != 0) {
     throw io::InputError(fmt::format("{}: cannot read: {}", file.string(), std::strerror(errno)));
   }
-  cv::FileStorage store;
-  try {
-    store.open(file.string(), cv::FileStorage::READ | cv::FileStorage::FORMAT_AUTO);
-  } catch (const cv::Exception& e) {
-    throw io::InputError(
-        fmt::format("{}: not a readable OpenCV FileStorage file ({})", file.string(), e.msg));
-  }
-  if (!store.isOpened())
-    throw io::InputError(fmt::format("{}: not a readable OpenCV FileStorage file", file.string()));
+  return io::open_yaml(file, "calibration");
+}
 
-  StereoCalibration c;
+// image_size of a file, or `fallback` when it has none; refused when malformed.
+std::optional<cv::Size> read_size(const cv::FileStorage& store, const fs::path& file) {
   const cv::FileNode size = store["image_size"];
-  if (size.empty() || size.isNone())
-    throw io::InputError(fmt::format("{}: image_size is missing", file.string()));
+  if (size.empty() || size.isNone()) return std::nullopt;
   if (!size.isSeq() || size.size() != 2 || !size[0].isInt() || !size[1].isInt()) {
     throw io::InputError(fmt::format("{}: image_size must be [width, height]", file.string()));
   }
-  c.image_size = cv::Size(static_cast<int>(size[0]), static_cast<int>(size[1]));
+  return cv::Size(static_cast<int>(size[0]), static_cast<int>(size[1]));
+}
+
+void to_doubles(StereoCalibration& c) {
+  c.K1 = to_double(c.K1, 3);
+  c.K2 = to_double(c.K2, 3);
+  c.D1 = to_double(c.D1, 1);
+  c.D2 = to_double(c.D2, 1);
+  c.R = to_double(c.R, 3);
+  c.T = to_double(c.T, 3);
+}
+
+constexpr const char* kOpencvPairHint =
+    "OpenCV's stereo_calib sample names these M1 D1 M2 D2 in intrinsics.yml and R T in extrinsics.yml: "
+    "pass --calib intrinsics.yml,extrinsics.yml (or headtrack calibrate import)";
+
+}  // namespace
+
+StereoCalibration load_calibration(const fs::path& file, std::optional<cv::Size> image_size) {
+  cv::FileStorage store = open_store(file);
+  StereoCalibration c;
+  const bool opencv_names = store["K1"].empty() && !store["M1"].empty();
+  if (opencv_names)
+    throw io::InputError(fmt::format("{}: K1 is missing; {}", file.string(), kOpencvPairHint));
+  const auto size = read_size(store, file);
+  if (!size && !image_size)
+    throw io::InputError(
+        fmt::format("{}: image_size is missing (the size of the images it was made for)", file.string()));
+  c.image_size = size ? *size : *image_size;
   c.K1 = read_matrix(store, "K1", file);
   c.D1 = read_matrix(store, "D1", file);
   c.K2 = read_matrix(store, "K2", file);
@@ -137,12 +157,7 @@ StereoCalibration load_calibration(const fs::path& file) {
   c.T = read_matrix(store, "T", file);
   if (auto e = check_calibration(c); !e.empty())
     throw io::InputError(fmt::format("{}: {}", file.string(), e));
-  c.K1 = to_double(c.K1, 3);
-  c.K2 = to_double(c.K2, 3);
-  c.D1 = to_double(c.D1, 1);
-  c.D2 = to_double(c.D2, 1);
-  c.R = to_double(c.R, 3);
-  c.T = to_double(c.T, 3);
+  to_doubles(c);
 
   // The optional quality fields: read when present, refused when present and malformed.
   auto& q = c.quality;
@@ -207,6 +222,77 @@ void save_calibration(const StereoCalibration& calib, const fs::path& file) {
     store << "]";
   }
   io::write_file_atomically(file, store.releaseAndGetString());
+}
+
+StereoCalibration load_opencv_calibration(const fs::path& intrinsics, const fs::path& extrinsics,
+                                          std::optional<cv::Size> image_size) {
+  cv::FileStorage in = open_store(intrinsics);
+  cv::FileStorage ex = open_store(extrinsics);
+  StereoCalibration c;
+  const auto size = read_size(in, intrinsics);
+  if (size && image_size && *size != *image_size)
+    throw io::InputError(fmt::format("{}: image_size {}x{}, the frames are {}x{}", intrinsics.string(),
+                                     size->width, size->height, image_size->width, image_size->height));
+  if (!size && !image_size)
+    throw io::InputError(
+        fmt::format("{}: OpenCV's calibration files hold no image size: give it (--image-size WxH), or use "
+                    "the calibration "
+                    "with a recording or cameras, whose frames give it",
+                    intrinsics.string()));
+  c.image_size = size ? *size : *image_size;
+  for (const auto& [name, m] :
+       {std::pair{"M1", &c.K1}, std::pair{"D1", &c.D1}, std::pair{"M2", &c.K2}, std::pair{"D2", &c.D2}}) {
+    *m = read_matrix(in, name, intrinsics);
+    if (m->empty()) {
+      const bool swapped = !in["R"].empty() || !ex["M1"].empty();
+      throw io::InputError(
+          fmt::format("{}: {} is missing (OpenCV's intrinsics.yml holds M1 D1 M2 D2{})", intrinsics.string(),
+                      name, swapped ? "; are intrinsics and extrinsics the other way round?" : ""));
+    }
+  }
+  c.R = read_matrix(ex, "R", extrinsics);
+  c.T = read_matrix(ex, "T", extrinsics);
+  if (c.R.empty() || c.T.empty())
+    throw io::InputError(fmt::format("{}: {} is missing (OpenCV's extrinsics.yml holds R T R1 R2 P1 P2 Q)",
+                                     extrinsics.string(), c.R.empty() ? "R" : "T"));
+  // The messages name OpenCV's fields, as the files do.
+  if (auto e = check_calibration(c); !e.empty()) {
+    for (const auto& [ours, theirs] : {std::pair{"K1", "M1"}, std::pair{"K2", "M2"}})
+      if (e.rfind(ours, 0) == 0) e = theirs + e.substr(2);
+    const bool in_extrinsics = e.rfind("R ", 0) == 0 || e.rfind("T ", 0) == 0;
+    throw io::InputError(fmt::format("{}: {}", (in_extrinsics ? extrinsics : intrinsics).string(), e));
+  }
+  to_doubles(c);
+  return c;
+}
+
+void save_opencv_calibration(const StereoCalibration& calib, const fs::path& intrinsics,
+                             const fs::path& extrinsics) {
+  if (auto e = check_calibration(calib); !e.empty())
+    throw std::invalid_argument(fmt::format("cannot save calibration to {}: {}", intrinsics.string(), e));
+  const Rectification r = rectify(calib);
+  cv::FileStorage in(".yml", cv::FileStorage::WRITE | cv::FileStorage::MEMORY);
+  in.writeComment("headtrack stereo calibration in OpenCV's stereo_calib names (cameras 1 left, 2 right)");
+  in << "M1" << to_double(calib.K1, 3) << "D1" << to_double(calib.D1, 1);
+  in << "M2" << to_double(calib.K2, 3) << "D2" << to_double(calib.D2, 1);
+  in << "image_size" << calib.image_size;
+  cv::FileStorage ex(".yml", cv::FileStorage::WRITE | cv::FileStorage::MEMORY);
+  ex.writeComment(
+      "right camera from left (x_r = R x_l + T), T in board units; the rectification headtrack uses");
+  ex << "R" << to_double(calib.R, 3) << "T" << to_double(calib.T, 3);
+  ex << "R1" << r.R1 << "R2" << r.R2 << "P1" << r.P1 << "P2" << r.P2 << "Q" << r.Q;
+  io::write_file_atomically(intrinsics, in.releaseAndGetString());
+  io::write_file_atomically(extrinsics, ex.releaseAndGetString());
+}
+
+StereoCalibration load_calibration_spec(const std::string& spec, std::optional<cv::Size> image_size) {
+  std::error_code ec;
+  const auto comma = spec.find(',');
+  if (comma == std::string::npos || fs::exists(spec, ec)) return load_calibration(spec, image_size);
+  const std::string a = spec.substr(0, comma), b = spec.substr(comma + 1);
+  if (a.empty() || b.empty() || b.find(',') != std::string::npos)
+    throw io::InputError("calibration '" + spec + "': expected FILE or INTRINSICS,EXTRINSICS");
+  return load_opencv_calibration(a, b, image_size);
 }
 
 Rectification rectify(const StereoCalibration& calib) {

@@ -6,6 +6,7 @@
 
 #include <filesystem>
 #include <opencv2/core.hpp>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -31,7 +32,29 @@ struct StereoCalibration {
 
 // Throws io::InputError naming the file on a missing, unreadable or malformed calibration: a missing
 // field, a matrix of the wrong shape or type, a non-finite value, R not a rotation, a bad image size.
-StereoCalibration load_calibration(const std::filesystem::path& file);
+// `image_size` (the frames' size) stands in for a missing image_size field. A file with OpenCV's names
+// (M1 for K1) is refused with the hint to pass it as intrinsics.yml,extrinsics.yml.
+StereoCalibration load_calibration(const std::filesystem::path& file,
+                                   std::optional<cv::Size> image_size = std::nullopt);
+
+// OpenCV's own stereo calibration files, as its samples/cpp/stereo_calib.cpp writes them and
+// stereo_match.cpp reads them: intrinsics.yml (M1 D1 M2 D2) and extrinsics.yml (R T, and the
+// rectification R1 R2 P1 P2 Q, which headtrack derives itself and does not read). They hold no image
+// size: `image_size` gives it (the recording's, or --image-size); an image_size field in intrinsics.yml
+// (which save_opencv_calibration writes and OpenCV's readers ignore) is used when present and must
+// agree. Errors as load_calibration's, naming the file.
+StereoCalibration load_opencv_calibration(const std::filesystem::path& intrinsics,
+                                          const std::filesystem::path& extrinsics,
+                                          std::optional<cv::Size> image_size = std::nullopt);
+// Writes both files (each to a temporary name, then renamed) so that OpenCV's stereo_match can read a
+// headtrack calibration: M1 D1 M2 D2 and image_size; R T and this rectification's R1 R2 P1 P2 Q.
+void save_opencv_calibration(const StereoCalibration& calib, const std::filesystem::path& intrinsics,
+                             const std::filesystem::path& extrinsics);
+
+// A --calib value: "FILE" (headtrack's calib.yml) or "INTRINSICS,EXTRINSICS" (OpenCV's pair, see
+// load_opencv_calibration). `image_size`: the frames' size, for files that have none.
+StereoCalibration load_calibration_spec(const std::string& spec,
+                                        std::optional<cv::Size> image_size = std::nullopt);
 // Written to a temporary file and renamed, so an existing file is replaced whole or left as it was.
 // Throws io::InputError naming the file if it cannot be written, std::invalid_argument on a
 // calibration that load_calibration would refuse.

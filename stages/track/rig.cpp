@@ -26,7 +26,7 @@ Rig open_rig(const std::string& spec, cv::Size size, const std::optional<fs::pat
                          "': pass --calib calib.yml (headtrack calibrate stereo makes one)");
   }
   Rig rig;
-  rig.calibration = calib::load_calibration(*file);
+  rig.calibration = calib::load_calibration_spec(file->string(), size);
   if (rig.calibration.image_size != size) {
     throw io::InputError("'" + file->string() + "': calibration of " +
                          std::to_string(rig.calibration.image_size.width) + "x" +

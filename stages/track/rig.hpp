@@ -22,8 +22,9 @@ struct Rig {
   std::unique_ptr<CameraFrontEnd> left, right;
 };
 
-// The calibration file of a source: `explicit_calib` when given, else calib.yml inside a recording
-// folder (DIR or recording:DIR). Empty when there is neither.
+// The calibration file of a source: `explicit_calib` when given (headtrack's calib.yml, or OpenCV's
+// pair "intrinsics.yml,extrinsics.yml", whose missing image size is the frames'), else calib.yml inside
+// a recording folder (DIR or recording:DIR). Empty when there is neither.
 std::optional<std::filesystem::path> find_calibration(
     const std::string& source_spec, const std::optional<std::filesystem::path>& explicit_calib);
 
