@@ -34,9 +34,9 @@ cv::FileStorage open_yaml(const std::filesystem::path& file, const std::string& 
   try {
     store.open(text, cv::FileStorage::READ | cv::FileStorage::MEMORY | cv::FileStorage::FORMAT_AUTO);
   } catch (const cv::Exception& e) {
-    throw InputError(fmt::format("{}: not a valid {} file (YAML): {}", file.string(), what, e.err));
+    throw InputError(fmt::format("{}: not a readable {} file (YAML): {}", file.string(), what, e.err));
   }
-  if (!store.isOpened()) throw InputError(fmt::format("{}: not a valid {} file (YAML)", file.string(), what));
+  if (!store.isOpened()) throw InputError(fmt::format("{}: not a readable {} file (YAML)", file.string(), what));
   return store;
 }
 

@@ -121,7 +121,7 @@ TEST_F(CalibrateCli, MissingFolderPartnerOrBadFlagsAreNamed) {
   EXPECT_NE(r.output.find("left04.png: has no right image"), std::string::npos) << r.output;
   r = test::run_command(q(test::headtrack_binary()) + " calibrate stereo --pairs " + q(pairs_) +
                         " --board 9by6 --square 25 --out " + q(out_));
-  EXPECT_EQ(r.status, 1);
+  EXPECT_EQ(r.status, 2);  // a usage error
   EXPECT_NE(r.output.find("--board 9by6: expected COLUMNSxROWS"), std::string::npos) << r.output;
   r = calibrate(pairs_, out_dir_ / "no-such-folder" / "calib.yml");
   EXPECT_EQ(r.status, 1);
