@@ -345,10 +345,11 @@ void run_demo(const DemoArgs& a) {
   {
     auto source = io::open_source((out / "empty").string());
     track::Rig rig = track::open_rig((out / "empty").string(), source->size(), std::nullopt, std::nullopt);
-    track::save_background(profiles,
-                           track::take_background(*source, rig, sizes.empty, [&](int done, int total) {
-                             steps.progress().show(fmt::format("  {}/{} frames", done, total));
-                           }));
+    track::Background bg = track::take_background(*source, rig, sizes.empty, [&](int done, int total) {
+      steps.progress().show(fmt::format("  {}/{} frames", done, total));
+    });
+    bg.taken_from = "recording:" + (final_out / "empty").string();  // where it is once in place
+    track::save_background(profiles, bg);
     steps.end();
   }
 
@@ -387,8 +388,9 @@ void run_demo(const DemoArgs& a) {
   const auto [error_3d, error_n] = eval::position_error(truth, poses.poses, e);
   profiling::Warmup warmup;
   warmup.frames = std::min<int64_t>(profiling::kDefaultWarmupFrames, stats.frames / 4);
-  const profiling::LatencyReport report =
-      profiling::make_report(profiling::read_latency_log(out / "latency.csv"), warmup);
+  profiling::LatencyLog log = profiling::read_latency_log(out / "latency.csv");
+  log.name = (final_out / "latency.csv").string();  // the report names where the log will be
+  const profiling::LatencyReport report = profiling::make_report(log, warmup);
   profiling::write_report(report, out / "latency-report");
   steps.end();
 

@@ -165,6 +165,22 @@ void expect_sane(const DemoRun& r, const fs::path& out) {
   int rows = 0;
   for (std::string line; std::getline(poses, line);) rows += !line.empty() && line[0] != '#';
   EXPECT_EQ(rows, 121);  // the header and one row per frame
+  // Nothing written names the folder the demo was staged in (it is renamed into place at the end): the
+  // latency report, the background snapshot, the profile name where they are.
+  for (const auto& e : fs::recursive_directory_iterator(out)) {
+    const auto ext = e.path().extension().string();
+    if (!e.is_regular_file() ||
+        (ext != ".yml" && ext != ".md" && ext != ".html" && ext != ".txt" && ext != ".csv"))
+      continue;
+    const std::string text = read_text(e.path());
+    EXPECT_EQ(text.find(".partial"), std::string::npos) << e.path() << " names the staging folder";
+  }
+  EXPECT_NE(
+      read_text(out / "latency-report" / "report.md").find((fs::absolute(out) / "latency.csv").string()),
+      std::string::npos);
+  EXPECT_NE(read_text(out / "profiles" / "background" / "background.yml")
+                .find((fs::absolute(out) / "empty").string()),
+            std::string::npos);
 }
 
 TEST(Demo, FromTheSharedData) {
