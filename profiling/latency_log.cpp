@@ -87,11 +87,16 @@ class Parser {
       line_no_ = 0;
       fail("empty file, not a headtrack latency log");
     }
-    if (line != e::kLatencyLogMagic) {
-      if (line.starts_with("# headtrack latency log v")) {
-        fail("unsupported version: '" + line + "'");
-      }
+    if (!line.starts_with(e::kLatencyLogMagicPrefix)) {
       fail("not a headtrack latency log (the first line is not '" + std::string(e::kLatencyLogMagic) + "')");
+    }
+    const std::string_view v = std::string_view(line).substr(e::kLatencyLogMagicPrefix.size());
+    if (v == "1") {
+      log.version = 1;
+    } else if (v == "2") {
+      log.version = 2;
+    } else {
+      fail("unsupported version: '" + line + "' (this build reads versions 1 and 2)");
     }
     // Metadata lines up to the column row.
     for (;;) {

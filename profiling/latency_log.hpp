@@ -1,4 +1,5 @@
-// Reads the latency log that engine::LatencyLogWriter writes (format: engine/core/latency_log.hpp).
+// Reads the latency log that engine::LatencyLogWriter writes (format: engine/core/latency_log.hpp),
+// versions 1 and 2.
 #pragma once
 
 #include <cstdint>
@@ -21,7 +22,8 @@ class LatencyLogError : public std::runtime_error {
 };
 
 struct LatencyLog {
-  std::string name;  // the file it was read from
+  std::string name;                          // the file it was read from
+  int version = engine::kLatencyLogVersion;  // 1: a live frame's capture holds the wait for it
   engine::RunMode run_mode = engine::RunMode::replay;
   bool camera_clock_is_host = false;
   std::string source;

@@ -44,14 +44,21 @@ struct TableRow {
   std::string cells[7];
 };
 
+TableRow table_row(const LatencyRow& l) {
+  const Summary& s = l.summary;
+  return {l.name,
+          {std::to_string(s.count), us(s.p50), us(s.p90), us(s.p99), us(s.p999), us(s.max),
+           fmt::format("{:.1f}", s.mean / 1000.0)}};
+}
+
+constexpr std::string_view kReadingText =
+    "The reading thread waits in read() for the cameras' next pair: from the start of the read to the "
+    "pair's arrival on this host. On cameras that keep up it is about one frame period. It is idle time, "
+    "not latency: a pair's latency starts at its arrival (capture: arrival -> handed to the graph).";
+
 std::vector<TableRow> table_rows(const LatencyReport& r) {
   std::vector<TableRow> rows;
-  auto add = [&rows](const LatencyRow& l) {
-    const Summary& s = l.summary;
-    rows.push_back({l.name,
-                    {std::to_string(s.count), us(s.p50), us(s.p90), us(s.p99), us(s.p999), us(s.max),
-                     fmt::format("{:.1f}", s.mean / 1000.0)}});
-  };
+  auto add = [&rows](const LatencyRow& l) { rows.push_back(table_row(l)); };
   for (const auto& l : r.stages) {
     add(l);
   }
@@ -63,6 +70,42 @@ std::vector<TableRow> table_rows(const LatencyReport& r) {
 
 constexpr std::string_view kTableHead[] = {"frames",        "p50 \u00b5s", "p90 \u00b5s", "p99 \u00b5s",
                                            "p99.9 \u00b5s", "max \u00b5s", "mean \u00b5s"};
+
+std::string markdown_table(std::string_view first, const std::vector<TableRow>& rows) {
+  std::string s = fmt::format("| {} |", first);
+  for (const auto h : kTableHead) {
+    s += fmt::format(" {} |", h);
+  }
+  s += "\n|---|";
+  for (std::size_t i = 0; i < std::size(kTableHead); ++i) {
+    s += "---:|";
+  }
+  s += "\n";
+  for (const auto& row : rows) {
+    s += "| " + row.name + " |";
+    for (const auto& c : row.cells) {
+      s += " " + c + " |";
+    }
+    s += "\n";
+  }
+  return s;
+}
+
+std::string html_table(std::string_view first, const std::vector<TableRow>& rows) {
+  std::string s = fmt::format("<table>\n<tr><th>{}</th>", svg::escape(first));
+  for (const auto h : kTableHead) {
+    s += fmt::format("<th>{}</th>", svg::escape(h));
+  }
+  s += "</tr>\n";
+  for (const auto& row : rows) {
+    s += "<tr><td>" + svg::escape(row.name) + "</td>";
+    for (const auto& c : row.cells) {
+      s += "<td class=\"n\">" + c + "</td>";
+    }
+    s += "</tr>\n";
+  }
+  return s + "</table>\n";
+}
 
 std::string drops_text(const LatencyReport& r) {
   std::size_t total = 0;
@@ -226,9 +269,19 @@ LatencyReport make_report(const LatencyLog& log, const Warmup& warmup) {
     }
   }
   for (std::size_t s = 0; s < e::kStageCount; ++s) {
-    if (!per_stage[s].empty()) {
-      r.stages.push_back(make_row(std::string(e::stage_name(e::stage_at(s))), std::move(per_stage[s])));
+    if (per_stage[s].empty()) {
+      continue;
     }
+    auto row = make_row(std::string(e::stage_name(e::stage_at(s))), std::move(per_stage[s]));
+    (e::stage_at(s) == e::Stage::wait ? r.reading : r.stages).push_back(std::move(row));
+  }
+  r.log_version = log.version;
+  if (log.version < 2 && log.run_mode == e::RunMode::live) {
+    r.capture_note =
+        "This log is of version 1: on live cameras its capture stage runs from the start of the read and so "
+        "holds the reading thread's wait for the pair (about one frame period), which is not latency. Logs "
+        "of "
+        "version 2 report that wait apart.";
   }
   r.end_to_end.push_back(make_row(std::string(kArrivalToOutput), std::move(arrival_to_output)));
   if (log.camera_clock_is_host) {
@@ -255,24 +308,21 @@ std::string report_markdown(const LatencyReport& r) {
   s += fmt::format("- measured: {} frames after the warm-up that were not dropped\n", r.frames_measured);
   s += fmt::format("- records lost by the log writer (ring full): {}\n\n", r.lost);
 
-  s += "## Latency per stage and end to end (steady clock; nearest-rank percentiles)\n\n| stage |";
-  for (const auto h : kTableHead) {
-    s += fmt::format(" {} |", h);
-  }
-  s += "\n|---|";
-  for (std::size_t i = 0; i < std::size(kTableHead); ++i) {
-    s += "---:|";
-  }
-  s += "\n";
-  for (const auto& row : table_rows(r)) {
-    s += "| " + row.name + " |";
-    for (const auto& c : row.cells) {
-      s += " " + c + " |";
-    }
-    s += "\n";
-  }
+  s += "## Latency per stage and end to end (steady clock; nearest-rank percentiles)\n\n" +
+       markdown_table("stage", table_rows(r));
   if (!r.end_to_end_note.empty()) {
     s += "\n" + r.end_to_end_note + "\n";
+  }
+  if (!r.capture_note.empty()) {
+    s += "\n" + r.capture_note + "\n";
+  }
+  if (!r.reading.empty()) {
+    std::vector<TableRow> rows;
+    for (const auto& l : r.reading) {
+      rows.push_back(table_row(l));
+    }
+    s += "\n## The reading thread's wait for the next pair (not latency)\n\n" + std::string(kReadingText) +
+         "\n\n" + markdown_table("", rows);
   }
 
   s += "\n## Dropped frames\n\n";
@@ -315,21 +365,31 @@ std::string report_html(const LatencyReport& r) {
                    r.frames_measured);
   s += fmt::format("<li>records lost by the log writer (ring full): {}</li>\n</ul>\n", r.lost);
 
-  s += "<h2>Latency per stage and end to end</h2>\n<table>\n<tr><th>stage</th>";
-  for (const auto h : kTableHead) {
-    s += fmt::format("<th>{}</th>", escape(h));
-  }
-  s += "</tr>\n";
-  for (const auto& row : table_rows(r)) {
-    s += "<tr><td>" + escape(row.name) + "</td>";
-    for (const auto& c : row.cells) {
-      s += "<td class=\"n\">" + c + "</td>";
-    }
-    s += "</tr>\n";
-  }
-  s += "</table>\n";
+  s += "<h2>Latency per stage and end to end</h2>\n" + html_table("stage", table_rows(r));
   if (!r.end_to_end_note.empty()) {
     s += "<p>" + escape(r.end_to_end_note) + "</p>\n";
+  }
+  if (!r.capture_note.empty()) {
+    s += "<p>" + escape(r.capture_note) + "</p>\n";
+  }
+  // Every stage and the end-to-end rows side by side, on one scale.
+  std::vector<svg::PercentileBar> bars;
+  for (const auto* rows : {&r.stages, &r.end_to_end}) {
+    for (const auto& l : *rows) {
+      if (l.summary.count > 0) {
+        bars.push_back({l.name, l.summary.p50, l.summary.p99});
+      }
+    }
+  }
+  s += "<h2>Every stage on one scale</h2>\n";
+  s += svg::percentile_bars("p50 and p99 of every stage and end to end", bars);
+  if (!r.reading.empty()) {
+    std::vector<TableRow> rows;
+    for (const auto& l : r.reading) {
+      rows.push_back(table_row(l));
+    }
+    s += "<h2>The reading thread's wait for the next pair (not latency)</h2>\n<p>" + escape(kReadingText) +
+         "</p>\n" + html_table("", rows);
   }
 
   s += "<h2>Dropped frames</h2>\n";
@@ -360,6 +420,9 @@ std::string report_html(const LatencyReport& r) {
   }
   for (const auto& row : r.stages) {
     s += svg::histogram(row.name, row.values_ns);
+  }
+  for (const auto& row : r.reading) {
+    s += svg::histogram(row.name + " (the reading thread's wait, not latency)", row.values_ns);
   }
   s += "</body>\n</html>\n";
   return s;

@@ -53,8 +53,14 @@ struct LatencyReport {
   int64_t first_frame_id = 0, last_frame_id = 0;
 
   std::vector<LatencyRow> stages;      // one per stage that any measured frame stamped, in pipeline order
+                                       // (the wait for the next pair excepted: `reading`)
   std::vector<LatencyRow> end_to_end;  // arrival -> output; camera -> output when on the host clock
   std::string end_to_end_note;         // why camera -> output is missing, where it is
+  // Live runs: the reading thread waiting for the next pair (stage `wait`), idle time that is not
+  // latency, reported apart from the stages.
+  std::vector<LatencyRow> reading;
+  int log_version = engine::kLatencyLogVersion;
+  std::string capture_note;  // a version 1 live log: its capture holds the wait
 
   std::array<std::size_t, engine::kDropReasonCount> dropped_all{};    // by reason, whole log
   std::array<std::size_t, engine::kDropReasonCount> dropped_after{};  // by reason, after warm-up

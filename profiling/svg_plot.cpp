@@ -301,4 +301,78 @@ std::string level_strip(std::string_view title, std::span<const double> x, std::
   return s;
 }
 
+std::string percentile_bars(std::string_view title, std::span<const PercentileBar> rows) {
+  if (rows.empty()) return empty_plot(title, "no stage was measured");
+  // Geometry of its own: a label column wide enough for "end to end: camera -> output", a row per bar.
+  constexpr double kLabelW = 230, kValueW = 150, kRowH = 24, kTopM = 48, kBottomM = 40;
+  const double width = kWidth + 80;
+  const double plot_w = width - kLabelW - kValueW;
+  const double height = kTopM + kRowH * static_cast<double>(rows.size()) + kBottomM;
+  // The scale: whole decades around every value (in us), at least 0.1 us.
+  double lo = 1e300, hi = 0;
+  for (const auto& r : rows)
+    for (const int64_t ns : {r.p50_ns, r.p99_ns}) {
+      const double us = std::max(static_cast<double>(ns) / 1000.0, 0.1);
+      lo = std::min(lo, us);
+      hi = std::max(hi, us);
+    }
+  const double d0 = std::floor(std::log10(lo)), d1 = std::max(d0 + 1, std::ceil(std::log10(hi)));
+  const auto px = [&](double us) {
+    const double d = std::log10(std::max(us, std::pow(10.0, d0)));
+    return kLabelW + (d - d0) / (d1 - d0) * plot_w;
+  };
+  std::string s = fmt::format(
+      "<svg class=\"plot bars\" width=\"{0}\" height=\"{1}\" viewBox=\"0 0 {0} {1}\" role=\"img\">\n"
+      "<title>{2}</title>\n<rect x=\"0\" y=\"0\" width=\"{0}\" height=\"{1}\" fill=\"#ffffff\"/>\n"
+      "<text x=\"10\" y=\"18\" font-size=\"14\" font-family=\"sans-serif\" font-weight=\"bold\">{2}</text>\n"
+      "<g font-size=\"11\" font-family=\"sans-serif\" fill=\"#333333\">\n"
+      "<rect x=\"{3}\" y=\"28\" width=\"12\" height=\"10\" fill=\"#2e7be6\"/><text x=\"{4}\" "
+      "y=\"37\">p50</text>\n"
+      "<rect x=\"{5}\" y=\"28\" width=\"12\" height=\"10\" fill=\"#f2b27a\"/><text x=\"{6}\" "
+      "y=\"37\">p99</text>\n"
+      "<text x=\"{7}\" y=\"37\" fill=\"#666666\">one logarithmic scale, microseconds</text>\n",
+      width, height, escape(title), kLabelW, kLabelW + 16, kLabelW + 50, kLabelW + 66, kLabelW + 100);
+  // Decade grid lines with their labels, and the 2x and 5x marks between them.
+  const double axis_y = kTopM + kRowH * static_cast<double>(rows.size());
+  for (double d = d0; d <= d1 + 1e-9; d += 1) {
+    for (const double m : {1.0, 2.0, 5.0}) {
+      const double us = m * std::pow(10.0, d);
+      if (std::log10(us) > d1 + 1e-9) break;
+      const double x = px(us);
+      s += fmt::format("<line x1=\"{0:.1f}\" y1=\"{1}\" x2=\"{0:.1f}\" y2=\"{2}\" stroke=\"{3}\"/>", x,
+                       kTopM - 4, axis_y, m == 1.0 ? "#bbbbbb" : "#eeeeee");
+      if (m == 1.0 || d1 - d0 <= 2)
+        s += fmt::format("<text x=\"{:.1f}\" y=\"{}\" text-anchor=\"middle\">{}</text>", x, axis_y + 16,
+                         format_tick(us));
+      s += "\n";
+    }
+  }
+  s += fmt::format("<text x=\"{}\" y=\"{}\" text-anchor=\"middle\">latency (\u00b5s, log scale)</text>\n",
+                   kLabelW + plot_w / 2, axis_y + 32);
+  for (std::size_t i = 0; i < rows.size(); ++i) {
+    const auto& r = rows[i];
+    const double y = kTopM + kRowH * static_cast<double>(i);
+    const double p50 = static_cast<double>(r.p50_ns) / 1000.0, p99 = static_cast<double>(r.p99_ns) / 1000.0;
+    const double x0 = px(std::pow(10.0, d0));
+    s += fmt::format("<text x=\"{}\" y=\"{:.1f}\" text-anchor=\"end\">{}</text>\n", kLabelW - 8, y + 15,
+                     escape(r.name));
+    s += fmt::format(
+        "<rect class=\"p99\" data-row=\"{0}\" data-us=\"{1:.3f}\" x=\"{2:.1f}\" y=\"{3:.1f}\" "
+        "width=\"{4:.1f}\" "
+        "height=\"16\" fill=\"#f2b27a\"/>\n",
+        escape(r.name), p99, x0, y + 3, std::max(1.0, px(p99) - x0));
+    s += fmt::format(
+        "<rect class=\"p50\" data-row=\"{0}\" data-us=\"{1:.3f}\" x=\"{2:.1f}\" y=\"{3:.1f}\" "
+        "width=\"{4:.1f}\" "
+        "height=\"8\" fill=\"#2e7be6\"/>\n",
+        escape(r.name), p50, x0, y + 7, std::max(1.0, px(p50) - x0));
+    s += fmt::format("<text x=\"{:.1f}\" y=\"{:.1f}\">{} / {}</text>\n", kLabelW + plot_w + 8, y + 15,
+                     format_tick(p50), format_tick(p99));
+  }
+  s += fmt::format("<text x=\"{}\" y=\"{}\" fill=\"#666666\">p50 / p99 \u00b5s</text>\n",
+                   kLabelW + plot_w + 8, kTopM - 8);
+  s += "</g>\n</svg>\n";
+  return s;
+}
+
 }  // namespace headtrack::profiling::svg

@@ -31,4 +31,14 @@ std::string line_plot(std::string_view title, std::span<const double> x, std::sp
 std::string level_strip(std::string_view title, std::span<const double> x, std::span<const uint8_t> levels,
                         std::span<const std::string_view> names, std::string_view x_label);
 
+// One chart comparing several latencies on one logarithmic microsecond scale: per row a bar to its p50
+// and a lighter one to its p99, both labelled with their values. Each bar is <rect class="p50"|"p99"
+// data-row="NAME" data-us="VALUE">, for tests and tools.
+struct PercentileBar {
+  std::string name;
+  int64_t p50_ns = 0;
+  int64_t p99_ns = 0;
+};
+std::string percentile_bars(std::string_view title, std::span<const PercentileBar> rows);
+
 }  // namespace headtrack::profiling::svg

@@ -1,7 +1,7 @@
 // The latency log: every frame's LatencyRecord, written by a background thread from a lock-free ring.
 //
-// File format (CSV, version 1; profiling/latency_log.hpp reads it):
-//   # headtrack latency log v1
+// File format (CSV, version 2; profiling/latency_log.hpp reads it, and version 1):
+//   # headtrack latency log v2
 //   # run_mode=replay|live
 //   # camera_clock=host|camera     host: camera_ns is on the host steady clock, comparable with the
 //                                  other columns; camera: the camera's own clock, only differences count
@@ -16,6 +16,9 @@
 // through, else pool_empty|no_token|capture_error. The end line says how many rows the file holds and
 // how many records the writer lost because the ring was full (the writer fell behind); a file without
 // it is incomplete.
+// Versions: 2 added the stage `wait` (live: the reading thread waiting for the next pair) and moved a live
+// frame's capture start and arrival_ns to the pair's arrival on the host; in version 1 a live frame's
+// capture ran from the start of read() and so held the wait (about one frame period).
 //
 // Crash safety: the log is written under a temporary name beside FILE (".FILE.tmp.PID") and renamed to
 // FILE by close(); an existing FILE is replaced only then, whole. A writer destroyed without close()
@@ -42,7 +45,9 @@
 
 namespace headtrack::engine {
 
-inline constexpr std::string_view kLatencyLogMagic = "# headtrack latency log v1";
+inline constexpr int kLatencyLogVersion = 2;
+inline constexpr std::string_view kLatencyLogMagic = "# headtrack latency log v2";
+inline constexpr std::string_view kLatencyLogMagicPrefix = "# headtrack latency log v";
 
 std::string_view run_mode_name(RunMode m) noexcept;  // "replay", "live"
 

@@ -26,8 +26,15 @@ inline constexpr int64_t kNoTime = std::numeric_limits<int64_t>::min();
 
 // The pipeline stages, in pipeline order. To add a stage, add one X(name) line here: the enum, the names,
 // the log columns and the report pick it up. The names are the latency log's column stems, so renaming
-// one makes older logs unreadable by name (the reader then reports the unknown column).
+// one makes older logs unreadable by name (the reader then reports the unknown column); a log without a
+// stage's columns (an older one) reads as that stage never stamped.
+//   wait     live sources: the reading thread waiting for the next pair, from the start of read() to the
+//            pair's arrival on this host (about the frame period when it keeps up): idle time, not
+//            latency; never stamped for files
+//   capture  from the pair's arrival (live: its later half's first packet; files: the start of read())
+//            to the pair handed to the graph
 #define HEADTRACK_ENGINE_STAGES(X) \
+  X(wait)                          \
   X(capture)                       \
   X(shading_l)                     \
   X(shading_r)                     \
@@ -89,7 +96,7 @@ enum class RunMode : uint8_t { replay = 0, live = 1 };
 struct LatencyRecord {
   int64_t frame_id = -1;
   int64_t camera_ns = kNoTime;   // the camera's timestamp of the frame (left), on the camera's clock
-  int64_t arrival_ns = kNoTime;  // when the host had the frame (steady clock)
+  int64_t arrival_ns = kNoTime;  // when the host had the frame (steady clock; live: the pair's arrival)
   std::array<int64_t, kStageCount> start_ns{};
   std::array<int64_t, kStageCount> end_ns{};
   int64_t output_ns = kNoTime;  // when the pose left the process (steady clock)

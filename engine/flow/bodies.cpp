@@ -1,5 +1,6 @@
 #include "engine/flow/bodies.hpp"
 
+#include <algorithm>
 #include <chrono>
 
 #include "engine/core/threading.hpp"
@@ -9,13 +10,24 @@ namespace headtrack::engine::flow {
 
 bool capture(io::FrameSource& source, FrameWork& w) {
   w.record.clear();
+  w.info.arrival_steady_ns = 0;
   const int64_t start = steady_now_ns();
   if (!source.read(w.raw_left, w.raw_right, w.info)) return false;
   const int64_t end = steady_now_ns();
   w.record.frame_id = w.info.frame_id;
   w.record.camera_ns = w.info.left_timestamp_ns;
-  w.record.arrival_ns = end;
-  w.record.stamp_start(Stage::capture, start);
+  if (w.info.arrival_steady_ns > 0) {
+    // A live pair: the wait for it (idle, not latency) apart from its way from arrival to the graph; a
+    // pair that arrived before read() was called waited in the source, which counts as capture.
+    const int64_t arrival = std::min(w.info.arrival_steady_ns, end);
+    w.record.arrival_ns = arrival;
+    w.record.stamp_start(Stage::wait, start);
+    w.record.stamp_end(Stage::wait, std::max(start, arrival));
+    w.record.stamp_start(Stage::capture, arrival);
+  } else {
+    w.record.arrival_ns = end;
+    w.record.stamp_start(Stage::capture, start);
+  }
   w.record.stamp_end(Stage::capture, end);
   return true;
 }

@@ -22,6 +22,9 @@ struct FrameInfo {
   int64_t frame_id = 0;           // 0, 1, 2, ... in the source's order
   int64_t left_timestamp_ns = 0;  // camera (or recording) timestamps
   int64_t right_timestamp_ns = 0;
+  // Live sources: when the pair reached this host (its later half's first packet), on the steady clock
+  // (std::chrono::steady_clock, CLOCK_MONOTONIC); 0 where there is no such moment (files).
+  int64_t arrival_steady_ns = 0;
 };
 
 class FrameSource {

@@ -40,7 +40,8 @@ std::size_t files_in(const fs::path& dir) {
 }
 
 TEST(LatencyRecord, StageListNamesAndParsing) {
-  EXPECT_EQ(kStageCount, 9u);
+  EXPECT_EQ(kStageCount, 10u);
+  EXPECT_EQ(stage_name(Stage::wait), "wait");
   EXPECT_EQ(stage_name(Stage::capture), "capture");
   EXPECT_EQ(stage_name(Stage::pyramid_r), "pyramid_r");
   EXPECT_EQ(stage_name(Stage::output), "output");
@@ -71,8 +72,11 @@ TEST(LatencyRecord, ScopedStageStampsStartAndEnd) {
 
 TEST(LatencyLog, ColumnsFollowTheStageList) {
   const std::string cols = latency_log_columns();
-  EXPECT_EQ(cols.rfind("frame_id,camera_ns,arrival_ns,capture_start_ns,capture_end_ns,shading_l_start_ns", 0),
-            0u);
+  EXPECT_EQ(
+      cols.rfind("frame_id,camera_ns,arrival_ns,wait_start_ns,wait_end_ns,capture_start_ns,capture_end_ns,"
+                 "shading_l_start_ns",
+                 0),
+      0u);
   EXPECT_NE(cols.find(",tracker_start_ns,tracker_end_ns,output_start_ns,output_end_ns,output_ns,mode,drop"),
             std::string::npos);
 }
@@ -115,9 +119,9 @@ TEST(LatencyLog, WritesRowsUnderATemporaryNameAndRenamesAtClose) {
   EXPECT_EQ(lines[2], "# camera_clock=host");
   EXPECT_EQ(lines[3], "# source=recording:/x with a newline");
   EXPECT_EQ(lines[4], latency_log_columns());
-  // capture stamped, shading..pyramid (6 stages) empty, tracker stamped, output stage empty.
-  EXPECT_EQ(lines[5], "7,1000,2000,2100,2300,,,,,,,,,,,,,5000,6000,,,7000,track,");
-  EXPECT_EQ(lines[6], "8,,3000,,,,,,,,,,,,,,,,,,,,none,no_token");
+  // wait empty, capture stamped, shading..pyramid (6 stages) empty, tracker stamped, output stage empty.
+  EXPECT_EQ(lines[5], "7,1000,2000,,,2100,2300,,,,,,,,,,,,,5000,6000,,,7000,track,");
+  EXPECT_EQ(lines[6], "8,,3000,,,,,,,,,,,,,,,,,,,,,,none,no_token");
   EXPECT_EQ(lines[7], "# end records=2 lost=0");
 }
 

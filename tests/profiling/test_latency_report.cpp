@@ -4,6 +4,8 @@
 #include <gtest/gtest.h>
 
 #include <fstream>
+#include <map>
+#include <regex>
 #include <sstream>
 
 #include "support/test_support.hpp"
@@ -62,13 +64,14 @@ TEST(LatencyReport, PerStageAndEndToEndPercentilesAfterWarmup) {
   EXPECT_EQ(r.warmup_text, "the first 50 frames (ids 0..49)");
   const auto ids = measured_frames(50);
   EXPECT_EQ(r.frames_measured, ids.size());
-  ASSERT_EQ(r.stages.size(), e::kStageCount);
-  for (std::size_t s = 0; s < e::kStageCount; ++s) {
+  ASSERT_EQ(r.stages.size(), test::kTimedStageCount);
+  EXPECT_TRUE(r.reading.empty()) << "no wait stamped, no wait reported";
+  for (std::size_t s = 0; s < test::kTimedStageCount; ++s) {
     std::vector<int64_t> expected;
     for (const int i : ids) {
       expected.push_back(static_cast<int64_t>(s + 1) * 1000 + (i % 7) * 10);
     }
-    EXPECT_EQ(r.stages[s].name, e::stage_name(e::stage_at(s)));
+    EXPECT_EQ(r.stages[s].name, e::stage_name(test::timed_stage(s)));
     const Summary want = summarize(expected);
     EXPECT_EQ(r.stages[s].summary.count, want.count);
     EXPECT_EQ(r.stages[s].summary.p50, want.p50);
@@ -157,8 +160,9 @@ TEST(LatencyReport, MarkdownStatesWarmupTableAndDrops) {
 TEST(LatencyReport, HtmlHasTheSvgPlotsAndNoNetworkReferences) {
   const auto r = make_report(synthetic_log(), parse_warmup("50"));
   const std::string html = report_html(r);
-  // A histogram per stage and per end-to-end row, the latency over time, the mode over time.
-  EXPECT_EQ(count(html, "<svg"), e::kStageCount + 2 + 2);
+  // A histogram per stage and per end-to-end row, the latency over time, the mode over time, and the chart
+  // of every stage on one scale.
+  EXPECT_EQ(count(html, "<svg"), test::kTimedStageCount + 2 + 2 + 1);
   EXPECT_EQ(count(html, "<svg"), count(html, "</svg>"));
   EXPECT_NE(html.find("<polyline"), std::string::npos);
   EXPECT_NE(html.find(">track<"), std::string::npos) << "mode legend";
@@ -250,6 +254,95 @@ TEST_F(LatencyReportCli, ErrorsNameTheFileOrFlag) {
   EXPECT_NE(res.status, 0);
   EXPECT_NE(res.output.find("--out"), std::string::npos) << res.output;
   EXPECT_FALSE(fs::exists(out)) << "no output after an error";
+}
+
+// The wait for the next pair (live) is the reading thread's idle time: reported apart, never as a stage,
+// and not in the chart of the stages.
+TEST(LatencyReport, TheReadingThreadsWaitIsReportedApart) {
+  LatencyLog log = synthetic_log();
+  log.records = test::synthetic_records(kFrames, -250, 4'900'000);  // a 200 fps camera's period, nearly
+  const auto r = make_report(log, parse_warmup("50"));
+  ASSERT_EQ(r.stages.size(), test::kTimedStageCount);
+  for (const auto& row : r.stages) EXPECT_NE(row.name, "wait");
+  ASSERT_EQ(r.reading.size(), 1u);
+  EXPECT_EQ(r.reading[0].name, "wait");
+  EXPECT_EQ(r.reading[0].summary.p50, 4'900'000);
+  EXPECT_EQ(r.end_to_end[0].summary.max, 45000 + 540 + 500) << "arrival -> output holds no wait";
+  const std::string md = report_markdown(r);
+  EXPECT_NE(md.find("## The reading thread's wait for the next pair (not latency)"), std::string::npos) << md;
+  EXPECT_NE(md.find("| wait | "), std::string::npos) << md;
+  const std::string html = report_html(r);
+  EXPECT_NE(html.find("The reading thread's wait for the next pair"), std::string::npos);
+  EXPECT_EQ(count(html, "data-row=\"wait\""), 0u) << "the wait is not in the chart of the stages";
+}
+
+// The chart of every stage on one scale: a p50 and a p99 bar per stage and end-to-end row, their lengths
+// growing with the values on one logarithmic axis.
+TEST(LatencyReport, OneChartComparesEveryStageOnOneScale) {
+  const auto r = make_report(synthetic_log(), parse_warmup("50"));
+  const std::string html = report_html(r);
+  EXPECT_NE(html.find("<h2>Every stage on one scale</h2>"), std::string::npos);
+  struct Bar {
+    double us, width;
+  };
+  std::map<std::string, std::map<std::string, Bar>> bars;  // row -> class -> bar
+  const std::regex rect(
+      R"re(<rect class="(p50|p99)" data-row="([^"]+)" data-us="([\d.]+)" x="[\d.]+" y="[\d.]+" width="([\d.]+)")re");
+  for (auto it = std::sregex_iterator(html.begin(), html.end(), rect); it != std::sregex_iterator(); ++it) {
+    const std::string name = std::regex_replace((*it)[2].str(), std::regex("&gt;"), ">");  // HTML-escaped
+    bars[name][(*it)[1].str()] = {std::stod((*it)[3].str()), std::stod((*it)[4].str())};
+  }
+  ASSERT_EQ(bars.size(), r.stages.size() + r.end_to_end.size());
+  std::vector<Bar> all;
+  for (const auto* rows : {&r.stages, &r.end_to_end}) {
+    for (const auto& row : *rows) {
+      ASSERT_TRUE(bars.count(row.name)) << row.name;
+      const Bar p50 = bars[row.name]["p50"], p99 = bars[row.name]["p99"];
+      EXPECT_NEAR(p50.us, static_cast<double>(row.summary.p50) / 1000.0, 1e-3) << row.name;
+      EXPECT_NEAR(p99.us, static_cast<double>(row.summary.p99) / 1000.0, 1e-3) << row.name;
+      EXPECT_LE(p50.width, p99.width) << row.name;
+      all.push_back(p50);
+      all.push_back(p99);
+    }
+  }
+  // One scale: a larger value never has a shorter bar, in any row; on a log axis equal ratios are equal
+  // steps (tracker p50 / capture p50 against their widths).
+  for (const Bar& a : all)
+    for (const Bar& b : all)
+      if (a.us < b.us) {
+        EXPECT_LE(a.width, b.width + 1e-6) << a.us << " us against " << b.us << " us";
+      }
+}
+
+// Logs of version 1 (before the wait stage) still read; a live one says that its capture holds the wait.
+TEST(LatencyReport, Version1LogsStillRead) {
+  std::string cols = "frame_id,camera_ns,arrival_ns";
+  for (std::size_t s = 1; s < e::kStageCount; ++s) {
+    const std::string n(e::stage_name(e::stage_at(s)));
+    cols += "," + n + "_start_ns," + n + "_end_ns";
+  }
+  cols += ",output_ns,mode,drop";
+  std::string text = "# headtrack latency log v1\n# run_mode=live\n# camera_clock=host\n" + cols + "\n";
+  for (int i = 0; i < 20; ++i) {
+    const int64_t t = 1'000'000 * (i + 1);
+    text += std::to_string(i) + "," + std::to_string(t - 100) + "," + std::to_string(t);
+    for (std::size_t s = 1; s < e::kStageCount; ++s)
+      text += "," + std::to_string(t + 1000 * static_cast<int64_t>(s - 1)) + "," +
+              std::to_string(t + 1000 * static_cast<int64_t>(s));
+    text += "," + std::to_string(t + 10000) + ",track,\n";
+  }
+  text += "# end records=20 lost=0\n";
+  std::istringstream in(text);
+  const LatencyLog log = parse_latency_log(in, "old.csv");
+  EXPECT_EQ(log.version, 1);
+  ASSERT_EQ(log.records.size(), 20u);
+  EXPECT_FALSE(log.records[0].has_stage(e::Stage::wait));
+  EXPECT_TRUE(log.records[0].has_stage(e::Stage::capture));
+  const auto r = make_report(log, parse_warmup("0"));
+  EXPECT_NE(r.capture_note.find("version 1"), std::string::npos);
+  EXPECT_NE(report_markdown(r).find("holds the reading thread's wait"), std::string::npos);
+  std::istringstream v3("# headtrack latency log v3\n");
+  EXPECT_THROW(parse_latency_log(v3, "new.csv"), LatencyLogError);
 }
 
 }  // namespace

@@ -251,6 +251,8 @@ bool AravisSource::deliver_pair(const FramePair& pair, cv::Mat& left, cv::Mat& r
     info.right_timestamp_ns = pair.right.timestamp_ns;
     pi.left_arrival_ns = static_cast<int64_t>(arv_buffer_get_system_timestamp(lb));
     pi.right_arrival_ns = static_cast<int64_t>(arv_buffer_get_system_timestamp(rb));
+    if (pi.left_arrival_ns > 0 && pi.right_arrival_ns > 0)
+      info.arrival_steady_ns = arrival_on_steady(std::max(pi.left_arrival_ns, pi.right_arrival_ns));
     pi.left_camera_frame = arv_buffer_get_frame_id(lb);
     pi.right_camera_frame = arv_buffer_get_frame_id(rb);
     pi.ready_steady_ns = steady_ns();
@@ -296,6 +298,7 @@ bool AravisSource::deliver_side_by_side(void* raw, cv::Mat& left, cv::Mat& right
     info.frame_id = next_frame_id_++;
     info.left_timestamp_ns = info.right_timestamp_ns = ts;
     pi.left_arrival_ns = pi.right_arrival_ns = static_cast<int64_t>(arv_buffer_get_system_timestamp(b));
+    if (pi.left_arrival_ns > 0) info.arrival_steady_ns = arrival_on_steady(pi.left_arrival_ns);
     pi.left_camera_frame = pi.right_camera_frame = arv_buffer_get_frame_id(b);
     pi.ready_steady_ns = steady_ns();
     last_pair_ = pi;

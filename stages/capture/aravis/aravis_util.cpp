@@ -1,5 +1,6 @@
 #include "capture/aravis/aravis_util.hpp"
 
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
 
@@ -9,6 +10,14 @@ int64_t steady_ns() {
   return std::chrono::duration_cast<std::chrono::nanoseconds>(
              std::chrono::steady_clock::now().time_since_epoch())
       .count();
+}
+
+int64_t arrival_on_steady(int64_t realtime_ns) {
+  const int64_t steady = steady_ns();
+  const int64_t real = std::chrono::duration_cast<std::chrono::nanoseconds>(
+                           std::chrono::system_clock::now().time_since_epoch())
+                           .count();
+  return std::min(steady, realtime_ns + (steady - real));
 }
 
 // Throws CameraError("WHAT: aravis message") if `error` is set, and frees it.

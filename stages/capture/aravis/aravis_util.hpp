@@ -12,6 +12,10 @@ namespace headtrack::capture {
 
 int64_t steady_ns();
 
+// A buffer's system timestamp (Aravis: CLOCK_REALTIME when its first packet arrived) on the steady clock,
+// with the two clocks' offset read now; never later than now.
+int64_t arrival_on_steady(int64_t realtime_ns);
+
 // A failure to open, configure or stream one camera; the caller puts the camera's name in front.
 class CameraError : public std::runtime_error {
  public:
