@@ -132,7 +132,7 @@ TrackerConfig load_tracker_config(const fs::path& file) {
   for (const Field& f : kFields) known.insert(f.doc.name);
   const cv::FileNode root = in.root();
   for (const auto& key : root.keys()) {
-    if (!known.count(key)) throw io::InputError(q + ": unknown field '" + key + "'");
+    if (!known.count(key)) throw io::InputError(q + ": unknown field '" + std::string(key) + "'");
   }
   for (const Field& f : kFields) {
     const cv::FileNode n = root[f.doc.name];

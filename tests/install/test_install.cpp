@@ -233,7 +233,7 @@ class Background {
 };
 
 TEST_F(Packets, AnInstalledTreeServesADownstreamProject) {
-  const fs::path root = dir_->path();
+  const fs::path& root = dir_->path();
   const fs::path prefix = root / "prefix";
   const std::string build_dir = HEADTRACK_BINARY_DIR;
   auto r = test::run_command(std::string(HEADTRACK_CMAKE) + " --install " + q(build_dir) + " --prefix " +

@@ -58,54 +58,69 @@ constexpr std::size_t at(const char* name) {
   throw std::logic_error("no such field");
 }
 
+// Evaluated at compile time: a name missing from kLayout does not compile.
+constexpr std::size_t kAtMagic = at("magic");
+constexpr std::size_t kAtVersion = at("version");
+constexpr std::size_t kAtSize = at("size");
+constexpr std::size_t kAtFrameId = at("frame_id");
+constexpr std::size_t kAtCameraNs = at("camera_ns");
+constexpr std::size_t kAtSendNs = at("send_ns");
+constexpr std::size_t kAtMode = at("mode");
+constexpr std::size_t kAtSide = at("side");
+constexpr std::size_t kAtFlags = at("flags");
+constexpr std::size_t kAtReserved = at("reserved");
+constexpr std::size_t kAtConfidence = at("confidence");
+constexpr std::size_t kAtRawMm = at("raw_mm");
+constexpr std::size_t kAtSmoothedMm = at("smoothed_mm");
+
 }  // namespace
 
 std::array<uint8_t, kHeadtrackSize> encode(const Packet& packet) noexcept {
   std::array<uint8_t, kHeadtrackSize> b{};
   uint8_t* p = b.data();
-  std::memcpy(p + at("magic"), kMagic.data(), kMagic.size());
-  put_le<uint16_t>(p + at("version"), kVersion);
-  put_le<uint16_t>(p + at("size"), static_cast<uint16_t>(kHeadtrackSize));
-  put_i64(p + at("frame_id"), packet.frame_id);
-  put_i64(p + at("camera_ns"), packet.camera_ns);
-  put_i64(p + at("send_ns"), packet.send_ns);
-  p[at("mode")] = static_cast<uint8_t>(packet.mode);
-  p[at("side")] = static_cast<uint8_t>(packet.side);
-  p[at("flags")] = packet.valid ? 1 : 0;
-  p[at("reserved")] = 0;
-  put_le(p + at("confidence"), bits<uint32_t>(packet.confidence));
-  put_vec(p + at("raw_mm"), packet.raw_mm);
-  put_vec(p + at("smoothed_mm"), packet.smoothed_mm);
+  std::memcpy(p + kAtMagic, kMagic.data(), kMagic.size());
+  put_le<uint16_t>(p + kAtVersion, kVersion);
+  put_le<uint16_t>(p + kAtSize, static_cast<uint16_t>(kHeadtrackSize));
+  put_i64(p + kAtFrameId, packet.frame_id);
+  put_i64(p + kAtCameraNs, packet.camera_ns);
+  put_i64(p + kAtSendNs, packet.send_ns);
+  p[kAtMode] = static_cast<uint8_t>(packet.mode);
+  p[kAtSide] = static_cast<uint8_t>(packet.side);
+  p[kAtFlags] = packet.valid ? 1 : 0;
+  p[kAtReserved] = 0;
+  put_le(p + kAtConfidence, bits<uint32_t>(packet.confidence));
+  put_vec(p + kAtRawMm, packet.raw_mm);
+  put_vec(p + kAtSmoothedMm, packet.smoothed_mm);
   return b;
 }
 
 Packet decode(const void* data, std::size_t size) {
   const auto* p = static_cast<const uint8_t*>(data);
   if (size < 8) throw Error("headtrack packet: " + std::to_string(size) + " bytes, shorter than its header");
-  if (std::memcmp(p + at("magic"), kMagic.data(), kMagic.size()) != 0)
+  if (std::memcmp(p + kAtMagic, kMagic.data(), kMagic.size()) != 0)
     throw Error("headtrack packet: bad magic (not HTRK)");
-  const auto version = get_le<uint16_t>(p + at("version"));
+  const auto version = get_le<uint16_t>(p + kAtVersion);
   if (version < 1) throw Error("headtrack packet: version " + std::to_string(version) + " does not exist");
-  const auto declared = get_le<uint16_t>(p + at("size"));
+  const auto declared = get_le<uint16_t>(p + kAtSize);
   if (declared < kHeadtrackSize || size < declared)
     throw Error("headtrack packet: " + std::to_string(size) + " bytes (header says " +
                 std::to_string(declared) + "), version 1 needs 88");
-  const uint8_t mode = p[at("mode")], side = p[at("side")];
+  const uint8_t mode = p[kAtMode], side = p[kAtSide];
   if (mode > static_cast<uint8_t>(Mode::track))
     throw Error("headtrack packet: unknown mode " + std::to_string(mode));
   if (side > static_cast<uint8_t>(Side::right))
     throw Error("headtrack packet: unknown side " + std::to_string(side));
   Packet h;
   h.version = version;
-  h.frame_id = get_i64(p + at("frame_id"));
-  h.camera_ns = get_i64(p + at("camera_ns"));
-  h.send_ns = get_i64(p + at("send_ns"));
+  h.frame_id = get_i64(p + kAtFrameId);
+  h.camera_ns = get_i64(p + kAtCameraNs);
+  h.send_ns = get_i64(p + kAtSendNs);
   h.mode = static_cast<Mode>(mode);
   h.side = static_cast<Side>(side);
-  h.valid = (p[at("flags")] & 1) != 0;
-  h.confidence = bits<float>(get_le<uint32_t>(p + at("confidence")));
-  h.raw_mm = get_vec(p + at("raw_mm"));
-  h.smoothed_mm = get_vec(p + at("smoothed_mm"));
+  h.valid = (p[kAtFlags] & 1) != 0;
+  h.confidence = bits<float>(get_le<uint32_t>(p + kAtConfidence));
+  h.raw_mm = get_vec(p + kAtRawMm);
+  h.smoothed_mm = get_vec(p + kAtSmoothedMm);
   return h;
 }
 
