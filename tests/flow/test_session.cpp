@@ -218,6 +218,35 @@ TEST_F(SessionTest, PredictionCarriesThePositionAheadAndLeavesTheTrackingAlone) 
       << e_predicted / m << " mm over " << m << " frames";
 }
 
+TEST_F(SessionTest, PaceHandsTheRecordingOutAtItsRateWithTheSamePoses) {
+  SessionDescription d = describe();
+  d.max_frames = 40;
+  Session fast(d);
+  std::vector<track::Pose> reference;
+  const SessionResult rf = fast.run([&](const FrameWork& w) { reference.push_back(w.pose); });
+  EXPECT_FALSE(rf.paced) << "no pacing asked for";
+
+  d.pace = 4;
+  Session paced(d);
+  std::vector<track::Pose> seen;
+  const SessionResult r = paced.run([&](const FrameWork& w) { seen.push_back(w.pose); });
+  ASSERT_TRUE(r.paced) << "the result says how the pacing went";
+  EXPECT_EQ(r.paced->frames, r.run.frames);
+  // No sooner than the recording's 40 frames take at 4 x (a lower bound only: a loaded machine is later).
+  auto source = io::open_source(d.input);
+  cv::Mat l, rr;
+  io::FrameInfo first, last;
+  ASSERT_TRUE(source->read(l, rr, first));
+  for (int i = 1; i < 40; ++i) ASSERT_TRUE(source->read(l, rr, last));
+  EXPECT_GE(r.run.seconds,
+            static_cast<double>(last.left_timestamp_ns - first.left_timestamp_ns) / 4e9 * 0.99);
+  ASSERT_EQ(seen.size(), reference.size());
+  for (size_t i = 0; i < seen.size(); ++i) {
+    EXPECT_EQ(seen[i].located, reference[i].located) << i;
+    EXPECT_TRUE(same_bits(seen[i].smoothed_mm.z, reference[i].smoothed_mm.z)) << i;
+  }
+}
+
 TEST_F(SessionTest, RefusesWhatItCannotBuildNamingIt) {
   SessionDescription d = describe();
   d.user = "nobody";
