@@ -285,7 +285,7 @@ TEST_F(Packets, AnInstalledTreeServesADownstreamProject) {
       EXPECT_EQ(frame, n) << "packets in frame order";
       ASSERT_TRUE(by_frame.count(frame)) << line;
       const auto& p = by_frame[frame];
-      EXPECT_EQ(m[2].str(), track::to_string(p.mode)) << line;
+      EXPECT_EQ(m[2].str(), headtrack::to_string(p.mode)) << line;
       EXPECT_EQ(m[3].matched, p.valid) << line;
       if (m[3].matched) {
         ++with_position;
