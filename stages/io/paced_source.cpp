@@ -1,9 +1,11 @@
 #include "io/paced_source.hpp"
 
+#include <time.h>
+
+#include <cerrno>
 #include <chrono>
 #include <cmath>
 #include <stdexcept>
-#include <thread>
 
 namespace headtrack::io {
 namespace {
@@ -14,8 +16,15 @@ int64_t steady_ns() {
       .count();
 }
 
+// Sleeps the calling thread until `t_ns` on the steady clock (CLOCK_MONOTONIC on Linux, as libstdc++'s
+// steady_clock), through a signal that interrupts the sleep. No <thread> in stages/: only the caller's
+// thread waits.
 void sleep_until_steady(int64_t t_ns) {
-  std::this_thread::sleep_until(std::chrono::steady_clock::time_point(std::chrono::nanoseconds(t_ns)));
+  timespec until{};
+  until.tv_sec = static_cast<time_t>(t_ns / 1'000'000'000);
+  until.tv_nsec = static_cast<long>(t_ns % 1'000'000'000);
+  while (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &until, nullptr) == EINTR) {
+  }
 }
 
 }  // namespace
