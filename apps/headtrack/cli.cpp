@@ -1,7 +1,10 @@
 #include "cli.hpp"
 
+#include <fmt/format.h>
+
 #include <algorithm>
 #include <cerrno>
+#include <charconv>
 #include <cmath>
 #include <cstdlib>
 #include <opencv2/core.hpp>
@@ -41,6 +44,32 @@ void require_finite_numbers(CLI::App& app) {
 }
 
 }  // namespace
+
+CLI::Validator at_least(double lo) {
+  return CLI::Validator(
+      [lo](std::string& text) -> std::string {
+        double v = 0;
+        const auto [end, ec] = std::from_chars(text.data(), text.data() + text.size(), v);
+        if (ec != std::errc() || end != text.data() + text.size() || !std::isfinite(v))
+          return fmt::format("'{}' is not a number", text);
+        if (v < lo) return fmt::format("{} is below {:g}", text, lo);
+        return {};
+      },
+      fmt::format("NUMBER >= {:g}", lo));
+}
+
+CLI::Validator whole_at_least(long long lo) {
+  return CLI::Validator(
+      [lo](std::string& text) -> std::string {
+        long long v = 0;
+        const auto [end, ec] = std::from_chars(text.data(), text.data() + text.size(), v);
+        if (ec != std::errc() || end != text.data() + text.size())
+          return fmt::format("'{}' is not a whole number", text);
+        if (v < lo) return fmt::format("{} is below {}", text, lo);
+        return {};
+      },
+      fmt::format("INT >= {}", lo));
+}
 
 CommandRegistration::CommandRegistration(int order, AddCommandFn add) {
   registry().emplace_back(order, add);

@@ -72,10 +72,6 @@ Sizes sizes_of(const DemoArgs& a) {
   return a.quick ? Sizes{128, 16, 120} : Sizes{512, 32, 300};
 }
 
-double seconds_since(Clock::time_point t) {
-  return std::chrono::duration<double>(Clock::now() - t).count();
-}
-
 // Counts the datagrams that arrive on one local UDP port, on its own thread, while the tracker sends.
 class UdpCounter {
  public:
@@ -283,7 +279,7 @@ void run_demo(const DemoArgs& a) {
     opentrack_at = uc.opentrack;
     headtrack_at = *uc.headtrack;
   } catch (const std::invalid_argument& e) {
-    throw Error(std::string("--udp: ") + e.what());
+    throw UsageError(std::string("--udp: ") + e.what());
   }
   const fs::path final_out = fs::absolute(a.out);
   // A previous demo's output is replaced (so that ./scripts/run can be run again); anything else only
@@ -351,10 +347,11 @@ void run_demo(const DemoArgs& a) {
   {
     auto source = io::open_source((out / "empty").string());
     track::Rig rig = track::open_rig((out / "empty").string(), source->size(), std::nullopt, std::nullopt);
-    track::save_background(profiles,
-                           track::take_background(*source, rig, sizes.empty, [&](int done, int total) {
-                             steps.progress().show(fmt::format("  {}/{} frames", done, total));
-                           }));
+    track::Background bg = track::take_background(*source, rig, sizes.empty, [&](int done, int total) {
+      steps.progress().show(fmt::format("  {}/{} frames", done, total));
+    });
+    bg.taken_from = "recording:" + (final_out / "empty").string();  // where it is once in place
+    track::save_background(profiles, bg);
     steps.end();
   }
 
@@ -393,8 +390,9 @@ void run_demo(const DemoArgs& a) {
   const auto [error_3d, error_n] = eval::position_error(truth, poses.poses, e);
   profiling::Warmup warmup;
   warmup.frames = std::min<int64_t>(profiling::kDefaultWarmupFrames, stats.frames / 4);
-  const profiling::LatencyReport report =
-      profiling::make_report(profiling::read_latency_log(out / "latency.csv"), warmup);
+  profiling::LatencyLog log = profiling::read_latency_log(out / "latency.csv");
+  log.name = (final_out / "latency.csv").string();  // the report names where the log will be
+  const profiling::LatencyReport report = profiling::make_report(log, warmup);
   profiling::write_report(report, out / "latency-report");
   steps.end();
 

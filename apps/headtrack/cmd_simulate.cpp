@@ -50,6 +50,8 @@ void run_simulate(const SimulateOptions& o) {
     sim::SceneFlags flags = o.flags;
     flags.scene = o.scene;
     scene = sim::build_scene(flags, data_folder(o));
+  } catch (const sim::FlagError& e) {
+    throw UsageError(e.what());
   } catch (const io::InputError& e) {
     throw Error(e.what());
   }
@@ -90,8 +92,7 @@ void add_simulate_command(CLI::App& app) {
   cmd->add_option("--data", opts->data,
                   "Shared data folder for $DATA paths, faces, videos, Middlebury (default: "
                   "HEADTRACK_DATA, ../shared/data)");
-  cmd->add_option("--frames", opts->flags.frames, "Number of frames (default 512)")
-      ->check(CLI::PositiveNumber);
+  cmd->add_option("--frames", opts->flags.frames, "Number of frames (default 512)")->check(whole_at_least(1));
   cmd->add_option("--seed", opts->flags.seed, "Seed of every random choice (default 1)");
   cmd->add_option("--size", opts->flags.size, "Image size WxH (default 320x240)");
   cmd->add_option("--baseline", opts->flags.baseline, "Baseline in mm (default 300)");

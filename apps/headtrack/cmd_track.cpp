@@ -9,6 +9,7 @@
 
 #include <algorithm>
 #include <atomic>
+#include <chrono>
 #include <cstdio>
 
 #include "capture/backend.hpp"
@@ -18,8 +19,10 @@
 #include "engine/flow/session.hpp"
 #include "engine/output/udp_sender.hpp"
 #include "engine/view/live_view.hpp"
+#include "headtrack/kernels/cpu.hpp"
 #include "input/open_input.hpp"
 #include "interrupt.hpp"
+#include "log.hpp"
 #include "progress.hpp"
 #include "track/tracker.hpp"
 #include "view_page.hpp"
@@ -46,6 +49,7 @@ struct TrackArgs {
   double roi_fps = -1;                  // >= 0 given: the cameras' rate while a region is held (0: fps)
   std::string camera_clock = "camera";  // or "realtime": camera timestamps are this host's CLOCK_REALTIME
   std::string recognizer = "som";       // or "lamstar": chapter 6's detector locks on (session.hpp)
+  double pace = 0;                      // > 0: replay at this multiple of the recorded pace (io::PacedSource)
 };
 
 // Ctrl-C or SIGTERM ends a live run cleanly (the poses file and the latency log are finished): the
@@ -53,6 +57,21 @@ struct TrackArgs {
 std::atomic<engine::flow::Session*> g_live_session{nullptr};
 void stop_live_session() {
   if (auto* session = g_live_session.load()) session->request_stop();  // atomic stores: signal-safe
+}
+
+// The calibration a run uses (for --verbose).
+std::string rig_calibration_file(const TrackArgs& a) {
+  const auto f =
+      track::find_calibration(a.input, a.calib.empty() ? std::nullopt : std::optional<fs::path>(a.calib));
+  return f ? f->string() : std::string("none");
+}
+
+// The config in force on one line (for --verbose).
+std::string config_line(const track::TrackerConfig& c) {
+  std::string s;
+  for (const auto& f : track::tracker_config_fields())
+    s += fmt::format("{}{}={:g}", s.empty() ? "" : " ", f.name, f.value(c));
+  return s;
 }
 
 // What became of every frame the cameras delivered: received = 2 x paired + dropped + waiting.
@@ -92,25 +111,27 @@ void print_capture_report(const capture::CaptureStats& s) {
 
 void run_track(const TrackArgs& a) {
   if (a.roi_fps >= 0 && a.roi_margin < 0)
-    throw Error(
+    throw UsageError(
         "--roi-fps needs --roi-margin: the region rate is the cameras' rate while they read a region "
         "of interest");
+  if (a.pace > 0 && input::is_camera_input(a.input))
+    throw UsageError("--pace replays a recording at its own rate; live cameras keep theirs: " + a.input);
   if (a.roi_margin >= 0 && (!input::is_camera_input(a.input) ||
                             capture::parse_camera_spec(a.input).layout != capture::CameraSpec::Layout::kPair))
-    throw Error("--roi-margin: regions of interest need two live cameras (--input NAME:LEFT,RIGHT), not " +
-                a.input);
-  if (a.roi_margin >= 0 && a.serial) throw Error("--roi-margin needs the flow graph (leave out --serial)");
+    throw UsageError(
+        "--roi-margin: regions of interest need two live cameras (--input NAME:LEFT,RIGHT), not " + a.input);
+  if (a.roi_margin >= 0 && a.serial)
+    throw UsageError("--roi-margin needs the flow graph (leave out --serial)");
   engine::flow::SessionDescription d;
   d.input = a.input;
   d.input_options.files.fps = a.fps;
+  d.pace = a.pace;
   capture::CaptureOptions& co = d.input_options.cameras;
   if (a.fps > 0) co.fps = a.fps;
   co.realtime_priority = a.realtime;
   co.roi_fps = std::max(0.0, a.roi_fps);
-  co.log = [](const std::string& line) {
-    // Each change of frame rate, once, on its own line (above the progress line, if one is drawn).
-    std::fprintf(stderr, "%s%s\n", ::isatty(STDERR_FILENO) != 0 ? "\r\x1b[K" : "", line.c_str());
-  };
+  // Each change of frame rate, once, on its own line (the progress line is cleared first).
+  co.log = [](const std::string& line) { log::info_line(line); };
   if (!a.calib.empty()) d.calib = a.calib;
   if (!a.shading.empty()) d.shading = a.shading;
   d.profiles = a.profiles;
@@ -124,7 +145,7 @@ void run_track(const TrackArgs& a) {
                      line.c_str());
       };
     } catch (const std::invalid_argument& e) {
-      throw Error(std::string("--udp/--udp-headtrack: ") + e.what());
+      throw UsageError(std::string("--udp/--udp-headtrack: ") + e.what());
     }
   }
   if (a.dds) {
@@ -162,12 +183,28 @@ void run_track(const TrackArgs& a) {
     throw Error(std::string("--roi-fps ") + fmt::format("{:g}", a.roi_fps) + ": " + e.what());
   }
   const bool live = session->is_live();
+  const io::FrameSource& source = session->source();
+  log::debug("source {}: {}x{}, {:g} fps, {}", source.describe(), source.size().width, source.size().height,
+             source.fps(), live ? "live" : fmt::format("{} frames", source.frame_count()));
+  if (a.pace > 0) log::debug("paced at {:g} x the recorded rate", a.pace);
+  const track::Rig& rig = session->rig();
+  log::debug("calibration {}: focal {:.2f} px, baseline {:.2f}{}", rig_calibration_file(a),
+             rig.rectification.focal_px, rig.rectification.baseline,
+             a.shading.empty() ? "" : ", shading " + a.shading);
+  const track::Profile& profile = session->profile();
+  log::debug("profile {} in {}: face {}x{}; tracker config {}: {}", a.user, a.profiles, profile.face.width,
+             profile.face.height, a.config.empty() ? "the defaults" : a.config, config_line(d.tracker));
+  log::debug("kernels: {}", kernels::level_name(kernels::active_level()));
+  if (d.udp)
+    log::debug("UDP: opentrack packets to {}, headtrack packets to {}", d.udp->opentrack.to_string(),
+               d.udp->headtrack ? d.udp->headtrack->to_string() : std::string("nowhere"));
   if (page) {
     fmt::print("view: {}\n", page->url());
     std::fflush(stdout);
   }
   TerminalProgress progress(/*interruptible=*/false);  // a signal stops the session instead
-  const int64_t total = a.frames >= 0 ? a.frames : session->source().frame_count();
+  const auto started = std::chrono::steady_clock::now();
+  const int64_t total = a.frames >= 0 ? a.frames : source.frame_count();
   engine::flow::SessionResult r;
   {
     std::optional<InterruptGuard> signals;
@@ -176,8 +213,8 @@ void run_track(const TrackArgs& a) {
     // the outputs closed and the report printed (then main exits 130/143).
     signals.emplace(&stop_live_session);
     r = session->run([&](const engine::flow::FrameWork& w) {
-      progress.show(fmt::format("tracking: frame {}/{} ({})", w.pose.frame_id + 1, total,
-                                headtrack::to_string(w.pose.mode)));
+      progress.show(tracking_progress(w.pose.frame_id + 1, total, seconds_since(started),
+                                      headtrack::to_string(w.pose.mode)));
     });
     signals.reset();
     g_live_session.store(nullptr);
@@ -199,6 +236,9 @@ void run_track(const TrackArgs& a) {
                r.dds_poses_sent, engine::output::dds_topic_name(d.dds->topic), r.dds_states_sent,
                engine::output::dds_state_topic_name(d.dds->topic), r.dds_failed, *d.dds->domain,
                d.dds->frame_id);
+  if (r.paced)
+    fmt::print("paced at {:g} x the recorded rate: {} frames late by more than 2 ms (latest {:.1f} ms)\n",
+               a.pace, r.paced->late, static_cast<double>(r.paced->max_late_ns) / 1e6);
   if (live) {
     std::string heads;
     for (size_t i = 1; i < stats.dropped.size(); ++i)
@@ -221,8 +261,10 @@ void add_track_command(CLI::App& app) {
   cmd->add_option("--user", a->user, "The trained user")->required();
   cmd->add_option("--profiles", a->profiles, "The profiles folder")->required();
   cmd->add_option("--poses", a->poses, "Write one row per frame to this CSV file");
-  cmd->add_option("--config", a->config,
-                  "Tracker thresholds and ranges (YAML; defaults suit the simulator's rig)");
+  cmd->add_option(
+      "--config", a->config,
+      "Tracker thresholds and ranges (YAML; defaults suit the simulator's rig): `headtrack config "
+      "defaults` prints every field with its default and range");
   cmd->add_option("--calib", a->calib, "Stereo calibration (default: calib.yml of the recording)");
   cmd->add_option("--shading", a->shading, "Shading calibration folder (headtrack calibrate shading)");
   cmd->add_option("--udp", a->udp, "Where the opentrack packet goes (HOST:PORT)")
@@ -253,7 +295,7 @@ void add_track_command(CLI::App& app) {
   cmd->add_option("--latency-log", a->latency_log, "Write per-frame latency records to this file");
   cmd->add_option("--frames", a->frames,
                   "Stop after this many frames (live: pairs read, dropped ones included)")
-      ->check(CLI::PositiveNumber);
+      ->check(whole_at_least(1));
   cmd->add_option("--fps", a->fps, "Frame rate the cameras are set to (aravis inputs; default 200)")
       ->check(CLI::Range(0.1, 100000.0));
   cmd->add_option(
@@ -288,6 +330,11 @@ void add_track_command(CLI::App& app) {
          "detector's and tracker's either way")
       ->check(CLI::IsMember({"som", "lamstar"}))
       ->capture_default_str();
+  cmd->add_flag("--pace{1}", a->pace,
+                "Replay the recording at its own frame rate (each frame handed to the tracker at its "
+                "timestamp), to drive opentrack or a display in real time; --pace=2 twice as fast, "
+                "--pace=0.5 half (default: as fast as it goes)")
+      ->check(CLI::Range(0.01, 100.0));
   auto* serial = cmd->add_flag("--serial", a->serial,
                                "Run every stage one after the other on one thread instead of the flow graph");
   cmd->add_option("--threads", a->threads, "Worker threads of the flow graph (default: every core)")

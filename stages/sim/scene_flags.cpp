@@ -31,13 +31,13 @@ std::vector<double> numbers(const std::string& text, const std::string& flag, si
     const size_t end = text.find(',', pos);
     const std::string part = text.substr(pos, end == std::string::npos ? std::string::npos : end - pos);
     const auto x = io::parse_real(part);
-    if (!x) throw Error(fmt::format("{} {}: expected {} comma-separated finite numbers", flag, text, count));
+    if (!x) throw FlagError(fmt::format("{} {}: expected {} comma-separated finite numbers", flag, text, count));
     v.push_back(*x);
     if (end == std::string::npos) break;
     pos = end + 1;
   }
   if (v.size() != count)
-    throw Error(fmt::format("{} {}: expected {} comma-separated numbers", flag, text, count));
+    throw FlagError(fmt::format("{} {}: expected {} comma-separated numbers", flag, text, count));
   return v;
 }
 
@@ -76,7 +76,7 @@ PersonConfig target_person(const std::string& spec, const fs::path& data) {
     p.image = file;
     return p;
   }
-  throw Error(fmt::format(
+  throw FlagError(fmt::format(
       "--target {}: expected video[:START], dummy, orl:S[/V], image:FILE[@x,y,w,h] or none", spec));
 }
 
@@ -88,7 +88,7 @@ TrajectoryConfig trajectory(const std::string& spec, const std::optional<cv::Vec
   const cv::Vec3d c = at.value_or(sweet_spot(rig));
   auto axis_of = [&](const std::string& s) -> char {
     if (s == "x" || s == "y" || s == "z") return s[0];
-    throw Error(fmt::format("--trajectory {}: the axis must be x, y or z", spec));
+    throw FlagError(fmt::format("--trajectory {}: the axis must be x, y or z", spec));
   };
   if (spec == "static") {
     t.kind = K::Static;
@@ -111,12 +111,12 @@ TrajectoryConfig trajectory(const std::string& spec, const std::optional<cv::Vec
   } else if (spec.rfind("exit-", 0) == 0) {
     t.kind = K::Exit;
     t.axis = axis_of(spec.substr(5));
-    if (t.axis == 'z') throw Error("--trajectory exit-z: a person leaves the view along x or y");
+    if (t.axis == 'z') throw FlagError("--trajectory exit-z: a person leaves the view along x or y");
   } else if (spec.rfind("csv:", 0) == 0) {
     t.kind = K::Csv;
     t.csv = spec.substr(4);
   } else {
-    throw Error(
+    throw FlagError(
         fmt::format("--trajectory {}: expected static, training, ruler-x|y|z|xyz, sweep-x|y|z, exit-x|y or "
                     "csv:FILE",
                     spec));
@@ -144,7 +144,7 @@ BackgroundConfig background(const std::string& spec, const fs::path& data) {
     b.describe = "plane:" + file;
     return b;
   }
-  throw Error(
+  throw FlagError(
       fmt::format("--background {}: expected uniform[:GRAY], middlebury:NAME or plane:FILE[@Z_MM]", spec));
 }
 
@@ -154,7 +154,7 @@ Scene build_scene(const SceneFlags& o, const fs::path& data) {
   Scene s;
   if (!o.scene.empty()) {
     if (o.target || o.trajectory || o.at) {
-      throw Error(
+      throw FlagError(
           "--target, --trajectory and --at describe the target without a scene file; with --scene, put the "
           "people in the file");
     }
@@ -166,7 +166,7 @@ Scene build_scene(const SceneFlags& o, const fs::path& data) {
     const size_t x = o.size->find('x');
     const auto w = x == std::string::npos ? std::nullopt : io::parse_integer(o.size->substr(0, x));
     const auto h = x == std::string::npos ? std::nullopt : io::parse_integer(o.size->substr(x + 1));
-    if (!w || !h) throw Error("--size " + *o.size + ": expected WxH, two integers");
+    if (!w || !h) throw FlagError("--size " + *o.size + ": expected WxH, two integers");
     io::check_frame_size(*w, *h, "--size " + *o.size);
     s.rig.size = {static_cast<int>(*w), static_cast<int>(*h)};
   }
@@ -198,7 +198,7 @@ Scene build_scene(const SceneFlags& o, const fs::path& data) {
       p.trajectory = trajectory(o.trajectory.value_or("training"), at, s.rig);
       s.people.push_back(std::move(p));
     } else if (o.trajectory || o.at) {
-      throw Error("--trajectory and --at need a target (not --target none)");
+      throw FlagError("--trajectory and --at need a target (not --target none)");
     }
   }
   if (o.others && *o.others > 0) {
