@@ -17,6 +17,7 @@ set(_stage_dirs
   stereo
   net         # SOM banks
   scan        # the recognition scan, the detector/tracker window searches, the background test
+  peers       # OpenCV's Haar and LBP cascades and YuNet behind one face-detector interface
   train       # the training collector and the elliptical head tracker
   track       # the tracker, rig, front end, profile, training driver
   eval        # the thesis's measures against the simulator's truth
