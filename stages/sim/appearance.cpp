@@ -34,13 +34,15 @@ double median(std::vector<double> v) {
 
 }  // namespace
 
-FaceCrop::FaceCrop(const PersonConfig& c) {
-  const cv::Mat img = read_gray(c.image);
+FaceCrop::FaceCrop(const PersonConfig& c) : FaceCrop(read_gray(c.image), c) {}
+
+FaceCrop::FaceCrop(const cv::Mat& img, const PersonConfig& c) {
+  CV_Assert(img.type() == CV_8UC1);
   const cv::Rect rect = c.rect.value_or(cv::Rect(0, 0, img.cols, img.rows));
-  if ((rect & cv::Rect(0, 0, img.cols, img.rows)) != rect) {
+  if ((rect & cv::Rect(0, 0, img.cols, img.rows)) != rect || rect.empty()) {
     throw io::InputError(fmt::format("{}: face rectangle [{}, {}, {}, {}] is not inside the {}x{} image",
-                                     c.image.string(), rect.x, rect.y, rect.width, rect.height, img.cols,
-                                     img.rows));
+                                     c.image.empty() ? c.name : c.image.string(), rect.x, rect.y, rect.width,
+                                     rect.height, img.cols, img.rows));
   }
   face_ = img(rect).clone();
   // Integer coordinates are pixel centres: the rectangle [x, x+w) has its centre at x + (w-1)/2.

@@ -35,6 +35,8 @@ class Appearance {
 class FaceCrop final : public Appearance {
  public:
   explicit FaceCrop(const PersonConfig& config);
+  // The same from an image in memory (CV_8UC1; config.image is not read, only named in errors).
+  FaceCrop(const cv::Mat& image, const PersonConfig& config);
   const Sprite& sample(double) override { return sprite_; }
   cv::Point2d anchor() const override { return sprite_.ref; }
   std::string reference_note() const override;

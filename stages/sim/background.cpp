@@ -24,18 +24,33 @@ cv::Mat read_gray(const std::filesystem::path& file) {
 
 void composite_layer(const cv::Mat& premul, const cv::Mat& alpha, double a, double tx, double ty,
                      cv::Mat& radiance, cv::Mat* labels, uchar label) {
-  // The layer's footprint: its outer pixel edges mapped, one pixel of margin for the interpolation.
-  const double x0 = a * -0.5 + tx, x1 = a * (premul.cols - 0.5) + tx;
-  const double y0 = a * -0.5 + ty, y1 = a * (premul.rows - 0.5) + ty;
+  composite_layer(premul, alpha, cv::Matx23d(a, 0, tx, 0, a, ty), radiance, labels, label);
+}
+
+void composite_layer(const cv::Mat& premul, const cv::Mat& alpha, const cv::Matx23d& m, cv::Mat& radiance,
+                     cv::Mat* labels, uchar label) {
+  // The layer's footprint: its outer pixel edges' corners mapped, one pixel of margin for the
+  // interpolation.
+  double x0 = 1e300, x1 = -1e300, y0 = 1e300, y1 = -1e300;
+  for (const double cx : {-0.5, premul.cols - 0.5}) {
+    for (const double cy : {-0.5, premul.rows - 0.5}) {
+      const double x = m(0, 0) * cx + m(0, 1) * cy + m(0, 2);
+      const double y = m(1, 0) * cx + m(1, 1) * cy + m(1, 2);
+      x0 = std::min(x0, x);
+      x1 = std::max(x1, x);
+      y0 = std::min(y0, y);
+      y1 = std::max(y1, y);
+    }
+  }
   const cv::Rect box =
       cv::Rect(cv::Point(static_cast<int>(std::floor(x0)) - 1, static_cast<int>(std::floor(y0)) - 1),
                cv::Point(static_cast<int>(std::ceil(x1)) + 2, static_cast<int>(std::ceil(y1)) + 2)) &
       cv::Rect(0, 0, radiance.cols, radiance.rows);
   if (box.empty()) return;
-  const cv::Matx23d m(a, 0, tx - box.x, 0, a, ty - box.y);
+  const cv::Matx23d shifted(m(0, 0), m(0, 1), m(0, 2) - box.x, m(1, 0), m(1, 1), m(1, 2) - box.y);
   cv::Mat p, al;
-  cv::warpAffine(premul, p, m, box.size(), cv::INTER_LINEAR, cv::BORDER_CONSTANT, 0);
-  cv::warpAffine(alpha, al, m, box.size(), cv::INTER_LINEAR, cv::BORDER_CONSTANT, 0);
+  cv::warpAffine(premul, p, shifted, box.size(), cv::INTER_LINEAR, cv::BORDER_CONSTANT, 0);
+  cv::warpAffine(alpha, al, shifted, box.size(), cv::INTER_LINEAR, cv::BORDER_CONSTANT, 0);
   cv::Mat dst = radiance(box);
   for (int y = 0; y < box.height; ++y) {
     float* d = dst.ptr<float>(y);

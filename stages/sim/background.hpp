@@ -27,5 +27,8 @@ double nearest_depth_mm(const Background& background, const Rig& rig);
 // `labels` is not null). Only the layer's bounding box is touched.
 void composite_layer(const cv::Mat& premul, const cv::Mat& alpha, double a, double tx, double ty,
                      cv::Mat& radiance, cv::Mat* labels, uchar label);
+// The same for any affine map from layer pixels to destination pixels (a rotated layer: in-plane roll).
+void composite_layer(const cv::Mat& premul, const cv::Mat& alpha, const cv::Matx23d& m, cv::Mat& radiance,
+                     cv::Mat* labels, uchar label);
 
 }  // namespace headtrack::sim

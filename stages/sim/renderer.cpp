@@ -10,10 +10,6 @@
 
 namespace headtrack::sim {
 
-namespace {
-
-// A sprite scaled down by `a` is low-passed first so that it does not alias (bilinear sampling alone
-// would); the blur is symmetric, so it moves no centre.
 void antialias(const Sprite& s, double a, cv::Mat& premul, cv::Mat& alpha) {
   if (a >= 0.9) {
     premul = s.premul;
@@ -24,8 +20,6 @@ void antialias(const Sprite& s, double a, cv::Mat& premul, cv::Mat& alpha) {
   cv::GaussianBlur(s.premul, premul, cv::Size(), sigma, 0, cv::BORDER_REPLICATE);
   cv::GaussianBlur(s.alpha, alpha, cv::Size(), sigma, 0, cv::BORDER_REPLICATE);
 }
-
-}  // namespace
 
 namespace {
 const Scene& validated(const Scene& scene) {

@@ -45,6 +45,10 @@ struct RenderedFrame {
   std::vector<TruthRow> truth;      // one per person, by person number
 };
 
+// A sprite to be drawn scaled by `a`: low-passed first when a < 0.9 so that it does not alias (bilinear
+// sampling alone would); the blur is symmetric, so it moves no centre. Otherwise the sprite's own images.
+void antialias(const Sprite& s, double a, cv::Mat& premul, cv::Mat& alpha);
+
 class Renderer {
  public:
   // Loads every image and video of the scene; throws io::InputError naming the file on bad input.
