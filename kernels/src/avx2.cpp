@@ -1,6 +1,7 @@
 // AVX2 variants. Compiled with -mavx2 (this file only); used only when cpuid and XGETBV allow.
 #include <immintrin.h>
 
+#include <algorithm>
 #include <cstdlib>
 #include <cstring>
 
@@ -289,6 +290,38 @@ uint32_t som_update(float* w, const uint8_t* x, float rate, size_t n, uint8_t* b
   s = _mm_add_epi32(s, _mm_shuffle_epi32(s, 0xB1));
   const uint32_t head = static_cast<uint32_t>(_mm_cvtsi128_si32(s));
   return head + (i < n ? ref::som_update(w + i, x + i, rate, n - i, bytes + i) : 0u);
+}
+
+// As the AVX-512 variant with four lanes: each group in two halves of four vectors. AVX2 has no 64-bit
+// unsigned minimum; the 16-bit one keeps the lanes' low words (their high words are zero).
+void screen_row(const uint8_t* const* rows, size_t n, const uint8_t* mask, const uint8_t* bank, size_t groups,
+                uint16_t* out) {
+  __m256i mk[8];
+  for (size_t j = 0; j < 8; ++j) {
+    uint64_t m;
+    std::memcpy(&m, mask + 8 * j, 8);
+    mk[j] = _mm256_set1_epi64x(static_cast<long long>(m));
+  }
+  for (size_t i = 0; i < n; ++i) {
+    __m256i q[8];
+    for (size_t j = 0; j < 8; ++j) {
+      uint64_t v;
+      std::memcpy(&v, rows[j] + i, 8);
+      q[j] = _mm256_and_si256(_mm256_set1_epi64x(static_cast<long long>(v)), mk[j]);
+    }
+    __m256i best = _mm256_set1_epi64x(0xffff);
+    for (size_t g = 0; g < groups; ++g) {
+      const uint8_t* grp = bank + g * kScreenGroupBytes;
+      __m256i lo = _mm256_sad_epu8(q[0], load32(grp)), hi = _mm256_sad_epu8(q[0], load32(grp + 32));
+      for (size_t j = 1; j < 8; ++j) {
+        lo = _mm256_add_epi64(lo, _mm256_sad_epu8(q[j], load32(grp + 64 * j)));
+        hi = _mm256_add_epi64(hi, _mm256_sad_epu8(q[j], load32(grp + 64 * j + 32)));
+      }
+      best = _mm256_min_epu16(best, _mm256_min_epu16(lo, hi));
+    }
+    const __m128i b = _mm_min_epu16(_mm256_castsi256_si128(best), _mm256_extracti128_si256(best, 1));
+    out[i] = static_cast<uint16_t>(std::min(_mm_extract_epi16(b, 0), _mm_extract_epi16(b, 4)));
+  }
 }
 
 }  // namespace headtrack::kernels::avx2

@@ -2,6 +2,8 @@
 // loads and stores, which never touch the bytes their mask excludes.
 #include <immintrin.h>
 
+#include <cstring>
+
 #include "generic.hpp"
 
 namespace headtrack::kernels::avx512 {
@@ -163,6 +165,61 @@ uint32_t som_update(float* w, const uint8_t* x, float rate, size_t n, uint8_t* b
   }
   const auto head = static_cast<uint32_t>(_mm512_reduce_add_epi32(acc));
   return head + (i < n ? ref::som_update(w + i, x + i, rate, n - i, bytes + i) : 0u);
+}
+
+// Window row j broadcast to all eight lanes, against one 64-byte load of chunk j of eight vectors: one
+// vpsadbw gives chunk j's SAD for each of the eight vectors in its lanes, eight of them the eight totals.
+// Two windows per pass share the bank's loads; the 16-bit minimum keeps the lanes' low words (the high
+// words are zero).
+void screen_row(const uint8_t* const* rows, size_t n, const uint8_t* mask, const uint8_t* bank, size_t groups,
+                uint16_t* out) {
+  __m512i mk[8];
+  for (size_t j = 0; j < 8; ++j) {
+    uint64_t m;
+    std::memcpy(&m, mask + 8 * j, 8);
+    mk[j] = _mm512_set1_epi64(static_cast<long long>(m));
+  }
+  const auto window = [&](size_t i, __m512i q[8]) {
+    for (size_t j = 0; j < 8; ++j) {
+      uint64_t v;
+      std::memcpy(&v, rows[j] + i, 8);
+      q[j] = _mm512_and_si512(_mm512_set1_epi64(static_cast<long long>(v)), mk[j]);
+    }
+  };
+  const auto finish = [](__m512i best) { return static_cast<uint16_t>(_mm512_reduce_min_epu64(best)); };
+  size_t i = 0;
+  for (; i + 2 <= n; i += 2) {
+    __m512i a[8], b[8];
+    window(i, a);
+    window(i + 1, b);
+    __m512i best_a = _mm512_set1_epi64(0xffff), best_b = best_a;
+    for (size_t g = 0; g < groups; ++g) {
+      const uint8_t* grp = bank + g * kScreenGroupBytes;
+      __m512i v = load64(grp);
+      __m512i sa = _mm512_sad_epu8(a[0], v), sb = _mm512_sad_epu8(b[0], v);
+      for (size_t j = 1; j < 8; ++j) {
+        v = load64(grp + 64 * j);
+        sa = _mm512_add_epi64(sa, _mm512_sad_epu8(a[j], v));
+        sb = _mm512_add_epi64(sb, _mm512_sad_epu8(b[j], v));
+      }
+      best_a = _mm512_min_epu16(best_a, sa);
+      best_b = _mm512_min_epu16(best_b, sb);
+    }
+    out[i] = finish(best_a);
+    out[i + 1] = finish(best_b);
+  }
+  for (; i < n; ++i) {
+    __m512i a[8];
+    window(i, a);
+    __m512i best = _mm512_set1_epi64(0xffff);
+    for (size_t g = 0; g < groups; ++g) {
+      const uint8_t* grp = bank + g * kScreenGroupBytes;
+      __m512i s = _mm512_sad_epu8(a[0], load64(grp));
+      for (size_t j = 1; j < 8; ++j) s = _mm512_add_epi64(s, _mm512_sad_epu8(a[j], load64(grp + 64 * j)));
+      best = _mm512_min_epu16(best, s);
+    }
+    out[i] = finish(best);
+  }
 }
 
 }  // namespace headtrack::kernels::avx512

@@ -7,18 +7,19 @@
 namespace headtrack::kernels {
 namespace {
 
-#define HEADTRACK_TABLE_NO_GATHER(ns, name)                                                                 \
-  Table {                                                                                                   \
-    ns::sad, ns::bank_winner, ns::bank_sads, ns::block_sad, ns::sad_run, nullptr, ns::shade_row, nullptr, { \
-      name, name, name, name, name, "", name, ""                                                            \
-    }                                                                                                       \
+#define HEADTRACK_TABLE_NO_GATHER(ns, name)                                                               \
+  Table {                                                                                                 \
+    ns::sad, ns::bank_winner, ns::bank_sads, ns::block_sad, ns::sad_run, nullptr, ns::shade_row, nullptr, \
+        ns::screen_row, {                                                                                 \
+      name, name, name, name, name, "", name, "", name                                                    \
+    }                                                                                                     \
   }
 
 #define HEADTRACK_TABLE(ns, name)                                                                            \
   Table {                                                                                                    \
     ns::sad, ns::bank_winner, ns::bank_sads, ns::block_sad, ns::sad_run, ns::gather, ns::shade_row, nullptr, \
-    {                                                                                                        \
-      name, name, name, name, name, name, name, ""                                                           \
+        ns::screen_row, {                                                                                    \
+      name, name, name, name, name, name, name, "", name                                                     \
     }                                                                                                        \
   }
 
@@ -68,6 +69,7 @@ Table make_table(CpuLevel level) {
     take(t.gather, t.names.gather, v.gather, v.names.gather);
     take(t.shade_row, t.names.shade_row, v.shade_row, v.names.shade_row);
     take(t.som_update, t.names.som_update, v.som_update, v.names.som_update);
+    take(t.screen_row, t.names.screen_row, v.screen_row, v.names.screen_row);
   }
   return t;
 }
@@ -89,6 +91,20 @@ const Table& table_for(CpuLevel level) {
 
 const Table& active() {
   return table_for(active_level());
+}
+
+size_t screen_layout(const uint8_t* vectors, size_t count, uint8_t* out) {
+  const size_t groups = screen_groups(count);
+  for (size_t g = 0; g < groups; ++g) {
+    for (size_t m = 0; m < 8; ++m) {
+      const size_t k = std::min(8 * g + m, count - 1);
+      for (size_t j = 0; j < 8; ++j) {
+        for (size_t b = 0; b < 8; ++b)
+          out[g * kScreenGroupBytes + 64 * j + 8 * m + b] = vectors[k * kScreenBytes + 8 * j + b];
+      }
+    }
+  }
+  return groups;
 }
 
 uint32_t byte_sum(const uint8_t* v, size_t n) {

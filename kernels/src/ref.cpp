@@ -87,4 +87,25 @@ uint32_t som_update(float* w, const uint8_t* x, float rate, size_t n, uint8_t* b
   return sum;
 }
 
+void screen_row(const uint8_t* const* rows, size_t n, const uint8_t* mask, const uint8_t* bank, size_t groups,
+                uint16_t* out) {
+  for (size_t i = 0; i < n; ++i) {
+    uint32_t best = UINT16_MAX;
+    for (size_t g = 0; g < groups; ++g) {
+      const uint8_t* grp = bank + g * kScreenGroupBytes;
+      for (size_t m = 0; m < 8; ++m) {
+        uint32_t s = 0;
+        for (size_t j = 0; j < 8; ++j) {
+          for (size_t b = 0; b < 8; ++b) {
+            const int q = rows[j][i + b] & mask[8 * j + b];
+            s += static_cast<uint32_t>(std::abs(q - int{grp[64 * j + 8 * m + b]}));
+          }
+        }
+        best = std::min(best, s);
+      }
+    }
+    out[i] = static_cast<uint16_t>(best);
+  }
+}
+
 }  // namespace headtrack::kernels::ref

@@ -1,6 +1,7 @@
 // SSE2 variants (the x86-64 baseline: this file gets no extra flags).
 #include <emmintrin.h>
 
+#include <algorithm>
 #include <cstdlib>
 #include <cstring>
 
@@ -208,6 +209,36 @@ void shade_row(const uint8_t* in, const uint8_t* black, const uint16_t* gain, ui
     store16(out + i, _mm_packus_epi16(r0, r1));
   }
   if (i < n) ref::shade_row(in + i, black + i, gain + i, out + i, n - i);
+}
+
+// As the AVX-512 variant with two lanes: each group in four quarters of two vectors. SSE2's 16-bit
+// minimum is signed, which serves: the sums stay under 2^15 and the lanes' high words are zero.
+void screen_row(const uint8_t* const* rows, size_t n, const uint8_t* mask, const uint8_t* bank, size_t groups,
+                uint16_t* out) {
+  if (groups == 0) {
+    std::fill(out, out + n, uint16_t{UINT16_MAX});
+    return;
+  }
+  __m128i mk[8];
+  for (size_t j = 0; j < 8; ++j) mk[j] = _mm_unpacklo_epi64(load8(mask + 8 * j), load8(mask + 8 * j));
+  for (size_t i = 0; i < n; ++i) {
+    __m128i q[8];
+    for (size_t j = 0; j < 8; ++j) {
+      const __m128i v = load8(rows[j] + i);
+      q[j] = _mm_and_si128(_mm_unpacklo_epi64(v, v), mk[j]);
+    }
+    __m128i best = _mm_set1_epi32(0x7fff);
+    for (size_t g = 0; g < groups; ++g) {
+      const uint8_t* grp = bank + g * kScreenGroupBytes;
+      for (size_t quarter = 0; quarter < 4; ++quarter) {
+        __m128i s = _mm_sad_epu8(q[0], load16(grp + 16 * quarter));
+        for (size_t j = 1; j < 8; ++j)
+          s = _mm_add_epi64(s, _mm_sad_epu8(q[j], load16(grp + 64 * j + 16 * quarter)));
+        best = _mm_min_epi16(best, s);
+      }
+    }
+    out[i] = static_cast<uint16_t>(std::min(_mm_extract_epi16(best, 0), _mm_extract_epi16(best, 4)));
+  }
 }
 
 }  // namespace headtrack::kernels::sse2

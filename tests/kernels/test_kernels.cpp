@@ -413,5 +413,70 @@ TEST_F(Kernels, SomUpdateGivesTheReferenceBitsAndTheByteSum) {
   }
 }
 
+// Brute force of screen_row's contract, from the vectors in their plain order.
+uint16_t brute_screen(const std::vector<const uint8_t*>& rows, size_t i, const uint8_t* mask,
+                      const std::vector<uint8_t>& vectors, size_t count) {
+  uint32_t best = UINT16_MAX;
+  for (size_t k = 0; k < count; ++k) {
+    uint32_t s = 0;
+    for (size_t j = 0; j < 8; ++j) {
+      for (size_t b = 0; b < 8; ++b) {
+        const int q = rows[j][i + b] & mask[8 * j + b];
+        s += static_cast<uint32_t>(std::abs(q - int{vectors[k * kScreenBytes + 8 * j + b]}));
+      }
+    }
+    best = std::min(best, s);
+  }
+  return static_cast<uint16_t>(best);
+}
+
+// Every variant against brute force: row lengths 0..70 (the two-window passes and their tails), banks of
+// 0..41 vectors (groups filled up with the last vector), every misalignment of the rows, random, all-255
+// against all-0 (the largest sums) and checkerboards, masks random, all and none; nothing written past
+// out[n - 1], nothing read past rows[j][n + 7] (exact-size rows: ASan).
+TEST_F(Kernels, ScreenRowEqualsBruteForce) {
+  for (CpuLevel level : levels()) {
+    const ScreenRowFn fn = variants_of(level).screen_row;
+    ASSERT_NE(fn, nullptr) << name(level);
+    for (size_t count : {0, 1, 7, 8, 9, 16, 32, 41}) {
+      for (Fill f : {Fill::kRandom, Fill::kFull, Fill::kChecker}) {
+        std::vector<uint8_t> vectors(std::max<size_t>(count, 1) * kScreenBytes);
+        fill(vectors.data(), vectors.size(),
+             f == Fill::kFull      ? Fill::kZero
+             : f == Fill::kChecker ? Fill::kInvChecker
+                                   : f,
+             rng);
+        std::vector<uint8_t> bank(screen_groups(count) * kScreenGroupBytes);
+        const size_t groups = count == 0 ? 0 : screen_layout(vectors.data(), count, bank.data());
+        ASSERT_EQ(groups, screen_groups(count));
+        for (int mask_kind = 0; mask_kind < 3; ++mask_kind) {
+          uint8_t mask[64];
+          for (uint8_t& m : mask) m = mask_kind == 0 ? 0xff : mask_kind == 1 ? 0 : (rng() & 1 ? 0xff : 0);
+          for (size_t n : {0, 1, 2, 3, 5, 17, 64, 70}) {
+            const size_t misalign = rng() % 64;
+            std::vector<std::vector<uint8_t>> storage(8);
+            std::vector<const uint8_t*> rows(8);
+            for (size_t j = 0; j < 8; ++j) {
+              storage[j].resize(misalign + n + 7);
+              fill(storage[j].data() + misalign, n + 7, f, rng);
+              rows[j] = storage[j].data() + misalign;
+            }
+            std::vector<uint16_t> out(n + 16, 0x5a5a);
+            fn(rows.data(), n, mask, bank.data(), groups, out.data() + 8);
+            for (size_t i = 0; i < n; ++i) {
+              ASSERT_EQ(out[8 + i], brute_screen(rows, i, mask, vectors, count))
+                  << name(level) << " count=" << count << " n=" << n << " i=" << i << " mask " << mask_kind;
+            }
+            for (size_t i = 0; i < 8; ++i) {
+              ASSERT_EQ(out[i], 0x5a5a) << name(level);
+              ASSERT_EQ(out[8 + n + i], 0x5a5a) << name(level) << " wrote past out, n=" << n;
+            }
+          }
+        }
+      }
+    }
+  }
+}
+
 }  // namespace
 }  // namespace headtrack::kernels

@@ -81,6 +81,28 @@ using ShadeRowFn = void (*)(const uint8_t* in, const uint8_t* black, const uint1
 // multiply-adds and do the same operations in the same order), so a seed trains the same map anywhere.
 using SomUpdateFn = uint32_t (*)(float* w, const uint8_t* x, float rate, size_t n, uint8_t* bytes);
 
+// The recognition scan's screening pass (stages/scan/recognition_scan.hpp): a row of n windows of 8 rows
+// of 8 bytes each (a face window's 8 x 8 cell means); row j of window i is the 8 bytes at rows[j] + i,
+// ANDed with mask[8j .. 8j + 7] (0xFF to keep a byte, 0 to drop it). out[i] = the smallest SAD of the
+// masked window against the 8 * groups vectors of `bank`, which is in the screen layout; UINT16_MAX when
+// groups is 0. Reads rows[j][0 .. n + 7), the 64 mask bytes and groups * 512 bank bytes. The sums fit
+// 16 bits (64 x 255 = 16,320).
+// Screen layout (screen_layout()): group g is 512 bytes; its bytes 64j + 8m .. 64j + 8m + 7 are the bytes
+// 8j .. 8j + 7 of vector 8g + m, so one 64-byte load holds chunk j of eight vectors.
+using ScreenRowFn = void (*)(const uint8_t* const* rows, size_t n, const uint8_t* mask, const uint8_t* bank,
+                             size_t groups, uint16_t* out);
+
+inline constexpr size_t kScreenBytes = 64;        // one screening vector: 8 x 8 cells
+inline constexpr size_t kScreenGroupBytes = 512;  // eight of them in the screen layout
+
+// Writes `count` screening vectors (vector k at vectors + 64 k) in the screen layout into `out`, which
+// holds screen_groups(count) * 512 bytes; the last group is filled up with copies of the last vector (a
+// repeat never changes a minimum). Returns the number of groups.
+inline size_t screen_groups(size_t count) {
+  return (count + 7) / 8;
+}
+size_t screen_layout(const uint8_t* vectors, size_t count, uint8_t* out);
+
 // A weight rounded to a byte: trunc(clamp(v + 0.5, 0, 255)).
 inline uint8_t weight_to_byte(float v) {
   const float r = v + 0.5f;
@@ -96,6 +118,7 @@ struct Table {
   GatherFn gather = nullptr;
   ShadeRowFn shade_row = nullptr;
   SomUpdateFn som_update = nullptr;
+  ScreenRowFn screen_row = nullptr;
 
   // The variant chosen for each kernel ("scalar", "sse2", "avx2", "avx512"): a level keeps the variant
   // of the level below for a kernel where its own does not beat it.
@@ -108,6 +131,7 @@ struct Table {
     const char* gather = "";
     const char* shade_row = "";
     const char* som_update = "";
+    const char* screen_row = "";
   } names;
 };
 
