@@ -46,6 +46,7 @@
 // ties): the reference the seeded scan is measured against.
 #pragma once
 
+#include <array>
 #include <cstdint>
 #include <memory>
 #include <opencv2/core.hpp>
@@ -65,7 +66,7 @@ inline int offset_y(int h) {
   return h / 10 > 0 ? h / 10 : 1;
 }
 
-enum class SeedOrder { kThesis, kBestFirst };
+enum class SeedOrder { kThesis, kBestFirst, kScreened };
 
 // Where a kBestFirst scan's evaluations went (all zero for kThesis): the coarse grid, the climbs
 // (their seeds included) and the pixel-by-pixel refinement.
@@ -79,7 +80,7 @@ struct RecognitionParams {
   // The recognition threshold in the thesis's units (0 % perfect, 100 % accepts every window): only
   // windows at or under it can be found.
   double threshold_percent = 100.0;
-  SeedOrder order = SeedOrder::kBestFirst;
+  SeedOrder order = SeedOrder::kScreened;
   // kBestFirst: the share of the coarse grid's centres that seed climbs, best first (at least one).
   // Measured on the face scenes of tests/scan (320x240, 36x48 faces, a grid of 544 centres): 0.25
   // finds the exhaustive best in about 97 % of frames at about 30x fewer evaluations than the
@@ -106,6 +107,29 @@ struct RecognitionParams {
   // kBestFirst: score the yes/no evaluations against bounds (see above). false: every evaluation
   // scores the whole bank (the same result, more work: for tests and benchmarks to compare).
   bool bounded = true;
+  // kScreened: the screening bank holds every k-th recognizer vector, about this many (0: all).
+  int screen_vectors = 32;
+  // kScreened: the screening grid's step in cells (a cell is w/8 x h/8 pixels): 0.5 screens every half
+  // cell across and down.
+  double screen_step = 0.5;
+  // kScreened: the screening map's best local minima that go on to the descent on the screening
+  // function, and of those the best that go on to the full-resolution descent.
+  int screen_minima = 32;
+  int screen_candidates = 4;
+  // kScreened: the minima are ranked again by the climb bank's SAD at full resolution before the best
+  // `screen_candidates` go on (false: by their screening score).
+  bool screen_rank_full = true;
+  // kScreened: each refined top first scores every centre within this share of x_offset, y_offset around
+  // it (0: none), then descends pixel by pixel from the best.
+  double refine_reach = 0;
+  // kScreened: the refinement's descent starts with steps of this share of x_offset, y_offset (at least
+  // a pixel), halved down to one pixel: the whole bank's SAD has local minima a pixel or two apart.
+  double refine_step = 0.5;
+  // kScreened: the tops refined with the whole bank, best first.
+  int screen_refine = 1;
+  // kScreened: a window centre to descend from as well, at full resolution (the tracker's last known
+  // face: a user lost for a moment is usually still near it); (-1, -1) for none.
+  cv::Point hint{-1, -1};
 };
 
 class RecognitionScan {
@@ -117,9 +141,16 @@ class RecognitionScan {
   // window give found = false and 0 evaluations.
   ScanResult scan(const cv::Mat& image, const net::SomBank& recognizer, const RecognitionParams& params = {});
 
-  // What the last scan did, for tests and for drawing the thesis's Figure 5.3.
+  // What the last scan did, for tests and for drawing the thesis's Figure 5.3: whether it scored the
+  // window at `centre` (against the whole bank or the climb bank; screening windows do not count).
   bool tested(cv::Point centre) const;
   const std::vector<cv::Point>& local_maxima() const { return maxima_; }
+  // kScreened: the screening's local minima after their descent, best first (centres and scores).
+  std::vector<std::pair<cv::Point, uint32_t>> screen_minima() const {
+    std::vector<std::pair<cv::Point, uint32_t>> out;
+    for (const Scored& m : minima_) out.emplace_back(m.p, m.sad);
+    return out;
+  }
   const ScanStats& stats() const { return stats_; }
 
   int width() const { return scorer_.width(); }
@@ -132,7 +163,8 @@ class RecognitionScan {
     uint32_t sad = 0;     // the SAD when `exact`, else a lower bound on it
     bool exact = false;
     uint32_t climbed = 0;    // generation of the scan that scored it against the climb bank
-    uint32_t climb_sad = 0;  // that SAD
+    uint32_t climb_sad = 0;  // that SAD when `climb_exact`, else a lower bound on it
+    bool climb_exact = false;
   };
   struct Scored {
     cv::Point p;
@@ -156,9 +188,28 @@ class RecognitionScan {
     int vectors = 0;
   };
   const net::SomBank& sub_bank(SubBank& cache, const net::SomBank& bank, double sx, double sy, int vectors);
-  uint32_t climb_sad_at(const cv::Mat& image, cv::Point p, const net::SomBank& climb_bank);
+  // The climb bank's SAD at p under `bound` (else a lower bound at or over it), as sad_at().
+  uint32_t climb_sad_at(const cv::Mat& image, cv::Point p, const net::SomBank& climb_bank,
+                        uint32_t bound = UINT32_MAX);
   void scan_best_first(const cv::Mat& image, const net::SomBank& bank, uint32_t threshold,
                        const RecognitionParams& p);
+  void scan_screened(const cv::Mat& image, const net::SomBank& bank, const RecognitionParams& p);
+  // The screening bank (cell means of every k-th vector, in the screen layout), built once per bank.
+  struct ScreenBank {
+    std::vector<uint8_t> layout;
+    size_t groups = 0;
+    uint64_t fingerprint = 0;
+    int vectors = -1;
+  };
+  const ScreenBank& screen_bank(const net::SomBank& bank, int vectors);
+  // The screening score of the window whose top-left pixel is tl (inside the image), from the phase
+  // images of the current scan.
+  uint16_t screen_at(cv::Point tl);
+  // Moves from `p` to the best 8-neighbour `step` pixels away while one is better, the step halved down
+  // to 1 pixel; `score(q, bound)` is the function descended (screening or a bank's SAD), exact under
+  // `bound` (the value to beat) and at or over it otherwise. Returns where it stops.
+  template <class Score>
+  Scored descend(Scored p, cv::Point step, Score&& score);
   // Climbs from `seed` (already scored); returns the climb's top.
   Scored climb(const cv::Mat& image, const net::SomBank& bank, Scored seed, bool sub);
   void refine_around(const cv::Mat& image, const net::SomBank& bank, cv::Point m);
@@ -179,6 +230,19 @@ class RecognitionScan {
   // The blurred image and bank of the coarse grid (kBestFirst with coarse_blur > 0).
   cv::Mat blurred_;
   SubBank coarse_bank_, climb_bank_;
+  // kScreened: the 8 x 8 cell grid of the window (cell size, offset of the grid in the window, the cells
+  // wholly inside the ellipse as a 0xFF/0 mask), the box-mean image and its phase images: phase a (0 <=
+  // a < cell width) holds the box means of the columns a, a + cx, a + 2 cx, ... of every row.
+  cv::Size cell_;
+  cv::Point cell_origin_;
+  std::array<uint8_t, kernels::kScreenBytes> cell_mask_{};
+  ScreenBank screen_bank_;
+  cv::Mat box_;
+  std::vector<cv::Mat> phase_;
+  std::vector<uint16_t> screen_;  // the screening map, grid rows x grid columns
+  std::vector<uint16_t> run_;     // one kernel run's scores
+  std::vector<Scored> minima_;
+  std::vector<uint32_t> kept_;
   ScanStats stats_;
   bool bounded_ = false;  // this scan's RecognitionParams::bounded (kBestFirst)
   // The best of the current scan.

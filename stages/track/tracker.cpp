@@ -165,9 +165,15 @@ void Tracker::recognize(const ImagePyramid& left, const ImagePyramid& right, Sid
     const int s = i / kLevels, lv = i % kLevels;
     const cv::Mat& img = image(s, lv);
     if (img.cols < profile_.face.width || img.rows < profile_.face.height) return;
-    SideState& st = side(s == 0 ? Side::kLeft : Side::kRight);
-    results[static_cast<size_t>(i)] =
-        st.scans[static_cast<size_t>(lv)]->scan(img, st.nets->recognizer, params);
+    const Side sd = s == 0 ? Side::kLeft : Side::kRight;
+    SideState& st = side(sd);
+    scan::RecognitionParams p = params;
+    if (last_side_ == sd) {
+      // Where the face was last seen, at this level: the scan descends from there too.
+      const cv::Point2d at = pyramid_.from_base(last_seen_, lv);
+      p.hint = {static_cast<int>(std::lround(at.x)), static_cast<int>(std::lround(at.y))};
+    }
+    results[static_cast<size_t>(i)] = st.scans[static_cast<size_t>(lv)]->scan(img, st.nets->recognizer, p);
   };
   if (run_) {
     run_(2 * kLevels, task);
@@ -208,6 +214,7 @@ void Tracker::lose() {
 
 void Tracker::reset() {
   lose();
+  last_side_ = Side::kNone;
 }
 
 bool Tracker::lock_on(Pose& pose, const SideCandidate& l, const SideCandidate& r) {
@@ -263,6 +270,8 @@ Pose Tracker::process(int64_t frame_id, const ImagePyramid& left, const ImagePyr
   pose.side = tracked_;
   pose.level = level_;
   locate_3d(pose, left, right, pose.mode == Mode::kTrack);
+  last_side_ = tracked_;
+  last_seen_ = pose.centre;
   return pose;
 }
 

@@ -1,14 +1,14 @@
 // The tracker of thesis chapter 5, one frame at a time, on the front end's pyramids (front_end.hpp).
 // It owns the mode, the prediction and the smoothing state: the one loop of the graph.
 //
-// RECOGNIZE (5.2 (4)-(7)): each side's recognizer scans every pyramid level with the seeded
-//   hill-climbing scan; a side's best window counts only at or under the recognition threshold and,
-//   with a background snapshot, only if it is closer to the recognizer than to the background at the
-//   same place (the background test). Arbitration: the side with the better (lower) confidence is
-//   tracked; with neither, recognition goes on next frame. The scans of each (side, level) touch
-//   separate state: a frame's six scans are independent tasks, run by the tracker's TaskRunner (in
-//   order by default; the engine runs them on its threads), then combined in level order, so the
-//   result does not depend on how they ran.
+// RECOGNIZE (5.2 (4)-(7)): each side's recognizer scans every pyramid level with the recognition scan
+//   (scan/recognition_scan.hpp; it also descends from where the face was last seen, when it was); a side's
+//   best window counts only at or under the recognition threshold and, with a background snapshot, only if it
+//   is closer to the recognizer than to the background at the same place (the background test). Arbitration:
+//   the side with the better (lower) confidence is tracked; with neither, recognition goes on next frame. The
+//   scans of each (side, level) touch separate state: a frame's six scans are independent tasks, run by the
+//   tracker's TaskRunner (in order by default; the engine runs them on its threads), then combined in level
+//   order, so the result does not depend on how they ran.
 // TRACK (5.2 (8)-(10)): the detector every w/10, h/10 in the 2w x 2h window around the predicted
 //   position on the tracked side and level, then the tracking net pixel by pixel within +-w/10, +-h/10;
 //   above the detection threshold the track is lost and the same frame is recognized again (both sides,
@@ -105,7 +105,7 @@ class Tracker {
   // One frame: recognition of both sides in RECOGNIZE mode, the search in TRACK mode, then stereo.
   Pose process(int64_t frame_id, const ImagePyramid& left, const ImagePyramid& right);
 
-  // Forgets the track (mode back to RECOGNIZE).
+  // Forgets the track (mode back to RECOGNIZE) and where the face was last seen.
   void reset();
 
  private:
@@ -138,6 +138,10 @@ class Tracker {
   prediction::LinearPredictor<cv::Point2d> position_;  // at level_
   prediction::LinearPredictor<double> disparity_;
   smoothing::MedianFilter smoother_;
+  // Where the face was last located (level-0 centre in that side's image): recognition descends from
+  // there too, until the next lock.
+  Side last_side_ = Side::kNone;
+  cv::Point2d last_seen_{-1, -1};
 };
 
 }  // namespace headtrack::track

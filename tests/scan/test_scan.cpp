@@ -194,6 +194,7 @@ TEST(RecognitionScan, BoundedScanFindsWhatTheUnboundedOneFinds) {
   paste_face(reference, {100, 80});
   const net::SomBank bank = variant_bank(scorer, reference, {100, 80}, 24, rng);
   RecognitionParams unbounded;
+  unbounded.order = SeedOrder::kBestFirst;
   unbounded.bounded = false;
   uint64_t evaluations = 0, evaluations_unbounded = 0;
   for (int t = 0; t < 12; ++t) {
@@ -202,6 +203,7 @@ TEST(RecognitionScan, BoundedScanFindsWhatTheUnboundedOneFinds) {
         img, {kW + static_cast<int>(rng() % (200 - 2 * kW)), kH + static_cast<int>(rng() % (160 - 2 * kH))});
     for (double blur : {1.0, 0.0}) {
       RecognitionParams p;
+      p.order = SeedOrder::kBestFirst;
       p.coarse_blur = blur;
       unbounded.coarse_blur = blur;
       const ScanResult b = scan.scan(img, bank, unbounded);
@@ -226,6 +228,47 @@ TEST(RecognitionScan, BoundedScanFindsWhatTheUnboundedOneFinds) {
   EXPECT_EQ(evaluations, evaluations_unbounded);
 }
 
+// The screened scan (the default) against the exhaustive scan and the previous default on the same
+// pasted faces; a hint (the tracker's last known face) is descended from as well.
+TEST(RecognitionScan, ScreenedScanFindsWhatTheExhaustiveScanFindsAndTakesAHint) {
+  std::mt19937_64 rng(test::seed());
+  RecognitionScan scan(kW, kH, {200, 160});
+  ExhaustiveScan exhaustive(kW, kH);
+  WindowScorer scorer(kW, kH);
+  cv::Mat reference(160, 200, CV_8UC1, cv::Scalar(128));
+  paste_face(reference, {100, 80});
+  const net::SomBank bank = face_bank(scorer, reference, {100, 80});
+  RecognitionParams screened;
+  screened.order = SeedOrder::kScreened;
+  for (int t = 0; t < 20; ++t) {
+    cv::Mat img = texture({200, 160}, 2.0, rng);
+    const cv::Point p(kW + static_cast<int>(rng() % (200 - 2 * kW)),
+                      kH + static_cast<int>(rng() % (160 - 2 * kH)));
+    paste_face(img, p);
+    const ScanResult b = exhaustive.scan(img, bank, 100.0);
+    const ScanResult a = scan.scan(img, bank, screened);
+    ASSERT_TRUE(a.found);
+    EXPECT_EQ(a.position, b.position) << "trial " << t;
+    EXPECT_EQ(a.sad, b.sad);
+    EXPECT_EQ(a.index, b.index);
+    EXPECT_LT(a.evaluations * 20, b.evaluations);
+    EXPECT_GT(scan.stats().coarse, 0u);  // screening windows
+    // The bounds only let the kernel stop early: the same window without them.
+    RecognitionParams unbounded = screened;
+    unbounded.bounded = false;
+    const ScanResult u = scan.scan(img, bank, unbounded);
+    EXPECT_EQ(u.position, a.position);
+    EXPECT_EQ(u.sad, a.sad);
+    EXPECT_EQ(u.index, a.index);
+    // The hint is scored at full resolution (whatever the screening thought of it).
+    RecognitionParams hinted = screened;
+    hinted.hint = {kW, kH};
+    const ScanResult c = scan.scan(img, bank, hinted);
+    EXPECT_TRUE(scan.tested(hinted.hint));
+    EXPECT_EQ(c.position, b.position);
+  }
+}
+
 TEST(RecognitionScan, ThresholdAndEmptyCases) {
   std::mt19937_64 rng(test::seed());
   RecognitionScan seeded(kW, kH, {120, 100});
@@ -236,7 +279,7 @@ TEST(RecognitionScan, ThresholdAndEmptyCases) {
   paste_face(face, {60, 50});
   const net::SomBank bank = face_bank(scorer, face, {60, 50});
   // No window is a perfect match: a 0 % threshold finds nothing, but still reports the work done.
-  for (SeedOrder order : {SeedOrder::kThesis, SeedOrder::kBestFirst}) {
+  for (SeedOrder order : {SeedOrder::kThesis, SeedOrder::kBestFirst, SeedOrder::kScreened}) {
     RecognitionParams strict;
     strict.threshold_percent = 0.0;
     strict.order = order;
