@@ -34,3 +34,11 @@ add_executable(bench_prediction bench_prediction.cpp)
 target_link_libraries(bench_prediction PRIVATE headtrack_bench headtrack::engine headtrack::profiling fmt::fmt
                                                headtrack_warnings)
 target_compile_definitions(bench_prediction PRIVATE HEADTRACK_DATA_DEFAULT="${PROJECT_SOURCE_DIR}/../shared/data")
+
+# Recognition (issue 13): the scan against the exhaustive scan, the thesis's recognizer-only protocol and
+# the recognition frame against OpenCV's detectors, on the held-out report split of the hard scenes.
+add_executable(bench_recognition bench_recognition.cpp)
+target_link_libraries(bench_recognition PRIVATE benchmark::benchmark headtrack::stages headtrack::profiling fmt::fmt
+                                                headtrack_warnings)
+target_include_directories(bench_recognition PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+target_compile_definitions(bench_recognition PRIVATE HEADTRACK_DATA_DEFAULT="${PROJECT_SOURCE_DIR}/../shared/data")

@@ -20,8 +20,8 @@ set(_stage_dirs
   peers       # OpenCV's Haar and LBP cascades and YuNet behind one face-detector interface
   train       # the training collector and the elliptical head tracker
   track       # the tracker, rig, front end, profile, training driver
-  eval        # the thesis's measures against the simulator's truth
-  sim)        # the stereo rig simulator
+  sim         # the stereo rig simulator
+  eval)       # the thesis's measures against the simulator's truth; recognition against the exhaustive scan
 foreach(dir IN LISTS _stage_dirs)
   add_subdirectory(${dir})
 endforeach()
