@@ -3,6 +3,8 @@
 // (within 1 px) in at least 95 % of the frames with at least 20x fewer window evaluations.
 #include <gtest/gtest.h>
 
+#include <map>
+
 #include <cstdio>
 #include <opencv2/imgcodecs.hpp>
 #include <sstream>
@@ -98,23 +100,29 @@ TEST(RecognitionScanFaces, FindsTheExhaustiveBestWithFarFewerEvaluations) {
   RecognitionScan seeded(kFaceW, kFaceH, kImage);
   ExhaustiveScan exhaustive(kFaceW, kFaceH);
   std::vector<Tally> tallies;
-  tallies.push_back({"best-first (default)", RecognitionParams{}});
+  tallies.push_back({"screened (default)", RecognitionParams{}});
+  RecognitionParams screened_unbounded;
+  screened_unbounded.bounded = false;
+  tallies.push_back({"screened, unbounded", screened_unbounded});
+  RecognitionParams best_first;
+  best_first.order = SeedOrder::kBestFirst;
+  tallies.push_back({"best-first", best_first});
   RecognitionParams thesis;
   thesis.order = SeedOrder::kThesis;
   tallies.push_back({"thesis order", thesis});
-  RecognitionParams fewer;
+  RecognitionParams fewer = best_first;
   fewer.seed_fraction = 0.03;
   tallies.push_back({"best-first, 3 % seeds", fewer});
-  RecognitionParams sharp;
+  RecognitionParams sharp = best_first;
   sharp.coarse_blur = 0;
   tallies.push_back({"best-first, sharp grid", sharp});
-  RecognitionParams coarse_all;
+  RecognitionParams coarse_all = best_first;
   coarse_all.coarse_vectors = 0;
   tallies.push_back({"best-first, coarse all", coarse_all});
-  RecognitionParams climb_all;
+  RecognitionParams climb_all = best_first;
   climb_all.climb_vectors = 0;
   tallies.push_back({"best-first, climb all", climb_all});
-  RecognitionParams unbounded;
+  RecognitionParams unbounded = best_first;
   unbounded.bounded = false;
   tallies.push_back({"best-first, unbounded", unbounded});
   const int frames = 120;
@@ -135,14 +143,16 @@ TEST(RecognitionScanFaces, FindsTheExhaustiveBestWithFarFewerEvaluations) {
     ASSERT_TRUE(b.found);
     exhaustive_evals += b.evaluations;
     exhaustive_on_target += near_truth(b.position);
-    ScanResult default_result;
+    // The bounded result of each order, for its unbounded run to match.
+    std::map<SeedOrder, ScanResult> bounded_result;
     for (Tally& t : tallies) {
       const ScanResult a = seeded.scan(scene.image, recognizer, t.params);
-      if (&t == &tallies.front()) default_result = a;
+      if (t.params.bounded && !bounded_result.contains(t.params.order)) bounded_result[t.params.order] = a;
       if (!t.params.bounded) {  // the bounds change the work, never the result
-        EXPECT_EQ(a.position, default_result.position) << "frame " << f;
-        EXPECT_EQ(a.sad, default_result.sad) << "frame " << f;
-        EXPECT_EQ(a.index, default_result.index) << "frame " << f;
+        const ScanResult& r = bounded_result.at(t.params.order);
+        EXPECT_EQ(a.position, r.position) << t.name << " frame " << f;
+        EXPECT_EQ(a.sad, r.sad) << t.name << " frame " << f;
+        EXPECT_EQ(a.index, r.index) << t.name << " frame " << f;
       }
       ASSERT_TRUE(a.found);
       t.evaluations += a.evaluations;
@@ -175,9 +185,9 @@ TEST(RecognitionScanFaces, FindsTheExhaustiveBestWithFarFewerEvaluations) {
         static_cast<double>(exhaustive_evals) / static_cast<double>(t.evaluations),
         static_cast<unsigned long long>(t.worst), 100.0 * t.on_target / frames);
   }
-  const Tally& best_first = tallies[0];
-  const double hit_rate = static_cast<double>(best_first.hits) / frames;
-  const double ratio = static_cast<double>(exhaustive_evals) / static_cast<double>(best_first.evaluations);
+  const Tally& chosen = tallies[0];
+  const double hit_rate = static_cast<double>(chosen.hits) / frames;
+  const double ratio = static_cast<double>(exhaustive_evals) / static_cast<double>(chosen.evaluations);
   RecordProperty("hit_rate", std::to_string(hit_rate));
   RecordProperty("evaluation_ratio", std::to_string(ratio));
   EXPECT_GE(hit_rate, 0.95);
