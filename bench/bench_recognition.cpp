@@ -21,6 +21,7 @@
 #include <ctime>
 #include <map>
 #include <memory>
+#include <numeric>
 #include <opencv2/core/utility.hpp>
 #include <string>
 #include <thread>
@@ -86,27 +87,30 @@ TimedFrames& timed(int width) {
   return g_timed.emplace(width, std::move(t)).first->second;
 }
 
-uint64_t recognize_camera(TimedFrames::Frame& f, size_t cam) {
+uint64_t recognize_camera(TimedFrames::Frame& f, size_t cam,
+                          const scan::RecognitionParams& params = scan::RecognitionParams{}) {
   uint64_t sink = 0;
   for (size_t l = 0; l < eval::kCheckLevels; ++l) {
     const cv::Mat& lv = f.levels[cam][l];
     if (lv.cols < f.scene.window.width || lv.rows < f.scene.window.height) continue;
-    sink += f.scans[cam][l]->scan(lv, f.recognizer[cam]).sad;
+    sink += f.scans[cam][l]->scan(lv, f.recognizer[cam], params).sad;
   }
   return sink;
 }
 
-void bm_recognition(benchmark::State& state, int width, int threads) {
+void bm_recognition(benchmark::State& state, int width, int threads, scan::SeedOrder order) {
   TimedFrames& t = timed(width);
+  scan::RecognitionParams params;
+  params.order = order;
   size_t i = 0;
   for (auto _ : state) {
     TimedFrames::Frame& f = *t.frames[i++ % t.frames.size()];
     if (threads == 1) {
-      benchmark::DoNotOptimize(recognize_camera(f, 0) + recognize_camera(f, 1));
+      benchmark::DoNotOptimize(recognize_camera(f, 0, params) + recognize_camera(f, 1, params));
     } else {
       uint64_t a = 0;
-      std::thread other([&] { a = recognize_camera(f, 1); });
-      const uint64_t b = recognize_camera(f, 0);
+      std::thread other([&] { a = recognize_camera(f, 1, params); });
+      const uint64_t b = recognize_camera(f, 0, params);
       other.join();
       benchmark::DoNotOptimize(a + b);
     }
@@ -130,7 +134,7 @@ void bm_peer(benchmark::State& state, int width, peers::PeerKind kind, peers::Ca
 // Medians of the repetitions (or the single runs), ms per call, by benchmark name.
 class Collecting : public benchmark::ConsoleReporter {
  public:
-  std::map<std::string, double> ms;
+  std::map<std::string, double> ms, cpu_ms;
   std::map<std::string, double> faces;
   int repetitions = 1;
   void ReportRuns(const std::vector<Run>& runs) override {
@@ -141,6 +145,7 @@ class Collecting : public benchmark::ConsoleReporter {
       if (!median && !single) continue;
       const std::string name = r.run_name.function_name;
       ms[name] = r.GetAdjustedRealTime() / 1e6;  // ns -> ms (Unit kNanosecond)
+      cpu_ms[name] = r.GetAdjustedCPUTime() / 1e6;
       auto it = r.counters.find("faces");
       if (it != r.counters.end()) faces[name] = it->second;
     }
@@ -153,25 +158,32 @@ std::string timing_table(const Collecting& c) {
       "per "
       "size (one camera image each for the peers, both for the scan), medians of the repetitions, wall time "
       "per frame. `scan, 1 thread`: both cameras' three-level scans one after the other (the serial "
-      "runner's work); `scan, 2 threads`: one camera per thread (the graph runs the six scans as tasks on "
+      "runner's work); `best_first_scan_1thread`: the same with the previous default scan (best first); "
+      "`scan, 2 threads`: one camera per thread (the graph runs the six scans as tasks on "
       "its "
-      "two threads). Peers with OpenCV on one thread (cv::setNumThreads(1)): Haar "
+      "two threads; its CPU column is the left camera's thread only). Wall time on this shared machine is "
+      "mostly waiting for a core when the load is over 2: the CPU column is the work. Peers with OpenCV on "
+      "one thread (cv::setNumThreads(1)): Haar "
       "(haarcascade_frontalface_default, stages/peers defaults: equalized, scale 1.1, 3 neighbours; and "
       "scale 1.2 with 36 px smallest), LBP (lbpcascade_frontalface_improved, as is and on the image x2: "
       "its smallest window is 45 px), YuNet (yunet_n_640_640, letterboxed). None of the peers tells the "
       "user from anyone else.\n\n"
-      "| size | detector | ms per frame | x the scan (1 thread) | faces found per frame "
-      "|\n|---|---|---:|---:|---:|\n",
+      "| size | detector | wall ms per frame | x the scan (1 thread), wall | CPU ms per frame (this "
+      "thread) | x the scan (1 thread), CPU | faces found per frame |\n|---|---|---:|---:|---:|---:|---:|\n",
       profiling::describe_machine());
   for (const int width : {320, 640}) {
     const std::string size = fmt::format("{}x{}", width, width * 3 / 4);
-    const auto base = c.ms.find("recognition/" + size + "/scan_1thread");
+    const std::string base_name = "recognition/" + size + "/scan_1thread";
+    const auto base = c.ms.find(base_name);
+    const auto cpu_base = c.cpu_ms.find(base_name);
     for (const auto& [name, ms] : c.ms) {
       if (name.find("/" + size + "/") == std::string::npos) continue;
       const std::string who = name.substr(name.rfind('/') + 1);
       const auto f = c.faces.find(name);
-      t += fmt::format("| {} | {} | {:.3f} | {:.1f} | {} |\n", size, who, ms,
-                       base != c.ms.end() && base->second > 0 ? ms / base->second : 0.0,
+      const double cpu = c.cpu_ms.at(name);
+      t += fmt::format("| {} | {} | {:.3f} | {:.1f} | {:.3f} | {:.1f} | {} |\n", size, who, ms,
+                       base != c.ms.end() && base->second > 0 ? ms / base->second : 0.0, cpu,
+                       cpu_base != c.cpu_ms.end() && cpu_base->second > 0 ? cpu / cpu_base->second : 0.0,
                        f != c.faces.end() ? fmt::format("{:.1f}", f->second) : std::string("-"));
     }
   }
@@ -209,11 +221,12 @@ void hit_rate(int scenes) {
 }
 
 void protocol(int people, int frames) {
-  std::vector<int> who;
-  for (int i = 0; i < static_cast<int>(g_sets.people.size()); ++i) who.push_back(i);
+  std::vector<int> who(g_sets.people.size());
+  std::iota(who.begin(), who.end(), 0);
   if (people > 0 && people < static_cast<int>(who.size())) {
     // An even spread over the split's sets (they are listed set by set).
     std::vector<int> pick;
+    pick.reserve(static_cast<size_t>(people));
     for (int k = 0; k < people; ++k)
       pick.push_back(who[static_cast<size_t>(k) * who.size() / static_cast<size_t>(people)]);
     who = pick;
@@ -278,9 +291,11 @@ int main(int argc, char** argv) {
     for (const int width : {320, 640}) {
       const std::string size = fmt::format("{}x{}", width, width * 3 / 4);
       benchmark::RegisterBenchmark(("recognition/" + size + "/scan_1thread").c_str(), bm_recognition, width,
-                                   1);
+                                   1, scan::SeedOrder::kScreened);
+      benchmark::RegisterBenchmark(("recognition/" + size + "/best_first_scan_1thread").c_str(),
+                                   bm_recognition, width, 1, scan::SeedOrder::kBestFirst);
       benchmark::RegisterBenchmark(("recognition/" + size + "/scan_2threads").c_str(), bm_recognition, width,
-                                   2);
+                                   2, scan::SeedOrder::kScreened);
       peers::CascadeOptions fast;
       fast.scale_factor = 1.2;
       fast.min_size = {36, 36};

@@ -38,7 +38,8 @@ RecognitionScan::RecognitionScan(int w, int h, cv::Size max_image, const kernels
     for (int i = 0; i < 8; ++i) {
       const cv::Rect c(cell_origin_.x + i * cell_.width, cell_origin_.y + j * cell_.height, cell_.width,
                        cell_.height);
-      cell_mask_[static_cast<size_t>(8 * j + i)] = cv::countNonZero(inside(c)) == c.area() ? 0xff : 0;
+      const int k = 8 * j + i;
+      cell_mask_[static_cast<size_t>(k)] = cv::countNonZero(inside(c)) == c.area() ? 0xff : 0;
     }
   }
   phase_.resize(static_cast<size_t>(cell_.width));
@@ -347,7 +348,8 @@ const RecognitionScan::ScreenBank& RecognitionScan::screen_bank(const net::SomBa
     }
     for (int j = 0; j < 8; ++j) {
       for (int i = 0; i < 8; ++i) {
-        const auto c = static_cast<size_t>(8 * j + i);
+        const int cell_index = 8 * j + i;
+        const auto c = static_cast<size_t>(cell_index);
         if (cell_mask_[c] == 0) {
           cells.push_back(0);
           continue;
@@ -458,8 +460,9 @@ void RecognitionScan::scan_screened(const cv::Mat& image, const net::SomBank& ba
       const cv::Mat& ph = phase_[static_cast<size_t>(a)];
       const uint8_t* rows[8];
       for (int j = 0; j < 8; ++j) rows[j] = ph.ptr(y + cell_origin_.y + j * cell_.height) + i0;
-      scorer_.kernels().screen_row(rows, static_cast<size_t>(i1 - i0 + 1), cell_mask_.data(),
-                                   sb.layout.data(), sb.groups, run_.data());
+      const int n = i1 - i0 + 1;
+      scorer_.kernels().screen_row(rows, static_cast<size_t>(n), cell_mask_.data(), sb.layout.data(),
+                                   sb.groups, run_.data());
       for (int i = i0; i <= i1; ++i)
         screen_[static_cast<size_t>(r) * ncols + static_cast<size_t>(i * phases + p)] =
             run_[static_cast<size_t>(i - i0)];

@@ -168,7 +168,7 @@ class RecognitionScan {
   };
   struct Scored {
     cv::Point p;
-    uint32_t sad;
+    uint32_t sad = 0;
   };
 
   void prepare(cv::Size size);
