@@ -14,8 +14,8 @@
                int h, int n, uint32_t* out);                                                              \
   void gather(const uint8_t* window, ptrdiff_t stride, const Span* spans, size_t nspans, uint8_t* out);   \
   void shade_row(const uint8_t* in, const uint8_t* black, const uint16_t* gain, uint8_t* out, size_t n);  \
-  uint32_t som_update(float* w, const uint8_t* x, float rate, size_t n, uint8_t* bytes);                 \
-  void screen_row(const uint8_t* const* rows, size_t n, const uint8_t* mask, const uint8_t* bank,          \
+  uint32_t som_update(float* w, const uint8_t* x, float rate, size_t n, uint8_t* bytes);                  \
+  void screen_row(const uint8_t* const* rows, size_t n, const uint8_t* mask, const uint8_t* bank,         \
                   size_t groups, uint16_t* out);
 
 namespace headtrack::kernels {
