@@ -51,3 +51,11 @@ target_compile_definitions(bench_recognizers PRIVATE HEADTRACK_DATA_DEFAULT="${P
 # Camera -> subscriber latency of the DDS output beside UDP's (issue 20): a receiver for a live track run.
 add_executable(dds_udp_latency dds_udp_latency.cpp)
 target_link_libraries(dds_udp_latency PRIVATE headtrack::engine_output Threads::Threads fmt::fmt headtrack_warnings)
+
+# Recognition (issue 13): the scan against the exhaustive scan, the thesis's recognizer-only protocol and
+# the recognition frame against OpenCV's detectors, on the held-out report split of the hard scenes.
+add_executable(bench_recognition bench_recognition.cpp)
+target_link_libraries(bench_recognition PRIVATE benchmark::benchmark headtrack::stages headtrack::profiling fmt::fmt
+                                                headtrack_warnings)
+target_include_directories(bench_recognition PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+target_compile_definitions(bench_recognition PRIVATE HEADTRACK_DATA_DEFAULT="${PROJECT_SOURCE_DIR}/../shared/data")
