@@ -27,8 +27,8 @@
 #include <thread>
 #include <vector>
 
-#include "eval/recognition_check.hpp"
-#include "eval/recognition_protocol.hpp"
+#include "trials/recognition_check.hpp"
+#include "trials/recognition_protocol.hpp"
 #include "net/training.hpp"
 #include "peers/face_detector.hpp"
 #include "profiling/machine.hpp"

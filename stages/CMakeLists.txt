@@ -21,8 +21,9 @@ set(_stage_dirs
   peers       # OpenCV's Haar and LBP cascades and YuNet behind one face-detector interface
   train       # the training collector and the elliptical head tracker
   track       # the tracker, rig, front end, profile, training driver
+  eval        # the thesis's measures against the simulator's truth
   sim         # the stereo rig simulator
-  eval        # the thesis's measures against the simulator's truth; recognition against the exhaustive scan
+  trials      # recognition on the simulator's hard scenes: against the exhaustive scan, the thesis protocol
   room)       # several rigs in one room: their placements, the fusion of their poses
 foreach(dir IN LISTS _stage_dirs)
   add_subdirectory(${dir})

@@ -79,7 +79,7 @@ void run_fuse(const FuseArgs& a) {
       engine::output::HeadtrackPacket p;
       p.frame_id = fused;
       p.camera_ns = f.stamp_ns;
-      p.mode = f.valid ? engine::Mode::track : engine::Mode::recognize;
+      p.mode = engine::output::packet_mode(f.valid ? engine::Mode::track : engine::Mode::recognize);
       p.valid = f.valid;
       p.confidence = static_cast<float>(f.confidence);
       p.raw_mm = p.smoothed_mm = {f.position_mm[0], f.position_mm[1], f.position_mm[2]};

@@ -242,7 +242,7 @@ StereoCalibration load_calibration(const fs::path& file, std::optional<cv::Size>
     c.image_size = *image_size;
   } else {
     throw io::InputError(
-        fmt::format("{}: image_size is missing (the size of the images it was made for)", file.string()));
+        fmt::format("{}: missing 'image_size' (the size of the images it was made for)", file.string()));
   }
   c.K1 = y.matrix(root, "K1", 3, 3);
   c.D1 = y.matrix(root, "D1", 14, 14);

@@ -100,8 +100,8 @@ TEST(HeadtrackPacket, EveryFieldAtItsDocumentedOffset) {
   p.frame_id = 0x1112131415161718;
   p.camera_ns = -0x2122232425262728;
   p.send_ns = 0x3132333435363738;
-  p.mode = Mode::recognize;
-  p.side = Side::left;
+  p.mode = packet::Mode::recognize;
+  p.side = packet::Side::left;
   p.valid = true;
   p.confidence = 12.375f;
   p.raw_mm = {-101.0625, 202.125, 1303.25};

@@ -10,7 +10,7 @@
 #include <map>
 #include <opencv2/imgcodecs.hpp>
 
-#include "eval/recognition_check.hpp"
+#include "trials/recognition_check.hpp"
 #include "net/training.hpp"
 #include "pyramid/pyramid.hpp"
 #include "sim/face_sets.hpp"

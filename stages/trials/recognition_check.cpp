@@ -1,4 +1,4 @@
-#include "eval/recognition_check.hpp"
+#include "trials/recognition_check.hpp"
 
 #include <fmt/format.h>
 

@@ -1,4 +1,4 @@
-#include "eval/recognition_protocol.hpp"
+#include "trials/recognition_protocol.hpp"
 
 #include <fmt/format.h>
 
