@@ -23,6 +23,7 @@
 #include "input/open_input.hpp"
 #include "interrupt.hpp"
 #include "log.hpp"
+#include "prediction/pose_predictor.hpp"
 #include "progress.hpp"
 #include "track/tracker.hpp"
 #include "view_page.hpp"
@@ -50,6 +51,8 @@ struct TrackArgs {
   std::string camera_clock = "camera";  // or "realtime": camera timestamps are this host's CLOCK_REALTIME
   std::string recognizer = "som";       // or "lamstar": chapter 6's detector locks on (session.hpp)
   double pace = 0;                      // > 0: replay at this multiple of the recorded pace (io::PacedSource)
+  double predict_ms = -1;               // >= 0: send the position predicted this far ahead
+  std::string predictor = "velocity";   // the motion model (prediction/pose_predictor.hpp)
 };
 
 // Ctrl-C or SIGTERM ends a live run cleanly (the poses file and the latency log are finished): the
@@ -175,6 +178,12 @@ void run_track(const TrackArgs& a) {
   std::shared_ptr<engine::view::LiveView> page;  // --view: the live page, a tap on the session
   if (!a.view.empty()) d.tap = engine::view::live_view_tap({view_address(a.view)}, &page);
   d.lamstar_recognizer = a.recognizer == "lamstar";
+  if (a.predict_ms >= 0) {
+    prediction::PredictorConfig pc;
+    pc.model = *prediction::parse_motion_model(a.predictor);  // CLI11 checked the name
+    pc.ahead_s = a.predict_ms / 1000;
+    d.predict = pc;
+  }
 
   std::optional<engine::flow::Session> session;
   try {
@@ -335,6 +344,19 @@ void add_track_command(CLI::App& app) {
                 "timestamp), to drive opentrack or a display in real time; --pace=2 twice as fast, "
                 "--pace=0.5 half (default: as fast as it goes)")
       ->check(CLI::Range(0.01, 100.0));
+  auto* predict =
+      cmd->add_option(
+             "--predict-ms", a->predict_ms,
+             "Send the head's position predicted this many ms after each frame's camera time (the "
+             "display's own latency; 0-1000): the opentrack packet carries it; the headtrack packet, the "
+             "poses file and DDS keep the smoothed position")
+          ->check(CLI::Range(0.0, 1000.0));
+  cmd->add_option(
+         "--predictor", a->predictor,
+         "With --predict-ms, the motion model: velocity (a Kalman filter, constant velocity; default), "
+         "acceleration (constant acceleration), linear (the thesis's last step, stretched in time), none")
+      ->check(CLI::IsMember({"velocity", "acceleration", "linear", "none"}))
+      ->needs(predict);
   auto* serial = cmd->add_flag("--serial", a->serial,
                                "Run every stage one after the other on one thread instead of the flow graph");
   cmd->add_option("--threads", a->threads, "Worker threads of the flow graph (default: every core)")

@@ -97,7 +97,11 @@ void output(Outputs& out, FrameWork& w) {
     p.raw_mm = {w.pose.raw_mm.x, w.pose.raw_mm.y, w.pose.raw_mm.z};
     p.smoothed_mm = {w.pose.smoothed_mm.x, w.pose.smoothed_mm.y, w.pose.smoothed_mm.z};
   }
-  w.record.output_ns = out.udp != nullptr ? out.udp->send(p) : steady_now_ns();
+  // With prediction on, the opentrack packet (what a display reads) carries the predicted position.
+  std::optional<packet::Vec3> ahead;
+  if (w.pose.predicted)
+    ahead = packet::Vec3{w.pose.predicted_mm.x, w.pose.predicted_mm.y, w.pose.predicted_mm.z};
+  w.record.output_ns = out.udp != nullptr ? out.udp->send(p, ahead) : steady_now_ns();
   if (out.dds != nullptr) {
     out.dds->publish(p, edge_distance(w.pose, w.left.level[0].size()));
   }

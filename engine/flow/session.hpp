@@ -78,8 +78,9 @@ struct SessionDescription {
   // with this margin in pixels around what the next frames need.
   int roi_margin = -1;
 
-  // Prediction of the head's position (prediction/pose_predictor.hpp), when set: every output carries
-  // the position predicted `ahead_s` after the frame's camera time (the opentrack packet sends it).
+  // Prediction of the head's position (prediction/pose_predictor.hpp), when set: every frame's pose
+  // carries the position predicted `ahead_s` after its camera time, and the opentrack packet sends it
+  // instead of the smoothed one (the headtrack packet, the poses file and DDS keep the smoothed one).
   std::optional<prediction::PredictorConfig> predict;
   // A tap on the frames (frame_tap.hpp; the live view, engine/view), when set: made once the session is
   // built (it may read the session's rig, profile and tracker settings), fed every frame after the

@@ -167,14 +167,15 @@ PoseOutput::PoseOutput(const UdpOutputConfig& config) : opentrack_(config.opentr
   }
 }
 
-int64_t PoseOutput::send(HeadtrackPacket packet) noexcept {
+int64_t PoseOutput::send(HeadtrackPacket packet, const std::optional<packet::Vec3>& opentrack_mm) noexcept {
   packet.send_ns = steady_now_ns();
   if (headtrack_) {
     const auto bytes = encode_headtrack(packet);
     headtrack_->send(bytes);
   }
   if (packet.valid) {
-    const auto bytes = encode_opentrack(to_opentrack(packet));
+    const auto bytes =
+        encode_opentrack(opentrack_mm ? packet::opentrack_pose(*opentrack_mm) : to_opentrack(packet));
     opentrack_.send(bytes);
   }
   return packet.send_ns;

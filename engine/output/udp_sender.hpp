@@ -95,8 +95,11 @@ class PoseOutput {
   explicit PoseOutput(const UdpOutputConfig& config);
 
   // Stamps send_ns (steady clock) and sends the headtrack packet, then the opentrack packet if the
-  // position is valid (opentrack keeps the last pose while the head is lost). Returns send_ns.
-  int64_t send(HeadtrackPacket packet) noexcept;
+  // position is valid (opentrack keeps the last pose while the head is lost): the packet's smoothed
+  // position, or `opentrack_mm` when given (the position predicted ahead, track --predict-ms).
+  // Returns send_ns.
+  int64_t send(HeadtrackPacket packet,
+               const std::optional<packet::Vec3>& opentrack_mm = std::nullopt) noexcept;
 
   // Both senders' warning hook (UdpSender::set_warning).
   void set_warning(const std::function<void(const std::string&)>& warn);

@@ -11,7 +11,7 @@ namespace {
 #define HEADTRACK_TABLE_NO_GATHER(ns, name)                                                               \
   Table {                                                                                                 \
     ns::sad, ns::bank_winner, ns::bank_sads, ns::block_sad, ns::sad_run, nullptr, ns::shade_row, nullptr, \
-        nullptr, ns::screen_row, {                                                                       \
+        nullptr, ns::screen_row, {                                                                        \
       name, name, name, name, name, "", name, "", "", name                                                \
     }                                                                                                     \
   }
@@ -19,7 +19,7 @@ namespace {
 #define HEADTRACK_TABLE(ns, name)                                                                            \
   Table {                                                                                                    \
     ns::sad, ns::bank_winner, ns::bank_sads, ns::block_sad, ns::sad_run, ns::gather, ns::shade_row, nullptr, \
-        nullptr, ns::screen_row, {                                                                          \
+        nullptr, ns::screen_row, {                                                                           \
       name, name, name, name, name, name, name, "", "", name                                                 \
     }                                                                                                        \
   }

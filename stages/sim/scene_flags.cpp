@@ -31,7 +31,8 @@ std::vector<double> numbers(const std::string& text, const std::string& flag, si
     const size_t end = text.find(',', pos);
     const std::string part = text.substr(pos, end == std::string::npos ? std::string::npos : end - pos);
     const auto x = io::parse_real(part);
-    if (!x) throw FlagError(fmt::format("{} {}: expected {} comma-separated finite numbers", flag, text, count));
+    if (!x)
+      throw FlagError(fmt::format("{} {}: expected {} comma-separated finite numbers", flag, text, count));
     v.push_back(*x);
     if (end == std::string::npos) break;
     pos = end + 1;

@@ -156,9 +156,9 @@ TEST_F(SessionTest, MaxFramesStopsTheRun) {
 }
 
 // Prediction (the description's `predict`): the tracking is untouched (the smoothed positions bit for
-// bit), and the predicted position is nearer the truth 40 ms later than the smoothed position is, on a
-// sweep in depth (truth.csv's target between its frames, linearly; the run's constant head-point offset
-// removed).
+// bit), the opentrack packet carries the predicted position, and the predicted position is nearer the truth
+// 40 ms later than the smoothed position is, on a sweep in depth (truth.csv's target between its frames,
+// linearly; the run's constant head-point offset removed).
 TEST_F(SessionTest, PredictionCarriesThePositionAheadAndLeavesTheTrackingAlone) {
   std::vector<track::Pose> plain, predicted;
   SessionDescription d = describe();
@@ -167,8 +167,22 @@ TEST_F(SessionTest, PredictionCarriesThePositionAheadAndLeavesTheTrackingAlone) 
   prediction::PredictorConfig pc;
   pc.ahead_s = 0.040;
   d.predict = pc;
+  test::UdpSink opentrack;
+  d.udp = output::UdpOutputConfig{{"127.0.0.1", opentrack.port()}, std::nullopt};
   Session(d).run([&](const FrameWork& w) { predicted.push_back(w.pose); });
   ASSERT_EQ(plain.size(), predicted.size());
+  // The opentrack packet carries the predicted position (opentrack's convention: cm, y up).
+  const auto datagrams = opentrack.finish();
+  std::vector<const track::Pose*> sent;
+  for (const track::Pose& p : predicted)
+    if (p.valid) sent.push_back(&p);
+  ASSERT_EQ(datagrams.size(), sent.size());
+  for (size_t i = 0; i < sent.size(); ++i) {
+    const auto o = packet::decode_opentrack(datagrams[i].data(), datagrams[i].size());
+    EXPECT_EQ(o.x_cm, sent[i]->predicted_mm.x / 10) << i;
+    EXPECT_EQ(o.y_cm, -sent[i]->predicted_mm.y / 10) << i;
+    EXPECT_EQ(o.z_cm, sent[i]->predicted_mm.z / 10) << i;
+  }
   const eval::Truth truth = eval::read_truth_csv(dir_->path() / "sweep_z" / "truth.csv");
   auto truth_at = [&](double t) {
     const eval::TruthRow *before = nullptr, *after = nullptr;

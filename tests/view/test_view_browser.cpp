@@ -231,7 +231,7 @@ TEST(ViewBrowser, TrackViewAndTheRecordingViewDrawTheFaceWhereThePosesSay) {
     cv::Mat small;
     cv::resize(shot, small, {}, 0.6, 0.6, cv::INTER_AREA);
     cv::imwrite((out_dir / "view-readme.png").string(), small, {cv::IMWRITE_PNG_COMPRESSION, 9});
-    EXPECT_EQ(track.stop(), 0) << track.output();
+    EXPECT_EQ(track.stop(), 130) << track.output();  // Ctrl-C ends the page: 128 + SIGINT, as every command
   }
   {
     // The recording view: a located frame from the middle, chosen by the page's #N.
@@ -262,7 +262,7 @@ TEST(ViewBrowser, TrackViewAndTheRecordingViewDrawTheFaceWhereThePosesSay) {
     // The truth's window (magenta) is drawn too, near the face.
     const cv::Rect tracked = camera_area(shot, all[static_cast<size_t>(frame)].side);
     EXPECT_GT(pixels_of(shot, {255, 0, 255}, tracked).area(), 0) << "the truth's window";
-    EXPECT_EQ(view.stop(), 0) << view.output();
+    EXPECT_EQ(view.stop(), 130) << view.output();
   }
   // Refusals name what is wrong.
   r = test::run_command(bin() + " view " + q(root / "nothing"));
