@@ -421,7 +421,8 @@ def build_cases(ctx):
         ("rms .nan", [("image_size:", "rms: .nan\nimage_size:")], "not a finite"),
     ]:
         calib_case(name, edit=edit, exp=(exp,))
-    calib_case("empty", text="", exp=("missing 'image_size'",))
+    # The frames give the size a calibration lacks (OpenCV's own files have none): K1 is what is missing.
+    calib_case("empty", text="", exp=("missing 'K1'",))
     calib_case("JSON garbage", text="{{{ not yaml", exp=("not readable as YAML",))
     add(Case("calib.yml", "/dev/zero", track_argv("{F}/test", "--calib", "/dev/zero"), ("character device",)))
     add(Case("calib.yml", "a folder", track_argv("{F}/test", "--calib", "{S}"), ("{S}",)))
@@ -811,7 +812,8 @@ def build_cases(ctx):
         ("record --frames -2", ["record", "--input", "{F}/test", "--out", "{S}/o", "--frames", "-2"], "--frames"),
     ]:
         flag_case("other flags", name, argv, (exp,))
-    add(Case("other flags", "HEADTRACK_CPU=avx1024", ["cpu"], ("HEADTRACK_CPU",), env={"HEADTRACK_CPU": "avx1024"}))
+    add(Case("other flags", "HEADTRACK_CPU=avx1024", ["cpu"], ("HEADTRACK_CPU",), status=2,
+             env={"HEADTRACK_CPU": "avx1024"}))  # a usage error, as a bad --cpu
 
     # --- outputs -----------------------------------------------------------------------------------------
     def out_case(name, more, exp, setup=None, status=1, ok_note=None, creates=(), argv=None):
