@@ -238,6 +238,10 @@ void run_track(const TrackArgs& a) {
     fmt::print("interrupted by {}: the outputs hold the {} frames processed\n", interrupt_name(),
                stats.frames);
   if (d.poses) fmt::print("poses: {}\n", a.poses);
+  if (d.predict)
+    fmt::print(
+        "prediction: the {} model, {:g} ms ahead of each frame's camera time, in the opentrack packet\n",
+        prediction::to_string(d.predict->model), a.predict_ms);
   if (!r.udp.empty()) fmt::print("{}", r.udp);
   if (d.latency_log) fmt::print("latency log: {} ({} records lost)\n", a.latency_log, r.latency_lost);
   if (d.dds)
