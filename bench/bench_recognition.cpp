@@ -27,8 +27,6 @@
 #include <thread>
 #include <vector>
 
-#include "trials/recognition_check.hpp"
-#include "trials/recognition_protocol.hpp"
 #include "net/training.hpp"
 #include "peers/face_detector.hpp"
 #include "profiling/machine.hpp"
@@ -36,6 +34,8 @@
 #include "results_section.hpp"
 #include "sim/face_sets.hpp"
 #include "sim/hard_scenes.hpp"
+#include "trials/recognition_check.hpp"
+#include "trials/recognition_protocol.hpp"
 
 namespace {
 

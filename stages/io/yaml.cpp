@@ -36,7 +36,8 @@ cv::FileStorage open_yaml(const std::filesystem::path& file, const std::string& 
   } catch (const cv::Exception& e) {
     throw InputError(fmt::format("{}: not a readable {} file (YAML): {}", file.string(), what, e.err));
   }
-  if (!store.isOpened()) throw InputError(fmt::format("{}: not a readable {} file (YAML)", file.string(), what));
+  if (!store.isOpened())
+    throw InputError(fmt::format("{}: not a readable {} file (YAML)", file.string(), what));
   return store;
 }
 

@@ -10,12 +10,12 @@
 #include <map>
 #include <opencv2/imgcodecs.hpp>
 
-#include "trials/recognition_check.hpp"
 #include "net/training.hpp"
 #include "pyramid/pyramid.hpp"
 #include "sim/face_sets.hpp"
 #include "sim/hard_scenes.hpp"
 #include "support/test_support.hpp"
+#include "trials/recognition_check.hpp"
 
 namespace headtrack::scan {
 namespace {
