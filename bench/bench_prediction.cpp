@@ -47,6 +47,7 @@
 #include "sim/scene_flags.hpp"
 #include "sim/simulation.hpp"
 #include "sim/trajectory.hpp"
+#include "sim_material.hpp"
 #include "track/profile.hpp"
 #include "track/rig.hpp"
 #include "track/training.hpp"
@@ -74,29 +75,25 @@ struct Run {
 fs::path g_work, g_data;
 bool g_shared = false;
 
-void simulate_once(const fs::path& dir, const sim::Scene& scene) {
-  if (fs::exists(dir / "meta.yml")) return;
-  sim::SimulationOptions so;
-  so.out = dir.string() + ".part";
-  so.overwrite = true;
-  sim::write_simulation(scene, so);
-  fs::remove_all(dir);
-  fs::rename(so.out, dir);
+sim::Scene scene_for(const std::string& target, const std::string& trajectory, const std::string& background,
+                     double fps, int frames, uint64_t seed, double noise) {
+  sim::SceneFlags f;
+  f.target = target;
+  f.trajectory = trajectory;
+  f.frames = frames;
+  f.seed = seed;
+  f.fps = fps;
+  f.noise = noise;
+  f.background = background;
+  return sim::build_scene(f, g_data);
 }
 
 // A trained profile for `target` (a --target spelling) at `fps` over `background`, cached.
 fs::path trained(const std::string& key, const std::string& target, const std::string& background,
                  double fps) {
   const fs::path dir = g_work / ("train_" + key);
-  sim::SceneFlags f;
-  f.target = target;
-  f.trajectory = "training";
-  f.frames = 512;
-  f.seed = 11;
-  f.fps = fps;
-  f.noise = 1;
-  f.background = background;
-  simulate_once(dir, sim::build_scene(f, g_data));
+  headtrack::bench::ensure_recording(dir, scene_for(target, "training", background, fps, 512, 11, 1),
+                                     "bench_prediction");
   if (!fs::exists(dir / "profiles" / "user")) {
     auto source = io::open_source(dir.string());
     track::Rig rig = track::open_rig(dir.string(), source->size(), std::nullopt, std::nullopt);
@@ -112,7 +109,7 @@ fs::path trained(const std::string& key, const std::string& target, const std::s
 Run track_scene(const std::string& name, const std::string& split, const sim::Scene& scene,
                 const fs::path& profiles) {
   const fs::path dir = g_work / name;
-  simulate_once(dir, scene);
+  headtrack::bench::ensure_recording(dir, scene, "bench_prediction");
   Run run;
   run.name = name;
   run.split = split;
@@ -154,13 +151,6 @@ struct Figures {
   cv::Vec3d jitter{0, 0, 0};  // worst rest jitter per axis, mm
   int rest_segments = 0;
 };
-
-std::string load_average() {
-  std::ifstream in("/proc/loadavg");
-  double a = 0, b = 0, c = 0;
-  in >> a >> b >> c;
-  return fmt::format("{:.2f}, {:.2f}, {:.2f}", a, b, c);
-}
 
 double p95(std::vector<double> v) {
   if (v.empty()) return 0;
@@ -252,19 +242,6 @@ Figures evaluate(const Run& run, const prediction::PredictorConfig& config) {
   return f;
 }
 
-sim::Scene scene_for(const std::string& target, const std::string& trajectory, const std::string& background,
-                     double fps, int frames, uint64_t seed, double noise) {
-  sim::SceneFlags f;
-  f.target = target;
-  f.trajectory = trajectory;
-  f.frames = frames;
-  f.seed = seed;
-  f.fps = fps;
-  f.noise = noise;
-  f.background = background;
-  return sim::build_scene(f, g_data);
-}
-
 void set_sweep(sim::Scene& s, cv::Vec3d from, cv::Vec3d to, double period) {
   sim::TrajectoryConfig& t = s.people.front().trajectory;
   t.kind = sim::TrajectoryConfig::Kind::Sweep;
@@ -294,8 +271,7 @@ int main(int argc, char** argv) {
   }
   try {
     fs::create_directories(g_work);
-    const char* env = std::getenv("HEADTRACK_DATA");
-    g_data = env != nullptr && *env != '\0' ? fs::path(env) : fs::path(HEADTRACK_DATA_DEFAULT);
+    g_data = headtrack::bench::data_folder(HEADTRACK_DATA_DEFAULT);
     g_shared = fs::exists(g_data / "SOURCES.md");
     std::string rest_target = "dummy", tune_target = "video", tune_bg = "middlebury:cones",
                 report_target = "orl:7", report_bg = "middlebury:teddy";
@@ -358,7 +334,7 @@ int main(int argc, char** argv) {
         "x / y / z. Ratio: the model's mean moving error over no prediction's at the same T (goal at 20 "
         "ms: at most 0.5 on sweeps; added rest jitter at most 0.5 mm). Tune split: the defaults were "
         "chosen there; report split: never tuned on.\n\n",
-        profiling::describe_machine(), load_average(),
+        profiling::describe_machine(), headtrack::bench::load_average(),
         g_shared ? "franck.mp4 and ORL subject 7 from ../shared/data"
                  : "a synthetic blob face (no shared data)");
     for (double ahead_ms : {10.0, 20.0, 40.0}) {
