@@ -20,6 +20,7 @@
 #include <thread>
 
 #include "io/recording.hpp"
+#include "sim/blob_face.hpp"
 #include "sim/simulation.hpp"
 #include "support/test_support.hpp"
 #include "track/pose_csv.hpp"
@@ -183,14 +184,8 @@ TEST(ViewBrowser, TrackViewAndTheRecordingViewDrawTheFaceWhereThePosesSay) {
   test::TempDir tmp;
   const fs::path root = tmp.path();
   // A drawn face (the shared data not needed), a 512-frame training and a 40-frame test recording.
-  cv::Mat face(120, 100, CV_8U);
-  cv::RNG rng(11);
-  rng.fill(face, cv::RNG::UNIFORM, 10, 40);
-  cv::circle(face, {50, 60}, 30, cv::Scalar(200), cv::FILLED);
-  cv::circle(face, {40, 50}, 5, cv::Scalar(60), cv::FILLED);
-  cv::circle(face, {60, 50}, 5, cv::Scalar(60), cv::FILLED);
-  ASSERT_TRUE(cv::imwrite((root / "face.png").string(), face));
-  const std::string target = " --target image:" + (root / "face.png").string() + "@0,0,100,120 --noise 1";
+  const std::string target =
+      " --target image:" + sim::write_blob_face(root).string() + "@0,0,100,120 --noise 1";
   auto r = test::run_command(bin() + " simulate --out " + q(root / "train") + target +
                              " --trajectory training --frames 512");
   ASSERT_EQ(r.status, 0) << r.output;
