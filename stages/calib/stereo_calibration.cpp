@@ -14,7 +14,6 @@
 #include "io/atomic_file.hpp"
 #include "io/frame_source.hpp"
 #include "io/limits.hpp"
-#include "io/yaml.hpp"
 #include "io/yaml_file.hpp"
 
 namespace headtrack::calib {
@@ -175,7 +174,7 @@ cv::Mat to_double(const cv::Mat& m, int rows) {
   return d;
 }
 
-cv::Mat read_matrix(const cv::FileStorage& store, const char* name, const fs::path& file) {
+cv::Mat read_matrix(const cv::FileNode& store, const char* name, const fs::path& file) {
   const cv::FileNode node = store[name];
   if (node.empty() || node.isNone()) return {};
   cv::Mat m;
@@ -188,7 +187,7 @@ cv::Mat read_matrix(const cv::FileStorage& store, const char* name, const fs::pa
   return m;
 }
 
-cv::FileStorage open_store(const fs::path& file) {
+io::YamlFile open_store(const fs::path& file) {
   std::error_code ec;
   if (!fs::exists(file, ec)) throw io::InputError(fmt::format("{}: no such calibration file", file.string()));
   if (fs::is_directory(file, ec))
@@ -196,11 +195,11 @@ cv::FileStorage open_store(const fs::path& file) {
   if (::access(file.c_str(), R_OK) != 0) {
     throw io::InputError(fmt::format("{}: cannot read: {}", file.string(), std::strerror(errno)));
   }
-  return io::open_yaml(file, "calibration");
+  return io::YamlFile(file, "calibration");
 }
 
 // image_size of a file, or `fallback` when it has none; refused when malformed.
-std::optional<cv::Size> read_size(const cv::FileStorage& store, const fs::path& file) {
+std::optional<cv::Size> read_size(const cv::FileNode& store, const fs::path& file) {
   const cv::FileNode size = store["image_size"];
   if (size.empty() || size.isNone()) return std::nullopt;
   if (!size.isSeq() || size.size() != 2 || !size[0].isInt() || !size[1].isInt()) {
@@ -312,8 +311,10 @@ void save_calibration(const StereoCalibration& calib, const fs::path& file) {
 
 StereoCalibration load_opencv_calibration(const fs::path& intrinsics, const fs::path& extrinsics,
                                           std::optional<cv::Size> image_size) {
-  cv::FileStorage in = open_store(intrinsics);
-  cv::FileStorage ex = open_store(extrinsics);
+  const io::YamlFile in_file = open_store(intrinsics);
+  const io::YamlFile ex_file = open_store(extrinsics);
+  const cv::FileNode& in = in_file.root();
+  const cv::FileNode& ex = ex_file.root();
   StereoCalibration c;
   const auto size = read_size(in, intrinsics);
   if (size && image_size && *size != *image_size)

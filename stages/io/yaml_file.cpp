@@ -63,6 +63,39 @@ std::string parse_error_text(const std::string& err, int added_lines) {
   return "line " + std::to_string(std::max(1, std::stoi(number) - added_lines)) + ": " + what;
 }
 
+// OpenCV 4.6's YAML parser never returns from a file whose first field is indented and a later line
+// less so when that line starts a block list: " s: 2\nb:\n-" (found by tests/fuzz/fuzz_scene and
+// fuzz_calibration). In YAML the fields of the top map line up under the first one: a content line
+// indented less than the first is an error anyway, so it is refused here, before OpenCV reads the text.
+// Blank lines, comments, directives and document markers ("---", which OpenCV's parser loops on the
+// same way: " h: 0\n---\n-") are not fields; headtrack's files are one document each.
+void check_top_level_indentation(const std::string& text, const YamlFile& file) {
+  size_t first_indent = std::string::npos;
+  int first_line = 0;
+  int line_number = 0;
+  for (size_t start = 0; start < text.size();) {
+    size_t end = text.find('\n', start);
+    if (end == std::string::npos) end = text.size();
+    const std::string_view line(text.data() + start, end - start);
+    start = end + 1;
+    ++line_number;
+    const size_t indent = line.find_first_not_of(' ');
+    if (indent == std::string_view::npos) continue;
+    const char c = line[indent];
+    if (c == '#' || c == '\r' || c == '\t') continue;
+    if (indent == 0 && (c == '%' || line.substr(0, 3) == "---" || line.substr(0, 3) == "...")) continue;
+    if (first_indent == std::string::npos) {
+      first_indent = indent;
+      first_line = line_number;
+    } else if (indent < first_indent) {
+      file.fail(
+          fmt::format("line {}: indented by {} spaces, less than the first field's {} (line {}); the "
+                      "fields of the top map line up",
+                      line_number, indent, first_indent, first_line));
+    }
+  }
+}
+
 std::string number_text(double v) {
   return fmt::format("{:g}", v);
 }
@@ -87,6 +120,7 @@ YamlFile::YamlFile(const std::string& text_in, std::string name) : name_(std::mo
   std::string text = text_in.rfind("\xEF\xBB\xBF", 0) == 0 ? text_in.substr(3) : text_in;
   const size_t first = text.find_first_not_of(" \t\r\n");
   const bool xml_or_json = first != std::string::npos && (text[first] == '<' || text[first] == '{');
+  if (!xml_or_json) check_top_level_indentation(text, *this);
   int added_lines = 0;
   if (text.rfind("%YAML", 0) != 0 && !xml_or_json) {
     text.insert(0, "%YAML:1.0\n");

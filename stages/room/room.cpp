@@ -8,6 +8,7 @@
 
 #include "io/atomic_file.hpp"
 #include "io/frame_source.hpp"
+#include "io/yaml_file.hpp"
 
 namespace headtrack::room {
 
@@ -39,12 +40,9 @@ std::vector<double> numbers(const cv::FileNode& n, const std::string& where, siz
 Room load_room(const fs::path& path) {
   const std::string file = path.string();
   if (!fs::is_regular_file(path)) throw io::InputError(file + ": no such room file");
-  cv::FileStorage fsr;
-  try {
-    if (!fsr.open(file, cv::FileStorage::READ)) throw io::InputError(file + ": not a YAML room file");
-  } catch (const cv::Exception& e) {
-    throw io::InputError(file + ": not a YAML room file (" + e.msg + ")");
-  }
+  // The strict bounded reader of every headtrack YAML file (size, duplicate keys, OpenCV's parser hangs).
+  const io::YamlFile yaml(path, "room");
+  const cv::FileNode& fsr = yaml.root();
   const cv::FileNode rigs = fsr["rigs"];
   if (!rigs.isSeq() || rigs.size() == 0) throw io::InputError(file + ": no 'rigs' list");
   Room room;

@@ -109,6 +109,23 @@ TEST(YamlFile, AParserFailureOutsideOpenCVsOwnErrorsIsAnInputError) {
               HasSubstr("scene.yml: not readable as YAML"));
 }
 
+// Found by tests/fuzz/fuzz_scene and fuzz_calibration (regressions/scene/, regressions/calibration/):
+// OpenCV 4.6's parser never returned from these (the first field indented, a later line less so, then a
+// block list); the reader refuses them before OpenCV sees them. The same fields lined up still load.
+TEST(YamlFile, ATopLevelLineIndentedLessThanTheFirstFieldIsRefusedNotParsedForever) {
+  EXPECT_THAT(error_of([] { YamlFile::from_text(" s: 2\nb:\n-\n", "scene.yml"); }),
+              HasSubstr("scene.yml: line 2: indented by 0 spaces, less than the first field's 1 (line 1)"));
+  EXPECT_THAT(error_of([] { YamlFile::from_text("# c\n\n   s: 2\n  b:\n  - 1\n", "calib.yml"); }),
+              HasSubstr("calib.yml: line 4: indented by 2 spaces, less than the first field's 3 (line 3)"));
+  EXPECT_THAT(error_of([] { YamlFile::from_text(" h: 0\n---\n-\n", "calib.yml"); }),
+              HasSubstr("calib.yml: line 3: indented by 0 spaces, less than the first field's 1 (line 1)"));
+  const YamlFile lined_up = YamlFile::from_text(" s: 2\n b:\n   - 1\n# a comment\n", "ok.yml");
+  EXPECT_EQ(static_cast<int>(lined_up.root()["s"]), 2);
+  // OpenCV's own files: a directive and a document marker at the start of the line, fields after them.
+  const YamlFile opencv = YamlFile::from_text("%YAML:1.0\n---\na: 1\nb:\n  - 2\n", "cv.yml");
+  EXPECT_EQ(static_cast<int>(opencv.root()["a"]), 1);
+}
+
 TEST(YamlFile, NumbersFlagsAndTextAreReadStrictly) {  // [14]
   const YamlFile y = YamlFile::from_text(
       "i: 2\nr: 2.5\nt: true\nhalf: 0.5\ns: abc\nn: .nan\nbig: 1e400\nf: 3.0\nflag: 1\n", "c.yml");
