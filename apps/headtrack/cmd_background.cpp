@@ -49,7 +49,7 @@ void add_background_command(CLI::App& app) {
   cmd->callback([a] { run_background(*a); });
 }
 
-const CommandRegistration kRegistration{60, add_background_command};
+const CommandRegistration kBackgroundRegistration{60, add_background_command};
 
 }  // namespace
 }  // namespace headtrack::app

@@ -52,7 +52,7 @@ void add_bench_kernels_command(CLI::App& app) {
   });
 }
 
-const CommandRegistration kRegistration{110, add_bench_kernels_command};
+const CommandRegistration kBenchKernelsRegistration{110, add_bench_kernels_command};
 
 }  // namespace
 }  // namespace headtrack::app

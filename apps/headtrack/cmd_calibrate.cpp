@@ -334,7 +334,7 @@ shading->add_flag("--force", sh->force, "Replace --out if it exists");
 shading->callback([sh] { run_shading(*sh); });
 }  // namespace
 
-const CommandRegistration kRegistration{30, add_calibrate_command};
+const CommandRegistration kCalibrateRegistration{30, add_calibrate_command};
 
 }  // namespace headtrack::app
 }  // namespace headtrack::app

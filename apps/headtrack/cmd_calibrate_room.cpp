@@ -82,7 +82,7 @@ void add_calibrate_room_command(CLI::App& app) {
   cmd->callback([a] { run_calibrate_room(*a); });
 }
 
-const CommandRegistration kRegistration{31, add_calibrate_room_command};
+const CommandRegistration kCalibrateRoomRegistration{31, add_calibrate_room_command};
 
 }  // namespace
 }  // namespace headtrack::app

@@ -65,7 +65,7 @@ void add_config_command(CLI::App& app) {
   });
 }
 
-const CommandRegistration kRegistration{72, add_config_command};
+const CommandRegistration kConfigRegistration{72, add_config_command};
 
 }  // namespace
 }  // namespace headtrack::app

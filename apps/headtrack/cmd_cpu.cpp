@@ -32,7 +32,7 @@ void add_cpu_command(CLI::App& app) {
   });
 }
 
-const CommandRegistration kRegistration{100, add_cpu_command};
+const CommandRegistration kCpuRegistration{100, add_cpu_command};
 
 }  // namespace
 }  // namespace headtrack::app

@@ -500,7 +500,7 @@ void add_demo_command(CLI::App& app) {
   });
 }
 
-const CommandRegistration kRegistration{10, add_demo_command};
+const CommandRegistration kDemoRegistration{10, add_demo_command};
 
 }  // namespace
 }  // namespace headtrack::app

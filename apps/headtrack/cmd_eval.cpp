@@ -104,7 +104,7 @@ void add_eval_command(CLI::App& app) {
   cmd->callback([args] { run_eval(*args); });
 }
 
-const CommandRegistration kRegistration{75, add_eval_command};
+const CommandRegistration kEvalRegistration{75, add_eval_command};
 
 }  // namespace
 }  // namespace headtrack::app

@@ -147,7 +147,7 @@ void add_fake_cameras_command(CLI::App& app) {
   });
 }
 
-const CommandRegistration kRegistration{80, add_fake_cameras_command};
+const CommandRegistration kFakeCamerasRegistration{80, add_fake_cameras_command};
 
 }  // namespace
 }  // namespace headtrack::app

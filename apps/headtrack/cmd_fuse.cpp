@@ -184,7 +184,7 @@ void add_fuse_command(CLI::App& app) {
   cmd->callback([a] { run_fuse(*a); });
 }
 
-const CommandRegistration kRegistration{72, add_fuse_command};
+const CommandRegistration kFuseRegistration{72, add_fuse_command};
 
 }  // namespace
 }  // namespace headtrack::app

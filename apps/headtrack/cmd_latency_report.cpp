@@ -56,7 +56,7 @@ void add_latency_report_command(CLI::App& app) {
   cmd->callback([opts] { run_latency_report(*opts); });
 }
 
-const CommandRegistration kRegistration{90, add_latency_report_command};
+const CommandRegistration kLatencyReportRegistration{90, add_latency_report_command};
 
 }  // namespace
 }  // namespace headtrack::app

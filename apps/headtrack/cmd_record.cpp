@@ -198,7 +198,7 @@ void add_record_command(CLI::App& app) {
   cmd->callback([opt] { run_record(*opt); });
 }
 
-const CommandRegistration kRegistration{40, add_record_command};
+const CommandRegistration kRecordRegistration{40, add_record_command};
 
 }  // namespace
 }  // namespace headtrack::app

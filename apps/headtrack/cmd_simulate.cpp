@@ -133,7 +133,7 @@ void add_simulate_command(CLI::App& app) {
   cmd->callback([opts] { run_simulate(*opts); });
 }
 
-const CommandRegistration kRegistration{20, add_simulate_command};
+const CommandRegistration kSimulateRegistration{20, add_simulate_command};
 
 }  // namespace
 }  // namespace headtrack::app

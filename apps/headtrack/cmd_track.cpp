@@ -372,7 +372,7 @@ void add_track_command(CLI::App& app) {
   });
 }
 
-const CommandRegistration kRegistration{70, add_track_command};
+const CommandRegistration kTrackRegistration{70, add_track_command};
 
 }  // namespace
 }  // namespace headtrack::app

@@ -204,7 +204,7 @@ void add_train_command(CLI::App& app) {
   });
 }
 
-const CommandRegistration kRegistration{50, add_train_command};
+const CommandRegistration kTrainRegistration{50, add_train_command};
 
 }  // namespace
 }  // namespace headtrack::app

@@ -50,7 +50,7 @@ void add_view_command(CLI::App& app) {
   cmd->callback([a] { run_view(*a); });
 }
 
-const CommandRegistration kRegistration{78, add_view_command};
+const CommandRegistration kViewRegistration{78, add_view_command};
 
 }  // namespace
 }  // namespace headtrack::app

@@ -2,13 +2,17 @@
 """Runs every libFuzzer target (tests/fuzz) for a bounded time, from seed corpora made of test fixtures.
 
   run_fuzzers.py --fuzzers build-fuzz/tests/fuzz --binary build/apps/headtrack/headtrack
-                 [--seconds 20] [--work DIR] [--only NAME] [--keep]
+                 [--seconds 20] [--seed N --runs N] [--work DIR] [--only NAME] [--keep]
 
 The seeds come from the fixture tests/robust/bad_inputs.py builds with the normal build's headtrack (a
 simulated recording of a drawn face, its calib.yml, truth.csv and timestamps.csv, the trained profile and
 its bank images, the background snapshot, the poses and the latency log of a track), plus the texts of the
 formats that fixture has no file of (tracker config, shading.yml, scene file, trajectory CSV). Files in
 tests/fuzz/regressions/NAME/ (inputs that once failed) are run first, every time.
+
+--seed and --runs make a run repeatable (CI): libFuzzer draws its mutations from the seed and stops after
+that many inputs, so the same inputs are tried on any machine, however fast (--seconds still bounds each
+target). Without them each run explores anew.
 
 Each target gets the same time; a crash, a leak, undefined behaviour, an exception that is not the
 loader's refusal, a run over 10 s on one input or over 2 GiB is a finding: its input is kept under
@@ -95,6 +99,8 @@ def main():
     ap.add_argument("--fuzzers", required=True, help="the folder of the fuzz_NAME programs")
     ap.add_argument("--binary", required=True, help="a normal build's headtrack (makes the fixture)")
     ap.add_argument("--seconds", type=int, default=20)
+    ap.add_argument("--seed", type=int, default=0, help="libFuzzer's random seed (0: drawn anew)")
+    ap.add_argument("--runs", type=int, default=0, help="at most this many inputs per target (0: no limit)")
     ap.add_argument("--work", default=None)
     ap.add_argument("--only", default=None)
     ap.add_argument("--keep", action="store_true", help="keep WORK (the grown corpora) afterwards")
@@ -121,7 +127,8 @@ def main():
         regressions = os.path.join(HERE, "regressions", t)
         if os.path.isdir(regressions):
             dirs.append(regressions)
-        argv = [program, "-max_total_time=%d" % a.seconds, "-timeout=10", "-rss_limit_mb=2048",
+        repeatable = (["-seed=%d" % a.seed] if a.seed else []) + (["-runs=%d" % a.runs] if a.runs else [])
+        argv = [program] + repeatable + ["-max_total_time=%d" % a.seconds, "-timeout=10", "-rss_limit_mb=2048",
                 "-max_len=65536", "-print_final_stats=1", "-artifact_prefix=%s/%s-" % (os.path.join(work, "artifacts"), t)] + dirs
         start = time.monotonic()
         p = subprocess.run(argv, cwd=work, env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT)
