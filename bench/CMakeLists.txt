@@ -22,10 +22,11 @@ target_link_libraries(bench_pipeline PRIVATE benchmark::benchmark headtrack::eng
                                              opencv_imgcodecs fmt::fmt headtrack_warnings)
 target_compile_definitions(bench_pipeline PRIVATE HEADTRACK_DATA_DEFAULT="${PROJECT_SOURCE_DIR}/../shared/data")
 
-# Training time (issue 4): simulates the README's training recording through stages/sim, then trains.
+# Training time (issues 4, 19): simulates the README's training recording through stages/sim, then trains
+# from it as PNG and as PGM; the lossless formats' decoding times.
 add_executable(bench_training bench_training.cpp)
 target_link_libraries(bench_training PRIVATE benchmark::benchmark headtrack::engine headtrack::profiling fmt::fmt
-                                             headtrack_warnings)
+                                             opencv_imgcodecs opencv_videoio headtrack_warnings)
 target_compile_definitions(bench_training PRIVATE HEADTRACK_DATA_DEFAULT="${PROJECT_SOURCE_DIR}/../shared/data")
 
 # Prediction of the head's position (issue 17): the tracker's poses on simulated recordings, every

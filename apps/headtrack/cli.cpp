@@ -58,6 +58,14 @@ CLI::Validator at_least(double lo) {
       fmt::format("NUMBER >= {:g}", lo));
 }
 
+void add_frame_format_option(CLI::App& cmd, std::string& format) {
+  cmd.add_option("--frame-format", format,
+                 "How frames are stored: png (zlib level 1, the smaller) or pgm (raw PGM, about 1.4x the "
+                 "bytes, decoded about 100x faster: training from a pgm recording takes a fraction of the "
+                 "time; default png)")
+      ->check(CLI::IsMember({"png", "pgm"}));
+}
+
 CLI::Validator whole_at_least(long long lo) {
   return CLI::Validator(
       [lo](std::string& text) -> std::string {

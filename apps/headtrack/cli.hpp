@@ -33,6 +33,10 @@ inline constexpr int kExitUsageError = 2;
 CLI::Validator at_least(double lo);
 CLI::Validator whole_at_least(long long lo);
 
+// --frame-format png|pgm of the commands that write recordings (record, simulate): how left/ and right/
+// are stored (io/recording.hpp); `format` keeps its value (the default) unless given.
+void add_frame_format_option(CLI::App& cmd, std::string& format);
+
 // Every subcommand lives in its own file cmd_NAME.cpp and registers itself at start-up:
 //   const CommandRegistration kRegistration{70, add_track_command};
 // `order` sets its place in --help: demo 10, simulate 20, calibrate 30, record 40, train 50,

@@ -255,6 +255,7 @@ void simulate_all(const DemoScenes& scenes, const fs::path& out, Steps& steps) {
   });
   sim::SimulationOptions so;
   so.out = out / "train";
+  so.frame_format = io::FrameFormat::kPgm;  // training reads it whole: PGM decodes ~100x faster than PNG
   so.progress = [&](int64_t done, int64_t total) {
     steps.progress().show(fmt::format("  simulate train: {}/{} frames", done, total));
   };

@@ -27,6 +27,7 @@ struct RecordOptions {
   std::string out;
   int64_t frames = 0;  // 0: all
   double fps = 0;      // 0: the source's own
+  std::string frame_format = "png";
   bool force = false;
 };
 
@@ -141,7 +142,8 @@ void run_record(const RecordOptions& opt) {
       recording != nullptr && !recording->meta().source.empty()) {
     provenance += ", recorded from " + recording->meta().source;
   }
-  io::RecordingWriter writer(out, source->size(), source->fps(), provenance, opt.force);
+  io::RecordingWriter writer(out, source->size(), source->fps(), provenance, opt.force,
+                             *io::parse_frame_format(opt.frame_format));  // checked by the option
 
   int64_t total = source->frame_count();
   if (opt.frames > 0 && (total < 0 || opt.frames < total)) total = opt.frames;
@@ -188,6 +190,7 @@ void add_record_command(CLI::App& app) {
       ->required();
   cmd->add_option("--out", opt->out, "Recording folder to write (meta.yml, left/, right/, timestamps.csv)")
       ->required();
+  add_frame_format_option(*cmd, opt->frame_format);
   cmd->add_option("--frames", opt->frames, "Copy at most N frames (default: all)")->check(whole_at_least(1));
   cmd->add_option("--fps", opt->fps,
                   "Frame rate (default: the video's own; images: 30; cameras: the capture default); sets the "

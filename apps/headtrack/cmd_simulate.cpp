@@ -12,6 +12,7 @@
 
 #include "cli.hpp"
 #include "io/frame_source.hpp"
+#include "io/recording.hpp"
 #include "progress.hpp"
 #include "sim/scene.hpp"
 #include "sim/scene_flags.hpp"
@@ -28,6 +29,7 @@ struct SimulateOptions {
   std::string scene;
   std::string data;
   sim::SceneFlags flags;  // the scene file is `scene`, checked to exist by the option
+  std::string frame_format = "png";
   bool force = false;
 };
 
@@ -60,6 +62,7 @@ void run_simulate(const SimulateOptions& o) {
   sim::SimulationOptions so;
   so.out = o.out;
   so.overwrite = o.force;
+  so.frame_format = *io::parse_frame_format(o.frame_format);  // checked by the option
   so.progress = [&](int64_t done, int64_t total) {
     progress.show(fmt::format("simulate: {}/{} frames", done, total), done == total);
   };
@@ -87,6 +90,7 @@ void add_simulate_command(CLI::App& app) {
       "    headtrack simulate --out white --shading-target white --vignetting 0.3 --noise 2 --seed 7\n"
       "Scene files: see the comment at the top of stages/sim/scene.hpp.");
   cmd->add_option("--out", opts->out, "Recording folder to write")->required();
+  add_frame_format_option(*cmd, opts->frame_format);
   cmd->add_option("--scene", opts->scene, "Scene file (YAML); flags below override it")
       ->check(CLI::ExistingFile);
   cmd->add_option("--data", opts->data,

@@ -80,7 +80,7 @@ RecordingView::Encoded RecordingView::encoded(int64_t frame) {
   std::lock_guard lock(mutex_);
   if (auto it = cache_.find(frame); it != cache_.end()) return it->second;
   Encoded e;
-  const std::string name = io::frame_file_name(frame);
+  const std::string name = io::frame_file_name(frame, meta_.frame_format);
   for (const Side side : {Side::kLeft, Side::kRight}) {
     const auto file = options_.recording / (side == Side::kLeft ? "left" : "right") / name;
     cv::Mat raw = cv::imread(file.string(), cv::IMREAD_GRAYSCALE);

@@ -32,7 +32,9 @@ constexpr const char* kMetaFile = "meta.yml";
 constexpr const char* kTimestampsFile = "timestamps.csv";
 constexpr const char* kTimestampsHeader = "frame_id,left_ns,right_ns";
 constexpr const char* kFormatName = "headtrack-recording";
-constexpr int kFormatVersion = 1;
+// Version 1: PNG frames (no frame_format field). Version 2: frame_format names how the frames are stored.
+constexpr int kFormatVersionPng = 1;
+constexpr int kFormatVersion = 2;
 
 std::string quoted(const fs::path& p) {
   return p.string();
@@ -95,21 +97,26 @@ std::vector<FrameInfo> read_timestamps(const fs::path& dir, int64_t frame_count)
   return rows;
 }
 
-// Frame files "NNNNNN.png" with an index below 10^6 (frame_file_name's width; larger indexes have more
-// digits); -1 for any other name.
-int64_t frame_index_of(const std::string& name) {
-  if (name.size() < 10 || name.compare(name.size() - 4, 4, ".png") != 0) return -1;
+// ".png", ".pgm"
+std::string extension_of(FrameFormat format) {
+  return std::string(".") + frame_format_name(format);
+}
+
+// Frame files "NNNNNN.png" (or .pgm) with an index below 10^6 (frame_file_name's width; larger indexes
+// have more digits); -1 for any other name.
+int64_t frame_index_of(const std::string& name, FrameFormat format) {
+  if (name.size() < 10 || name.compare(name.size() - 4, 4, extension_of(format)) != 0) return -1;
   const std::string digits = name.substr(0, name.size() - 4);
   if (digits.size() > 12) return -1;
   for (char c : digits)
     if (!std::isdigit(static_cast<unsigned char>(c))) return -1;
   const int64_t index = std::stoll(digits);
-  return frame_file_name(index) == name ? index : -1;
+  return frame_file_name(index, format) == name ? index : -1;
 }
 
 // One listing of the folder (never one lookup per frame meta.yml claims): every frame 0..count-1 is
 // there as a regular file, and no other frame file is.
-void check_frame_files(const fs::path& dir, const char* side, int64_t frame_count) {
+void check_frame_files(const fs::path& dir, const char* side, int64_t frame_count, FrameFormat format) {
   const fs::path folder = dir / side;
   std::error_code ec;
   if (!fs::is_directory(folder, ec))
@@ -118,15 +125,18 @@ void check_frame_files(const fs::path& dir, const char* side, int64_t frame_coun
   std::vector<int64_t> found;
   for (const auto& entry : fs::directory_iterator(folder, ec)) {
     const std::string name = entry.path().filename().string();
-    if (entry.path().extension() != ".png") continue;  // notes, thumbnails: left alone
-    const int64_t index = frame_index_of(name);
+    if (entry.path().extension() != extension_of(format)) continue;  // notes, thumbnails: left alone
+    const int64_t index = frame_index_of(name, format);
     if (index < 0 || index >= frame_count) {
-      throw InputError(quoted(entry.path()) + ": unexpected frame file (" + quoted(dir / kMetaFile) +
-                       " says " + std::to_string(frame_count) + " frames, named 000000.png to " +
-                       (frame_count > 0 ? frame_file_name(frame_count - 1) : std::string("none")) + ")");
+      throw InputError(
+          quoted(entry.path()) + ": unexpected frame file (" + quoted(dir / kMetaFile) + " says " +
+          std::to_string(frame_count) + " frames, named " + frame_file_name(0, format) + " to " +
+          (frame_count > 0 ? frame_file_name(frame_count - 1, format) : std::string("none")) + ")");
     }
-    if (!entry.is_regular_file(ec))
-      throw InputError(quoted(entry.path()) + ": not a regular file (a frame must be a PNG file)");
+    if (!entry.is_regular_file(ec)) {
+      throw InputError(quoted(entry.path()) + ": not a regular file (a frame must be a " +
+                       (format == FrameFormat::kPgm ? "PGM" : "PNG") + " file)");
+    }
     found.push_back(index);
   }
   if (ec) throw InputError(quoted(folder) + ": cannot list: " + ec.message());
@@ -135,7 +145,7 @@ void check_frame_files(const fs::path& dir, const char* side, int64_t frame_coun
     int64_t missing = 0;
     while (missing < static_cast<int64_t>(found.size()) && found[static_cast<size_t>(missing)] == missing)
       ++missing;
-    throw InputError(quoted(folder / frame_file_name(missing)) + ": missing frame (" +
+    throw InputError(quoted(folder / frame_file_name(missing, format)) + ": missing frame (" +
                      quoted(dir / kMetaFile) + " says " + std::to_string(frame_count) + " frames, " +
                      std::to_string(found.size()) + " are there)");
   }
@@ -160,9 +170,19 @@ fs::path normalized(const fs::path& dir) {
 
 }  // namespace
 
-std::string frame_file_name(int64_t index) {
+const char* frame_format_name(FrameFormat format) {
+  return format == FrameFormat::kPgm ? "pgm" : "png";
+}
+
+std::optional<FrameFormat> parse_frame_format(const std::string& name) {
+  if (name == "png") return FrameFormat::kPng;
+  if (name == "pgm") return FrameFormat::kPgm;
+  return std::nullopt;
+}
+
+std::string frame_file_name(int64_t index, FrameFormat format) {
   char name[32];
-  std::snprintf(name, sizeof name, "%06lld.png", static_cast<long long>(index));
+  std::snprintf(name, sizeof name, "%06lld.%s", static_cast<long long>(index), frame_format_name(format));
   return name;
 }
 
@@ -185,13 +205,26 @@ RecordingMeta read_meta(const fs::path& dir) {
   if (yml.has(root, "source")) meta.source = yml.text(root, "source");
   if (yml.has(root, "format") && yml.text(root, "format") != kFormatName)
     yml.fail(std::string("'format' is not ") + kFormatName);
+  int64_t version = kFormatVersionPng;
   if (yml.has(root, "version")) {
-    const int64_t version = yml.integer(root, "version", 0, INT32_MAX);
-    if (version != kFormatVersion)
+    version = yml.integer(root, "version", 0, INT32_MAX);
+    if (version < kFormatVersionPng || version > kFormatVersion)
       yml.fail("recording format version " + std::to_string(version) + ", this headtrack reads " +
-               std::to_string(kFormatVersion));
+               std::to_string(kFormatVersionPng) + " to " + std::to_string(kFormatVersion));
   }
-  yml.only(root, {"format", "version", "width", "height", "fps", "frame_count", "source"});
+  if (yml.has(root, "frame_format")) {
+    if (version < kFormatVersion)
+      yml.fail("'frame_format' needs version " + std::to_string(kFormatVersion) + " (version " +
+               std::to_string(version) + " recordings hold PNG frames)");
+    const std::string name = yml.text(root, "frame_format");
+    const auto format = parse_frame_format(name);
+    if (!format) yml.fail("'frame_format' is '" + name + "', expected one of " + kFrameFormatSpellings);
+    meta.frame_format = *format;
+  } else if (version == kFormatVersion) {
+    yml.fail("version " + std::to_string(kFormatVersion) + " needs 'frame_format' (" + kFrameFormatSpellings +
+             ")");
+  }
+  yml.only(root, {"format", "version", "width", "height", "fps", "frame_count", "source", "frame_format"});
   return meta;
 }
 
@@ -200,8 +233,8 @@ RecordingMeta read_meta(const fs::path& dir) {
 
 RecordingSource::RecordingSource(fs::path dir) : dir_(std::move(dir)) {
   meta_ = read_meta(dir_);
-  check_frame_files(dir_, "left", meta_.frame_count);
-  check_frame_files(dir_, "right", meta_.frame_count);
+  check_frame_files(dir_, "left", meta_.frame_count, meta_.frame_format);
+  check_frame_files(dir_, "right", meta_.frame_count, meta_.frame_format);
   stamps_ = read_timestamps(dir_, meta_.frame_count);
 }
 
@@ -223,7 +256,7 @@ void RecordingSource::read_frame(const fs::path& file, cv::Mat& out) {
 
 bool RecordingSource::read(cv::Mat& left, cv::Mat& right, FrameInfo& info) {
   if (next_ >= meta_.frame_count) return false;
-  const std::string name = frame_file_name(next_);
+  const std::string name = frame_file_name(next_, meta_.frame_format);
   read_frame(dir_ / "left" / name, left);
   read_frame(dir_ / "right" / name, right);
   info = stamps_[static_cast<size_t>(next_)];
@@ -242,13 +275,16 @@ struct RecordingWriter::Impl {
   std::string source;
   bool overwrite = false;
   bool finished = false;
+  FrameFormat format = FrameFormat::kPng;
   std::vector<FrameInfo> rows;
-  std::vector<unsigned char> encoded;  // reused PNG buffer
+  std::vector<unsigned char> encoded;  // reused encoding buffer
   std::vector<int> png_params{cv::IMWRITE_PNG_COMPRESSION, 1};
+  std::vector<int> pgm_params{cv::IMWRITE_PXM_BINARY, 1};
 
   void write_frame(const cv::Mat& image, const char* side, const std::string& name) {
-    if (!cv::imencode(".png", image, encoded, png_params)) {
-      throw InputError(quoted(staging / side / name) + ": cannot encode PNG");
+    const bool pgm = format == FrameFormat::kPgm;
+    if (!cv::imencode(pgm ? ".pgm" : ".png", image, encoded, pgm ? pgm_params : png_params)) {
+      throw InputError(quoted(staging / side / name) + ": cannot encode " + (pgm ? "PGM" : "PNG"));
     }
     detail::write_file_bytes(staging / side / name, encoded);
   }
@@ -269,12 +305,14 @@ struct RecordingWriter::Impl {
     try {
       fs.open(".yml", cv::FileStorage::WRITE | cv::FileStorage::MEMORY | cv::FileStorage::FORMAT_YAML);
       fs << "format" << kFormatName;
-      fs << "version" << kFormatVersion;
+      // PNG recordings stay version 1, readable by every headtrack that reads recordings.
+      fs << "version" << (format == FrameFormat::kPng ? kFormatVersionPng : kFormatVersion);
       fs << "width" << size.width;
       fs << "height" << size.height;
       fs << "fps" << fps;
       fs << "frame_count" << static_cast<int>(rows.size());
       fs << "source" << source;
+      if (format != FrameFormat::kPng) fs << "frame_format" << frame_format_name(format);
       write_file_atomically(file, fs.releaseAndGetString());
     } catch (const cv::Exception& e) {
       throw InputError(quoted(file) + ": cannot write: " + e.msg);
@@ -284,9 +322,11 @@ struct RecordingWriter::Impl {
   std::unique_ptr<StagingFolder> folder;  // the staging folder, put in place by finish()
 };
 
-RecordingWriter::RecordingWriter(fs::path dir, cv::Size size, double fps, std::string source, bool overwrite)
+RecordingWriter::RecordingWriter(fs::path dir, cv::Size size, double fps, std::string source, bool overwrite,
+                                 FrameFormat format)
     : impl_(std::make_unique<Impl>()) {
   Impl& m = *impl_;
+  m.format = format;
   m.dir = normalized(dir);
   m.size = size;
   m.fps = fps;
@@ -320,7 +360,7 @@ void RecordingWriter::write(const cv::Mat& left, const cv::Mat& right, const Fra
                                   std::to_string(image->type()));
     }
   }
-  const std::string name = frame_file_name(static_cast<int64_t>(m.rows.size()));
+  const std::string name = frame_file_name(static_cast<int64_t>(m.rows.size()), m.format);
   m.write_frame(left, "left", name);
   m.write_frame(right, "right", name);
   m.rows.push_back(info);

@@ -1,6 +1,7 @@
 // The recording folder of DESIGN.md:
-//   meta.yml        size, fps, frame count, source (OpenCV FileStorage)
+//   meta.yml        size, fps, frame count, source, frame format (OpenCV FileStorage)
 //   left/NNNNNN.png, right/NNNNNN.png   lossless 8-bit grayscale frames, numbered 0, 1, 2, ...
+//                   (or NNNNNN.pgm: binary PGM, P5, when meta.yml says frame_format: pgm)
 //   timestamps.csv  frame_id,left_ns,right_ns (a header line, then one row per frame, in file order)
 //   calib.yml       optional stereo calibration (stages/calib/stereo_calibration.hpp)
 //   truth.csv       optional, written by the simulator
@@ -11,6 +12,7 @@
 #include <filesystem>
 #include <memory>
 #include <opencv2/core.hpp>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -18,15 +20,31 @@
 
 namespace headtrack::io {
 
+// How the frames of a recording are stored, both lossless and readable by OpenCV and image viewers:
+//   kPng  PNG at zlib level 1 (version 1 of the format; every recording before frame_format existed)
+//   kPgm  binary PGM (P5, maxval 255): the pixels as they are, about 1.4x the bytes of PNG on camera-like
+//         frames, decoded about 100x faster (bench/RESULTS.md, training time); meta.yml has version 2
+//         and frame_format: pgm
+enum class FrameFormat { kPng, kPgm };
+
+// "png", "pgm" (meta.yml's and the command line's spelling).
+const char* frame_format_name(FrameFormat format);
+// The format named `name`, or nullopt.
+std::optional<FrameFormat> parse_frame_format(const std::string& name);
+// The command line's spellings, for --help and messages: "png, pgm".
+inline constexpr const char* kFrameFormatSpellings = "png, pgm";
+
 struct RecordingMeta {
   cv::Size size;
   double fps = 0;
   int64_t frame_count = 0;
   std::string source;  // where the frames came from
+  FrameFormat frame_format = FrameFormat::kPng;
 };
 
-// "000042.png": the file name of frame `index` in left/, right/ (and labels/, by the same rule).
-std::string frame_file_name(int64_t index);
+// "000042.png" (or "000042.pgm"): the file name of frame `index` in left/, right/ (and labels/, always
+// PNG, by the same rule).
+std::string frame_file_name(int64_t index, FrameFormat format = FrameFormat::kPng);
 
 // Reads meta.yml; throws InputError naming the file on anything missing or malformed.
 RecordingMeta read_meta(const std::filesystem::path& dir);
@@ -68,9 +86,10 @@ class RecordingWriter {
  public:
   // Fails (InputError) if the folder that would hold `dir` does not exist, or if `dir` exists and
   // `overwrite` is false. With `overwrite`, an existing `dir` is replaced only if it is a recording
-  // (has meta.yml) or an empty folder, so a mistyped --out cannot wipe an unrelated folder.
+  // (has meta.yml) or an empty folder, so a mistyped --out cannot wipe an unrelated folder. Frames are
+  // stored in `format`.
   RecordingWriter(std::filesystem::path dir, cv::Size size, double fps, std::string source,
-                  bool overwrite = false);
+                  bool overwrite = false, FrameFormat format = FrameFormat::kPng);
   ~RecordingWriter();  // without finish(): the temporary folder is removed
   RecordingWriter(const RecordingWriter&) = delete;
   RecordingWriter& operator=(const RecordingWriter&) = delete;

@@ -198,7 +198,8 @@ void write_simulation(const Scene& scene, const SimulationOptions& options) {
     source += fmt::format(",people={}", scene.people.size());
     if (!scene.background.describe.empty()) source += ",background=" + scene.background.describe;
   }
-  io::RecordingWriter writer(options.out, rig.size(), rig.fps(), source, options.overwrite);
+  io::RecordingWriter writer(options.out, rig.size(), rig.fps(), source, options.overwrite,
+                             options.frame_format);
   const fs::path dir = writer.staging_dir();
   fs::create_directories(dir / "labels" / "left");
   fs::create_directories(dir / "labels" / "right");

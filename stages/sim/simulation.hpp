@@ -15,6 +15,7 @@
 #include <string>
 #include <vector>
 
+#include "io/recording.hpp"
 #include "sim/renderer.hpp"
 #include "sim/scene.hpp"
 
@@ -23,6 +24,7 @@ namespace headtrack::sim {
 struct SimulationOptions {
   std::filesystem::path out;
   bool overwrite = false;
+  io::FrameFormat frame_format = io::FrameFormat::kPng;       // how left/ and right/ are stored
   std::function<void(int64_t done, int64_t total)> progress;  // may be empty
 };
 

@@ -1,5 +1,6 @@
 // A recording folder: meta.yml, then "\n====\n", then timestamps.csv; frames 000000..000002 are small
-// valid PNGs. Opened and read to the end.
+// valid PNGs and, beside them, PGMs (a meta.yml with version 2 and frame_format: pgm reads those). Opened
+// and read to the end.
 #include <opencv2/imgcodecs.hpp>
 
 #include "fuzz_support.hpp"
@@ -14,8 +15,10 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
     fs::create_directories(d / "right");
     const cv::Mat frame(6, 8, CV_8UC1, cv::Scalar(77));
     for (int i = 0; i < 3; ++i) {
-      cv::imwrite((d / "left" / io::frame_file_name(i)).string(), frame);
-      cv::imwrite((d / "right" / io::frame_file_name(i)).string(), frame);
+      for (const auto format : {io::FrameFormat::kPng, io::FrameFormat::kPgm}) {
+        cv::imwrite((d / "left" / io::frame_file_name(i, format)).string(), frame);
+        cv::imwrite((d / "right" / io::frame_file_name(i, format)).string(), frame);
+      }
     }
     return d;
   }();

@@ -53,6 +53,9 @@ def make_corpora(F, out):
     seeds = {t: [] for t in TARGETS}
     rec = os.path.join(F, "test")
     seeds["recording"].append(read(os.path.join(rec, "meta.yml")) + SEP + head_lines(os.path.join(rec, "timestamps.csv"), 4))
+    # The same recording as PGM frames (meta.yml version 2, frame_format: pgm; fuzz_recording.cpp has both).
+    pgm_meta = re.sub(rb"(?m)^version: 1$", b"version: 2\nframe_format: pgm", read(os.path.join(rec, "meta.yml")))
+    seeds["recording"].append(pgm_meta + SEP + head_lines(os.path.join(rec, "timestamps.csv"), 4))
     seeds["calibration"].append(read(os.path.join(rec, "calib.yml")))
     prof = read(os.path.join(F, "profiles", "u", "profile.yml")).decode()
     # The target's banks are of a 16x20 face with one vector each (fuzz_profile.cpp).

@@ -55,6 +55,48 @@ TEST(Recording, RoundTripIsBitExact) {
   EXPECT_EQ(entries(tmp.path()), std::vector<std::string>{"rec"});
 }
 
+// The PGM frame format (frame_format: pgm, version 2): the same frames and timestamps as PNG, as plain
+// binary PGM files any OpenCV program reads; PNG recordings keep version 1 and no frame_format.
+TEST(Recording, PgmRoundTripIsBitExactAndSaysItsFormat) {
+  headtrack::test::TempDir tmp;
+  const StereoFrames frames = random_frames(5, cv::Size(37, 23));
+  for (const FrameFormat format : {FrameFormat::kPng, FrameFormat::kPgm}) {
+    const fs::path dir = tmp.path() / frame_format_name(format);
+    RecordingWriter writer(dir, cv::Size(37, 23), 60, "test", false, format);
+    for (size_t i = 0; i < 5; ++i) writer.write(frames.left[i], frames.right[i], frames.info[i]);
+    writer.finish();
+    EXPECT_EQ(read_meta(dir).frame_format, format);
+    const std::string meta = read_text(dir / "meta.yml");
+    const std::string other = format == FrameFormat::kPgm ? "png" : "pgm";
+    EXPECT_TRUE(fs::exists(dir / "left" / ("000004." + std::string(frame_format_name(format)))));
+    EXPECT_FALSE(fs::exists(dir / "left" / ("000004." + other)));
+    if (format == FrameFormat::kPng) {
+      EXPECT_THAT(meta, HasSubstr("version: 1\n"));
+      EXPECT_THAT(meta, ::testing::Not(HasSubstr("frame_format")));
+    } else {
+      EXPECT_THAT(meta, HasSubstr("version: 2\n"));
+      EXPECT_THAT(meta, HasSubstr("frame_format: pgm"));
+      const std::string pgm = read_text(dir / "right" / "000002.pgm");
+      EXPECT_EQ(pgm.substr(0, 13), "P5\n37 23\n255\n");
+      EXPECT_EQ(pgm.size(), 13u + 37u * 23u);
+      EXPECT_TRUE(
+          equal(cv::imread((dir / "right" / "000002.pgm").string(), cv::IMREAD_UNCHANGED), frames.right[2]));
+    }
+    const StereoFrames back = read_all(*open_source(dir.string()));
+    ASSERT_EQ(back.left.size(), 5u);
+    for (size_t i = 0; i < 5; ++i) {
+      EXPECT_TRUE(equal(back.left[i], frames.left[i])) << frame_format_name(format) << " left " << i;
+      EXPECT_TRUE(equal(back.right[i], frames.right[i])) << frame_format_name(format) << " right " << i;
+      EXPECT_EQ(back.info[i].frame_id, frames.info[i].frame_id);
+      EXPECT_EQ(back.info[i].right_timestamp_ns, frames.info[i].right_timestamp_ns);
+    }
+  }
+  EXPECT_EQ(parse_frame_format("pgm"), FrameFormat::kPgm);
+  EXPECT_EQ(parse_frame_format("png"), FrameFormat::kPng);
+  EXPECT_EQ(parse_frame_format("PGM"), std::nullopt);
+  EXPECT_EQ(parse_frame_format("tiff"), std::nullopt);
+}
+
 TEST(Recording, RecordingSpelledWithPrefixAndRewind) {
   headtrack::test::TempDir tmp;
   const fs::path dir = tmp.path() / "rec";
@@ -309,6 +351,74 @@ TEST_F(BadRecording, TimestampsMissing) {
 TEST_F(BadRecording, FramesFolderMissing) {
   fs::remove_all(dir_ / "left");
   EXPECT_THAT(open_error(), HasSubstr((dir_ / "left").string() + ": missing folder"));
+}
+
+// A PGM recording is as strict as a PNG one: its meta.yml, its files, each frame.
+class BadPgmRecording : public BadRecording {
+ protected:
+  void SetUp() override {
+    dir_ = tmp_.path() / "rec";
+    frames_ = random_frames(4, cv::Size(16, 12));
+    RecordingWriter writer(dir_, cv::Size(16, 12), 30, "test", false, FrameFormat::kPgm);
+    for (size_t i = 0; i < 4; ++i) writer.write(frames_.left[i], frames_.right[i], frames_.info[i]);
+    writer.finish();
+  }
+  void edit_meta(const std::string& from, const std::string& to) {
+    std::string meta = read_text(dir_ / "meta.yml");
+    const size_t at = meta.find(from);
+    ASSERT_NE(at, std::string::npos) << from;
+    meta.replace(at, from.size(), to);
+    write_text(dir_ / "meta.yml", meta);
+  }
+};
+
+TEST_F(BadPgmRecording, MissingExtraAndForeignFrameFiles) {
+  // A PNG of the same number is not a frame of a PGM recording (other extensions are left alone).
+  cv::imwrite((dir_ / "left" / "000001.png").string(), frames_.left[1]);
+  fs::remove(dir_ / "left" / "000001.pgm");
+  EXPECT_THAT(open_error(), HasSubstr((dir_ / "left" / "000001.pgm").string() + ": missing frame"));
+  cv::imwrite((dir_ / "left" / "000001.pgm").string(), frames_.left[1]);
+  EXPECT_EQ(read_all(*open_source(dir_.string())).left.size(), 4u);
+  cv::imwrite((dir_ / "right" / "000004.pgm").string(), frames_.left[0]);
+  EXPECT_THAT(open_error(), HasSubstr((dir_ / "right" / "000004.pgm").string() + ": unexpected frame file"));
+}
+
+TEST_F(BadPgmRecording, TruncatedBadHeaderWrongSizeAndColourFrames) {
+  const fs::path file = dir_ / "left" / "000003.pgm";
+  const std::string pgm = read_text(file);
+  write_text(file, pgm.substr(0, pgm.size() - 1));
+  EXPECT_THAT(read_error(), HasSubstr(file.string() + ": cannot decode"));
+  write_text(file, pgm.substr(0, 6));
+  EXPECT_THAT(read_error(), HasSubstr(file.string()));
+  write_text(file, "P5\n16 12\n65535\n" + pgm.substr(13) + pgm.substr(13));
+  EXPECT_THAT(read_error(), HasSubstr(file.string() + ": not an 8-bit grayscale"));
+  write_text(file, "P5\nsixteen 12\n255\n" + pgm.substr(13));
+  EXPECT_THAT(read_error(), HasSubstr(file.string()));
+  write_text(file, "");
+  EXPECT_THAT(read_error(), HasSubstr(file.string() + ": cannot decode the image: empty file"));
+  cv::imwrite(file.string(), cv::Mat(12, 17, CV_8UC1, cv::Scalar(9)));
+  EXPECT_THAT(read_error(), HasSubstr(file.string() + ": frame is 17x12"));
+  cv::imwrite((dir_ / "left" / "000002.ppm").string(), cv::Mat(12, 16, CV_8UC3, cv::Scalar(1, 2, 3)));
+  fs::rename(dir_ / "left" / "000002.ppm", file);
+  EXPECT_THAT(read_error(), HasSubstr(file.string() + ": not an 8-bit grayscale"));
+}
+
+TEST_F(BadPgmRecording, MetaYmlFrameFormatAndVersion) {
+  edit_meta("frame_format: pgm", "frame_format: tiff");
+  EXPECT_THAT(open_error(), HasSubstr((dir_ / "meta.yml").string() + ": 'frame_format' is 'tiff'"));
+  edit_meta("frame_format: tiff", "frame_format: 3");
+  EXPECT_THAT(open_error(), HasSubstr((dir_ / "meta.yml").string()));
+  edit_meta("frame_format: 3", "");
+  EXPECT_THAT(open_error(), HasSubstr("version 2 needs 'frame_format'"));
+  edit_meta("version: 2", "version: 1");
+  EXPECT_THAT(open_error(), HasSubstr((dir_ / "left" / "000000.png").string() + ": missing frame"));
+  std::string meta = read_text(dir_ / "meta.yml");
+  write_text(dir_ / "meta.yml", meta + "frame_format: pgm\n");
+  EXPECT_THAT(open_error(), HasSubstr("'frame_format' needs version 2"));
+  edit_meta("version: 1", "version: 3");
+  EXPECT_THAT(open_error(), HasSubstr("recording format version 3, this headtrack reads 1 to 2"));
+  edit_meta("version: 3", "version: 2");
+  EXPECT_EQ(read_all(*open_source(dir_.string())).left.size(), 4u);
 }
 
 }  // namespace

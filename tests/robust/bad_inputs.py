@@ -151,6 +151,7 @@ def make_fixture(binary, root):
         ["simulate", "--out", "train", "--trajectory", "training", "--frames", "512"] + target,
         ["simulate", "--out", "test", "--trajectory", "exit-x", "--frames", "12", "--seed", "3"] + target,
         ["simulate", "--out", "empty", "--target", "none", "--frames", "4"],
+        ["record", "--input", "test", "--out", "test_pgm", "--frame-format", "pgm"],
     ]
     for s in steps:
         status, out, _, _, _ = run(binary, s, {}, root, limit_s=300)
@@ -180,9 +181,9 @@ class Ctx:
     def __init__(self, fixture):
         self.F = fixture
 
-    def rec(self, S, name="rec"):
+    def rec(self, S, name="rec", source="test"):
         dst = os.path.join(S, name)
-        shutil.copytree(os.path.join(self.F, "test"), dst, symlinks=True)
+        shutil.copytree(os.path.join(self.F, source), dst, symlinks=True)
         return dst
 
     def profiles(self, S):
@@ -264,7 +265,9 @@ def build_cases(ctx):
         ("frame_count 2.5", "frame_count: 12", "frame_count: 2.5", "not an integer"),
         ("source as a number", 'source: "', 'source: 5\nx: "', "meta.yml"),
         ("an unknown field", "fps: 30.", "fps: 30.\ncolour: 1", "unknown field 'colour'"),
-        ("version 2", "version: 1", "version: 2", "format version 2"),
+        ("version 3", "version: 1", "version: 3", "format version 3"),
+        ("version 2 without frame_format", "version: 1", "version: 2", "needs 'frame_format'"),
+        ("frame_format in version 1", "fps: 30.", "fps: 30.\nframe_format: pgm", "'frame_format' needs version 2"),
         ("another format", "format: headtrack-recording", "format: other", "'format' is not"),
     ]:
         add(meta_case(ctx, name, edit=(old, new), expect=(exp,)))
@@ -358,6 +361,35 @@ def build_cases(ctx):
     frame_case("a corrupt zlib stream", png(320, 240, body=b"\x78\x9c" + b"\xff" * 100), ("cannot decode",))
     frame_case("a Sun raster file", b"\x59\xa6\x6a\x95" + b"\x00" * 28, ("not an image of a format",))
     frame_case("a PGM claiming 40000x3", b"P5\n40000 3\n255\n", ("larger than 8192",))
+
+    # --- a PGM recording (frame_format: pgm): its meta.yml and its frames ---------------------------------
+    def pgm_case(name, data=None, edit=None, exp=(), index=3):
+        def setup(S):
+            r = ctx.rec(S, source="test_pgm")
+            if edit:
+                replace_in(os.path.join(r, "meta.yml"), *edit)
+            if data is not None:
+                write(os.path.join(r, "left", "%06d.pgm" % index), data(read(os.path.join(r, "left", "%06d.pgm" % index))))
+        add(Case("recording frames (PGM)", name, track_argv("{S}/rec"), exp, setup=setup))
+
+    pgm_case("frame_format unknown", edit=("frame_format: pgm", "frame_format: raw"), exp=("'frame_format' is 'raw'",))
+    pgm_case("frame_format missing", edit=("frame_format: pgm", ""), exp=("needs 'frame_format'",))
+    pgm_case("version 1 with frame_format", edit=("version: 2", "version: 1"), exp=("'frame_format' needs version 2",))
+    pgm_case("truncated to half", data=lambda b: b[: len(b) // 2], exp=("000003.pgm", "cannot decode"))
+    pgm_case("one byte short", data=lambda b: b[:-1], exp=("000003.pgm", "cannot decode"))
+    pgm_case("the header alone", data=lambda b: b"P5\n320 240\n255\n", exp=("000003.pgm", "cannot decode"))
+    pgm_case("empty file", data=lambda b: b"", exp=("000003.pgm", "empty file"))
+    pgm_case("a width in words", data=lambda b: b"P5\nwide 240\n255\n" + b[15:], exp=("000003.pgm", "not a number"))
+    pgm_case("16 bits a pixel (maxval 65535)", data=lambda b: b"P5\n320 240\n65535\n" + b[15:] * 2,
+             exp=("000003.pgm", "not an 8-bit grayscale"))
+    pgm_case("a colour PPM", data=lambda b: b"P6\n320 240\n255\n" + b[15:] * 3, exp=("000003.pgm", "not an 8-bit grayscale"))
+    pgm_case("16x16 instead of 320x240", data=lambda b: b"P5\n16 16\n255\n" + b"\x40" * 256, exp=("frame is 16x16",))
+    pgm_case("a header claiming 40000x3", data=lambda b: b"P5\n40000 3\n255\n", exp=("larger than 8192",))
+
+    def pgm_missing(S):
+        os.remove(os.path.join(ctx.rec(S, source="test_pgm"), "right", "000005.pgm"))
+    add(Case("recording frames (PGM)", "a frame missing", track_argv("{S}/rec"), ("000005.pgm", "missing frame"),
+             setup=pgm_missing))
     frame_case("a JPEG renamed .png", None if False else open_bytes_jpeg(), ("000003.png",))
     frame_case("a right frame truncated", frame[:100], ("right/000003.png",), side="right")
     frame_case("a link to /dev/zero", lambda p: (os.remove(p), os.symlink("/dev/zero", p)),

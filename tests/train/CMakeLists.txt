@@ -1,1 +1,4 @@
 headtrack_add_test(test_train SOURCES test_training.cpp LIBS headtrack::stages LABELS unit)
+# Trains three 512-frame recordings (PNG, PGM, PGM copied by `record`) and compares their banks; runs the
+# headtrack program (build it first: a plain `ninja` does).
+headtrack_add_test(test_train_formats SOURCES test_training_formats.cpp LIBS headtrack::stages LABELS integration)
