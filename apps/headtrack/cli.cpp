@@ -60,8 +60,8 @@ CLI::Validator at_least(double lo) {
 
 void add_frame_format_option(CLI::App& cmd, std::string& format) {
   cmd.add_option("--frame-format", format,
-                 "How frames are stored: png (zlib level 1, the smaller) or pgm (raw PGM, about 1.4x the "
-                 "bytes, decoded about 100x faster: training from a pgm recording takes a fraction of the "
+                 "How frames are stored: png (zlib level 1, the smaller) or pgm (binary PGM, 1.5-1.7x the "
+                 "bytes, decoded over 100x faster: training from a pgm recording takes about a tenth of the "
                  "time; default png)")
       ->check(CLI::IsMember({"png", "pgm"}));
 }

@@ -137,7 +137,17 @@ ProbeResult probe_pnm(const Bytes& b) {
   if (!token(ws) || !token(hs)) return bad("PNM without its width and height (truncated)");
   const int64_t w = number(ws), h = number(hs);
   if (w < 0 || h < 0) return bad("PNM whose width or height is not a number");
-  return ok("PNM", w, h);
+  ProbeResult r = ok("PNM", w, h);
+  std::string ms;
+  if (r.header && (kind == '5' || kind == '6')) {
+    // One whitespace byte after the maximum value, then the pixels: 1 or 2 bytes a sample.
+    if (!token(ms)) return bad("PNM without its maximum value (truncated)");
+    const int64_t maxval = number(ms);
+    if (maxval < 1 || maxval > 65535) return bad("PNM whose maximum value is not 1 to 65535");
+    const auto samples = static_cast<uint64_t>(w) * static_cast<uint64_t>(h) * (kind == '6' ? 3 : 1);
+    r.header->min_bytes = static_cast<std::size_t>(o + 1 + samples * (maxval > 255 ? 2 : 1));
+  }
+  return r;
 }
 
 ProbeResult probe_tiff(const Bytes& b) {
@@ -201,6 +211,13 @@ cv::Mat decode_image_checked(const std::filesystem::path& file, const unsigned c
   if (!probe.header)
     throw InputError(fmt::format("{}: cannot decode the image: {}", file.string(), probe.error));
   check_frame_size(probe.header->size, fmt::format("{} ({} image)", file.string(), probe.header->format));
+  if (size < probe.header->min_bytes) {
+    throw InputError(
+        fmt::format("{}: cannot decode the image: a truncated {} file ({} bytes; its {}x{} header "
+                    "needs {})",
+                    file.string(), probe.header->format, size, probe.header->size.width,
+                    probe.header->size.height, probe.header->min_bytes));
+  }
   const cv::Mat raw(1, static_cast<int>(size), CV_8UC1, const_cast<unsigned char*>(data));
   cv::Mat decoded;
   try {

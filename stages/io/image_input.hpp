@@ -17,6 +17,9 @@ namespace headtrack::io {
 struct ImageHeader {
   std::string format;  // "PNG", "JPEG", "BMP", "PNM", "TIFF", "WebP"
   cv::Size size;
+  // Binary PGM and PPM (P5, P6): the bytes the file must have at least, its header and its pixels (a
+  // shorter file is refused before the decoder sees it); 0 for the other formats.
+  std::size_t min_bytes = 0;
 };
 
 // What the bytes' header says, or an error text saying why they are not an image headtrack reads.

@@ -22,9 +22,9 @@ namespace headtrack::io {
 
 // How the frames of a recording are stored, both lossless and readable by OpenCV and image viewers:
 //   kPng  PNG at zlib level 1 (version 1 of the format; every recording before frame_format existed)
-//   kPgm  binary PGM (P5, maxval 255): the pixels as they are, about 1.4x the bytes of PNG on camera-like
-//         frames, decoded about 100x faster (bench/RESULTS.md, training time); meta.yml has version 2
-//         and frame_format: pgm
+//   kPgm  binary PGM (P5, maxval 255): the pixels as they are, 1.5x the bytes of PNG on the simulator's
+//         320x240 frames (1.7x at 640x480), decoded over 100x faster (bench/RESULTS.md, training time);
+//         meta.yml has version 2 and frame_format: pgm
 enum class FrameFormat { kPng, kPgm };
 
 // "png", "pgm" (meta.yml's and the command line's spelling).

@@ -842,6 +842,10 @@ def build_cases(ctx):
                                     "--ellipse-left", "100,100,40,48"], "--user '../../etc'"),
         ("record --fps nan", ["record", "--input", "{F}/test", "--out", "{S}/o", "--fps", "nan"], "--fps"),
         ("record --frames -2", ["record", "--input", "{F}/test", "--out", "{S}/o", "--frames", "-2"], "--frames"),
+        ("record --frame-format tiff", ["record", "--input", "{F}/test", "--out", "{S}/o", "--frame-format", "tiff"],
+         "--frame-format"),
+        ("simulate --frame-format PGM", ["simulate", "--out", "{S}/o", "--target", "none", "--frames", "2",
+                                         "--frame-format", "PGM"], "--frame-format"),
     ]:
         flag_case("other flags", name, argv, (exp,))
     add(Case("other flags", "HEADTRACK_CPU=avx1024", ["cpu"], ("HEADTRACK_CPU",), status=2,

@@ -51,7 +51,7 @@ std::map<std::string, std::string> train(const fs::path& recording, const fs::pa
 
 TEST(TrainingFormats, PngAndPgmRecordingsTrainTheSameBanks) {
   test::TempDir tmp;
-  const fs::path root = tmp.path();
+  const fs::path& root = tmp.path();
   const std::string face = sim::write_blob_face(root).string() + "@0,0,100,120";
   const std::string simulate = q(test::headtrack_binary()) + " simulate --target image:" + face +
                                " --noise 1 --trajectory training --frames 512 --seed 1 --out ";
