@@ -273,6 +273,9 @@ struct Case {
   int repeat;           // passes over the 200 frames per iteration, each with a fresh tracker
   double pace_fps = 0;  // > 0: frames delivered at this camera rate (PacedSource), graph in live mode
   bool view = false;    // with the live view's tap (track --view: 30 frames a second encoded for the page)
+  // The full-frame front end on every frame (tracker config window_front_end: false), the baseline of
+  // the window-only front end (issue 19), which every other case runs.
+  bool full_frame = false;
 };
 
 // A camera at `fps` over a recording in memory: frame k is due at start + k / fps (start: the first
@@ -322,6 +325,7 @@ void bm_pipeline(benchmark::State& state, Case c) {
   Material& m = material(c.width);
   track::TrackerConfig config;
   if (c.mode == Mode::recognition) config.recognition_threshold = 0.0;
+  config.window_front_end = !c.full_frame;
   engine::flow::MemorySource& frames = c.mode == Mode::tracking ? *m.tracking : *m.frames;
   struct Sample {
     int64_t latency_ns, output_ns;
@@ -451,8 +455,8 @@ std::string runner_name(const Case& c) {
 
 std::string case_name(const Case& c) {
   const std::string pace = c.pace_fps > 0 ? fmt::format("/paced{:.0f}", c.pace_fps) : "";
-  return fmt::format("pipeline/{}x{}/{}{}/{}{}", c.width, c.width * 3 / 4, to_string(c.mode), pace,
-                     runner_name(c), c.view ? "/view" : "");
+  return fmt::format("pipeline/{}x{}/{}{}/{}{}{}", c.width, c.width * 3 / 4, to_string(c.mode), pace,
+                     runner_name(c), c.view ? "/view" : "", c.full_frame ? "/full_frame" : "");
 }
 
 std::vector<Case> cases() {
@@ -478,6 +482,15 @@ std::vector<Case> cases() {
     cs.push_back({width, Mode::tracking, Runner::serial, 0, repeat, 0, true});
     cs.push_back({width, Mode::tracking, Runner::graph, 2, repeat, 0, true});
     cs.push_back({width, Mode::tracking, Runner::graph, 2, 2, width == 320 ? 1000.0 : 500.0, true});
+  }
+  // Issue 19: the tracking runs with the full-frame front end, the baseline of the window-only one.
+  for (int width : {320, 640}) {
+    const int repeat = width == 320 ? 5 : 2;
+    cs.push_back({width, Mode::tracking, Runner::serial, 0, repeat, 0, false, true});
+    for (int tokens : {1, 2, 4})
+      cs.push_back({width, Mode::tracking, Runner::graph, tokens, repeat, 0, false, true});
+    const double rate = width == 320 ? 1000 : 500;
+    cs.push_back({width, Mode::tracking, Runner::graph, 1, 2, rate, false, true});
   }
   return cs;
 }
@@ -538,10 +551,30 @@ std::string results_table(const CollectingReporter& rep, int repetitions) {
   t += "| size | mode | runner | fps | x serial | x thesis fps | p50 us | p99 us | p99 us, frames in TRACK | "
        "thesis 9 ms / p50 | share in TRACK | warm-up |\n";
   t += "|---|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n";
-  std::string paced, view;
+  std::string paced, view, window;
   for (const Case& c : cases()) {
     auto it = rep.rows.find(case_name(c));
     if (it == rep.rows.end()) continue;
+    if (c.full_frame) {
+      Case wc = c;
+      wc.full_frame = false;
+      auto w = rep.rows.find(case_name(wc));
+      if (w == rep.rows.end()) continue;
+      const auto& f = it->second;
+      const auto& a = w->second;
+      const bool small = c.width == 320;
+      const double goal_fps = small ? 20000 : 6000, goal_p99 = small ? 250 : 500;
+      window += fmt::format(
+          "| {}x{} | {} | {} | {:.0f} | {:.0f} | {:.2f} | {:.0f} | {:.0f} | {:.2f} | {:.0f} ({}) | {:.0f} "
+          "({}) |\n",
+          c.width, c.width * 3 / 4, c.pace_fps > 0 ? fmt::format("paced {:.0f} fps", c.pace_fps) : "replay",
+          c.runner == Runner::serial ? "serial" : fmt::format("graph, {} tokens", c.tokens), f.fps, a.fps,
+          f.fps > 0 ? a.fps / f.fps : 0.0, f.p99_track, a.p99_track,
+          f.p99_track > 0 ? a.p99_track / f.p99_track : 0.0, goal_fps,
+          a.fps >= goal_fps ? "met" : fmt::format("{:.2f}x", a.fps / goal_fps), goal_p99,
+          a.p99_track <= goal_p99 ? "met" : fmt::format("{:.2f}x", a.p99_track / goal_p99));
+      continue;
+    }
     if (c.view) {
       Case without = c;
       without.view = false;
@@ -601,6 +634,20 @@ std::string results_table(const CollectingReporter& rep, int repetitions) {
     t += "| size | input | runner | fps | fps, view | ratio | p99 us | p99 us, view | ratio |\n";
     t += "|---|---|---|---:|---:|---:|---:|---:|---:|\n";
     t += view;
+  }
+  if (!window.empty()) {
+    t +=
+        "\nWindow-only front end (issue 19): the tracking runs above (while the tracker is locked, shading, "
+        "rectification and the two reductions only over what the tracker will read: the predicted search "
+        "window at its level and the stereo band at level 0) against the same runs with the full-frame front "
+        "end (tracker config `window_front_end: false`), in the same run. p99 of the frames in TRACK. Goals: "
+        "20,000 fps and p99 250 us at 320x240, 6,000 fps and p99 500 us at 640x480 (met, or the window-only "
+        "figure as a multiple of the goal).\n\n";
+    t += "| size | input | runner | fps, full frame | fps, window | ratio | p99 us, full frame | p99 us, "
+         "window | "
+         "ratio | fps goal | p99 goal |\n";
+    t += "|---|---|---|---:|---:|---:|---:|---:|---:|---:|---:|\n";
+    t += window;
   }
   return t;
 }

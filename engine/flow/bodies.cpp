@@ -32,11 +32,26 @@ bool capture(io::FrameSource& source, FrameWork& w) {
   return true;
 }
 
-void front_end(track::CameraFrontEnd& fe, bool left, FrameWork& w) {
+void front_end(track::CameraFrontEnd& fe, bool left, FrameWork& w, const track::LevelAreas* areas) {
   const cv::Mat& raw = left ? w.raw_left : w.raw_right;
   cv::Mat& scratch = left ? w.shaded_left : w.shaded_right;
   track::ImagePyramid& out = left ? w.left : w.right;
   const cv::Mat* shaded = nullptr;
+  if (areas != nullptr) {
+    const track::CameraFrontEnd::WindowWork work = fe.areas_for(*areas);
+    {
+      ScopedStage s(w.record, left ? Stage::shading_l : Stage::shading_r);
+      shaded = &fe.shade_areas(raw, scratch, work);
+    }
+    {
+      ScopedStage s(w.record, left ? Stage::rectify_l : Stage::rectify_r);
+      fe.rectify_areas(*shaded, out, work);
+    }
+    ScopedStage s(w.record, left ? Stage::pyramid_l : Stage::pyramid_r);
+    fe.reduce_areas(out, work);
+    fe.attach(out, raw, scratch, work);
+    return;
+  }
   {
     ScopedStage s(w.record, left ? Stage::shading_l : Stage::shading_r);
     shaded = &fe.shade(raw, scratch);
@@ -121,8 +136,9 @@ RunStats run_serial(io::FrameSource& source, track::Rig& rig, track::Tracker& tr
   FrameWork w;
   const auto start = std::chrono::steady_clock::now();
   while ((max_frames < 0 || stats.frames < max_frames) && capture(source, w)) {
-    front_end(*rig.left, true, w);
-    front_end(*rig.right, false, w);
+    const auto plan = tracker.plan(w.info.frame_id);  // window-only while tracking
+    front_end(*rig.left, true, w, plan ? &plan->left : nullptr);
+    front_end(*rig.right, false, w, plan ? &plan->right : nullptr);
     track_frame(tracker, w);
     output(outputs, w);
     feed_back(outputs, w);

@@ -50,8 +50,9 @@ struct Outputs {
 // Reads the next pair into w (stamping capture and arrival). False at the end of the source.
 bool capture(io::FrameSource& source, FrameWork& w);
 
-// One camera's shading -> rectify -> pyramid, stamped per stage.
-void front_end(track::CameraFrontEnd& fe, bool left, FrameWork& w);
+// One camera's shading -> rectify -> pyramid, stamped per stage: the whole frame, or with `areas`
+// only those (the tracker's plan for this frame, Tracker::plan; the tracker requires what else it reads).
+void front_end(track::CameraFrontEnd& fe, bool left, FrameWork& w, const track::LevelAreas* areas = nullptr);
 
 // The tracker's part of the frame, recognition of both sides included (serially).
 void track_frame(track::Tracker& tracker, FrameWork& w);

@@ -13,6 +13,7 @@
 #include <cstdio>
 #include <exception>
 #include <memory>
+#include <mutex>
 #include <optional>
 #include <stdexcept>
 #include <thread>
@@ -169,6 +170,32 @@ class RealtimeWorkers : public oneapi::tbb::task_scheduler_observer {
 
 }  // namespace
 
+// The tracker's plans for the frames after the one it finished (Tracker::plan), for the front ends of
+// frames already in flight: the tracker's state is its own thread's, so plans are made on it, after
+// each frame, for the next two frames, and read under a lock by the front ends (a frame further on
+// takes the second; what a plan misses the tracker requires itself, so poses never depend on it).
+class PlanBox {
+ public:
+  void publish(const track::Tracker& tracker, int64_t frame_id) {
+    auto next = tracker.plan(frame_id + 1);
+    auto after = tracker.plan(frame_id + 2);
+    const std::lock_guard lock(mutex_);
+    last_ = frame_id;
+    next_ = std::move(next);
+    after_ = std::move(after);
+  }
+  std::optional<track::Tracker::FramePlan> get(int64_t frame_id) const {
+    const std::lock_guard lock(mutex_);
+    if (last_ < 0 || frame_id <= last_) return std::nullopt;
+    return frame_id == last_ + 1 ? next_ : after_;
+  }
+
+ private:
+  mutable std::mutex mutex_;
+  int64_t last_ = -1;
+  std::optional<track::Tracker::FramePlan> next_, after_;
+};
+
 GraphStats run_graph(io::FrameSource& source, track::Rig& rig, track::Tracker& tracker, Outputs& outputs,
                      const GraphOptions& options, int64_t max_frames) {
   use_engine_threads_only();
@@ -205,6 +232,7 @@ GraphStats run_graph(io::FrameSource& source, track::Rig& rig, track::Tracker& t
   std::optional<RealtimeWorkers> realtime;
   if (options.worker_priority > 0) realtime.emplace(arena, options.worker_priority);
   std::atomic<bool> failed{false};
+  PlanBox plans;
   const auto start = std::chrono::steady_clock::now();
   arena.execute([&] {
     fg::graph g;
@@ -222,12 +250,16 @@ GraphStats run_graph(io::FrameSource& source, track::Rig& rig, track::Tracker& t
 
     // Any number of frames' front ends at once: shade/rectify/reduce are const and write the slot's
     // buffers only.
+    // While tracking, each only over the tracker's plan for its frame (window-only front end).
     fg::function_node<Slot*, Slot*> left_node(g, fg::unlimited, guarded(failed, [&](Slot* s) {
-                                                front_end(fe_left, true, s->w);
+                                                const auto plan = plans.get(s->w.info.frame_id);
+                                                front_end(fe_left, true, s->w, plan ? &plan->left : nullptr);
                                                 return s;
                                               }));
     fg::function_node<Slot*, Slot*> right_node(g, fg::unlimited, guarded(failed, [&](Slot* s) {
-                                                 front_end(fe_right, false, s->w);
+                                                 const auto plan = plans.get(s->w.info.frame_id);
+                                                 front_end(fe_right, false, s->w,
+                                                           plan ? &plan->right : nullptr);
                                                  return s;
                                                }));
 
@@ -240,6 +272,7 @@ GraphStats run_graph(io::FrameSource& source, track::Rig& rig, track::Tracker& t
     fg::function_node<Pair, Slot*> tracker_node(g, fg::serial, guarded(failed, [&](const Pair& p) {
                                                   Slot* s = std::get<0>(p);
                                                   track_frame(tracker, s->w);
+                                                  plans.publish(tracker, s->w.info.frame_id);
                                                   return s;
                                                 }));
     // A serial node's successors are not fed in its processing order: when a body ends, oneTBB spawns

@@ -88,6 +88,9 @@ void LiveView::on_frame(const flow::FrameWork& w, bool last) noexcept {
     Snapshot& s = slots_[static_cast<size_t>(back_)];
     // copyTo reuses the slot's buffers once they have the frames' size: nothing is allocated after the
     // first frames.
+    // A window-only frame (issue 19) holds only the tracker's windows: the rest is computed for the view.
+    w.left.require(0, cv::Rect(cv::Point(0, 0), w.left.level[0].size()));
+    w.right.require(0, cv::Rect(cv::Point(0, 0), w.right.level[0].size()));
     w.left.level[0].copyTo(s.left);
     w.right.level[0].copyTo(s.right);
     s.pose = p;

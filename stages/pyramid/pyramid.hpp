@@ -9,6 +9,7 @@
 // (x_src = (x_dst + 0.5) * src_w / dst_w - 0.5), so a point maps back onto the same image content.
 #pragma once
 
+#include <cstdint>
 #include <opencv2/core.hpp>
 #include <span>
 #include <vector>
@@ -42,8 +43,27 @@ class Pyramid {
   // the same image content at the larger size.
   cv::Rect rect_to_base(const cv::Rect& r, int level) const;
 
+  // Window-only reduction (the tracker's predicted window, issue 19): the pixels `r` of `level` (>= 1)
+  // from `src`, the whole level - 1 image of which only source_area(r, level) need be computed. The
+  // same values as process() gives there, bit for bit: cv::resize's INTER_LINEAR for 8-bit images
+  // (OpenCV 4.6: 11-bit coefficients, the horizontal sums in 32 bits, the vertical blend as its SIMD
+  // path does it, ((S0 >> 4) * b0 >> 16) + ((S1 >> 4) * b1 >> 16) rounded by 2 bits), computed per
+  // output pixel from per-column and per-row tables, so any part of a level is what the whole gives.
+  // tests/pyramid checks it against cv::resize. dst: the whole level image (allocated if not).
+  void reduce_area(const cv::Mat& src, cv::Mat& dst, int level, const cv::Rect& r) const;
+  // The level - 1 pixels that reduce_area(., ., level, r) reads (r clipped to the level first).
+  cv::Rect source_area(const cv::Rect& r, int level) const;
+
  private:
+  struct Taps {  // one axis of one reduction: the first source pixel and the two weights (Q11)
+    std::vector<int> first;
+    std::vector<int16_t> w0, w1;
+    int clamp_from = 0;  // outputs from here on take their one source pixel (the right or bottom edge)
+  };
+  static Taps taps(int src, int dst);
+
   std::vector<cv::Size> sizes_;
+  std::vector<Taps> x_taps_, y_taps_;  // per reduction (level k from k - 1 at index k - 1)
 };
 
 }  // namespace headtrack::pyramid

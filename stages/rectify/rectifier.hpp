@@ -31,6 +31,13 @@ class Rectifier {
   // header of a pooled buffer, written in place). `out` must not share memory with `raw`.
   void process(const cv::Mat& raw, cv::Mat& out) const;
 
+  // Window-only (issue 19): the pixels `r` of the rectified image, the same values as process() gives
+  // there (cv::remap computes each pixel from its own map entry); raw need hold only source_area(r).
+  // out: the whole image (allocated if not).
+  void process_area(const cv::Mat& raw, cv::Mat& out, const cv::Rect& r) const;
+  // The raw pixels that the rectified pixels `r` are interpolated from (r clipped to the image first).
+  cv::Rect source_area(const cv::Rect& r) const;
+
  private:
   cv::Mat map_xy_;
   cv::Mat map_frac_;

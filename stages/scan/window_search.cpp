@@ -71,4 +71,12 @@ SearchResult WindowSearch::search(const cv::Mat& image, cv::Point predicted, con
   return r;
 }
 
+cv::Rect WindowSearch::read_area(cv::Point predicted) const {
+  const int w = scorer_.width(), h = scorer_.height();
+  const int xo = offset_x(w), yo = offset_y(h);
+  const int rx = ((w / 2) / xo) * xo + xo, ry = ((h / 2) / yo) * yo + yo;  // centres' reach
+  // The window of centre c spans [c - w/2, c - w/2 + w).
+  return {predicted.x - rx - w / 2, predicted.y - ry - h / 2, 2 * rx + w, 2 * ry + h};
+}
+
 }  // namespace headtrack::scan

@@ -38,6 +38,9 @@ class WindowSearch {
   // `image` CV_8UC1; both banks of the search's face size; threshold in the thesis's percent.
   SearchResult search(const cv::Mat& image, cv::Point predicted, const net::SomBank& detector,
                       const net::SomBank& tracker, double detection_threshold_percent);
+  // Every pixel search() can read for this prediction (not clipped to the image): the detector's
+  // windows at centres within +-w/2, +-h/2 and the tracker's within +-w/10, +-h/10 of those.
+  cv::Rect read_area(cv::Point predicted) const;
 
  private:
   WindowScorer scorer_;

@@ -41,4 +41,17 @@ void ShadingCorrection::apply(const cv::Mat& in, cv::Mat& out) const {
   for (int y = 0; y < in.rows; ++y) shade(in.ptr(y), black_.ptr(y), gain_.ptr<uint16_t>(y), out.ptr(y), n);
 }
 
+void ShadingCorrection::apply_area(const cv::Mat& in, cv::Mat& out, const cv::Rect& r) const {
+  if (in.type() != CV_8UC1 || in.size() != black_.size()) {
+    throw std::invalid_argument("shading correction: input is not an 8-bit image of the calibration's size");
+  }
+  out.create(in.size(), CV_8UC1);
+  const cv::Rect c = r & cv::Rect(cv::Point(0, 0), in.size());
+  if (c.empty()) return;
+  const auto shade = kernels_->shade_row;
+  const auto n = static_cast<size_t>(c.width);
+  for (int y = c.y; y < c.y + c.height; ++y)
+    shade(in.ptr(y) + c.x, black_.ptr(y) + c.x, gain_.ptr<uint16_t>(y) + c.x, out.ptr(y) + c.x, n);
+}
+
 }  // namespace headtrack::shading

@@ -22,6 +22,9 @@ class ShadingCorrection {
 
   // in: CV_8UC1 of size(). out is (re)allocated only if it has another size or type.
   void apply(const cv::Mat& in, cv::Mat& out) const;
+  // Only the pixels `r` (window-only front end, issue 19): the values apply() gives there. out: the
+  // whole image (allocated if not).
+  void apply_area(const cv::Mat& in, cv::Mat& out, const cv::Rect& r) const;
 
  private:
   cv::Mat black_;

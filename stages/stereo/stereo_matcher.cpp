@@ -88,6 +88,15 @@ StereoMatcher::StereoMatcher(const MatcherConfig& config, const kernels::Table& 
   grad_other_.create(max_window.height, max_window.width + 2 * grad_margin_, CV_8UC1);
 }
 
+cv::Rect StereoMatcher::read_area(Side tracked, const cv::Rect& window, int d_min, int d_max) const {
+  const int lo = std::max(d_min, config_.min_disparity), hi = std::min(d_max, config_.max_disparity);
+  if (hi < lo) return {};
+  const int reach = grad_margin_ + 2;  // the strip around the match and the Sobel's neighbours
+  const int x0 = tracked == Side::kLeft ? window.x - hi : window.x + lo;  // the candidates' left edges
+  const int x1 = tracked == Side::kLeft ? window.x - lo : window.x + hi;
+  return {x0 - reach, window.y - 1, x1 - x0 + window.width + 2 * reach, window.height + 2};
+}
+
 Match StereoMatcher::match_around(const cv::Mat& left, const cv::Mat& right, Side tracked,
                                   const cv::Rect& window, double predicted, int margin) {
   const int centre = static_cast<int>(std::lround(predicted));

@@ -101,6 +101,9 @@ class StereoMatcher {
   // wrong type or size).
   Match match(const cv::Mat& left, const cv::Mat& right, Side tracked, const cv::Rect& window, int d_min,
               int d_max);
+  // Every pixel of the other image that match(., ., tracked, window, d_min, d_max) can read (the
+  // candidates' blocks, the refinement's gradient strip and its neighbours; not clipped to the image).
+  cv::Rect read_area(Side tracked, const cv::Rect& window, int d_min, int d_max) const;
   // Over the full configured range.
   Match match(const cv::Mat& left, const cv::Mat& right, Side tracked, const cv::Rect& window) {
     return match(left, right, tracked, window, config_.min_disparity, config_.max_disparity);

@@ -66,6 +66,12 @@ constexpr Field kFields[] = {
      nullptr,
      &TrackerConfig::disparity_margin,
      nullptr},
+    {{"window_front_end", K::boolean, 0, 1, "",
+      "while tracking, shade, rectify and reduce only the part of each frame the tracker will read (the "
+      "predicted search window and the stereo band); false: every frame in full. The same poses either way"},
+     nullptr,
+     nullptr,
+     &TrackerConfig::window_front_end},
     {{"smoothing_window", K::integer, 1, smoothing::MedianFilter::kMaxWindow, "positions",
       "the output is the median of this many last 3D positions (thesis 5.2 (12): 4); 1 is no smoothing"},
      nullptr,
@@ -265,6 +271,8 @@ void Tracker::set_recognizer(std::unique_ptr<Recognizer> r) {
 
 void Tracker::recognize(const ImagePyramid& left, const ImagePyramid& right, SideCandidate& l,
                         SideCandidate& r) {
+  left.require_all();  // window-only frames (a loss recognized in the same frame)
+  right.require_all();
   if (recognizer_) {
     static const TaskRunner in_order = [](int n, const std::function<void(int)>& task) {
       for (int i = 0; i < n; ++i) task(i);
@@ -353,6 +361,7 @@ bool Tracker::lock_on(Pose& pose, const SideCandidate& l, const SideCandidate& r
 Pose Tracker::process(int64_t frame_id, const ImagePyramid& left, const ImagePyramid& right) {
   Pose pose;
   pose.frame_id = frame_id;
+  last_frame_ = frame_id;
   pose.mode = mode_;
   if (mode_ == Mode::kRecognize) {
     SideCandidate l, r;
@@ -363,9 +372,10 @@ Pose Tracker::process(int64_t frame_id, const ImagePyramid& left, const ImagePyr
     SideState& st = side(tracked_);
     const cv::Mat& img = (tracked_ == Side::kLeft ? left : right).level[level_];
     const cv::Point2d p = position_.next();
-    const scan::SearchResult res = st.search->search(
-        img, cv::Point(static_cast<int>(std::lround(p.x)), static_cast<int>(std::lround(p.y))),
-        st.nets->detector, st.nets->tracker, config_.detection_threshold);
+    const cv::Point predicted(static_cast<int>(std::lround(p.x)), static_cast<int>(std::lround(p.y)));
+    (tracked_ == Side::kLeft ? left : right).require(level_, st.search->read_area(predicted));
+    const scan::SearchResult res =
+        st.search->search(img, predicted, st.nets->detector, st.nets->tracker, config_.detection_threshold);
     pose.evaluations = res.detector_evaluations + res.tracker_evaluations;
     if (!res.found) {
       lose();
@@ -392,6 +402,34 @@ Pose Tracker::process(int64_t frame_id, const ImagePyramid& left, const ImagePyr
   return pose;
 }
 
+std::optional<Tracker::FramePlan> Tracker::plan(int64_t frame_id) const {
+  if (!config_.window_front_end || mode_ != Mode::kTrack || last_frame_ < 0 || frame_id <= last_frame_)
+    return std::nullopt;
+  // The prediction k frames on (k = 1: position_.next(), where process() will search).
+  const double k = static_cast<double>(frame_id - last_frame_);
+  const cv::Point2d now(current_);
+  const cv::Point2d p = now + k * (position_.next() - now);
+  const cv::Point at(static_cast<int>(std::lround(p.x)), static_cast<int>(std::lround(p.y)));
+  FramePlan plan;
+  LevelAreas& mine = tracked_ == Side::kLeft ? plan.left : plan.right;
+  LevelAreas& other = tracked_ == Side::kLeft ? plan.right : plan.left;
+  const cv::Rect search = (tracked_ == Side::kRight ? right_ : left_)->search->read_area(at);
+  mine.level[static_cast<size_t>(level_)] = search;
+  // Every face window the search can end on, at level 0 (stereo reads it and its neighbours).
+  cv::Rect base = pyramid_.rect_to_base(search, level_);
+  base = cv::Rect(base.x - 2, base.y - 2, base.width + 4, base.height + 4);
+  mine.level[0] = unite(mine.level[0], base);
+  int lo = d_min_, hi = d_max_;
+  if (disparity_.has_value()) {
+    // Disparity changes slowly: the next frame's prediction serves a frame or two on.
+    const int c = static_cast<int>(std::lround(disparity_.next()));
+    lo = c - config_.disparity_margin;
+    hi = c + config_.disparity_margin;
+  }
+  other.level[0] = matcher_.read_area(tracked_, base, lo, hi);
+  return plan;
+}
+
 void Tracker::locate_3d(Pose& pose, const ImagePyramid& left, const ImagePyramid& right, bool tracking) {
   const pyramid::Pyramid& pyr = pyramid_;
   const cv::Point centre_l = current_;
@@ -402,14 +440,24 @@ void Tracker::locate_3d(Pose& pose, const ImagePyramid& left, const ImagePyramid
   pose.centre = centre;
   pose.window = window.size();
   const Side s = tracked_ == Side::kLeft ? Side::kLeft : Side::kRight;
+  // What the match reads (window-only frames): the window and its neighbours, the other image's band.
+  const ImagePyramid& mine = s == Side::kLeft ? left : right;
+  const ImagePyramid& other = s == Side::kLeft ? right : left;
+  mine.require(0, cv::Rect(window.x - 1, window.y - 1, window.width + 2, window.height + 2));
+  const auto full_range = [&] {
+    other.require(0, matcher_.read_area(s, window, d_min_, d_max_));
+    return matcher_.match(left.level[0], right.level[0], s, window, d_min_, d_max_);
+  };
   stereo::Match m;
   if (tracking && disparity_.has_value()) {
+    const int d = static_cast<int>(std::lround(disparity_.next()));
+    other.require(0,
+                  matcher_.read_area(s, window, d - config_.disparity_margin, d + config_.disparity_margin));
     m = matcher_.match_around(left.level[0], right.level[0], s, window, disparity_.next(),
                               config_.disparity_margin);
-    if (m.reject == stereo::Reject::RangeEdge)
-      m = matcher_.match(left.level[0], right.level[0], s, window, d_min_, d_max_);
+    if (m.reject == stereo::Reject::RangeEdge) m = full_range();
   } else {
-    m = matcher_.match(left.level[0], right.level[0], s, window, d_min_, d_max_);
+    m = full_range();
   }
   pose.stereo = m.reject;
   if (!m.ok()) return;

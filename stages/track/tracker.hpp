@@ -55,6 +55,9 @@ struct TrackerConfig {
   double max_depth_mm = 4000;
   int disparity_margin = 8;  // +- pixels around the predicted disparity while tracking
   int smoothing_window = 4;  // the median of the last four
+  // While tracking, the front end computes only what the tracker will read of the next frame
+  // (Tracker::plan; issue 19); false: every frame in full. The same poses either way.
+  bool window_front_end = true;
 };
 
 // One field of the config file, for its documentation (`headtrack config`, README "Tracker config"):
@@ -143,6 +146,19 @@ class Tracker {
   // Forgets the track (mode back to RECOGNIZE) and where the face was last seen.
   void reset();
 
+  // What this tracker will read of frame `frame_id` (after the last frame it processed), for the
+  // window-only front end: while tracking, the detector's and tracker's search around the position
+  // predicted for that frame on the tracked side and level, its level-0 face windows, and the stereo
+  // partner band in the other image (around the predicted disparity, or the whole depth range before
+  // there is one). None: read everything (recognition, window_front_end off, or no frame yet).
+  // Whatever the plan misses (a loss recognized in the same frame, a match outside the band) the
+  // tracker requires from the frame itself (ImagePyramid::require), so the poses do not depend on it.
+  // Reads the tracker's state: call it between frames, not during process().
+  struct FramePlan {
+    LevelAreas left, right;
+  };
+  std::optional<FramePlan> plan(int64_t frame_id) const;
+
  private:
   struct SideState;
   SideState& side(Side s);
@@ -174,6 +190,7 @@ class Tracker {
   prediction::LinearPredictor<cv::Point2d> position_;  // at level_
   prediction::LinearPredictor<double> disparity_;
   smoothing::MedianFilter smoother_;
+  int64_t last_frame_ = -1;  // the frame process() saw last
   // Where the face was last located (level-0 centre in that side's image): recognition descends from
   // there too, until the next lock.
   Side last_side_ = Side::kNone;

@@ -8,3 +8,7 @@ headtrack_add_test(test_track_cli SOURCES test_track_cli.cpp LIBS headtrack::sta
 # profile in process).
 headtrack_add_test(test_session SOURCES test_session.cpp
                    LIBS headtrack::engine headtrack::profiling GTest::gmock LABELS integration)
+# The window-only front end against the full-frame one: the same poses bit for bit on varied
+# recordings, serial and on the graph (trains two 128-frame profiles in process).
+headtrack_add_test(test_window_front_end SOURCES test_window_front_end.cpp
+                   LIBS headtrack::engine LABELS integration)

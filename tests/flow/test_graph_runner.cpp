@@ -26,6 +26,7 @@
 #include "profiling/latency_log.hpp"
 #include "sim/blob_face.hpp"
 #include "sim/simulation.hpp"
+#include "support/pose_compare.hpp"
 #include "support/test_support.hpp"
 #include "track/profile.hpp"
 #include "track/rig.hpp"
@@ -110,35 +111,8 @@ class GraphRunner : public ::testing::Test {
 test::TempDir* GraphRunner::dir_ = nullptr;
 track::Profile* GraphRunner::profile_ = nullptr;
 
-bool same_bits(double a, double b) {
-  return std::bit_cast<uint64_t>(a) == std::bit_cast<uint64_t>(b);
-}
-
-void expect_identical(const std::vector<track::Pose>& serial, const std::vector<track::Pose>& graph,
-                      const std::string& what) {
-  ASSERT_EQ(serial.size(), graph.size()) << what;
-  for (size_t i = 0; i < serial.size(); ++i) {
-    const track::Pose &a = serial[i], &b = graph[i];
-    SCOPED_TRACE(what + ", frame " + std::to_string(i));
-    EXPECT_EQ(a.frame_id, b.frame_id);
-    EXPECT_EQ(a.mode, b.mode);
-    EXPECT_EQ(a.side, b.side);
-    EXPECT_EQ(a.located, b.located);
-    EXPECT_EQ(a.valid, b.valid);
-    for (const auto& [x, y] :
-         {std::pair{a.raw_mm.x, b.raw_mm.x}, std::pair{a.raw_mm.y, b.raw_mm.y},
-          std::pair{a.raw_mm.z, b.raw_mm.z}, std::pair{a.smoothed_mm.x, b.smoothed_mm.x},
-          std::pair{a.smoothed_mm.y, b.smoothed_mm.y}, std::pair{a.smoothed_mm.z, b.smoothed_mm.z},
-          std::pair{a.confidence, b.confidence}, std::pair{a.centre.x, b.centre.x},
-          std::pair{a.centre.y, b.centre.y}, std::pair{a.disparity, b.disparity}}) {
-      EXPECT_TRUE(same_bits(x, y)) << x << " vs " << y;
-    }
-    EXPECT_EQ(a.window, b.window);
-    EXPECT_EQ(a.level, b.level);
-    EXPECT_EQ(a.stereo, b.stereo);
-    EXPECT_EQ(a.evaluations, b.evaluations);
-  }
-}
+using test::expect_identical;
+using test::same_bits;
 
 TEST_F(GraphRunner, GivesTheSerialRunnersPosesBitForBitOnSeveralRecordings) {
   int tracked = 0, recognized = 0;
