@@ -181,8 +181,8 @@ class PlanBox {
     auto after = tracker.plan(frame_id + 2);
     const std::lock_guard lock(mutex_);
     last_ = frame_id;
-    next_ = std::move(next);
-    after_ = std::move(after);
+    next_ = next;
+    after_ = after;
   }
   std::optional<track::Tracker::FramePlan> get(int64_t frame_id) const {
     const std::lock_guard lock(mutex_);

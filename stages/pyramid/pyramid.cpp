@@ -86,10 +86,11 @@ void Pyramid::reduce_area(const cv::Mat& src, cv::Mat& dst, int level, const cv:
   const auto horizontal = [&](int y, std::vector<int>& out) {
     const uint8_t* s = src.ptr(y);
     for (int i = 0; i < c.width; ++i) {
-      const auto d = static_cast<size_t>(c.x + i);
+      const int dx = c.x + i;
+      const auto d = static_cast<size_t>(dx);
       const int sx = tx.first[d];
       out[static_cast<size_t>(i)] =
-          c.x + i < tx.clamp_from ? s[sx] * tx.w0[d] + s[sx + 1] * tx.w1[d] : s[sx] * 2048;
+          dx < tx.clamp_from ? s[sx] * tx.w0[d] + s[sx + 1] * tx.w1[d] : s[sx] * 2048;
     }
   };
   int have0 = -1, have1 = -1;  // the source rows in row0 and row1

@@ -171,7 +171,8 @@ class WindowFrontEnd : public ::testing::Test {
                                       std::pair{std::string("graph, 2 tokens"), std::optional(two)},
                                       std::pair{std::string("graph, 4 tokens"), std::optional(four)}}) {
       const Run window = run(recording, profile, true, graph, shaded);
-      const std::string what = recording + ", " + name;
+      std::string what = recording;
+      what += ", " + name;
       test::expect_identical(full.poses, window.poses, what);
       std::printf("%s: %zu frames, %d tracking, %d window-only (%.1f %% of levels 1-2 computed)\n",
                   what.c_str(), window.poses.size(), window.tracked, window.windowed, 100 * window.computed);
