@@ -79,7 +79,8 @@ void Pyramid::reduce_area(const cv::Mat& src, cv::Mat& dst, int level, const cv:
   const Taps& tx = x_taps_[static_cast<size_t>(level - 1)];
   const Taps& ty = y_taps_[static_cast<size_t>(level - 1)];
   const int last_row = src.rows - 1;
-  // The horizontal pass of one source row over the area's columns (32-bit sums, as cv::resize's).
+  // The horizontal pass of one source row over the area's columns (32-bit sums, as cv::resize's). Per
+  // thread: one front end serves several frames at once on the graph.
   thread_local std::vector<int> row0, row1;
   row0.resize(static_cast<size_t>(c.width));
   row1.resize(static_cast<size_t>(c.width));
