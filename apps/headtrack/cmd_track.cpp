@@ -200,9 +200,16 @@ void run_track(const TrackArgs& a) {
   log::debug("calibration {}: focal {:.2f} px, baseline {:.2f}{}", rig_calibration_file(a),
              rig.rectification.focal_px, rig.rectification.baseline,
              a.shading.empty() ? "" : ", shading " + a.shading);
-  const track::Profile& profile = session->profile();
-  log::debug("profile {} in {}: face {}x{}; tracker config {}: {}", a.user, a.profiles, profile.face.width,
-             profile.face.height, a.config.empty() ? "the defaults" : a.config, config_line(d.tracker));
+  for (int i = 0; i < session->tracker().user_count(); ++i) {
+    const track::Profile& u = session->tracker().user_profile(i);
+    log::debug("profile {} in {}: face {}x{}{}", u.user, a.profiles, u.face.width, u.face.height,
+               session->tracker().user_count() < 2
+                   ? std::string()
+                   : fmt::format("; its recognizer on the other users' faces: {:.3f} % left, {:.3f} % right",
+                                 session->tracker().impostor_level(i, Side::kLeft),
+                                 session->tracker().impostor_level(i, Side::kRight)));
+  }
+  log::debug("tracker config {}: {}", a.config.empty() ? "the defaults" : a.config, config_line(d.tracker));
   log::debug("kernels: {}", kernels::level_name(kernels::active_level()));
   if (d.udp)
     log::debug("UDP: opentrack packets to {}, headtrack packets to {}", d.udp->opentrack.to_string(),
@@ -234,6 +241,12 @@ void run_track(const TrackArgs& a) {
              stats.seconds > 0 ? static_cast<double>(stats.frames) / stats.seconds : 0.0, r.runner);
   fmt::print("face located in {} frames, 3D position in {}; tracking mode in {}; first lock at frame {}\n",
              r.located, r.valid, r.tracking, r.first_lock);
+  if (r.located_by_user.size() > 1) {
+    std::string who;
+    for (const auto& [name, frames] : r.located_by_user)
+      who += fmt::format("{}{} {}", who.empty() ? "" : ", ", name, frames);
+    fmt::print("users: frames located on each of the {} users: {}\n", r.located_by_user.size(), who);
+  }
   if (interrupted())
     fmt::print("interrupted by {}: the outputs hold the {} frames processed\n", interrupt_name(),
                stats.frames);
@@ -271,7 +284,11 @@ void add_track_command(CLI::App& app) {
   auto* cmd = app.add_subcommand("track", "Track a trained user: poses to a CSV file and over UDP");
   auto a = std::make_shared<TrackArgs>();
   cmd->add_option("--input", a->input, "Frames to track: " + input::input_spellings())->required();
-  cmd->add_option("--user", a->user, "The trained user")->required();
+  cmd->add_option("--user", a->user,
+                  "The trained user; several (the user database): a list a,b,c or all (every profile in "
+                  "--profiles): the tracker names which of them is in view (headtrack packet, poses "
+                  "file's user column), and nobody for an untrained face")
+      ->required();
   cmd->add_option("--profiles", a->profiles, "The profiles folder")->required();
   cmd->add_option("--poses", a->poses, "Write one row per frame to this CSV file");
   cmd->add_option(

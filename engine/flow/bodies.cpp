@@ -96,6 +96,10 @@ void output(Outputs& out, FrameWork& w) {
     p.confidence = static_cast<float>(w.pose.confidence);
     p.raw_mm = {w.pose.raw_mm.x, w.pose.raw_mm.y, w.pose.raw_mm.z};
     p.smoothed_mm = {w.pose.smoothed_mm.x, w.pose.smoothed_mm.y, w.pose.smoothed_mm.z};
+    if (w.pose.located && w.pose.user >= 0 && static_cast<size_t>(w.pose.user) < out.user_names.size()) {
+      p.user = w.pose.user;
+      p.user_name = out.user_names[static_cast<size_t>(w.pose.user)];
+    }
   }
   // With prediction on, the opentrack packet (what a display reads) carries the predicted position.
   std::optional<packet::Vec3> ahead;

@@ -4,7 +4,9 @@
 // poses bit for bit.
 #pragma once
 
+#include <array>
 #include <functional>
+#include <vector>
 
 #include "engine/core/latency_log.hpp"
 #include "engine/core/latency_record.hpp"
@@ -45,6 +47,8 @@ struct Outputs {
   // A tap (frame_tap.hpp), when set: told of each frame dropped at the head (the session calls its
   // on_frame from on_pose).
   FrameTap* tap = nullptr;
+  // The tracker's users' names as the headtrack packet carries them (packet::user_name), by index.
+  std::vector<std::array<char, packet::kUserNameSize>> user_names;
 };
 
 // Reads the next pair into w (stamping capture and arrival). False at the end of the source.

@@ -10,6 +10,7 @@
 #include "track/lamstar_recognizer.hpp"
 
 namespace headtrack::engine::flow {
+namespace fs = std::filesystem;
 
 // The source the runners read: the session's input, ending at the next read once request_stop() was
 // called (a live source is told as well, so a read that waits for the cameras returns at once).
@@ -61,10 +62,16 @@ Session::Session(const SessionDescription& description) : d_(description) {
   source_ = input_.source.get();
   owned_rig_.emplace(track::open_rig(d_.input, source_->size(), d_.calib, d_.shading));
   rig_ = &*owned_rig_;
-  owned_profile_.emplace(track::load_profile(d_.profiles, d_.user, rig_->id));
-  profile_ = &*owned_profile_;
+  for (const std::string& user : session_users(d_.profiles, d_.user)) {
+    owned_profiles_.push_back(
+        std::make_unique<track::Profile>(track::load_profile(d_.profiles, user, rig_->id)));
+    users_.push_back(owned_profiles_.back().get());
+  }
+  profile_ = users_.front();
   // Loaded before any output is opened: a missing or bad model leaves nothing behind.
   std::unique_ptr<track::Recognizer> recognizer;
+  if (d_.lamstar_recognizer && users_.size() > 1)
+    throw io::InputError("the LAMSTAR recognizer tracks one user, not several (--user " + d_.user + ")");
   if (d_.lamstar_recognizer) recognizer = track::load_lamstar_recognizer(d_.profiles, *profile_);
   build(track::load_background(d_.profiles, source_->size()));
   if (recognizer) tracker_->set_recognizer(std::move(recognizer));
@@ -72,8 +79,47 @@ Session::Session(const SessionDescription& description) : d_(description) {
 
 Session::Session(io::FrameSource& source, track::Rig& rig, const track::Profile& profile,
                  std::optional<track::Background> background, const SessionDescription& description)
-    : d_(description), source_(&source), rig_(&rig), profile_(&profile) {
+    : Session(source, rig, std::vector<const track::Profile*>{&profile}, std::move(background), description) {
+}
+
+Session::Session(io::FrameSource& source, track::Rig& rig, std::vector<const track::Profile*> users,
+                 std::optional<track::Background> background, const SessionDescription& description)
+    : d_(description), source_(&source), rig_(&rig), users_(std::move(users)) {
+  if (users_.empty()) throw std::invalid_argument("session: no user");
+  profile_ = users_.front();
   build(std::move(background));
+}
+
+std::vector<std::string> session_users(const fs::path& profiles, const std::string& spec) {
+  std::vector<std::string> users;
+  if (spec == "all") {
+    std::error_code ec;
+    for (const auto& e : fs::directory_iterator(profiles, ec)) {
+      const std::string name = e.path().filename().string();
+      if (e.is_directory() && track::valid_user_name(name) && fs::exists(e.path() / "profile.yml"))
+        users.push_back(name);
+    }
+    if (ec) throw io::InputError("'" + profiles.string() + "': " + ec.message());
+    std::sort(users.begin(), users.end());
+    if (users.empty())
+      throw io::InputError("--user all: '" + profiles.string() +
+                           "' holds no user's profile (train one first)");
+    return users;
+  }
+  std::size_t i = 0;
+  while (true) {
+    const std::size_t j = std::min(spec.find(',', i), spec.size());
+    const std::string name = spec.substr(i, j - i);
+    if (!track::valid_user_name(name))
+      throw io::InputError("--user '" + spec + "': '" + name +
+                           "' is not a user name (letters, digits, '-', '_', '.'; a list is a,b,c)");
+    if (std::find(users.begin(), users.end(), name) != users.end())
+      throw io::InputError("--user '" + spec + "': '" + name + "' is named twice");
+    users.push_back(name);
+    if (j == spec.size()) break;
+    i = j + 1;
+  }
+  return users;
 }
 
 Session::~Session() = default;
@@ -87,7 +133,7 @@ void Session::build(std::optional<track::Background> background) {
                            source_->describe());
     if (d_.serial) throw io::InputError("regions of interest need the flow graph, not the serial runner");
   }
-  tracker_ = std::make_unique<track::Tracker>(*profile_, d_.tracker, rig_->rectification.Q, source_->size(),
+  tracker_ = std::make_unique<track::Tracker>(users_, d_.tracker, rig_->rectification.Q, source_->size(),
                                               std::move(background));
   // Two outputs of one name would each replace the other's file.
   io::check_distinct_outputs(
@@ -111,7 +157,11 @@ void Session::build(std::optional<track::Background> background) {
     }
     latency_.emplace(*d_.latency_log, lo);
   }
-  if (d_.poses) csv_.emplace(*d_.poses);
+  if (d_.poses) {
+    std::vector<std::string> names;
+    for (const track::Profile* u : users_) names.push_back(u->user);
+    csv_.emplace(*d_.poses, std::move(names));
+  }
   if (d_.predict) {
     prediction::PredictorConfig pc = *d_.predict;
     // The median's lag the smoothed positions carry: (n - 1) / 2 frames for the tracker's window.
@@ -151,6 +201,10 @@ SessionResult Session::run(const std::function<void(const FrameWork&)>& on_pose)
   out.regions = regions_ ? &*regions_ : nullptr;
   out.predictor = predictor_ ? &*predictor_ : nullptr;
   out.tap = tap_.get();
+  for (const track::Profile* u : users_) {
+    out.user_names.push_back(packet::user_name(u->user));
+    r.located_by_user.emplace_back(u->user, 0);
+  }
   const int64_t last_frame = expected_frames() - 1;  // replay numbers every frame: ids 0 .. n - 1
   out.on_pose = [&](const FrameWork& w) {
     const track::Pose& p = w.pose;
@@ -159,6 +213,8 @@ SessionResult Session::run(const std::function<void(const FrameWork&)>& on_pose)
     r.valid += p.valid;
     r.tracking += p.mode == headtrack::Mode::kTrack;
     if (p.located && r.first_lock < 0) r.first_lock = p.frame_id;
+    if (p.located && p.user >= 0 && static_cast<size_t>(p.user) < r.located_by_user.size())
+      ++r.located_by_user[static_cast<size_t>(p.user)].second;
     if (tap_) tap_->on_frame(w, p.frame_id == last_frame);
     if (on_pose) on_pose(w);
   };

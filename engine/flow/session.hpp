@@ -18,6 +18,7 @@
 #include <memory>
 #include <optional>
 #include <string>
+#include <vector>
 
 #include "capture/capture_types.hpp"
 #include "engine/core/latency_log.hpp"
@@ -49,7 +50,9 @@ struct SessionDescription {
   // The rig: the stereo calibration (default: calib.yml of a recording) and a shading calibration.
   std::optional<std::filesystem::path> calib;
   std::optional<std::filesystem::path> shading;
-  // The user: their profile and the background snapshot in `profiles`.
+  // The user: their profile and the background snapshot in `profiles`. Several users (the user
+  // database): a list "a,b,c" or "all" (every profile in `profiles`, by name); the tracker then names
+  // which of them it locks on (track/tracker.hpp).
   std::filesystem::path profiles;
   std::string user;
   track::TrackerConfig tracker;
@@ -95,12 +98,14 @@ struct SessionDescription {
 
 // What a run did.
 struct SessionResult {
-  GraphStats run;             // frames, seconds, drops at the head (graph), latency records lost
-  std::string runner;         // "serial runner" or "flow graph, N threads, M frames in flight[, live]"
-  int64_t located = 0;        // frames with the face located
-  int64_t valid = 0;          // of those, with a 3D position
-  int64_t tracking = 0;       // frames processed in TRACK mode
-  int64_t first_lock = -1;    // the first frame located, -1 if none
+  GraphStats run;           // frames, seconds, drops at the head (graph), latency records lost
+  std::string runner;       // "serial runner" or "flow graph, N threads, M frames in flight[, live]"
+  int64_t located = 0;      // frames with the face located
+  int64_t valid = 0;        // of those, with a 3D position
+  int64_t tracking = 0;     // frames processed in TRACK mode
+  int64_t first_lock = -1;  // the first frame located, -1 if none
+  // Per user (Session::users(), in order): the user's name and the frames located on them.
+  std::vector<std::pair<std::string, int64_t>> located_by_user;
   uint64_t latency_lost = 0;  // latency records the log could not take
   // UDP: datagrams sent and sends that failed, per packet (0 when not sent).
   uint64_t opentrack_sent = 0, opentrack_failed = 0, headtrack_sent = 0, headtrack_failed = 0;
@@ -126,6 +131,9 @@ class Session {
   // benchmarks and tests). The description's input, calib, shading, profiles, user and pace are not used.
   Session(io::FrameSource& source, track::Rig& rig, const track::Profile& profile,
           std::optional<track::Background> background, const SessionDescription& description);
+  // The same with several users (the user database), in the order a pose's `user` counts them.
+  Session(io::FrameSource& source, track::Rig& rig, std::vector<const track::Profile*> users,
+          std::optional<track::Background> background, const SessionDescription& description);
 
   ~Session();
   Session(const Session&) = delete;
@@ -143,7 +151,8 @@ class Session {
   capture::LiveSource* live() { return live_; }
   bool is_live() const { return live_ != nullptr; }
   track::Rig& rig() { return *rig_; }
-  const track::Profile& profile() const { return *profile_; }
+  const track::Profile& profile() const { return *profile_; }  // the first user's
+  const std::vector<const track::Profile*>& users() const { return users_; }
   track::Tracker& tracker() { return *tracker_; }
   const SessionDescription& description() const { return d_; }
   // The frames a run will go through: the input's length within max_frames; -1 for live cameras.
@@ -157,12 +166,13 @@ class Session {
   // Owned when opened from the description, else borrowed.
   input::Input input_;
   std::optional<track::Rig> owned_rig_;
-  std::optional<track::Profile> owned_profile_;
+  std::vector<std::unique_ptr<track::Profile>> owned_profiles_;
   io::FrameSource* source_ = nullptr;
   capture::LiveSource* live_ = nullptr;
   io::PacedSource* paced_ = nullptr;  // pace > 0: the source, wrapping the input's
   track::Rig* rig_ = nullptr;
   const track::Profile* profile_ = nullptr;
+  std::vector<const track::Profile*> users_;
 
   std::unique_ptr<StoppableSource> stoppable_;
   std::unique_ptr<track::Tracker> tracker_;
@@ -176,6 +186,10 @@ class Session {
   std::atomic<bool> stop_{false};
   bool ran_ = false;
 };
+
+// The users `spec` names in `profiles`: one name, a list "a,b,c" (each once), or "all" (every folder of
+// `profiles` with a profile.yml, by name). Throws io::InputError naming the spec or the folder.
+std::vector<std::string> session_users(const std::filesystem::path& profiles, const std::string& spec);
 
 // The region planner for a rig: its rectification maps (raw <-> rectified pixels) and the tracker's
 // disparity range; `lead_frames` frames ahead (those in flight).

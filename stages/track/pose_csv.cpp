@@ -2,11 +2,13 @@
 
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <cstdio>
 
 #include "io/frame_source.hpp"
 #include "io/strict_number.hpp"
 #include "io/text_input.hpp"
+#include "track/profile.hpp"
 
 namespace headtrack::track {
 namespace fs = std::filesystem;
@@ -29,12 +31,16 @@ stereo::Reject parse_reject(const std::string& s, bool& ok) {
 
 }  // namespace
 
+// The header before the user column.
+const char* const kHeaderWithoutUser =
+    "frame_id,mode,side,located,valid,x_mm,y_mm,z_mm,raw_x_mm,raw_y_mm,raw_z_mm,confidence,"
+    "centre_x,centre_y,window_w,window_h,disparity,level,stereo";
+
 std::string pose_csv_header() {
-  return "frame_id,mode,side,located,valid,x_mm,y_mm,z_mm,raw_x_mm,raw_y_mm,raw_z_mm,confidence,"
-         "centre_x,centre_y,window_w,window_h,disparity,level,stereo";
+  return std::string(kHeaderWithoutUser) + ",user";
 }
 
-std::string pose_csv_row(const Pose& p) {
+std::string pose_csv_row(const Pose& p, std::string_view user) {
   std::string r = std::to_string(p.frame_id) + "," + to_string(p.mode) + "," + to_string(p.side) + "," +
                   (p.located ? "1" : "0") + "," + (p.valid ? "1" : "0") + ",";
   if (p.valid) {
@@ -55,10 +61,13 @@ std::string pose_csv_row(const Pose& p) {
   r += std::to_string(p.level);
   r += ',';
   r += p.stereo == stereo::Reject::None ? "" : stereo::to_string(p.stereo);
+  r += ',';
+  if (p.located) r += user;
   return r;
 }
 
-PoseCsvWriter::PoseCsvWriter(fs::path path) : path_(std::move(path)), out_(path_, "poses file") {
+PoseCsvWriter::PoseCsvWriter(fs::path path, std::vector<std::string> users)
+    : path_(std::move(path)), out_(path_, "poses file"), users_(std::move(users)) {
   out_.write(pose_csv_header());
   out_.write("\n");
 }
@@ -66,7 +75,8 @@ PoseCsvWriter::PoseCsvWriter(fs::path path) : path_(std::move(path)), out_(path_
 PoseCsvWriter::~PoseCsvWriter() = default;  // without finish(): the temporary file is removed
 
 void PoseCsvWriter::write(const Pose& p) {
-  row_ = pose_csv_row(p);
+  const bool named = p.user >= 0 && static_cast<size_t>(p.user) < users_.size();
+  row_ = pose_csv_row(p, named ? std::string_view(users_[static_cast<size_t>(p.user)]) : std::string_view());
   row_ += '\n';
   out_.write(row_);
 }
@@ -76,12 +86,15 @@ void PoseCsvWriter::finish() {
   finished_ = true;
 }
 
-std::vector<Pose> read_pose_csv(const fs::path& path, std::vector<int>* lines) {
+std::vector<Pose> read_pose_csv(const fs::path& path, std::vector<int>* lines,
+                                std::vector<std::string>* users) {
   io::TextLines in(path, "poses file");
   std::string line;
-  if (!in.next(line) || line != pose_csv_header()) {
+  if (!in.next(line) || (line != pose_csv_header() && line != kHeaderWithoutUser)) {
     throw io::InputError("'" + path.string() + "': line 1 is not the poses header of headtrack track");
   }
+  const size_t columns = line == kHeaderWithoutUser ? 19 : 20;
+  std::vector<std::string> names;
   std::vector<Pose> poses;
   while (in.next(line)) {
     if (line.empty()) continue;
@@ -89,7 +102,8 @@ std::vector<Pose> read_pose_csv(const fs::path& path, std::vector<int>* lines) {
     auto bad = [&](const std::string& what) {
       return io::InputError("'" + path.string() + "' line " + std::to_string(in.line_number()) + ": " + what);
     };
-    if (c.size() != 19) throw bad("expected 19 columns, found " + std::to_string(c.size()));
+    if (c.size() != columns)
+      throw bad("expected " + std::to_string(columns) + " columns, found " + std::to_string(c.size()));
     // Numbers as the writer writes them: finite, within +-10^7 (mm, pixels, percent); a field that the
     // row's flags say is empty must be empty, and one they say is there must be a number.
     auto real = [&](size_t i, const char* name, double lo = -1e7, double hi = 1e7) {
@@ -151,9 +165,18 @@ std::vector<Pose> read_pose_csv(const fs::path& path, std::vector<int>* lines) {
     bool ok = true;
     p.stereo = parse_reject(std::string(c[18]), ok);
     if (!ok) throw bad("stereo '" + std::string(c[18].substr(0, 40)) + "'");
+    if (columns == 20 && !c[19].empty()) {
+      const std::string name(c[19]);
+      if (!p.located) throw bad("column 20 must be empty (not located)");
+      if (!valid_user_name(name)) throw bad("user '" + name.substr(0, 40) + "' is not a user name");
+      auto it = std::find(names.begin(), names.end(), name);
+      if (it == names.end()) it = names.insert(names.end(), name);
+      p.user = static_cast<int>(it - names.begin());
+    }
     poses.push_back(p);
     if (lines != nullptr) lines->push_back(in.line_number());
   }
+  if (users != nullptr) *users = std::move(names);
   return poses;
 }
 

@@ -6,6 +6,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstring>
+#include <opencv2/imgproc.hpp>
 #include <set>
 #include <stdexcept>
 
@@ -70,6 +71,14 @@ constexpr Field kFields[] = {
       "the output is the median of this many last 3D positions (thesis 5.2 (12): 4); 1 is no smoothing"},
      nullptr,
      &TrackerConfig::smoothing_window,
+     nullptr},
+    {{"identification_ratio", K::real, 0, 10, "",
+      "with several users (track --user all or a list), a lock names the user whose recognizer confidence "
+      "is lowest relative to that recognizer's confidence on the other users' faces, and only at or under "
+      "this ratio: an untrained face is named nobody (measured on untrained faces, bench/RESULTS.md); one "
+      "user locks at recognition_threshold alone"},
+     &TrackerConfig::identification_ratio,
+     nullptr,
      nullptr},
 };
 
@@ -183,20 +192,87 @@ struct Tracker::SideState {
   std::unique_ptr<scan::WindowSearch> search;
 };
 
+struct Tracker::User {
+  const Profile* profile = nullptr;
+  std::array<double, 2> impostor{0, 0};  // left, right: the recognizer on the other users' faces
+  std::unique_ptr<SideState> left = std::make_unique<SideState>(), right = std::make_unique<SideState>();
+};
+
+namespace {
+
+std::vector<const Profile*> checked_users(std::vector<const Profile*> users) {
+  if (users.empty()) throw std::invalid_argument("tracker: no user");
+  for (const Profile* p : users) {
+    if (p == nullptr) throw std::invalid_argument("tracker: a null profile");
+    if (!p->rig.matches(users.front()->rig))
+      throw io::InputError(
+          fmt::format("the profiles of '{}' and '{}' were trained on different rigs ({}; {})",
+                      users.front()->user, p->user, users.front()->rig.describe(), p->rig.describe()));
+  }
+  return users;
+}
+
+// The largest trained face of the users.
+cv::Size largest_face(const std::vector<const Profile*>& users) {
+  cv::Size m;
+  for (const Profile* p : users) m = {std::max(m.width, p->face.width), std::max(m.height, p->face.height)};
+  return m;
+}
+
+// A bank vector (the ellipse's pixels of a w x h window) back as the window, the outside filled with the
+// vector's mean.
+cv::Mat unpack(const net::SomBank& bank, size_t i) {
+  const uint8_t* v = bank.vector(i);
+  uint64_t sum = 0;
+  for (size_t k = 0; k < bank.length(); ++k) sum += v[k];
+  cv::Mat w(bank.height(), bank.width(), CV_8UC1,
+            cv::Scalar(static_cast<double>(sum) / static_cast<double>(std::max<size_t>(1, bank.length()))));
+  for (const kernels::Span& sp : bank.spans()) {
+    std::memcpy(w.ptr<uint8_t>(sp.y) + sp.x, v, static_cast<size_t>(sp.len));
+    v += sp.len;
+  }
+  return w;
+}
+
+// How well `bank` matches faces that are not its user's: the median recognizer confidence of its winner
+// on the recognizer vectors of `others` (each resized to the bank's window), percent.
+double bank_impostor_level(const net::SomBank& bank, const std::vector<const net::SomBank*>& others,
+                           const kernels::Table& k) {
+  std::vector<double> c;
+  std::vector<uint8_t> packed(bank.length());
+  cv::Mat sized;
+  for (const net::SomBank* o : others) {
+    for (size_t i = 0; i < o->count(); i += 2) {
+      cv::resize(unpack(*o, i), sized, cv::Size(bank.width(), bank.height()), 0, 0, cv::INTER_LINEAR);
+      k.gather(sized.data, static_cast<ptrdiff_t>(sized.step), bank.spans().data(), bank.spans().size(),
+               packed.data());
+      c.push_back(bank.confidence(bank.winner(packed.data(), k).sad));
+    }
+  }
+  if (c.empty()) return 0;
+  std::nth_element(c.begin(), c.begin() + static_cast<std::ptrdiff_t>(c.size() / 2), c.end());
+  return c[c.size() / 2];
+}
+
+}  // namespace
+
 Tracker::Tracker(const Profile& profile, const TrackerConfig& config, const cv::Mat& q, cv::Size image,
                  const std::optional<Background>& background, const kernels::Table& kernels)
-    : profile_(profile),
-      config_(config),
+    : Tracker(std::vector<const Profile*>{&profile}, config, q, image, background, kernels) {}
+
+Tracker::Tracker(std::vector<const Profile*> users_in, const TrackerConfig& config, const cv::Mat& q,
+                 cv::Size image, const std::optional<Background>& background, const kernels::Table& kernels)
+    : config_(config),
       image_(image),
       kernels_(&kernels),
-      left_(std::make_unique<SideState>()),
-      right_(std::make_unique<SideState>()),
       matcher_(
           [&] {
+            users_in = checked_users(std::move(users_in));
+            const cv::Size face = largest_face(users_in);
             stereo::MatcherConfig m;
             // The largest face window: the trained face at the smallest level, scaled back to level 0.
-            m.max_window_width = static_cast<int>(std::ceil(profile.face.width * 1.2 * 1.2)) + 4;
-            m.max_window_height = static_cast<int>(std::ceil(profile.face.height * 1.2 * 1.2)) + 4;
+            m.max_window_width = static_cast<int>(std::ceil(face.width * 1.2 * 1.2)) + 4;
+            m.max_window_height = static_cast<int>(std::ceil(face.height * 1.2 * 1.2)) + 4;
             const stereo::Triangulator t(q);
             const double far = t.disparity_at_depth(config.max_depth_mm).value_or(0);
             const double near = t.disparity_at_depth(config.min_depth_mm).value_or(image.width - 1);
@@ -225,34 +301,66 @@ Tracker::Tracker(const Profile& profile, const TrackerConfig& config, const cv::
   d_min_ = matcher_.config().min_disparity;
   d_max_ = matcher_.config().max_disparity;
   const pyramid::Pyramid& pyr = pyramid_;
-  for (Side s : {Side::kLeft, Side::kRight}) {
-    SideState& st = side(s);
-    st.nets = s == Side::kLeft ? &profile.left : &profile.right;
-    for (int l = 0; l < kLevels; ++l) {
-      st.scans.push_back(std::make_unique<scan::RecognitionScan>(profile.face.width, profile.face.height,
-                                                                 pyr.size(l), kernels));
-    }
-    st.search = std::make_unique<scan::WindowSearch>(profile.face.width, profile.face.height, kernels);
-    if (background && config.background_test) {
-      const cv::Mat& snap = s == Side::kLeft ? background->left : background->right;
-      if (snap.size() != image) throw std::invalid_argument("tracker: background snapshot of another size");
-      ImagePyramid bp;
-      bp.level[0] = snap;
-      std::array<cv::Mat, kLevels - 1> reduced;
-      pyr.process(snap, std::span<cv::Mat>(reduced.data(), reduced.size()));
-      for (int l = 1; l < kLevels; ++l) bp.level[l] = reduced[l - 1];
+  ImagePyramid bp;  // the background snapshot's levels, per side
+  for (const Profile* profile : users_in) {
+    users_.emplace_back();
+    users_.back().profile = profile;
+    const int u = static_cast<int>(users_.size()) - 1;
+    for (Side s : {Side::kLeft, Side::kRight}) {
+      SideState& st = side(u, s);
+      st.nets = s == Side::kLeft ? &profile->left : &profile->right;
       for (int l = 0; l < kLevels; ++l) {
-        st.backgrounds.push_back(std::make_unique<scan::BackgroundTest>(bp.level[l], profile.face.width,
-                                                                        profile.face.height, kernels));
+        st.scans.push_back(std::make_unique<scan::RecognitionScan>(profile->face.width, profile->face.height,
+                                                                   pyr.size(l), kernels));
+      }
+      st.search = std::make_unique<scan::WindowSearch>(profile->face.width, profile->face.height, kernels);
+      if (background && config.background_test) {
+        const cv::Mat& snap = s == Side::kLeft ? background->left : background->right;
+        if (snap.size() != image) throw std::invalid_argument("tracker: background snapshot of another size");
+        bp.level[0] = snap;
+        std::array<cv::Mat, kLevels - 1> reduced;
+        pyr.process(snap, std::span<cv::Mat>(reduced.data(), reduced.size()));
+        for (int l = 1; l < kLevels; ++l) bp.level[l] = reduced[l - 1];
+        for (int l = 0; l < kLevels; ++l) {
+          st.backgrounds.push_back(std::make_unique<scan::BackgroundTest>(bp.level[l], profile->face.width,
+                                                                          profile->face.height, kernels));
+        }
+      }
+    }
+  }
+  // The user database: each user's recognizer scored against the other users' faces (their recognizer
+  // vectors), per camera. A bank that matches every face well (a "generic" face) then has a low level,
+  // and a lock is judged by its confidence relative to it.
+  if (users_.size() > 1) {
+    for (size_t u = 0; u < users_.size(); ++u) {
+      for (Side s : {Side::kLeft, Side::kRight}) {
+        std::vector<const net::SomBank*> others;
+        for (size_t v = 0; v < users_.size(); ++v)
+          if (v != u) others.push_back(&side(static_cast<int>(v), s).nets->recognizer);
+        users_[u].impostor[s == Side::kLeft ? 0 : 1] =
+            bank_impostor_level(side(static_cast<int>(u), s).nets->recognizer, others, kernels);
       }
     }
   }
 }
 
+double Tracker::impostor_level(int user, Side s) const {
+  return users_.at(static_cast<size_t>(user)).impostor[s == Side::kRight ? 1 : 0];
+}
+
 Tracker::~Tracker() = default;
 
-Tracker::SideState& Tracker::side(Side s) {
-  return s == Side::kRight ? *right_ : *left_;
+int Tracker::user_count() const {
+  return static_cast<int>(users_.size());
+}
+
+const Profile& Tracker::user_profile(int user) const {
+  return *users_.at(static_cast<size_t>(user)).profile;
+}
+
+Tracker::SideState& Tracker::side(int user, Side s) {
+  User& u = users_[static_cast<size_t>(user)];
+  return s == Side::kRight ? *u.right : *u.left;
 }
 
 void Tracker::set_task_runner(TaskRunner run) {
@@ -260,16 +368,21 @@ void Tracker::set_task_runner(TaskRunner run) {
 }
 
 void Tracker::set_recognizer(std::unique_ptr<Recognizer> r) {
+  if (r && users_.size() > 1)
+    throw std::invalid_argument("tracker: a recognizer of its own serves one user, not a user database");
   recognizer_ = std::move(r);
 }
 
-void Tracker::recognize(const ImagePyramid& left, const ImagePyramid& right, SideCandidate& l,
-                        SideCandidate& r) {
+void Tracker::recognize(const ImagePyramid& left, const ImagePyramid& right, std::vector<SideCandidate>& l,
+                        std::vector<SideCandidate>& r) {
+  const int n = static_cast<int>(users_.size());
+  l.assign(static_cast<size_t>(n), SideCandidate{});
+  r.assign(static_cast<size_t>(n), SideCandidate{});
   if (recognizer_) {
-    static const TaskRunner in_order = [](int n, const std::function<void(int)>& task) {
-      for (int i = 0; i < n; ++i) task(i);
+    static const TaskRunner in_order = [](int count, const std::function<void(int)>& task) {
+      for (int i = 0; i < count; ++i) task(i);
     };
-    recognizer_->recognize(left, right, run_ ? run_ : in_order, l, r);
+    recognizer_->recognize(left, right, run_ ? run_ : in_order, l[0], r[0]);
     return;
   }
   scan::RecognitionParams params;
@@ -277,13 +390,14 @@ void Tracker::recognize(const ImagePyramid& left, const ImagePyramid& right, Sid
   const auto image = [&](int side, int level) -> const cv::Mat& {
     return (side == 0 ? left : right).level[static_cast<size_t>(level)];
   };
-  std::array<scan::ScanResult, 2 * kLevels> results{};
+  std::vector<scan::ScanResult> results(static_cast<size_t>(n) * 2 * kLevels);
   const auto task = [&](int i) {
-    const int s = i / kLevels, lv = i % kLevels;
+    const int u = i / (2 * kLevels), s = (i / kLevels) % 2, lv = i % kLevels;
+    const Profile& profile = *users_[static_cast<size_t>(u)].profile;
     const cv::Mat& img = image(s, lv);
-    if (img.cols < profile_.face.width || img.rows < profile_.face.height) return;
+    if (img.cols < profile.face.width || img.rows < profile.face.height) return;
     const Side sd = s == 0 ? Side::kLeft : Side::kRight;
-    SideState& st = side(sd);
+    SideState& st = side(u, sd);
     scan::RecognitionParams p = params;
     if (last_side_ == sd) {
       // Where the face was last seen, at this level: the scan descends from there too.
@@ -292,30 +406,32 @@ void Tracker::recognize(const ImagePyramid& left, const ImagePyramid& right, Sid
     }
     results[static_cast<size_t>(i)] = st.scans[static_cast<size_t>(lv)]->scan(img, st.nets->recognizer, p);
   };
+  const int tasks = n * 2 * kLevels;
   if (run_) {
-    run_(2 * kLevels, task);
+    run_(tasks, task);
   } else {
-    for (int i = 0; i < 2 * kLevels; ++i) task(i);
+    for (int i = 0; i < tasks; ++i) task(i);
   }
-  for (int s = 0; s < 2; ++s) {
-    SideState& st = side(s == 0 ? Side::kLeft : Side::kRight);
-    SideCandidate& best = s == 0 ? l : r;
-    best = {};
-    for (int lv = 0; lv < kLevels; ++lv) {
-      const scan::ScanResult& res = results[static_cast<size_t>(s) * kLevels + static_cast<size_t>(lv)];
-      best.evaluations += res.evaluations;
-      if (!res.found || res.sad >= best.sad) continue;
-      const cv::Mat& img = image(s, lv);
-      if (!st.backgrounds.empty() &&
-          !st.backgrounds[static_cast<size_t>(lv)]->is_face(img, res.position, res.sad)) {
-        best.background_rejected = true;
-        continue;
+  for (int u = 0; u < n; ++u) {
+    for (int s = 0; s < 2; ++s) {
+      SideState& st = side(u, s == 0 ? Side::kLeft : Side::kRight);
+      SideCandidate& best = (s == 0 ? l : r)[static_cast<size_t>(u)];
+      for (int lv = 0; lv < kLevels; ++lv) {
+        const scan::ScanResult& res = results[static_cast<size_t>((u * 2 + s) * kLevels + lv)];
+        best.evaluations += res.evaluations;
+        if (!res.found || res.sad >= best.sad) continue;
+        const cv::Mat& img = image(s, lv);
+        if (!st.backgrounds.empty() &&
+            !st.backgrounds[static_cast<size_t>(lv)]->is_face(img, res.position, res.sad)) {
+          best.background_rejected = true;
+          continue;
+        }
+        best.found = true;
+        best.level = lv;
+        best.position = res.position;
+        best.sad = res.sad;
+        best.confidence = res.confidence;
       }
-      best.found = true;
-      best.level = lv;
-      best.position = res.position;
-      best.sad = res.sad;
-      best.confidence = res.confidence;
     }
   }
 }
@@ -334,11 +450,12 @@ void Tracker::reset() {
   last_side_ = Side::kNone;
 }
 
-bool Tracker::lock_on(Pose& pose, const SideCandidate& l, const SideCandidate& r) {
+bool Tracker::lock_on(Pose& pose, int user, const SideCandidate& l, const SideCandidate& r) {
   const Side s = arbitrate(l, r);
   if (s == Side::kNone) return false;
   const SideCandidate* chosen = s == Side::kLeft ? &l : &r;
   mode_ = Mode::kTrack;
+  user_ = user;
   tracked_ = s;
   level_ = chosen->level;
   position_.reset();
@@ -350,17 +467,40 @@ bool Tracker::lock_on(Pose& pose, const SideCandidate& l, const SideCandidate& r
   return true;
 }
 
+bool Tracker::recognize_and_lock(Pose& pose, const ImagePyramid& left, const ImagePyramid& right) {
+  std::vector<SideCandidate> l, r;
+  recognize(left, right, l, r);
+  for (size_t u = 0; u < l.size(); ++u) pose.evaluations += l[u].evaluations + r[u].evaluations;
+  if (users_.size() == 1) return lock_on(pose, 0, l[0], r[0]);
+  // The user database: the user whose better side matches best, named only within the identification
+  // threshold (an untrained face, however close to one user, is not that user).
+  // Each user's confidence relative to how well their recognizer matches the other users' faces: a
+  // user whose bank matches any face well does not win every lock.
+  int best = -1;
+  double best_ratio = 0;
+  for (size_t u = 0; u < l.size(); ++u) {
+    const Side s = arbitrate(l[u], r[u]);
+    if (s == Side::kNone) continue;
+    const double level = impostor_level(static_cast<int>(u), s);
+    const double ratio = (s == Side::kLeft ? l[u] : r[u]).confidence / std::max(level, 1e-6);
+    if (best < 0 || ratio < best_ratio) {
+      best = static_cast<int>(u);
+      best_ratio = ratio;
+    }
+  }
+  pose.identification = best_ratio;
+  if (best < 0 || best_ratio > config_.identification_ratio) return false;
+  return lock_on(pose, best, l[static_cast<size_t>(best)], r[static_cast<size_t>(best)]);
+}
+
 Pose Tracker::process(int64_t frame_id, const ImagePyramid& left, const ImagePyramid& right) {
   Pose pose;
   pose.frame_id = frame_id;
   pose.mode = mode_;
   if (mode_ == Mode::kRecognize) {
-    SideCandidate l, r;
-    recognize(left, right, l, r);
-    pose.evaluations = l.evaluations + r.evaluations;
-    if (!lock_on(pose, l, r)) return pose;
+    if (!recognize_and_lock(pose, left, right)) return pose;
   } else {
-    SideState& st = side(tracked_);
+    SideState& st = side(user_, tracked_);
     const cv::Mat& img = (tracked_ == Side::kLeft ? left : right).level[level_];
     const cv::Point2d p = position_.next();
     const scan::SearchResult res = st.search->search(
@@ -372,11 +512,8 @@ Pose Tracker::process(int64_t frame_id, const ImagePyramid& left, const ImagePyr
       if (!config_.recognize_on_loss) return pose;
       // The face left the predicted window (a jump larger than w/2, or a fast move): recognize it in
       // this same frame rather than report it lost and wait for the next.
-      SideCandidate lc, rc;
-      recognize(left, right, lc, rc);
-      pose.evaluations += lc.evaluations + rc.evaluations;
       pose.mode = Mode::kRecognize;
-      if (!lock_on(pose, lc, rc)) return pose;
+      if (!recognize_and_lock(pose, left, right)) return pose;
     } else {
       current_ = res.position;
       position_.update(cv::Point2d(current_));
@@ -384,6 +521,7 @@ Pose Tracker::process(int64_t frame_id, const ImagePyramid& left, const ImagePyr
     }
   }
   pose.located = true;
+  pose.user = user_;
   pose.side = tracked_;
   pose.level = level_;
   locate_3d(pose, left, right, pose.mode == Mode::kTrack);
@@ -395,7 +533,7 @@ Pose Tracker::process(int64_t frame_id, const ImagePyramid& left, const ImagePyr
 void Tracker::locate_3d(Pose& pose, const ImagePyramid& left, const ImagePyramid& right, bool tracking) {
   const pyramid::Pyramid& pyr = pyramid_;
   const cv::Point centre_l = current_;
-  const cv::Size face = profile_.face;
+  const cv::Size face = users_[static_cast<size_t>(user_)].profile->face;
   const cv::Rect window_l(centre_l.x - face.width / 2, centre_l.y - face.height / 2, face.width, face.height);
   const cv::Rect window = pyr.rect_to_base(window_l, level_);
   const cv::Point2d centre = pyr.to_base(cv::Point2d(centre_l), level_);

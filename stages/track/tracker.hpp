@@ -17,6 +17,14 @@
 // Then (5.2 (11), (12)): the face window, scaled to level 0, is matched in the other image along the
 //   same rows (around the predicted disparity while tracking), triangulated through Q, and smoothed by
 //   the median of the last four positions.
+// Several users (the user database, thesis 7.2; `track --user all` or a list): every user's recognizer
+//   scans both sides (their scans are tasks of the same TaskRunner), and a lock names the user whose best
+//   side matches best relative to how well that user's recognizer matches the other users' faces (its
+//   confidence over its median confidence on their recognizer vectors), only at or under both the
+//   recognition threshold and the identification ratio (measured on untrained faces: bench/RESULTS.md,
+//   "The user database"); that user's detector and tracker follow the
+//   face until it is lost, and every lock (after a loss too) compares all users again. With one user
+//   the tracker is the thesis's, frame for frame.
 #pragma once
 
 #include <cstdint>
@@ -26,6 +34,7 @@
 #include <optional>
 #include <span>
 #include <string>
+#include <vector>
 
 #include "base/vocabulary.hpp"
 #include "headtrack/kernels/kernels.hpp"
@@ -55,6 +64,9 @@ struct TrackerConfig {
   double max_depth_mm = 4000;
   int disparity_margin = 8;  // +- pixels around the predicted disparity while tracking
   int smoothing_window = 4;  // the median of the last four
+  // With several users: a lock names the user with the lowest ratio of their recognizer's confidence to
+  // its confidence on the other users' faces (Tracker::impostor_level), only at or under this ratio.
+  double identification_ratio = 0.65;
 };
 
 // One field of the config file, for its documentation (`headtrack config`, README "Tracker config"):
@@ -97,6 +109,10 @@ struct Pose {
   double disparity = 0;
   stereo::Reject stereo = stereo::Reject::None;
   uint64_t evaluations = 0;  // network windows scored this frame
+  // The tracked user: an index into the tracker's users (Tracker::user_profile), -1 when not located.
+  int user = -1;
+  // With several users, on a frame that recognized: the best user's identification ratio (0 otherwise).
+  double identification = 0;
   // The position predicted ahead of this frame's camera time (prediction/pose_predictor.hpp), set by
   // the output stage when the session predicts; `predicted` says it is there.
   bool predicted = false;
@@ -125,12 +141,22 @@ class Tracker {
   Tracker(const Profile& profile, const TrackerConfig& config, const cv::Mat& q, cv::Size image,
           const std::optional<Background>& background = std::nullopt,
           const kernels::Table& kernels = kernels::active());
+  // The user database: every profile in `users` (at least one, all of the same rig; the tracker keeps
+  // the pointers), in the order a Pose's `user` counts them.
+  Tracker(std::vector<const Profile*> users, const TrackerConfig& config, const cv::Mat& q, cv::Size image,
+          const std::optional<Background>& background = std::nullopt,
+          const kernels::Table& kernels = kernels::active());
   ~Tracker();
   Tracker(const Tracker&) = delete;
   Tracker& operator=(const Tracker&) = delete;
 
   Mode mode() const { return mode_; }
   const TrackerConfig& config() const { return config_; }
+  int user_count() const;
+  const Profile& user_profile(int user) const;
+  // With several users: the median confidence of `user`'s recognizer (camera `s`) on the other users'
+  // recognizer vectors, percent (0 with one user).
+  double impostor_level(int user, Side s) const;
 
   // Who runs a frame's recognition scans (see TaskRunner); an empty one restores the default.
   void set_task_runner(TaskRunner run);
@@ -145,21 +171,25 @@ class Tracker {
 
  private:
   struct SideState;
-  SideState& side(Side s);
-  // Both sides' recognition over every level: the (side, level) scans as tasks, then each side's best
-  // in level order (ties to the lower level; the background test on a window that would be best).
-  void recognize(const ImagePyramid& left, const ImagePyramid& right, SideCandidate& l, SideCandidate& r);
+  struct User;
+  SideState& side(int user, Side s);
+  // Every user's recognition of both sides over every level: the (user, side, level) scans as tasks,
+  // then each user's and side's best in level order (ties to the lower level; the background test on a
+  // window that would be best). l[u], r[u]: user u's candidates.
+  void recognize(const ImagePyramid& left, const ImagePyramid& right, std::vector<SideCandidate>& l,
+                 std::vector<SideCandidate>& r);
+  // recognize(), then the lock: arbitration (arbitration.hpp) between the two sides, with several users
+  // the best user within the identification threshold; on a lock, TRACK mode from this frame on.
+  bool recognize_and_lock(Pose& pose, const ImagePyramid& left, const ImagePyramid& right);
   void locate_3d(Pose& pose, const ImagePyramid& left, const ImagePyramid& right, bool tracking);
   void lose();
-  // Arbitration (arbitration.hpp) between the two sides' recognitions; on a lock, TRACK mode from this
-  // frame on.
-  bool lock_on(Pose& pose, const SideCandidate& l, const SideCandidate& r);
+  bool lock_on(Pose& pose, int user, const SideCandidate& l, const SideCandidate& r);
 
-  const Profile& profile_;
+  std::vector<User> users_;
+  int user_ = 0;  // the user tracked (or last tracked)
   TrackerConfig config_;
   cv::Size image_;
   const kernels::Table* kernels_;
-  std::unique_ptr<SideState> left_, right_;
   TaskRunner run_;
   std::unique_ptr<Recognizer> recognizer_;
   stereo::StereoMatcher matcher_;

@@ -46,7 +46,7 @@ double figure(const std::string& text, const std::string& pattern) {
   return std::stod(m[1].str());
 }
 
-// Counts headtrack packets (88 bytes) arriving on a bound local port, on its own thread.
+// Counts headtrack packets (124 bytes, version 2) arriving on a bound local port, on its own thread.
 class Listener {
  public:
   Listener() {
@@ -73,7 +73,7 @@ class Listener {
     thread_ = std::thread([this] {
       unsigned char buf[2048];
       while (!stop_.load()) {
-        if (::recv(fd_, buf, sizeof buf, 0) == 88) count_.fetch_add(1);
+        if (::recv(fd_, buf, sizeof buf, 0) == 124) count_.fetch_add(1);
       }
     });
   }

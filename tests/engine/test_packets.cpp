@@ -53,14 +53,14 @@ HeadtrackPacket sample() {
 
 TEST(HeadtrackPacket, LayoutMatchesTheHeader) {
   const auto b = encode_headtrack(sample());
-  ASSERT_EQ(b.size(), 88u);
+  ASSERT_EQ(b.size(), 124u);
   EXPECT_EQ(b[0], 'H');
   EXPECT_EQ(b[1], 'T');
   EXPECT_EQ(b[2], 'R');
   EXPECT_EQ(b[3], 'K');
-  EXPECT_EQ(b[4], 1);  // version, little-endian
+  EXPECT_EQ(b[4], 2);  // version, little-endian
   EXPECT_EQ(b[5], 0);
-  EXPECT_EQ(b[6], 88);  // size
+  EXPECT_EQ(b[6], 124);  // size
   EXPECT_EQ(b[7], 0);
   for (int i = 0; i < 8; ++i) {
     EXPECT_EQ(b[8 + i], 8 - i) << "frame id byte " << i;
@@ -106,11 +106,13 @@ TEST(HeadtrackPacket, EveryFieldAtItsDocumentedOffset) {
   p.confidence = 12.375f;
   p.raw_mm = {-101.0625, 202.125, 1303.25};
   p.smoothed_mm = {-104.5, 205.75, 1306.875};
+  p.user = 0x41424344;
+  p.user_name = packet::user_name("a-user-name-of-exactly-32-bytes!");
   const auto b = encode_headtrack(p);
-  ASSERT_EQ(b.size(), 88u);
+  ASSERT_EQ(b.size(), 124u);
   EXPECT_EQ(std::string(b.begin(), b.begin() + 4), "HTRK");
-  EXPECT_EQ(read_le<uint16_t>(&b[4]), 1);
-  EXPECT_EQ(read_le<uint16_t>(&b[6]), 88);
+  EXPECT_EQ(read_le<uint16_t>(&b[4]), 2);
+  EXPECT_EQ(read_le<uint16_t>(&b[6]), 124);
   EXPECT_EQ(read_le<int64_t>(&b[8]), p.frame_id);
   EXPECT_EQ(read_le<int64_t>(&b[16]), p.camera_ns);
   EXPECT_EQ(read_le<int64_t>(&b[24]), p.send_ns);
@@ -125,6 +127,8 @@ TEST(HeadtrackPacket, EveryFieldAtItsDocumentedOffset) {
   EXPECT_EQ(read_le<double>(&b[64]), p.smoothed_mm.x);
   EXPECT_EQ(read_le<double>(&b[72]), p.smoothed_mm.y);
   EXPECT_EQ(read_le<double>(&b[80]), p.smoothed_mm.z);
+  EXPECT_EQ(read_le<int32_t>(&b[88]), p.user);
+  EXPECT_EQ(std::string(b.begin() + 92, b.begin() + 124), "a-user-name-of-exactly-32-bytes!");
   p.valid = false;
   EXPECT_EQ(encode_headtrack(p)[34], 0);
 }
@@ -137,23 +141,6 @@ TEST(OpentrackPacket, EveryFieldAtItsDocumentedOffset) {
   for (int i = 0; i < 6; ++i) EXPECT_EQ(read_le<double>(&b[8 * i]), want[i]) << "field " << i;
 }
 
-TEST(HeadtrackPacket, RoundTrips) {
-  const auto p = sample();
-  EXPECT_EQ(decode_headtrack(encode_headtrack(p)), p);
-  HeadtrackPacket lost;
-  lost.frame_id = 3;
-  lost.mode = packet::Mode::recognize;
-  EXPECT_EQ(decode_headtrack(encode_headtrack(lost)), lost);
-}
-
-TEST(HeadtrackPacket, LongerPacketsAreRead) {
-  auto b = encode_headtrack(sample());
-  std::vector<uint8_t> longer(b.begin(), b.end());
-  longer.resize(100, 0xAA);
-  longer[6] = 100;
-  EXPECT_EQ(decode_headtrack(longer), sample());
-}
-
 void expect_error(std::vector<uint8_t> bytes, const std::string& what) {
   try {
     decode_headtrack(bytes);
@@ -161,6 +148,49 @@ void expect_error(std::vector<uint8_t> bytes, const std::string& what) {
   } catch (const PacketError& e) {
     EXPECT_NE(std::string(e.what()).find(what), std::string::npos) << e.what();
   }
+}
+
+TEST(HeadtrackPacket, RoundTrips) {
+  const auto p = sample();
+  EXPECT_EQ(decode_headtrack(encode_headtrack(p)), p);
+  HeadtrackPacket lost;
+  lost.frame_id = 3;
+  lost.mode = packet::Mode::recognize;
+  EXPECT_EQ(decode_headtrack(encode_headtrack(lost)), lost);
+  EXPECT_EQ(decode_headtrack(encode_headtrack(lost)).user, -1);
+  auto named = sample();
+  named.user = 2;
+  named.user_name = packet::user_name("carol");
+  EXPECT_EQ(decode_headtrack(encode_headtrack(named)).name(), "carol");
+  EXPECT_EQ(packet::user_name(std::string(40, 'x')), packet::user_name(std::string(32, 'x')));  // cut at 32
+}
+
+// A version 1 packet (88 bytes, before the user fields; what an older sender sends) still reads, with
+// no user.
+TEST(HeadtrackPacket, VersionOneIsReadWithoutAUser) {
+  auto named = sample();
+  named.user = 1;
+  named.user_name = packet::user_name("bob");
+  const auto b = encode_headtrack(named);
+  std::vector<uint8_t> v1(b.begin(), b.begin() + 88);
+  v1[4] = 1;
+  v1[6] = 88;
+  const auto got = decode_headtrack(v1);
+  auto want = sample();
+  want.version = 1;
+  EXPECT_EQ(got, want);
+  EXPECT_EQ(got.user, -1);
+  EXPECT_EQ(got.name(), "");
+  v1[4] = 2;  // version 2 must cover the user fields
+  expect_error(v1, "version 2 needs 124");
+}
+
+TEST(HeadtrackPacket, LongerPacketsAreRead) {
+  auto b = encode_headtrack(sample());
+  std::vector<uint8_t> longer(b.begin(), b.end());
+  longer.resize(130, 0xAA);
+  longer[6] = 130;
+  EXPECT_EQ(decode_headtrack(longer), sample());
 }
 
 TEST(HeadtrackPacket, BadPacketsSayWhy) {
@@ -175,8 +205,8 @@ TEST(HeadtrackPacket, BadPacketsSayWhy) {
   version[4] = 0;
   expect_error(version, "version 0");
   auto declared = g;
-  declared[6] = 80;  // a size that does not cover version 1
-  expect_error(declared, "header says 80");
+  declared[6] = 100;  // a size that does not cover version 2
+  expect_error(declared, "header says 100");
   auto mode = g;
   mode[32] = 9;
   expect_error(mode, "mode 9");
@@ -185,15 +215,15 @@ TEST(HeadtrackPacket, BadPacketsSayWhy) {
   expect_error(side, "side 3");
 }
 
-TEST(HeadtrackPacket, ALaterVersionIsReadForTheFieldsOfVersionOne) {
+TEST(HeadtrackPacket, ALaterVersionIsReadForTheFieldsOfVersionTwo) {
   auto b = encode_headtrack(sample());
-  std::vector<uint8_t> v2(b.begin(), b.end());
-  v2.resize(96, 0x55);  // a later version appends fields
-  v2[4] = 2;
-  v2[6] = 96;
+  std::vector<uint8_t> v3(b.begin(), b.end());
+  v3.resize(132, 0x55);  // a later version appends fields
+  v3[4] = 3;
+  v3[6] = 132;
   auto want = sample();
-  want.version = 2;
-  EXPECT_EQ(decode_headtrack(v2), want);
+  want.version = 3;
+  EXPECT_EQ(decode_headtrack(v3), want);
 }
 
 TEST(HeadtrackPacket, OpentrackPoseIsTheSmoothedPositionInOpentracksConvention) {

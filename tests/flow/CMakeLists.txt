@@ -8,3 +8,6 @@ headtrack_add_test(test_track_cli SOURCES test_track_cli.cpp LIBS headtrack::sta
 # profile in process).
 headtrack_add_test(test_session SOURCES test_session.cpp
                    LIBS headtrack::engine headtrack::profiling GTest::gmock LABELS integration)
+# The user database (track --user all): three ORL users trained on 128 frames, a real UDP receiver.
+headtrack_add_test(test_user_database SOURCES test_user_database.cpp
+                   LIBS headtrack::stages headtrack::receiver GTest::gmock LABELS integration)

@@ -1,5 +1,6 @@
 #include "headtrack/packet.hpp"
 
+#include <algorithm>
 #include <cstring>
 #include <string>
 
@@ -72,6 +73,9 @@ constexpr std::size_t kAtReserved = at("reserved");
 constexpr std::size_t kAtConfidence = at("confidence");
 constexpr std::size_t kAtRawMm = at("raw_mm");
 constexpr std::size_t kAtSmoothedMm = at("smoothed_mm");
+constexpr std::size_t kAtUser = at("user");
+constexpr std::size_t kAtUserName = at("user_name");
+static_assert(kAtUser == kHeadtrackSizeV1 && kAtUserName + kUserNameSize == kHeadtrackSize);
 
 }  // namespace
 
@@ -91,7 +95,15 @@ std::array<uint8_t, kHeadtrackSize> encode(const Packet& packet) noexcept {
   put_le(p + kAtConfidence, bits<uint32_t>(packet.confidence));
   put_vec(p + kAtRawMm, packet.raw_mm);
   put_vec(p + kAtSmoothedMm, packet.smoothed_mm);
+  put_le(p + kAtUser, static_cast<uint32_t>(packet.user));
+  std::memcpy(p + kAtUserName, packet.user_name.data(), kUserNameSize);
   return b;
+}
+
+std::array<char, kUserNameSize> user_name(const std::string& name) noexcept {
+  std::array<char, kUserNameSize> n{};
+  std::memcpy(n.data(), name.data(), std::min(name.size(), kUserNameSize));
+  return n;
 }
 
 Packet decode(const void* data, std::size_t size) {
@@ -102,9 +114,11 @@ Packet decode(const void* data, std::size_t size) {
   const auto version = get_le<uint16_t>(p + kAtVersion);
   if (version < 1) throw Error("headtrack packet: version " + std::to_string(version) + " does not exist");
   const auto declared = get_le<uint16_t>(p + kAtSize);
-  if (declared < kHeadtrackSize || size < declared)
+  const std::size_t needs = version == 1 ? kHeadtrackSizeV1 : kHeadtrackSize;
+  if (declared < needs || size < declared)
     throw Error("headtrack packet: " + std::to_string(size) + " bytes (header says " +
-                std::to_string(declared) + "), version 1 needs 88");
+                std::to_string(declared) + "), version " + std::to_string(version) + " needs " +
+                std::to_string(needs));
   const uint8_t mode = p[kAtMode], side = p[kAtSide];
   if (mode > static_cast<uint8_t>(Mode::track))
     throw Error("headtrack packet: unknown mode " + std::to_string(mode));
@@ -121,6 +135,10 @@ Packet decode(const void* data, std::size_t size) {
   h.confidence = bits<float>(get_le<uint32_t>(p + kAtConfidence));
   h.raw_mm = get_vec(p + kAtRawMm);
   h.smoothed_mm = get_vec(p + kAtSmoothedMm);
+  if (version >= 2) {
+    h.user = static_cast<int32_t>(get_le<uint32_t>(p + kAtUser));
+    std::memcpy(h.user_name.data(), p + kAtUserName, kUserNameSize);
+  }
   return h;
 }
 

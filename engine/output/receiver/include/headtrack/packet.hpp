@@ -19,9 +19,9 @@
 //       32     8  pitch  double, degrees (0)
 //       40     8  roll   double, degrees (0)
 //
-// headtrack packet, version 1 (88 bytes), in the camera's frame: the left camera's rectified frame,
-// x right, y DOWN, z forward (away from the camera), origin at the left camera's optical centre, mm.
-// Sent for every frame, found or not:
+// headtrack packet, version 2 (124 bytes; version 1 was its first 88), in the camera's frame: the left
+// camera's rectified frame, x right, y DOWN, z forward (away from the camera), origin at the left camera's
+// optical centre, mm. Sent for every frame, found or not:
 //   offset  size  field
 //        0     4  magic          "HTRK" (0x48 0x54 0x52 0x4B)
 //        4     2  version        uint16, 1
@@ -36,6 +36,12 @@
 //       36     4  confidence     float, percent; 0 is a perfect match (SAD / (pixels * 255) * 100)
 //       40    24  raw_mm         3 doubles x, y, z in mm, this frame's triangulated position
 //       64    24  smoothed_mm    3 doubles x, y, z in mm, the median of the last positions (the output)
+//   version 2 appends (track --user all or a list: the user database):
+//       88     4  user           int32, the tracked user's index in the session's users (0 with one
+//                                user), -1 when nobody is located
+//       92    32  user_name      the tracked user's name (the profile's folder), UTF-8, zero-padded (a
+//                                name of 32 bytes has no zero; a longer one is cut at 32), all zero
+//                                when nobody is located
 // Versioning: a later version only appends fields and raises `version` and `size`; a receiver accepts a
 // packet whose version is at least the one it knows and whose size covers it, and reads the fields it
 // knows. kLayout below is this table in code (the README's table is checked against it).
@@ -44,13 +50,17 @@
 #include <array>
 #include <cstddef>
 #include <cstdint>
+#include <cstring>
 #include <stdexcept>
+#include <string>
 
 namespace headtrack::packet {
 
 inline constexpr std::size_t kOpentrackSize = 48;
-inline constexpr std::size_t kHeadtrackSize = 88;
-inline constexpr uint16_t kVersion = 1;
+inline constexpr std::size_t kHeadtrackSize = 124;
+inline constexpr std::size_t kHeadtrackSizeV1 = 88;  // a version 1 packet (no user)
+inline constexpr std::size_t kUserNameSize = 32;
+inline constexpr uint16_t kVersion = 2;
 inline constexpr std::array<uint8_t, 4> kMagic = {'H', 'T', 'R', 'K'};
 
 // One field of the headtrack packet.
@@ -63,7 +73,7 @@ inline constexpr Field kLayout[] = {
     {"magic", 0, 4},         {"version", 4, 2},   {"size", 6, 2},        {"frame_id", 8, 8},
     {"camera_ns", 16, 8},    {"send_ns", 24, 8},  {"mode", 32, 1},       {"side", 33, 1},
     {"flags", 34, 1},        {"reserved", 35, 1}, {"confidence", 36, 4}, {"raw_mm", 40, 24},
-    {"smoothed_mm", 64, 24},
+    {"smoothed_mm", 64, 24}, {"user", 88, 4},     {"user_name", 92, 32},
 };
 
 // A datagram that is not a headtrack packet this library can read; the message says why.
@@ -91,11 +101,15 @@ struct Packet {
   float confidence = 0;
   Vec3 raw_mm;
   Vec3 smoothed_mm;
-  uint16_t version = kVersion;  // as received (a later sender may send a higher one)
+  int32_t user = -1;                               // version 2; -1 from a version 1 packet
+  std::array<char, kUserNameSize> user_name = {};  // version 2, zero-padded; empty from version 1
+  uint16_t version = kVersion;                     // as received (a later sender may send a higher one)
+  // user_name as a string (up to its first zero).
+  std::string name() const { return std::string(user_name.data(), strnlen(user_name.data(), kUserNameSize)); }
   bool operator==(const Packet& o) const {
     return frame_id == o.frame_id && camera_ns == o.camera_ns && send_ns == o.send_ns && mode == o.mode &&
            side == o.side && valid == o.valid && confidence == o.confidence && raw_mm == o.raw_mm &&
-           smoothed_mm == o.smoothed_mm && version == o.version;
+           smoothed_mm == o.smoothed_mm && user == o.user && user_name == o.user_name && version == o.version;
   }
 };
 
@@ -110,8 +124,12 @@ struct OpentrackPose {
 };
 
 std::array<uint8_t, kHeadtrackSize> encode(const Packet& packet) noexcept;
+// `name` as a packet's user_name: its first 32 bytes, zero-padded.
+std::array<char, kUserNameSize> user_name(const std::string& name) noexcept;
+
 // Throws Error on a short packet, a wrong magic, a version older than 1 or a size that does not cover
-// it, an unknown mode or side.
+// it (88 bytes for version 1, 124 for version 2 and later), an unknown mode or side. A version 1 packet
+// reads with user -1 and an empty name.
 Packet decode(const void* data, std::size_t size);
 
 std::array<uint8_t, kOpentrackSize> encode_opentrack(const OpentrackPose& pose) noexcept;
