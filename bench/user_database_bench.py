@@ -5,18 +5,18 @@ Two splits of ORL faces (stages/sim/face_sets.hpp): tune (subjects s1-s20) and r
 out: nothing is tuned on it). In each split three users are trained (ORL view 1 on the training
 trajectory, 512 frames), into one profiles folder with one background snapshot, and tracked with
 `track --user all`:
-  - trained recordings: each trained user (a test view, 8-10) on sweeps and a ruler, alone and with
-    untrained people of the split walking across (never a trained subject): the right user must be
-    named in at least 99 % of the locked frames, and a locked frame counts as right only when the
-    window is on that user (the truth's face box);
-  - untrained recordings: untrained people of the split (never trained) as the target, alone and in
-    pairs: nobody may be named.
-The rejection threshold (track --config's identification_threshold) is measured on the tune split's
-untrained recordings only (`--measure`: the lowest recognizer confidence of an untrained face against
-every user's banks, from `track --user all --config` with the threshold open), then the report split is
-run with the threshold fixed.
+  - trained recordings: each trained user (a later view, 8-10) on sweep-x, ruler-xyz and sweep-y: the
+    right user must be named in at least 99 % of the locked frames; a locked frame counts as right only
+    when the window is on that user (the truth's face box), and the table says apart a wrong name and
+    the right name off the face;
+  - untrained recordings: six untrained people of the split as the target: nobody may be named.
+The rejection threshold (track --config's identification_ratio) is measured on the tune split's
+untrained recordings only (`--measure`: every frame recognized with the thresholds open; the lowest
+ratio of an untrained face), then both splits are run with the default config. `--cost`: recognition
+time with 1, 2 and 3 users (medians of --reps runs).
 
   bench/user_database_bench.py --binary build/apps/headtrack/headtrack --work /tmp/ud [--data DIR]
+      [--measure | --cost] [--splits tune,report]
 """
 import argparse
 import csv
@@ -169,6 +169,28 @@ def measure(h, work, split):
     return lowest_untrained
 
 
+def cost(h, work, split, reps):
+    """Recognition time with 1, 2 and 3 users: an untrained person's recording (nobody is named, so every
+    frame recognizes), the serial runner, wall-clock per frame from the end report; medians of `reps`
+    runs, the numbers of users interleaved so that the load falls on each alike."""
+    users, untrained = SPLITS[split]
+    rec = work / split / f"untrained_s{untrained[0]}_sweep-x"
+    sets = [",".join(f"s{u}" for u in users[:n]) for n in range(1, len(users) + 1)]
+    times = {u: [] for u in sets}
+    for _ in range(reps):
+        for u in sets:
+            out = run([h, "track", "--input", rec, "--user", u, "--profiles", work / split / "profiles",
+                       "--no-udp", "--serial", "--frames", "100"])
+            m = re.search(r"(\d+) frames in ([0-9.]+) s", out)
+            times[u].append(float(m.group(2)) / int(m.group(1)) * 1e3)
+    base = sorted(times[sets[0]])[reps // 2]
+    print(f"| users | ms per recognition frame (median of {reps}) | ratio to one user |")
+    print("|---|---:|---:|")
+    for u in sets:
+        t = sorted(times[u])[reps // 2]
+        print(f"| {u.count(',') + 1} ({u}) | {t:.2f} | {t / base:.2f} |", flush=True)
+
+
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--binary", required=True)
@@ -176,6 +198,8 @@ def main():
     ap.add_argument("--data", default=os.environ.get("HEADTRACK_DATA", "../shared/data"))
     ap.add_argument("--splits", default="tune,report")
     ap.add_argument("--prepare-only", action="store_true")
+    ap.add_argument("--cost", action="store_true", help="recognition time with 1, 2, 3 users (last split)")
+    ap.add_argument("--reps", type=int, default=5)
     ap.add_argument("--measure", action="store_true",
                     help="per-frame best-user confidences with the thresholds open (for the rejection threshold)")
     ap.add_argument("--config", help="tracker config for the runs (default: the built-in defaults)")
@@ -189,6 +213,9 @@ def main():
             simulate(h, args.data, work / split / name, sim)
     if args.prepare_only:
         return
+    if args.cost:
+        cost(h, work, args.splits.split(",")[-1], args.reps)
+        return
     if args.measure:
         for split in args.splits.split(","):
             measure(h, work, split)
@@ -197,7 +224,7 @@ def main():
     if not args.config:
         run([h, "config", "defaults", "--out", config])
     print(f"| split | recording | trained | locked frames | right user | wrong user | on another face | "
-          f"lowest confidence (untrained) |")
+          f"lowest confidence (untrained, locked) |")
     print("|---|---|---|---:|---:|---:|---:|---:|")
     for split in args.splits.split(","):
         tot = dict(locked=0, right=0, wrong=0, off=0)

@@ -3,8 +3,10 @@
 #include <dds/dds.h>
 #include <fmt/format.h>
 
+#include <array>
 #include <cctype>
 #include <cstdlib>
+#include <cstring>
 #include <utility>
 
 #include "headtrack_dds.h"
@@ -174,7 +176,14 @@ void DdsPoseOutput::publish(const HeadtrackPacket& p, float edge_distance) noexc
   st.side = static_cast<uint8_t>(p.side);
   st.valid = p.valid;
   st.confidence = p.confidence;
-  st.user = const_cast<char*>(config_.user.c_str());
+  // The user database (track --user all): the user the packet names, else the configured one.
+  std::array<char, packet::kUserNameSize + 1> named{};
+  if (p.user >= 0 && p.user_name[0] != '\0') {
+    std::memcpy(named.data(), p.user_name.data(), packet::kUserNameSize);
+    st.user = named.data();
+  } else {
+    st.user = const_cast<char*>(config_.user.c_str());
+  }
   st.position = point(position);
   st.raw_position = point(metres(p.raw_mm));
   st.edge_distance = edge_distance;
