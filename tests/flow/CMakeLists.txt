@@ -12,3 +12,6 @@ headtrack_add_test(test_session SOURCES test_session.cpp
 # recordings, serial and on the graph (trains two 128-frame profiles in process).
 headtrack_add_test(test_window_front_end SOURCES test_window_front_end.cpp
                    LIBS headtrack::engine LABELS integration)
+# The user database (track --user all): three ORL users trained on 128 frames, a real UDP receiver.
+headtrack_add_test(test_user_database SOURCES test_user_database.cpp
+                   LIBS headtrack::stages headtrack::receiver GTest::gmock LABELS integration)
