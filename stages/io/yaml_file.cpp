@@ -79,19 +79,22 @@ void check_top_level_indentation(const std::string& text, const YamlFile& file) 
     const std::string_view line(text.data() + start, end - start);
     start = end + 1;
     ++line_number;
-    const size_t indent = line.find_first_not_of(' ');
+    // Text after a document marker on its line is a field at its column ("---  s: 2": 5), as OpenCV
+    // reads it (and loops on "---s:2\nb:\n-" as on " s:2\nb:\n-").
+    const size_t from = line.substr(0, 3) == "---" ? 3 : 0;
+    const size_t indent = line.find_first_not_of(' ', from);
     if (indent == std::string_view::npos) continue;
     const char c = line[indent];
     if (c == '#' || c == '\r' || c == '\t') continue;
-    if (indent == 0 && (c == '%' || line.substr(0, 3) == "---" || line.substr(0, 3) == "...")) continue;
+    if (indent == 0 && (c == '%' || line.substr(0, 3) == "...")) continue;
     if (first_indent == std::string::npos) {
       first_indent = indent;
       first_line = line_number;
     } else if (indent < first_indent) {
       file.fail(
-          fmt::format("line {}: indented by {} spaces, less than the first field's {} (line {}); the "
+          fmt::format("line {}: indented by {} space{}, less than the first field's {} (line {}); the "
                       "fields of the top map line up",
-                      line_number, indent, first_indent, first_line));
+                      line_number, indent, indent == 1 ? "" : "s", first_indent, first_line));
     }
   }
 }

@@ -119,6 +119,8 @@ TEST(YamlFile, ATopLevelLineIndentedLessThanTheFirstFieldIsRefusedNotParsedForev
               HasSubstr("calib.yml: line 4: indented by 2 spaces, less than the first field's 3 (line 3)"));
   EXPECT_THAT(error_of([] { YamlFile::from_text(" h: 0\n---\n-\n", "calib.yml"); }),
               HasSubstr("calib.yml: line 3: indented by 0 spaces, less than the first field's 1 (line 1)"));
+  EXPECT_THAT(error_of([] { YamlFile::from_text("---  s: 2\n b:\n -\n", "scene.yml"); }),
+              HasSubstr("scene.yml: line 2: indented by 1 space, less than the first field's 5 (line 1)"));
   const YamlFile lined_up = YamlFile::from_text(" s: 2\n b:\n   - 1\n# a comment\n", "ok.yml");
   EXPECT_EQ(static_cast<int>(lined_up.root()["s"]), 2);
   // OpenCV's own files: a directive and a document marker at the start of the line, fields after them.
