@@ -672,7 +672,7 @@ def build_cases(ctx):
         eval_case("poses.csv", name, poses=poses_with(col, value, row), exp=("poses.csv", exp))
     eval_case("poses.csv", "a frame twice", poses=good_poses + [good_poses[1]], exp=("appears twice",))
     eval_case("poses.csv", "a wrong header", poses=["frame_id,x"] + good_poses[1:], exp=("header",))
-    eval_case("poses.csv", "20 columns", poses=[good_poses[0]] + [good_poses[1] + ",1"] + good_poses[2:], exp=("expected 19 columns",))
+    eval_case("poses.csv", "a column too many", poses=[good_poses[0]] + [good_poses[1] + ",1"] + good_poses[2:], exp=("expected 20 columns, found 21",))
     eval_case("poses.csv", "no poses", poses=good_poses[:1], exp=("no poses",))
     eval_case("poses.csv", "a link to /dev/zero", link=("poses.csv", "/dev/zero"), exp=("character device",))
     not_located = next((i for i, l in enumerate(good_poses) if i > 0 and l.split(",")[3] == "0"), None)
