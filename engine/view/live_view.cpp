@@ -122,11 +122,13 @@ void LiveView::on_drop(DropReason reason) noexcept {
 }
 
 void LiveView::on_end() noexcept {
-  // The page is told the run ended: the newest published state says "finished" from now on (the
-  // encoder marks a state it finishes later itself).
+  // The page is told the run ended once the run's last frame is on it: the newest published state says
+  // "finished" when every frame taken is published or overwritten; otherwise the encoder marks the
+  // state of the last one when it publishes it (a state marked earlier would show a frame before the
+  // last as the run's end).
   std::lock_guard lock(mutex_);
   finished_.store(true);
-  if (!published_.empty()) mark_finished(published_.back().state);
+  if (!published_.empty() && all_published()) mark_finished(published_.back().state);
   published_cv_.notify_all();
 }
 
@@ -149,8 +151,8 @@ void LiveView::encoder() {
     }
     out.state = state_of(s, out.seq);
     std::lock_guard lock(mutex_);
-    if (finished_.load()) mark_finished(out.state);
     ++published_count_;
+    if (finished_.load() && all_published()) mark_finished(out.state);
     published_.push_back(std::move(out));
     while (published_.size() > kPublishedKept) published_.pop_front();
     published_cv_.notify_all();
@@ -252,7 +254,11 @@ LiveView::Counts LiveView::counts() const {
 
 void LiveView::flush() {
   std::unique_lock lock(mutex_);
-  published_cv_.wait(lock, [&] { return published_count_ + overwritten_.load() >= taken_.load(); });
+  published_cv_.wait(lock, [&] { return all_published(); });
+}
+
+bool LiveView::all_published() const {
+  return published_count_ + overwritten_.load() >= taken_.load();
 }
 
 std::function<std::shared_ptr<flow::FrameTap>(flow::Session&)> live_view_tap(

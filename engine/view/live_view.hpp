@@ -111,6 +111,8 @@ class LiveView final : public flow::FrameTap, public Backend {
   };
 
   void encoder();
+  // Every frame taken so far is published or was overwritten (with mutex_ held).
+  bool all_published() const;
   std::string state_of(const Snapshot& s, int64_t seq) const;
 
   ViewOptions options_;

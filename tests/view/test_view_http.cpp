@@ -234,6 +234,26 @@ TEST(ViewTap, TakesAtMostOneFramePerDisplayPeriodAndTheLastAlways) {
       << state;
 }
 
+TEST(ViewTap, SaysTheRunEndedOnlyWithItsLastFrame) {
+  // The run ends (on_end) right after its last frame, before the encoder (nice 19, a large image) has
+  // published it: the state then still shows the earlier frame, and must not say the run ended; once
+  // the last frame is published, its state says so. (CI once saw "finished" with frame 22 of 40.)
+  LiveView view(options(1e-6), scene());
+  Frames f(cv::Size(2400, 1800));
+  view.on_frame(f.frame(1), false);
+  view.flush();
+  view.on_frame(f.frame(99), true);
+  view.on_end();
+  const std::optional<std::string> early = view.state_json(-1);
+  ASSERT_TRUE(early.has_value());
+  if (early->find("\"finished\":true") != std::string::npos)
+    EXPECT_NE(early->find("\"frame\":99,"), std::string::npos) << *early;
+  view.flush();
+  const std::string state = get(view.port(), "/api/state");
+  EXPECT_NE(state.find("\"frame\":99,"), std::string::npos) << state;
+  EXPECT_NE(state.find("\"finished\":true"), std::string::npos) << state;
+}
+
 TEST(ViewTap, TheNewestFrameWinsAndNothingQueues) {
   // Every frame due: the tap takes each one, the encoder publishes what it gets to (the others are
   // overwritten in the middle slot), and what is published last is the newest frame.
