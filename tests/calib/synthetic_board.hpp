@@ -1,5 +1,6 @@
-// Chessboard pairs rendered through a known stereo rig (pinhole cameras, no distortion), so a
-// calibration can be checked against exact geometry without any third-party data.
+// Chessboard pairs rendered through a known stereo rig (pinhole cameras, without distortion unless the
+// rig is given some: SyntheticRig::with_distortion), so a calibration can be checked against exact
+// geometry without any third-party data.
 #pragma once
 
 #include <cmath>
@@ -30,8 +31,17 @@ struct SyntheticRig {
     truth.T = (cv::Mat_<double>(3, 1) << -100, 1.5, 0.8);
   }
 
-  // The board seen by one camera (K, and the board's pose in that camera: x_cam = Rb x_board + tb).
-  cv::Mat render(const cv::Mat& K, const cv::Mat& Rb, const cv::Mat& tb) const {
+  // The same rig with lens distortion (k1 k2 p1 p2 k3) in both cameras, of a wide-angle webcam's size:
+  // 15-19 px at the corners of the 640x480 images, a few pixels where the boards are.
+  static SyntheticRig with_distortion() {
+    SyntheticRig rig;
+    rig.truth.D1 = (cv::Mat_<double>(1, 5) << -0.12, 0.06, 0.0012, -0.0008, 0);
+    rig.truth.D2 = (cv::Mat_<double>(1, 5) << -0.09, 0.03, -0.0006, 0.0010, 0);
+    return rig;
+  }
+
+  // The board seen by one camera (K, D, and the board's pose in that camera: x_cam = Rb x_board + tb).
+  cv::Mat render(const cv::Mat& K, const cv::Mat& D, const cv::Mat& Rb, const cv::Mat& tb) const {
     // Board texture: (cols+1) x (rows+1) squares and a one-square white margin, 4 texture pixels per mm.
     const double ppmm = 4;
     const int sq = static_cast<int>(square * ppmm);
@@ -53,7 +63,23 @@ struct SyntheticRig {
     const cv::Mat H = K * P * S;
     cv::Mat blurred, out;
     cv::GaussianBlur(tex, blurred, cv::Size(0, 0), ppmm * 0.5);  // against aliasing when shrinking
-    cv::warpPerspective(blurred, out, H, image_size, cv::INTER_LINEAR, cv::BORDER_CONSTANT, cv::Scalar(128));
+    if (cv::countNonZero(D) == 0) {
+      cv::warpPerspective(blurred, out, H, image_size, cv::INTER_LINEAR, cv::BORDER_CONSTANT,
+                          cv::Scalar(128));
+      return out;
+    }
+    // With distortion: each image pixel is undistorted (to the pinhole pixel it images), then mapped to
+    // the texture by the inverse of H.
+    std::vector<cv::Point2f> pixels, ideal;
+    for (int y = 0; y < image_size.height; ++y)
+      for (int x = 0; x < image_size.width; ++x)
+        pixels.emplace_back(static_cast<float>(x), static_cast<float>(y));
+    cv::undistortPoints(pixels, ideal, K, D, cv::noArray(), K,
+                        cv::TermCriteria(cv::TermCriteria::COUNT + cv::TermCriteria::EPS, 50, 1e-10));
+    std::vector<cv::Point2f> texture;
+    cv::perspectiveTransform(ideal, texture, H.inv());
+    cv::Mat map = cv::Mat(texture).reshape(2, image_size.height);
+    cv::remap(blurred, out, map, cv::noArray(), cv::INTER_LINEAR, cv::BORDER_CONSTANT, cv::Scalar(128));
     return out;
   }
 
@@ -82,8 +108,8 @@ struct SyntheticRig {
       const cv::Mat Rr = truth.R * Rb, tr = truth.R * tb + truth.T;
       char name[32];
       std::snprintf(name, sizeof name, "%02d.png", first + i);
-      cv::imwrite((dir / (std::string("left") + name)).string(), render(truth.K1, Rb, tb));
-      cv::imwrite((dir / (std::string("right") + name)).string(), render(truth.K2, Rr, tr));
+      cv::imwrite((dir / (std::string("left") + name)).string(), render(truth.K1, truth.D1, Rb, tb));
+      cv::imwrite((dir / (std::string("right") + name)).string(), render(truth.K2, truth.D2, Rr, tr));
     }
   }
 };

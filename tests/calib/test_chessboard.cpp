@@ -144,11 +144,89 @@ TEST(Chessboard, IntrinsicsMatchBouguetsToolbox) {
               fit.K.at<double>(0, 2), fit.K.at<double>(1, 2));
   std::printf("kc = [%.5f %.5f %.5f %.5f] (-0.12821 -0.39441 -0.00435 -0.00732), RMS %.4f px\n",
               fit.D.at<double>(0), fit.D.at<double>(1), fit.D.at<double>(2), fit.D.at<double>(3), fit.rms_px);
-  EXPECT_NEAR(fx, 809.9479, 0.005 * 809.9479);
-  EXPECT_NEAR(fy, 806.5596, 0.005 * 806.5596);
-  // The principal point is less well determined by 7 views; a few pixels is agreement.
-  EXPECT_NEAR(fit.K.at<double>(0, 2), 361.9961, 5.0);
-  EXPECT_NEAR(fit.K.at<double>(1, 2), 214.3951, 5.0);
+  // The same points and the same model as Bouguet's toolbox: the same estimate, to the digits it printed
+  // (the tolerances are a few units of its last digit).
+  EXPECT_NEAR(fx, 809.9479, 0.01);
+  EXPECT_NEAR(fy, 806.5596, 0.01);
+  EXPECT_NEAR(fit.K.at<double>(0, 2), 361.9961, 0.01);
+  EXPECT_NEAR(fit.K.at<double>(1, 2), 214.3951, 0.01);
+  // The distortion too (it was only printed before).
+  EXPECT_NEAR(fit.D.at<double>(0), -0.12821, 5e-5);
+  EXPECT_NEAR(fit.D.at<double>(1), -0.39441, 5e-4);
+  EXPECT_NEAR(fit.D.at<double>(2), -0.00435, 5e-5);
+  EXPECT_NEAR(fit.D.at<double>(3), -0.00732, 5e-5);
+  EXPECT_EQ(fit.D.at<double>(4), 0.0) << "k3 fixed, as Bouguet's model has none";
+  // Its pixel error is the standard deviation in x and y: together our RMS.
+  EXPECT_NEAR(fit.rms_px, std::hypot(0.10179, 0.09492), 0.002);
+}
+
+// How far apart two models of one camera move its pixels when they undistort them (each to the pixels
+// of its own camera matrix), in pixels: at most and on average over a grid of the pixels inside `seen`
+// (the hull of the corners the calibration saw: outside it the model is extrapolated). A shift common to
+// all pixels (a principal point a fraction of a pixel off) is part of the pose, not the distortion: the
+// fields are compared after their mean difference is taken out.
+std::pair<double, double> distortion_error_px(const cv::Mat& K_true, const cv::Mat& D_true, const cv::Mat& K,
+                                              const cv::Mat& D, cv::Size size,
+                                              const std::vector<cv::Point2f>& seen) {
+  std::vector<cv::Point2f> pixels, a, b;
+  for (int y = 0; y < size.height; y += 4)
+    for (int x = 0; x < size.width; x += 4) {
+      const cv::Point2f p(static_cast<float>(x), static_cast<float>(y));
+      if (cv::pointPolygonTest(seen, p, false) >= 0) pixels.push_back(p);
+    }
+  const cv::TermCriteria exact(cv::TermCriteria::COUNT + cv::TermCriteria::EPS, 50, 1e-10);
+  cv::undistortPoints(pixels, a, K_true, D_true, cv::noArray(), K_true, exact);
+  cv::undistortPoints(pixels, b, K, D, cv::noArray(), K, exact);
+  cv::Point2d shift(0, 0);
+  for (size_t i = 0; i < a.size(); ++i) shift += cv::Point2d(b[i] - a[i]);
+  shift /= static_cast<double>(a.size());
+  double worst = 0, sum = 0;
+  for (size_t i = 0; i < a.size(); ++i) {
+    const double e = cv::norm(cv::Point2d(b[i] - a[i]) - shift);
+    worst = std::max(worst, e);
+    sum += e;
+  }
+  return {worst, sum / static_cast<double>(a.size())};
+}
+
+// A rig with lens distortion: the calibration recovers each camera's distortion, checked as where it moves
+// the pixels inside the area the boards covered, where leaving the distortion out is off by pixels.
+TEST(Chessboard, RecoversASyntheticRigsDistortion) {
+  const test::SyntheticRig rig = test::SyntheticRig::with_distortion();
+  test::TempDir dir;
+  rig.write_pairs(dir.path(), 14);
+  const StereoViews views = detect_views(find_image_pairs(dir.path()), rig.inner_corners);
+  for (const auto& s : views.skipped) std::printf("skipped %s\n", s.c_str());
+  ASSERT_GE(views.views.size(), 12u);
+  const StereoCalibration c = calibrate_stereo(views, Board{rig.inner_corners, rig.square});
+  const cv::Mat none = cv::Mat::zeros(1, 5, CV_64F);
+  for (int cam = 0; cam < 2; ++cam) {
+    std::vector<cv::Point2f> corners, seen;
+    for (const auto& v : views.views)
+      for (const auto& p : cam == 0 ? v.left : v.right) corners.push_back(p);
+    cv::convexHull(corners, seen);
+    const cv::Mat& Kt = cam == 0 ? rig.truth.K1 : rig.truth.K2;
+    const cv::Mat& Dt = cam == 0 ? rig.truth.D1 : rig.truth.D2;
+    const cv::Mat& K = cam == 0 ? c.K1 : c.K2;
+    const cv::Mat& D = cam == 0 ? c.D1 : c.D2;
+    const auto [worst, mean] = distortion_error_px(Kt, Dt, K, D, rig.image_size, seen);
+    const auto [worst_none, mean_none] = distortion_error_px(Kt, Dt, Kt, none, rig.image_size, seen);
+    std::printf(
+        "camera %d: k1 %.4f (true %.4f), k2 %.4f (%.4f), p1 %.5f (%.5f), p2 %.5f (%.5f), k3 %.4f; "
+        "undistortion "
+        "off by %.3f px at most, %.3f px on average where the boards were (the distortion left out: %.2f, "
+        "%.2f)\n",
+        cam + 1, D.at<double>(0), Dt.at<double>(0), D.at<double>(1), Dt.at<double>(1), D.at<double>(2),
+        Dt.at<double>(2), D.at<double>(3), Dt.at<double>(3), D.at<double>(4), worst, mean, worst_none,
+        mean_none);
+    EXPECT_GT(worst_none, 2.0) << "the rig's distortion is large enough to matter";
+    // Measured (noise-free boards): at most 0.058 / 0.028 px, on average 0.019 / 0.009 px.
+    EXPECT_LT(worst, 0.1) << "camera " << cam + 1;
+    EXPECT_LT(mean, 0.04) << "camera " << cam + 1;
+    EXPECT_NEAR(D.at<double>(0), Dt.at<double>(0), 0.005) << "k1 of camera " << cam + 1;
+  }
+  EXPECT_LT(c.quality.rms_px, 0.3);
+  EXPECT_LT(cv::norm(c.T - rig.truth.T), 0.02 * cv::norm(rig.truth.T));
 }
 
 // chess_cornersN.dat: OpenCV FileStorage with isFound and corners (cols x rows of 2f).
