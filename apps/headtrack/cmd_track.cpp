@@ -288,7 +288,16 @@ void add_track_command(CLI::App& app) {
                   "The trained user; several (the user database): a list a,b,c or all (every profile in "
                   "--profiles): the tracker names which of them is in view (headtrack packet, poses "
                   "file's user column), and nobody for an untrained face")
-      ->required();
+      ->required()
+      ->check([](const std::string& spec) -> std::string {
+        if (spec == "all") return {};
+        try {
+          engine::flow::parse_user_list(spec);
+          return {};
+        } catch (const std::invalid_argument& e) {
+          return e.what();
+        }
+      });
   cmd->add_option("--profiles", a->profiles, "The profiles folder")->required();
   cmd->add_option("--poses", a->poses, "Write one row per frame to this CSV file");
   cmd->add_option(

@@ -3,6 +3,7 @@
 #include <fmt/format.h>
 
 #include <algorithm>
+#include <stdexcept>
 #include <utility>
 
 #include "engine/core/threading.hpp"
@@ -106,15 +107,24 @@ std::vector<std::string> session_users(const fs::path& profiles, const std::stri
                            "' holds no user's profile (train one first)");
     return users;
   }
+  try {
+    return parse_user_list(spec);
+  } catch (const std::invalid_argument& e) {
+    throw io::InputError("--user '" + spec + "': " + e.what());
+  }
+}
+
+std::vector<std::string> parse_user_list(const std::string& spec) {
+  std::vector<std::string> users;
   std::size_t i = 0;
   while (true) {
     const std::size_t j = std::min(spec.find(',', i), spec.size());
     const std::string name = spec.substr(i, j - i);
     if (!track::valid_user_name(name))
-      throw io::InputError("--user '" + spec + "': '" + name +
-                           "' is not a user name (letters, digits, '-', '_', '.'; a list is a,b,c)");
+      throw std::invalid_argument("'" + name.substr(0, 64) +
+                                  "' is not a user name (letters, digits, '-', '_', '.'; a list is a,b,c)");
     if (std::find(users.begin(), users.end(), name) != users.end())
-      throw io::InputError("--user '" + spec + "': '" + name + "' is named twice");
+      throw std::invalid_argument("'" + name + "' is named twice");
     users.push_back(name);
     if (j == spec.size()) break;
     i = j + 1;

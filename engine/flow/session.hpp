@@ -191,6 +191,11 @@ class Session {
 // `profiles` with a profile.yml, by name). Throws io::InputError naming the spec or the folder.
 std::vector<std::string> session_users(const std::filesystem::path& profiles, const std::string& spec);
 
+// The names of a list "a,b,c" (or one name), by its syntax alone: throws std::invalid_argument saying
+// which name is not one (empty, or characters outside letters, digits, '-', '_', '.') or is named twice.
+// For the command line's check of --user (a usage error), before any folder is read.
+std::vector<std::string> parse_user_list(const std::string& spec);
+
 // The region planner for a rig: its rectification maps (raw <-> rectified pixels) and the tracker's
 // disparity range; `lead_frames` frames ahead (those in flight).
 capture::RoiPlanner make_roi_planner(const track::Rig& rig, const track::TrackerConfig& config,

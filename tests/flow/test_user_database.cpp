@@ -10,6 +10,7 @@
 #include <fstream>
 #include <map>
 #include <sstream>
+#include <tuple>
 
 #include "headtrack/packet.hpp"
 #include "support/test_support.hpp"
@@ -171,11 +172,12 @@ TEST_F(UserDatabaseTest, AListNamesOnlyItsUsers) {
 }
 
 TEST_F(UserDatabaseTest, BadListsAreRefused) {
-  for (const auto& [users, says] :
-       {std::pair{"s11,,s12", "'' is not a user name"}, std::pair{"s11,s11", "'s11' is named twice"},
-        std::pair{"s11,nobody", "nobody"}}) {
+  // A list that is not one is a usage error (2); a user the folder does not hold, a run-time one (1).
+  for (const auto& [users, says, status] :
+       {std::tuple{"s11,,s12", "'' is not a user name", 2}, std::tuple{"s11,s11", "'s11' is named twice", 2},
+        std::tuple{"s11,nobody", "nobody", 1}}) {
     const Run run = track("untrained", users);
-    EXPECT_EQ(run.result.status, 1) << users << ": " << run.result.output;
+    EXPECT_EQ(run.result.status, status) << users << ": " << run.result.output;
     EXPECT_THAT(run.result.output, HasSubstr(says)) << users;
   }
   test::TempDir empty;
