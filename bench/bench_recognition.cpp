@@ -98,11 +98,10 @@ uint64_t recognize_camera(TimedFrames::Frame& f, size_t cam,
   return sink;
 }
 
-void bm_recognition(benchmark::State& state, int width, int threads, scan::SeedOrder order, bool polish) {
+void bm_recognition(benchmark::State& state, int width, int threads, scan::SeedOrder order) {
   TimedFrames& t = timed(width);
   scan::RecognitionParams params;
   params.order = order;
-  if (!polish) params.refine_polish = 0;
   size_t i = 0;
   for (auto _ : state) {
     TimedFrames::Frame& f = *t.frames[i++ % t.frames.size()];
@@ -194,16 +193,13 @@ std::string timing_table(const Collecting& c) {
 void hit_rate(int scenes) {
   sim::HardSceneMaker maker(g_sets, g_data);
   eval::RecognitionCheck check;
-  eval::CheckTally screened, unpolished, best_first;
+  eval::CheckTally screened, best_first;
   scan::RecognitionParams old;
   old.order = scan::SeedOrder::kBestFirst;
-  scan::RecognitionParams no_polish;
-  no_polish.refine_polish = 0;
   for (int i = 0; i < scenes; ++i) {
     const sim::HardScene s = maker.make(500000 + static_cast<uint64_t>(i));
     const eval::ExhaustiveResults ex = check.exhaustive(s);
     screened.add(s, check.check(s, scan::RecognitionParams{}, &ex));
-    unpolished.add(s, check.check(s, no_polish, &ex));
     best_first.add(s, check.check(s, old, &ex));
     if ((i + 1) % 50 == 0) fmt::print(stderr, "hit rate: {} of {} scenes\n", i + 1, scenes);
   }
@@ -212,10 +208,9 @@ void hit_rate(int scenes) {
       "500000-{}), {} camera images: the scan's best window over the three levels within 1 px (and at the "
       "same level) of the exhaustive scan's; the exhaustive best on the user: within w/10, h/10 of the "
       "user's true centre. CPU time: this thread, the three levels of one camera image.\n\n"
-      "**Screened scan (the default)**\n\n{}\n**The screened scan without the final polish (refine_polish "
-      "0, the default before it), the same scenes**\n\n{}\n**Best-first scan (the default before the "
-      "screened scan), the same scenes**\n\n{}\n",
-      scenes, 500000 + scenes - 1, 2 * scenes, screened.table(), unpolished.table(), best_first.table());
+      "**Screened scan (the default)**\n\n{}\n**Best-first scan (the previous default), the same "
+      "scenes**\n\n{}\n",
+      scenes, 500000 + scenes - 1, 2 * scenes, screened.table(), best_first.table());
   if (!screened.misses().empty()) {
     t += "Misses of the screened scan:\n\n";
     for (const auto& m : screened.misses()) t += "- " + m + "\n";
@@ -296,13 +291,11 @@ int main(int argc, char** argv) {
     for (const int width : {320, 640}) {
       const std::string size = fmt::format("{}x{}", width, width * 3 / 4);
       benchmark::RegisterBenchmark(("recognition/" + size + "/scan_1thread").c_str(), bm_recognition, width,
-                                   1, scan::SeedOrder::kScreened, true);
-      benchmark::RegisterBenchmark(("recognition/" + size + "/scan_without_polish_1thread").c_str(),
-                                   bm_recognition, width, 1, scan::SeedOrder::kScreened, false);
+                                   1, scan::SeedOrder::kScreened);
       benchmark::RegisterBenchmark(("recognition/" + size + "/best_first_scan_1thread").c_str(),
-                                   bm_recognition, width, 1, scan::SeedOrder::kBestFirst, true);
+                                   bm_recognition, width, 1, scan::SeedOrder::kBestFirst);
       benchmark::RegisterBenchmark(("recognition/" + size + "/scan_2threads").c_str(), bm_recognition, width,
-                                   2, scan::SeedOrder::kScreened, true);
+                                   2, scan::SeedOrder::kScreened);
       peers::CascadeOptions fast;
       fast.scale_factor = 1.2;
       fast.min_size = {36, 36};

@@ -2,7 +2,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <cstdlib>
 #include <opencv2/imgproc.hpp>
 
 #include "headtrack/kernels/ellipse.hpp"
@@ -578,25 +577,7 @@ void RecognitionScan::scan_screened(const cv::Mat& image, const net::SomBank& ba
     }
     const cv::Point step(std::max(1, static_cast<int>(std::lround(params.refine_step * xo_))),
                          std::max(1, static_cast<int>(std::lround(params.refine_step * yo_))));
-    const auto whole_bank = [&](cv::Point q, uint32_t b) { return sad_at(image, q, bank, bound(b)); };
-    Scored top = descend(from, step, whole_bank);
-    // The polish: the centres 2 to refine_polish pixels away (the descent saw those 1 away), a better one
-    // descended from again.
-    const int r = params.refine_polish;
-    for (int round = 0; round < 4 && r >= 2; ++round) {
-      Scored better_top = top;
-      for (int dy = -r; dy <= r; ++dy) {
-        for (int dx = -r; dx <= r; ++dx) {
-          if (std::max(std::abs(dx), std::abs(dy)) < 2) continue;
-          const cv::Point q{top.p.x + dx, top.p.y + dy};
-          if (!valid_.contains(q)) continue;
-          const uint32_t v = whole_bank(q, better_top.sad);
-          if (v < better_top.sad) better_top = {q, v};
-        }
-      }
-      if (better_top.p == top.p) break;
-      top = descend(better_top, {1, 1}, whole_bank);
-    }
+    descend(from, step, [&](cv::Point q, uint32_t b) { return sad_at(image, q, bank, bound(b)); });
   }
   stats_.refine = scorer_.evaluations() - before_climbs - stats_.climb;
 }

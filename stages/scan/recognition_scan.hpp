@@ -127,14 +127,6 @@ struct RecognitionParams {
   double refine_step = 0.5;
   // kScreened: the tops refined with the whole bank, best first.
   int screen_refine = 1;
-  // kScreened: after the refinement's descent, every centre 2 to this many pixels away (Chebyshev; the
-  // 7x7 square less the 3x3 one for 3) is scored with the whole bank, and a better one descends again
-  // (at most 4 rounds); 0 or 1: none. The whole bank's SAD has near-equal minima a few pixels apart on
-  // one face, where the descent stops at the first. Measured in tests/scan (120 real-face frames at
-  // 320x240, seeds 1, 3, 4, 7): within 1 px of the exhaustive best in 96.7-98.3 % of frames, against
-  // 90.0-95.8 % without (seeds 1-8), at about 1.2x the evaluations (180 against 148 per frame); on the
-  // hard scenes' tune split 1.19x the evaluations and 1.28x the scan's CPU (both at 100 % there).
-  int refine_polish = 3;
   // kScreened: a window centre to descend from as well, at full resolution (the tracker's last known
   // face: a user lost for a moment is usually still near it); (-1, -1) for none.
   cv::Point hint{-1, -1};
