@@ -107,7 +107,7 @@ TEST(CalibrateRoom, PlacesTheSecondRigFromOneBoardBothSee) {
   const cv::Vec3d board_t = cv::Vec3d(180, 20, 850) - board_r * centre;
   // Each left camera's view: board -> rig (rectified) -> left camera (x_cam = R1^T x_rect).
   auto render = [&](const cv::Matx33d& r, const cv::Vec3d& t) {
-    return rig.render(rig.truth.K1, cv::Mat(r1.t() * r), cv::Mat(r1.t() * t));
+    return rig.render(rig.truth.K1, rig.truth.D1, cv::Mat(r1.t() * r), cv::Mat(r1.t() * t));
   };
   cv::imwrite((dir.path() / "a.png").string(), render(board_r, board_t));
   cv::imwrite((dir.path() / "b.png").string(),
