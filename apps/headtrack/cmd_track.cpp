@@ -106,10 +106,15 @@ void print_capture_report(const capture::CaptureStats& s) {
     if (c.refused_packets > 0)
       fmt::print("camera {}: {} stream packets refused (not from the camera, malformed, or no room)\n",
                  c.name, c.refused_packets);
-  for (const auto& c : s.cameras)
-    if (c.disconnects > 0 || !c.last_error.empty())
-      fmt::print("camera {}: {} disconnects, {} reconnects{}\n", c.name, c.disconnects, c.reconnects,
-                 c.last_error.empty() ? "" : ", last error: " + c.last_error);
+  for (const auto& c : s.cameras) {
+    if (c.disconnects == 0 && c.last_error.empty()) continue;
+    std::string causes;
+    for (const auto& [cause, n] : c.disconnects_by_cause)
+      causes += fmt::format("{}{} {}", causes.empty() ? " (" : ", ", cause, n);
+    fmt::print("camera {}: {} disconnects{}, {} reconnects{}\n", c.name, c.disconnects,
+               causes.empty() ? "" : causes + ")", c.reconnects,
+               c.last_error.empty() ? "" : ", last error: " + c.last_error);
+  }
 }
 
 void run_track(const TrackArgs& a) {

@@ -91,7 +91,10 @@ struct CameraStats {
   int64_t incomplete = 0;  // of those, with a buffer status other than success
   std::map<std::string, int64_t> incomplete_by_status;  // "missing_packets", "timeout", ...
   int64_t disconnects = 0;                              // times it was found lost
-  int64_t reconnects = 0;                               // times it came back after being lost
+  // Those by cause: "no frame for N ms" (silent), "control channel lost", or "error" (opening,
+  // configuring or streaming failed; last_error says the latest).
+  std::map<std::string, int64_t> disconnects_by_cause;
+  int64_t reconnects = 0;  // times it came back after being lost
   // Stream packets refused before they reached Aravis (capture/aravis/stream_guard.hpp): not from the
   // camera, malformed, or no room in the socket's buffer.
   int64_t refused_packets = 0;

@@ -1,12 +1,14 @@
 // Live capture end to end: `headtrack fake-cameras` processes serve a recording as GigE Vision cameras
 // on 127.0.0.1 and 127.0.0.2 inside a network namespace this test creates (and deletes); the Aravis
 // source captures them from inside it. Needs root for `ip netns add`; skips with a message otherwise.
+#include <fmt/format.h>
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
 #include <set>
 
 #include <chrono>
+#include <cmath>
 #include <memory>
 #include <optional>
 
@@ -439,7 +441,11 @@ TEST_F(LiveCapture, ARegionMoveIsAppliedWhileStreamingWithoutLosingFrames) {
     const auto stamps = read_until_regions(*src, to, 40, &mixed);
     ASSERT_FALSE(stamps.empty());
     // Every camera slot from the last pair before the move to the first one through the new regions was
-    // read as a pair (at most one lost per camera: two slots).
+    // read as a pair (at most one lost per camera: two slots), but for the slots that passed while this
+    // thread was held in set_rois: the offset writes are control round trips to the cameras, 0.5 ms on a
+    // quiet machine and 13-65 ms with the cameras' process starved (4 busy loops beside the test), and
+    // what arrives meanwhile goes stale (a live source keeps the newest pair). A move must not restart a
+    // camera (startup drops) or deliver a frame of the wrong size (bad format).
     const int64_t slots = (stamps.back() - stamp_before) / kPeriodNs;
     const int64_t lost = slots - static_cast<int64_t>(stamps.size());
     std::printf(
@@ -447,7 +453,21 @@ TEST_F(LiveCapture, ARegionMoveIsAppliedWhileStreamingWithoutLosingFrames) {
         "moved), %lld slots lost, first new frame %.1f ms after the call\n",
         round, call_ms, stamps.size(), mixed, static_cast<long long>(lost),
         static_cast<double>(stamps.back() - asked_at) / 1e6);
-    EXPECT_LE(lost, 2) << "frames lost across the move";
+    const auto now = src->stats();
+    std::string drops;
+    for (size_t k = 0; k < static_cast<size_t>(FrameDrop::kCount); ++k)
+      if (now.dropped[k] != before.dropped[k])
+        drops += fmt::format(" {} {}", frame_drop_name(static_cast<FrameDrop>(k)),
+                             now.dropped[k] - before.dropped[k]);
+    std::printf("  across it: received left %lld right %lld, dropped:%s\n",
+                static_cast<long long>(now.cameras[0].received - before.cameras[0].received),
+                static_cast<long long>(now.cameras[1].received - before.cameras[1].received),
+                drops.empty() ? " none" : drops.c_str());
+    const int64_t held_slots =
+        static_cast<int64_t>(std::ceil(call_ms * 1e6 / static_cast<double>(kPeriodNs)));
+    EXPECT_LE(lost, 2 + held_slots) << "frames lost across the move";
+    EXPECT_EQ(now.dropped_for(FrameDrop::kStartup), before.dropped_for(FrameDrop::kStartup));
+    EXPECT_EQ(now.dropped_for(FrameDrop::kBadFormat), before.dropped_for(FrameDrop::kBadFormat));
     // The frames the cameras filled after the move carry the new offsets: through the old regions came
     // only frames filled before it, which wait in the streams' buffers (options().buffers per camera),
     // the one being filled and one the pairer holds. Counted in frames, not in host time (a loaded
@@ -722,6 +742,11 @@ TEST_F(LiveCapture, ACameraThatDisappearsIsReportedAndReconnected) {
   auto s = src->stats();
   EXPECT_EQ(s.cameras[0].disconnects, 1);
   EXPECT_FALSE(s.cameras[0].last_error.empty());
+  // Killed, it fell silent or its control channel broke: one of the named causes, not an error.
+  ASSERT_EQ(s.cameras[0].disconnects_by_cause.size(), 1U);
+  const auto& [cause, times] = *s.cameras[0].disconnects_by_cause.begin();
+  EXPECT_EQ(times, 1);
+  EXPECT_TRUE(cause == "control channel lost" || cause == "no frame for 300 ms") << cause;
   EXPECT_TRUE(s.cameras[1].connected);
   // While it is away nothing pairs: the right camera's frames are counted as partner_lost.
   const int64_t paired_before = s.paired;

@@ -27,6 +27,8 @@ void AravisSource::mark_lost(Side side, const std::string& why) {
   c.close(false);
   c.stats->connected = false;
   c.stats->disconnects++;
+  const bool named = why == "control channel lost" || why.rfind("no frame for ", 0) == 0;
+  c.stats->disconnects_by_cause[named ? why : "error"]++;
   c.stats->last_error = why;
   c.last_attempt_ns = steady_ns();
   trigger_outstanding_ = false;
