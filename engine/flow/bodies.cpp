@@ -4,6 +4,7 @@
 #include <chrono>
 
 #include "engine/core/threading.hpp"
+#include "engine/flow/frame_tap.hpp"
 #include "engine/flow/region_feedback.hpp"
 
 namespace headtrack::engine::flow {
@@ -140,6 +141,7 @@ RunStats run_serial(io::FrameSource& source, track::Rig& rig, track::Tracker& tr
   FrameWork w;
   const auto start = std::chrono::steady_clock::now();
   while ((max_frames < 0 || stats.frames < max_frames) && capture(source, w)) {
+    if (outputs.tap != nullptr) outputs.tap->on_read(w);
     const auto plan = tracker.plan(w.info.frame_id);  // window-only while tracking
     front_end(*rig.left, true, w, plan ? &plan->left : nullptr);
     front_end(*rig.right, false, w, plan ? &plan->right : nullptr);

@@ -17,6 +17,10 @@ class FrameTap {
   virtual ~FrameTap() = default;
   // Every frame that went through, in frame order; `last`: the input's last frame (a recording).
   virtual void on_frame(const FrameWork& w, bool last) noexcept = 0;
+  // Every pair as it is read, before the head of the graph admits or drops it (w holds its raw images
+  // and its record up to the capture stage's end); the reading thread, in frame order. It must cost no
+  // more than a few microseconds: the next pair waits. Default: nothing.
+  virtual void on_read(const FrameWork& /*w*/) noexcept {}
   // A frame dropped at the head of the graph (live), with its reason; the reading thread.
   virtual void on_drop(DropReason reason) noexcept = 0;
   // The run ended (after the last on_frame).

@@ -89,6 +89,7 @@ class Capture {
       free_.try_push(s);
       return nullptr;
     }
+    if (outputs_.tap != nullptr) outputs_.tap->on_read(s->w);
     ++read_;
     return admit(s);
   }
@@ -100,6 +101,7 @@ class Capture {
       done_ = true;
       return nullptr;
     }
+    if (outputs_.tap != nullptr) outputs_.tap->on_read(incoming_);
     ++read_;
     Slot* s = nullptr;
     if (!free_.try_pop(s)) {

@@ -36,11 +36,21 @@ Address parse_address(const std::string& text) {
   return a;
 }
 
+std::string_view Backend::page() {
+  return page_html();
+}
+std::optional<std::string> Backend::probe_wait(int64_t, std::chrono::milliseconds) {
+  return std::nullopt;
+}
+bool Backend::probe_shown(int64_t) {
+  return false;
+}
+
 namespace {
 
-int64_t frame_param(const httplib::Request& req) {
-  if (!req.has_param("frame")) return -1;
-  const std::string v = req.get_param_value("frame");
+int64_t frame_param(const httplib::Request& req, const char* name = "frame") {
+  if (!req.has_param(name)) return -1;
+  const std::string v = req.get_param_value(name);
   int64_t f = -1;
   const auto [end, ec] = std::from_chars(v.data(), v.data() + v.size(), f);
   if (ec != std::errc() || end != v.data() + v.size() || f < 0) return -2;  // refused below
@@ -107,8 +117,40 @@ void Server::routes() {
     }
     return httplib::Server::HandlerResponse::Unhandled;
   });
-  http_->Get("/", [](const httplib::Request&, httplib::Response& res) {
-    res.set_content(std::string(page_html()), "text/html; charset=utf-8");
+  http_->Get("/", [this](const httplib::Request&, httplib::Response& res) {
+    no_cache(res);
+    res.set_content(std::string(backend_.page()), "text/html; charset=utf-8");
+  });
+  http_->Get("/api/probe", [this](const httplib::Request& req, httplib::Response& res) {
+    no_cache(res);
+    const int64_t after = frame_param(req, "after");
+    if (after < -1) {
+      res.status = 400;
+      res.set_content("after must be a flip number\n", "text/plain");
+      return;
+    }
+    auto s = backend_.probe_wait(after, std::chrono::milliseconds(stopping_.load() ? 0 : 1000));
+    if (!s) {
+      res.status = 404;
+      res.set_content("no latency probe here\n", "text/plain");
+      return;
+    }
+    res.set_content(*s, "application/json");
+  });
+  http_->Post("/api/probe/shown", [this](const httplib::Request& req, httplib::Response& res) {
+    no_cache(res);
+    const int64_t flip = frame_param(req, "flip");
+    if (flip < 0) {
+      res.status = 400;
+      res.set_content("flip must be a flip number\n", "text/plain");
+      return;
+    }
+    if (!backend_.probe_shown(flip)) {
+      res.status = 404;
+      res.set_content("no latency probe here\n", "text/plain");
+      return;
+    }
+    res.status = 204;
   });
   http_->Get("/api/info", [this](const httplib::Request&, httplib::Response& res) {
     no_cache(res);

@@ -10,6 +10,9 @@
 //   GET /api/right.jpg[?frame=N]
 //   GET /stream/left.mjpg       live: the images as they come, multipart/x-mixed-replace (MJPEG)
 //   GET /stream/right.mjpg
+//   GET /api/probe[?after=N]    the latency probe's square (probe_square.hpp): its flip and colour, once
+//                               it is past flip N (a long poll of up to 1 s); 404 from other backends
+//   POST /api/probe/shown?flip=N  the probe's page drew flip N
 //
 // The server's threads (its accepting thread and its pool) run at the lowest priority (nice 19), so
 // the page never takes a core from the tracker.
@@ -21,6 +24,7 @@
 #include <memory>
 #include <optional>
 #include <string>
+#include <string_view>
 #include <thread>
 
 #include "base/vocabulary.hpp"
@@ -50,6 +54,13 @@ class Backend {
   // Live: waits up to `timeout` for a frame newer than `after` and returns the newest's number (or
   // `after` when none came); a backend without a live stream returns nullopt (streams are refused).
   virtual std::optional<int64_t> wait_newer(int64_t after, std::chrono::milliseconds timeout) = 0;
+  // The page at "/" (default: the view's page, page.hpp).
+  virtual std::string_view page();
+  // The latency probe's square (probe_square.hpp): waits up to `timeout` for a flip after `after` and
+  // returns the square's state as JSON; nullopt from a backend that is not a probe (404).
+  virtual std::optional<std::string> probe_wait(int64_t after, std::chrono::milliseconds timeout);
+  // The probe's page drew flip `flip`; false from a backend that is not a probe (404).
+  virtual bool probe_shown(int64_t flip);
 };
 
 class Server {

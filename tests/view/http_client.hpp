@@ -41,6 +41,10 @@ class HttpSocket {
     const std::string req = "GET " + path + " HTTP/1.1\r\nHost: 127.0.0.1\r\nConnection: close\r\n\r\n";
     return ::send(fd_, req.data(), req.size(), MSG_NOSIGNAL) == static_cast<ssize_t>(req.size());
   }
+  // Sends `request` as it is (any method).
+  bool send_raw(const std::string& request) {
+    return ::send(fd_, request.data(), request.size(), MSG_NOSIGNAL) == static_cast<ssize_t>(request.size());
+  }
   // Reads until `data` holds at least n bytes (false at the end of the stream or a timeout).
   bool read_at_least(size_t n) {
     char buf[65536];

@@ -114,8 +114,10 @@ struct FakeCamera::Impl {
   uint64_t triggered = 0;  // frames sent in software-trigger mode (the fake camera's thread only)
   std::shared_ptr<TriggerMoments> moments;  // shared with the other cameras of this process, or null
   int realtime_priority = 0;
-  bool priority_set = false;         // the fake camera's thread only
-  uint64_t recording_period_ns = 0;  // 1 / FakeCameraOptions::fps: one recording frame
+  bool priority_set = false;                       // the fake camera's thread only
+  uint64_t recording_period_ns = 0;                // 1 / FakeCameraOptions::fps: one recording frame
+  std::function<void(int64_t, cv::Mat&)> content;  // FakeCameraOptions::content
+  cv::Mat drawn;                                   // what `content` drew (the fake camera's thread only)
 
   // Runs on the fake camera's thread for every frame it sends, before the packets go out.
   static void fill(ArvBuffer* buffer, void* data, guint32, guint32, ArvPixelFormat pixel_format) {
@@ -151,7 +153,8 @@ struct FakeCamera::Impl {
       arv_buffer_set_timestamp(buffer, start);
       index = static_cast<size_t>((start / self->recording_period_ns) % n);
     }
-    const cv::Mat& frame = loop[index];
+    if (self->content) self->content(static_cast<int64_t>(arv_buffer_get_timestamp(buffer)), self->drawn);
+    const cv::Mat& frame = self->content ? self->drawn : loop[index];
     const int x = arv_buffer_get_image_x(buffer), y = arv_buffer_get_image_y(buffer);
     const int w = arv_buffer_get_image_width(buffer), h = arv_buffer_get_image_height(buffer);
     // arv_buffer_get_data reports size 0 inside the callback (NOTES.md): the buffer holds w*h pixels.
@@ -202,6 +205,8 @@ FakeCamera::FakeCamera(FrameLoop frames, const std::string& address, const std::
   s.recording_period_ns = recording_period_ns(options.fps);
   s.moments = options.trigger_moments;
   const cv::Size size = s.frames->front().size();
+  s.content = options.content;
+  if (s.content) s.drawn = cv::Mat(size, CV_8UC1, cv::Scalar(0));
 
   if (options.without_mono8 || options.line_time_us > 0 || options.offsets_locked_while_streaming)
     s.genicam_file = write_genicam(options, serial);

@@ -33,6 +33,7 @@
 // offsets_locked_while_streaming describes the offsets as locked during acquisition instead.
 #pragma once
 
+#include <functional>
 #include <memory>
 #include <opencv2/core.hpp>
 #include <string>
@@ -57,6 +58,12 @@ struct FakeCameraOptions {
   bool offsets_locked_while_streaming = false;
   // Software trigger: the moments the cameras given this object share (null: each counts its own).
   std::shared_ptr<TriggerMoments> trigger_moments;
+  // Live content instead of the loop's frames (the loop's first frame then only gives the sensor size):
+  // called on the camera's thread for every frame it sends, as it fills the frame, with the frame's
+  // timestamp (CLOCK_REALTIME ns); it draws the whole sensor image (CV_8UC1, the loop's size) into
+  // `frame`. It must not block: it is the scene in front of the camera (e.g. a square that follows a
+  // latency probe's flips after a delay), sampled when the frame is taken. Empty: the loop.
+  std::function<void(int64_t stamp_ns, cv::Mat& frame)> content;
 };
 
 // Trigger moments for cameras serving a recording at `fps` (FakeCameraOptions::fps): frames they fill
