@@ -213,7 +213,8 @@ void add_latency_probe_command(CLI::App& app) {
   cmd->add_option("--fps", a->fps, "Frame rate the cameras are set to (default 200)")
       ->check(CLI::Range(0.1, 100000.0));
   cmd->add_option("--realtime", a->realtime,
-                  "Run the threads that receive and read the frames SCHED_FIFO at this priority (1-99; root)")
+                  "Run the threads that receive and read the frames SCHED_FIFO at this priority, the graph's "
+                  "workers one below (1-99; root), as track --realtime does")
       ->check(CLI::Range(1, 99));
   cmd->add_option("--udp", a->udp, "Where the opentrack packet goes (HOST:PORT)")->capture_default_str();
   cmd->add_option("--udp-headtrack", a->udp_headtrack, "Where the headtrack packet goes (default: port + 1)");
