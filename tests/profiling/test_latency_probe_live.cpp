@@ -117,7 +117,8 @@ class LatencyProbeLive : public ::testing::Test {
   }
 
   // Two fake cameras drawing `square`, the session as `latency-probe` builds it, and the probe.
-  ProbeReport run(DelayedSquare& square, ProbeOptions o, test::UdpSink& opentrack, test::UdpSink& headtrack) {
+  ProbeReport run(DelayedSquare& square, const ProbeOptions& o, test::UdpSink& opentrack,
+                  test::UdpSink& headtrack) {
     capture::FakeCameraOptions fo;
     fo.fps = kFps;
     // The camera is the world: SCHED_FIFO (root, as the namespace needs), so its frames are taken on time

@@ -46,6 +46,7 @@ TEST(ProbePage, TheBrowserTakesEachFlipAndReportsDrawingIt) {
                                    "--user-data-dir=" + (tmp.path() / "profile").string(),
                                    square.url()};
   std::vector<char*> args;
+  args.reserve(argv.size() + 1);
   for (auto& a : argv) args.push_back(a.data());
   args.push_back(nullptr);
   posix_spawn_file_actions_t actions;
