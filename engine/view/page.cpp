@@ -30,6 +30,11 @@ constexpr std::string_view kPage = R"PAGE(<!DOCTYPE html>
   #review { width: 100%; display: none; gap: 10px; align-items: center; }
   #slider { flex: 1; }
   .key span { display: inline-block; width: 10px; height: 10px; margin: 0 4px 0 10px; }
+  #trainpanel { display: none; min-width: 320px; }
+  .prog { position: relative; width: 320px; height: 16px; background: rgb(50,54,60); margin: 4px 0 8px; }
+  .prog div { position: absolute; left: 0; top: 0; bottom: 0; background: rgb(80,160,220); }
+  #badge.recording { background: rgb(170,40,40); } #badge.training { background: rgb(30,110,160); }
+  #badge.done { background: rgb(30,130,60); }
 </style>
 </head>
 <body>
@@ -52,6 +57,14 @@ constexpr std::string_view kPage = R"PAGE(<!DOCTYPE html>
       <span id="truthkey" style="background:#ff00ff;display:none"></span></div>
     <div id="counts"></div>
     <table id="latency"></table>
+  </div>
+  <div class="panel" id="trainpanel">
+    <div>training <b id="tphase">-</b></div>
+    <div id="tcount"></div><div id="tmsg"></div>
+    <div>recorded <b id="trecorded">-</b></div><div class="prog"><div id="precbar"></div></div>
+    <div>trained <b id="ttrain">-</b></div><div class="prog"><div id="ptrainbar"></div></div>
+    <div class="key"><span style="background:#00ff00"></span>face window<span style="background:#ffff00"></span>ellipse
+      (the seed of training while recording; the face the training follows while training)</div>
   </div>
   <div class="panel plots"><div>top view (x, z)</div><canvas id="top" width="300" height="260"></canvas>
     <div>side view (z, y)</div><canvas id="sidev" width="300" height="200"></canvas></div>
@@ -220,8 +233,51 @@ function step() {
   review().then(() => setTimeout(step, Math.max(1, 1000 / Math.min(info.fps || 30, 30))));
 }
 
+// Training (`train --view`): the frames being recorded or trained on, the ellipse, the progress.
+async function training() {
+  try {
+    const r = await fetch("/api/state", { cache: "no-store" });
+    if (r.ok) {
+      const s = await r.json(), t = s.training;
+      if (s.seq !== shown) {
+        const [l, rr] = await Promise.all([loadImage("/api/left.jpg?frame=" + s.seq), loadImage("/api/right.jpg?frame=" + s.seq)]);
+        for (const [c, img, b] of [[$("left"), l, s.left_box], [$("right"), rr, s.right_box]]) {
+          drawCamera(c, img, { face_box: b }, !!b, false, null);
+        }
+        shown = s.seq;
+      }
+      const badge = $("badge");
+      badge.textContent = t.phase; badge.className = t.phase === "failed" ? "lost" : t.phase;
+      $("tphase").textContent = t.phase + (t.step ? " (" + t.step + ")" : "");
+      $("tcount").textContent = t.phase === "countdown" && t.countdown_s !== null ?
+          "recording starts in " + t.countdown_s.toFixed(1) + " s: keep your face in the ellipse, then move slowly" :
+          t.phase === "recording" ? "move your head slowly through the poses you will use" : "";
+      $("tmsg").textContent = t.message;
+      $("trecorded").textContent = info.cameras ? `${t.recorded} / ${t.frames} frames` : "(a recording)";
+      $("precbar").style.width = (info.cameras && t.frames ? Math.min(1, t.recorded / t.frames) * 100 : 0) + "%";
+      $("ttrain").textContent = `${t.trained} / ${t.frames} frames` + (t.step && t.step !== "frames" ? ", " + t.step : "");
+      const banks = t.step === "left banks" ? 0.05 : t.step === "right banks" || t.phase === "done" ? 0.1 : 0;
+      $("ptrainbar").style.width = (t.frames ? (0.9 * Math.min(1, t.trained / t.frames) + banks) * 100 : 0) + "%";
+      document.body.dataset.phase = t.phase; document.body.dataset.frame = s.seq;
+      $("line").textContent = "";
+    } else {
+      $("line").textContent = "waiting for the cameras";
+    }
+  } catch (e) {
+    $("line").textContent = "no answer from headtrack (" + e + ")";
+  }
+  setTimeout(training, 100);
+}
+
 async function main() {
   info = await (await fetch("/api/info")).json();
+  if (info.mode === "train") {
+    $("source").textContent = info.source + (info.user ? " \u2014 training " + info.user : "");
+    $("status").style.display = "none"; document.querySelector(".plots").style.display = "none";
+    $("trainpanel").style.display = "block";
+    training();
+    return;
+  }
   $("source").textContent = info.source + (info.user ? " \u2014 user " + info.user : "");
   if (info.truth) { $("truthkey").style.display = ""; $("truthkey").insertAdjacentText("afterend", "truth"); }
   if (info.mode === "review") {

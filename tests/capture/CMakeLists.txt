@@ -19,3 +19,12 @@ if(HEADTRACK_WITH_ARAVIS)
   target_compile_definitions(test_live_track PRIVATE HEADTRACK_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
   add_dependencies(test_live_track headtrack)
 endif()
+if(HEADTRACK_WITH_ARAVIS)
+  # Training from live cameras end to end (train --input aravis:... --view --keep-recording): fake cameras
+  # at 25 fps serving a simulated training recording, the training page over HTTP, Ctrl-C; about 30 s.
+  # Skips without root (a network namespace) or the shared data (a real face).
+  headtrack_add_test(test_live_train SOURCES test_live_train.cpp LIBS headtrack::stages LABELS integration
+                     TIMEOUT 300)
+  target_compile_definitions(test_live_train PRIVATE HEADTRACK_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  add_dependencies(test_live_train headtrack)
+endif()
