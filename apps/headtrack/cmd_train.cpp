@@ -4,7 +4,9 @@
 // seeds training and the progress (engine/view/training_view.hpp).
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <ctime>
 #include <optional>
@@ -93,6 +95,18 @@ class HeldFrames final : public io::FrameSource {
     info_.push_back(info);
   }
   int count() const { return static_cast<int>(info_.size()); }
+  // Camera frames that came between the pairs held and were not taken (gaps in the left camera's
+  // timestamps longer than a period of `fps`): the machine was too busy to take every frame.
+  int64_t missed(double fps) const {
+    if (!(fps > 0)) return 0;
+    const double period = 1e9 / fps;
+    int64_t n = 0;
+    for (size_t i = 1; i < info_.size(); ++i) {
+      const double gap = static_cast<double>(info_[i].left_timestamp_ns - info_[i - 1].left_timestamp_ns);
+      n += std::max<int64_t>(0, std::llround(gap / period) - 1);
+    }
+    return n;
+  }
   const cv::Mat& left(int i) const { return left_[static_cast<size_t>(i)]; }
   const cv::Mat& right(int i) const { return right_[static_cast<size_t>(i)]; }
   const io::FrameInfo& info(int i) const { return info_[static_cast<size_t>(i)]; }
@@ -419,9 +433,12 @@ void run_train(const TrainArgs& a, const CLI::App& cmd) {
     int64_t dropped = 0;
     for (const int64_t d : cs.dropped) dropped += d;
     const int n = recorded.frames->count();
-    fmt::print("recorded {} frames of {}x{} in {:.2f} s ({:.1f} fps) from {}\n", n, in.source->size().width,
-               in.source->size().height, recorded.seconds,
-               recorded.seconds > 0 ? (n - 1) / recorded.seconds : 0.0, in.source->describe());
+    fmt::print(
+        "recorded {} frames of {}x{} in {:.2f} s ({:.1f} fps) from {}; {} camera frames between them not "
+        "taken\n",
+        n, in.source->size().width, in.source->size().height, recorded.seconds,
+        recorded.seconds > 0 ? (n - 1) / recorded.seconds : 0.0, in.source->describe(),
+        recorded.frames->missed(recorded.frames->fps()));
     fmt::print(
         "capture: {} pairs made and {} camera frames dropped since the cameras opened (the newest pair is "
         "taken, older ones dropped, while the face is looked for)\n",

@@ -11,6 +11,7 @@
 // the live recording starts, the face moves continuously (a recording played in a plain loop jumps back
 // at its end).
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <chrono>
 #include <csignal>
@@ -18,7 +19,10 @@
 #include <regex>
 #include <thread>
 
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
 #include "../view/http_client.hpp"
+
 #include "eval/evaluation.hpp"
 #include "eval/truth.hpp"
 #include "io/recording.hpp"
@@ -92,10 +96,29 @@ std::string read_file(const fs::path& p) {
   return {std::istreambuf_iterator<char>(in), {}};
 }
 
+// A screenshot of the page in headless Chromium (Debian's chromium); empty when it is not installed.
+cv::Mat screenshot(const std::string& url, const fs::path& file, const fs::path& profile) {
+  if (::access("/usr/bin/chromium", X_OK) != 0) return {};
+  const auto r = headtrack::test::run_command(
+      "timeout 180 /usr/bin/chromium --headless --no-sandbox --disable-gpu --hide-scrollbars "
+      "--force-device-scale-factor=1 --window-size=1320,760 --virtual-time-budget=3000 --user-data-dir=" +
+      q(profile) + " --screenshot=" + q(file) + " '" + url + "' 2>&1");
+  EXPECT_TRUE(fs::exists(file)) << r.output;
+  return cv::imread(file.string(), cv::IMREAD_COLOR);
+}
+
+// The bounding box of the pixels of exactly this colour (BGR) inside `area`.
+cv::Rect pixels_of(const cv::Mat& shot, cv::Vec3b bgr, cv::Rect area) {
+  cv::Mat mask;
+  cv::inRange(shot(area), cv::Scalar(bgr[0], bgr[1], bgr[2]), cv::Scalar(bgr[0], bgr[1], bgr[2]), mask);
+  const cv::Rect r = cv::boundingRect(mask);
+  return r.area() == 0 ? r : r + area.tl();
+}
+
 // The tracker performance rate (thesis 5.3.4: correct locks in target-visible frames) of a profile on
-// the test recording, and its median 3D error.
+// the test recording, its correct-lock rate and its median 3D error.
 struct Tracking {
-  double performance = 0, error_mm = 0;
+  double performance = 0, correct_lock_rate = 0, error_mm = 0;
 };
 
 class LiveTrain : public ::testing::Test {
@@ -112,11 +135,15 @@ class LiveTrain : public ::testing::Test {
     const std::string scene = " --background middlebury:cones --at 150,0,1100 --fps " + std::to_string(kFps);
     run(bin() + " simulate --out " + q(d / "train") + " --target video --trajectory training --frames " +
         std::to_string(kTrainFrames) + scene + " --frame-format pgm --seed 1");
-    // The test recording before a plain background: the 3D error then measures the profile, not the
-    // stereo matcher's trouble with the auto ellipse's window, taller than the face, over a near scene.
+    // The test recording: the same user before the same scene, moving across and in depth (the face in
+    // both views throughout, so the 3D error measures every frame), with sensor noise.
+    {
+      std::ofstream csv(d / "test.csv");
+      csv << "frame,x_mm,y_mm,z_mm\n0,60,-40,1050\n50,250,40,1000\n99,100,0,1100\n";
+    }
     run(bin() + " simulate --out " + q(d / "test") +
-        " --target video:600 --trajectory sweep-x --frames 100 --at 150,0,1100 --fps " +
-        std::to_string(kFps) + " --seed 5");
+        " --target video:600 --trajectory csv:" + q(d / "test.csv") +
+        " --frames 100 --background middlebury:cones --noise 1 --fps " + std::to_string(kFps) + " --seed 5");
     fs::create_directories(d / "logs");
     // The loop the cameras serve: frames 0..N-1, then N-2..1.
     {
@@ -199,6 +226,7 @@ class LiveTrain : public ::testing::Test {
     const eval::Evaluation e = eval::evaluate(truth, p.poses, &labels);
     Tracking t;
     t.performance = e.tracker_performance.value_or(0);
+    t.correct_lock_rate = e.correct_lock_rate.value_or(0);
     t.error_mm = eval::position_error(truth, p.poses, e).median_mm;
     std::printf("%s: tracker performance %.3f (%d correct of %d visible), 3D error median %.1f mm\n",
                 user.c_str(), t.performance, e.correct_visible, e.target_visible, t.error_mm);
@@ -261,6 +289,21 @@ TEST_F(LiveTrain, RecordsTrainsAndShowsItOnThePage) {
   EXPECT_EQ(json_int(done, "trained"), kTrainFrames);
   EXPECT_NE(done.find("\"finished\":true"), std::string::npos) << done;
   EXPECT_NE(json_text(done, "message").find((d / "prof" / "live").string()), std::string::npos) << done;
+  // The page in a browser: both camera images in their frames, the face window drawn in the left one.
+  const cv::Mat shot = screenshot("http://127.0.0.1:" + std::to_string(port) + "/", d / "logs" / "train.png",
+                                  d / "logs" / "chrome");
+  if (shot.empty()) {
+    std::printf("chromium is not installed (Debian: apt-get install chromium): no screenshot of the page\n");
+  } else {
+    const cv::Rect left = pixels_of(shot, {140, 90, 70}, {0, 0, shot.cols, shot.rows});
+    const cv::Rect right = pixels_of(shot, {90, 140, 70}, {0, 0, shot.cols, shot.rows});
+    EXPECT_EQ(left.size(), cv::Size(324, 244)) << "the left image's frame (320x240 and 2 px around)";
+    EXPECT_EQ(right.size(), cv::Size(324, 244)) << "the right image's frame";
+    if (left.area() > 0) {
+      const cv::Rect face = pixels_of(shot, {0, 255, 0}, left);
+      EXPECT_GT(face.area(), 0) << "no face window drawn in the left image";
+    }
+  }
   EXPECT_EQ(train->stop(SIGINT), 130) << "the page stays up until Ctrl-C: " << train->output();
   const std::string out = train->output();
   EXPECT_NE(out.find("recorded " + std::to_string(kTrainFrames) + " frames"), std::string::npos) << out;
@@ -288,7 +331,8 @@ TEST_F(LiveTrain, RecordsTrainsAndShowsItOnThePage) {
   const Tracking direct = track_with("direct");
   EXPECT_GT(direct.performance, 0.5) << "the direct profile tracks (else the comparison says nothing)";
   EXPECT_GE(live.performance, direct.performance - 0.1);
-  EXPECT_LE(live.error_mm, direct.error_mm * 1.5 + 10);
+  EXPECT_GE(live.correct_lock_rate, direct.correct_lock_rate - 0.1);
+  EXPECT_LE(live.error_mm, direct.error_mm * 1.5 + 5);
 }
 
 TEST_F(LiveTrain, CtrlCWhileRecordingLeavesNoProfileAndNoRecording) {
