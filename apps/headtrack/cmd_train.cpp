@@ -8,7 +8,6 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
-#include <ctime>
 #include <optional>
 
 #include <opencv2/imgproc.hpp>
@@ -132,15 +131,6 @@ class HeldFrames final : public io::FrameSource {
   size_t next_ = 0;
 };
 
-std::string utc_now() {
-  const std::time_t t = std::time(nullptr);
-  std::tm tm{};
-  gmtime_r(&t, &tm);
-  char buf[32];
-  std::strftime(buf, sizeof buf, "%Y-%m-%dT%H:%M:%SZ", &tm);
-  return buf;
-}
-
 // What the training page is shown, and how.
 struct Page {
   engine::view::TrainingView* view = nullptr;
@@ -232,9 +222,9 @@ LiveFrames record_live(const TrainArgs& a, const input::Input& in, track::Rig& r
     page.show_raw(rig, l, r);
   }
   LiveFrames out;
-  out.frames = std::make_unique<HeldFrames>(in.source->size(), in.live->current_fps(),
-                                            fmt::format("{} (live, {} frames recorded by train at {})",
-                                                        in.source->describe(), a.frames, utc_now()));
+  out.frames = std::make_unique<HeldFrames>(
+      in.source->size(), in.live->current_fps(),
+      fmt::format("{} (live, {} frames recorded by train)", in.source->describe(), a.frames));
   st.countdown_s = -1;
   st.message.clear();
   Clock::time_point first{};

@@ -15,7 +15,6 @@ namespace headtrack::engine::view {
 namespace {
 
 constexpr int kIndex = 3;
-constexpr size_t kPublishedKept = 4;
 
 // p50 and p99 (nearest rank) of the values, which it sorts; (-1, -1) when empty.
 std::pair<double, double> p50_p99(std::vector<float>& v) {
@@ -128,7 +127,7 @@ void LiveView::on_end() noexcept {
   // last as the run's end).
   std::lock_guard lock(mutex_);
   finished_.store(true);
-  if (!published_.empty() && all_published()) mark_finished(published_.back().state);
+  if (!published_.empty() && all_published()) mark_finished(published_.newest().state);
   published_cv_.notify_all();
 }
 
@@ -153,8 +152,7 @@ void LiveView::encoder() {
     std::lock_guard lock(mutex_);
     ++published_count_;
     if (finished_.load() && all_published()) mark_finished(out.state);
-    published_.push_back(std::move(out));
-    while (published_.size() > kPublishedKept) published_.pop_front();
+    published_.push(std::move(out));
     published_cv_.notify_all();
   }
 }
@@ -226,19 +224,12 @@ std::string LiveView::info_json() {
 
 std::optional<std::string> LiveView::state_json(int64_t seq) {
   std::lock_guard lock(mutex_);
-  if (published_.empty()) return std::nullopt;
-  for (const auto& p : published_)
-    if (p.seq == seq) return p.state;
-  return published_.back().state;
+  return published_.state(seq);
 }
 
 std::shared_ptr<const std::string> LiveView::jpeg(Side side, int64_t seq) {
   std::lock_guard lock(mutex_);
-  if (published_.empty()) return nullptr;
-  const Published* pick = &published_.back();
-  for (const auto& p : published_)
-    if (p.seq == seq) pick = &p;
-  return side == Side::kLeft ? pick->left : pick->right;
+  return published_.jpeg(side, seq);
 }
 
 std::optional<int64_t> LiveView::wait_newer(int64_t after, std::chrono::milliseconds timeout) {

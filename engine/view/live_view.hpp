@@ -23,6 +23,7 @@
 
 #include "engine/flow/bodies.hpp"
 #include "engine/flow/frame_tap.hpp"
+#include "engine/view/published.hpp"
 #include "engine/view/scene.hpp"
 #include "engine/view/server.hpp"
 
@@ -104,11 +105,6 @@ class LiveView final : public flow::FrameTap, public Backend {
     Ring<TrailPoint> trail;
     Ring<LatencyPoint> latency;
   };
-  struct Published {
-    int64_t seq = 0;
-    std::shared_ptr<const std::string> left, right;
-    std::string state;
-  };
 
   void encoder();
   // Every frame taken so far is published or was overwritten (with mutex_ held).
@@ -144,7 +140,7 @@ class LiveView final : public flow::FrameTap, public Backend {
   // The encoder's output, for the server.
   mutable std::mutex mutex_;
   std::condition_variable published_cv_;
-  std::deque<Published> published_;  // the last few, so a page's state and its images match
+  PublishedFrames published_;  // the last few, so a page's state and its images match
   int64_t published_count_ = 0;
   std::atomic<int64_t> overwritten_{0};  // taken, then replaced in the middle slot before the encoder
 

@@ -8,8 +8,6 @@ namespace headtrack::engine::view {
 
 namespace {
 
-constexpr size_t kPublishedKept = 4;
-
 std::string box_json(const std::optional<cv::Rect2d>& r) {
   if (!r) return "null";
   return fmt::format("[{:.1f},{:.1f},{:.1f},{:.1f}]", r->x, r->y, r->width, r->height);
@@ -121,8 +119,7 @@ void TrainingView::encoder() {
     }
     ++published_count_;
     ++handled_;
-    published_.push_back(std::move(out));
-    while (published_.size() > kPublishedKept) published_.pop_front();
+    published_.push(std::move(out));
     published_cv_.notify_all();
   }
 }
@@ -139,19 +136,12 @@ std::string TrainingView::state_of(const TrainingState& s, int64_t seq) const {
 
 std::optional<std::string> TrainingView::state_json(int64_t seq) {
   std::lock_guard lock(mutex_);
-  if (published_.empty()) return std::nullopt;
-  for (const auto& p : published_)
-    if (p.seq == seq) return p.state;
-  return published_.back().state;
+  return published_.state(seq);
 }
 
 std::shared_ptr<const std::string> TrainingView::jpeg(Side side, int64_t seq) {
   std::lock_guard lock(mutex_);
-  if (published_.empty()) return nullptr;
-  const Published* pick = &published_.back();
-  for (const auto& p : published_)
-    if (p.seq == seq) pick = &p;
-  return side == Side::kLeft ? pick->left : pick->right;
+  return published_.jpeg(side, seq);
 }
 
 std::optional<int64_t> TrainingView::wait_newer(int64_t after, std::chrono::milliseconds timeout) {

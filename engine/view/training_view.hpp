@@ -12,7 +12,6 @@
 
 #include <condition_variable>
 #include <cstdint>
-#include <deque>
 #include <memory>
 #include <mutex>
 #include <optional>
@@ -22,6 +21,7 @@
 #include <opencv2/core.hpp>
 
 #include "engine/view/live_view.hpp"
+#include "engine/view/published.hpp"
 #include "engine/view/scene.hpp"
 #include "engine/view/server.hpp"
 
@@ -68,11 +68,6 @@ class TrainingView final : public Backend {
   std::optional<int64_t> wait_newer(int64_t after, std::chrono::milliseconds timeout) override;
 
  private:
-  struct Published {
-    int64_t seq = 0;
-    std::shared_ptr<const std::string> left, right;
-    std::string state;
-  };
   void encoder();
   std::string state_of(const TrainingState& s, int64_t seq) const;
 
@@ -89,7 +84,7 @@ class TrainingView final : public Backend {
   TrainingState pending_state_;
   int64_t submitted_ = 0;  // updates handed to the encoder (published or replaced)
   int64_t handled_ = 0;    // of those, published or replaced by a newer one
-  std::deque<Published> published_;
+  PublishedFrames published_;
   int64_t published_count_ = 0;
   std::shared_ptr<const std::string> last_left_, last_right_;
 

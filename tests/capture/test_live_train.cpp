@@ -11,7 +11,6 @@
 // the live recording starts, the face moves continuously (a recording played in a plain loop jumps back
 // at its end).
 #include <gtest/gtest.h>
-#include <unistd.h>
 
 #include <chrono>
 #include <csignal>
@@ -21,6 +20,7 @@
 
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
+#include "../view/browser.hpp"
 #include "../view/http_client.hpp"
 
 #include "eval/evaluation.hpp"
@@ -94,25 +94,6 @@ std::string wait_state(Child& c, int port, Pred done, std::chrono::seconds timeo
 std::string read_file(const fs::path& p) {
   std::ifstream in(p, std::ios::binary);
   return {std::istreambuf_iterator<char>(in), {}};
-}
-
-// A screenshot of the page in headless Chromium (Debian's chromium); empty when it is not installed.
-cv::Mat screenshot(const std::string& url, const fs::path& file, const fs::path& profile) {
-  if (::access("/usr/bin/chromium", X_OK) != 0) return {};
-  const auto r = headtrack::test::run_command(
-      "timeout 180 /usr/bin/chromium --headless --no-sandbox --disable-gpu --hide-scrollbars "
-      "--force-device-scale-factor=1 --window-size=1320,760 --virtual-time-budget=3000 --user-data-dir=" +
-      q(profile) + " --screenshot=" + q(file) + " '" + url + "' 2>&1");
-  EXPECT_TRUE(fs::exists(file)) << r.output;
-  return cv::imread(file.string(), cv::IMREAD_COLOR);
-}
-
-// The bounding box of the pixels of exactly this colour (BGR) inside `area`.
-cv::Rect pixels_of(const cv::Mat& shot, cv::Vec3b bgr, cv::Rect area) {
-  cv::Mat mask;
-  cv::inRange(shot(area), cv::Scalar(bgr[0], bgr[1], bgr[2]), cv::Scalar(bgr[0], bgr[1], bgr[2]), mask);
-  const cv::Rect r = cv::boundingRect(mask);
-  return r.area() == 0 ? r : r + area.tl();
 }
 
 // The tracker performance rate (thesis 5.3.4: correct locks in target-visible frames) of a profile on
@@ -290,18 +271,21 @@ TEST_F(LiveTrain, RecordsTrainsAndShowsItOnThePage) {
   EXPECT_NE(done.find("\"finished\":true"), std::string::npos) << done;
   EXPECT_NE(json_text(done, "message").find((d / "prof" / "live").string()), std::string::npos) << done;
   // The page in a browser: both camera images in their frames, the face window drawn in the left one.
-  const cv::Mat shot = screenshot("http://127.0.0.1:" + std::to_string(port) + "/", d / "logs" / "train.png",
-                                  d / "logs" / "chrome");
-  if (shot.empty()) {
+  const auto chrome = headtrack::test::chromium();
+  if (!chrome) {
     std::printf("chromium is not installed (Debian: apt-get install chromium): no screenshot of the page\n");
   } else {
-    const cv::Rect left = pixels_of(shot, {140, 90, 70}, {0, 0, shot.cols, shot.rows});
-    const cv::Rect right = pixels_of(shot, {90, 140, 70}, {0, 0, shot.cols, shot.rows});
-    EXPECT_EQ(left.size(), cv::Size(324, 244)) << "the left image's frame (320x240 and 2 px around)";
-    EXPECT_EQ(right.size(), cv::Size(324, 244)) << "the right image's frame";
+    const cv::Mat shot =
+        headtrack::test::screenshot(*chrome, "http://127.0.0.1:" + std::to_string(port) + "/",
+                                    d / "logs" / "train.png", d / "logs" / "chrome");
+    ASSERT_FALSE(shot.empty());
+    const cv::Rect left = headtrack::test::camera_area(shot, Side::kLeft);
+    const cv::Rect right = headtrack::test::camera_area(shot, Side::kRight);
+    EXPECT_EQ(left.size(), cv::Size(320, 240)) << "the left image, in its frame";
+    EXPECT_EQ(right.size(), cv::Size(320, 240)) << "the right image, in its frame";
     if (left.area() > 0) {
-      const cv::Rect face = pixels_of(shot, {0, 255, 0}, left);
-      EXPECT_GT(face.area(), 0) << "no face window drawn in the left image";
+      EXPECT_GT(headtrack::test::pixels_of(shot, {0, 255, 0}, left).area(), 0)
+          << "the face window is drawn in the left image";
     }
   }
   EXPECT_EQ(train->stop(SIGINT), 130) << "the page stays up until Ctrl-C: " << train->output();

@@ -19,6 +19,7 @@
 #include <string>
 #include <thread>
 
+#include "browser.hpp"
 #include "io/recording.hpp"
 #include "sim/blob_face.hpp"
 #include "sim/simulation.hpp"
@@ -29,6 +30,10 @@ namespace headtrack {
 namespace {
 
 namespace fs = std::filesystem;
+using test::camera_area;
+using test::chromium;
+using test::pixels_of;
+using test::screenshot;
 
 std::string q(const fs::path& p) {
   return "'" + p.string() + "'";
@@ -36,12 +41,6 @@ std::string q(const fs::path& p) {
 
 std::string bin() {
   return q(test::headtrack_binary());
-}
-
-std::optional<std::string> chromium() {
-  for (const char* c : {"/usr/bin/chromium", "/usr/bin/chromium-browser"})
-    if (::access(c, X_OK) == 0) return std::string(c);
-  return std::nullopt;
 }
 
 // A command in the background (its own process, its output to a file), ended with SIGINT.
@@ -107,34 +106,6 @@ int64_t json_int(const std::string& json, const std::string& key) {
   std::smatch m;
   if (!std::regex_search(json, m, std::regex("\"" + key + "\":(-?\\d+)"))) return -1;
   return std::stoll(m[1]);
-}
-
-cv::Mat screenshot(const std::string& chrome, const std::string& url, const fs::path& file,
-                   const fs::path& profile) {
-  fs::remove(file);
-  const auto r = test::run_command("timeout 180 " + chrome +
-                                   " --headless --no-sandbox --disable-gpu --hide-scrollbars "
-                                   "--force-device-scale-factor=1 --window-size=1320,760 "
-                                   "--virtual-time-budget=4000 --user-data-dir=" +
-                                   q(profile) + " --screenshot=" + q(file) + " '" + url + "'");
-  EXPECT_TRUE(fs::exists(file)) << r.output;
-  return cv::imread(file.string(), cv::IMREAD_COLOR);
-}
-
-// The bounding box of the pixels of exactly this colour (BGR) inside `area`; empty when none.
-cv::Rect pixels_of(const cv::Mat& shot, cv::Vec3b bgr, cv::Rect area) {
-  cv::Mat mask;
-  cv::inRange(shot(area), cv::Scalar(bgr[0], bgr[1], bgr[2]), cv::Scalar(bgr[0], bgr[1], bgr[2]), mask);
-  const cv::Rect r = cv::boundingRect(mask);
-  return r.area() == 0 ? r : r + area.tl();
-}
-
-// Where the page drew a camera's image: inside its 2-pixel frame of the page's colour for that camera.
-cv::Rect camera_area(const cv::Mat& shot, Side side) {
-  const cv::Vec3b frame = side == Side::kLeft ? cv::Vec3b(140, 90, 70) : cv::Vec3b(90, 140, 70);
-  const cv::Rect f = pixels_of(shot, frame, {0, 0, shot.cols, shot.rows});
-  if (f.area() == 0) return f;
-  return {f.x + 2, f.y + 2, f.width - 4, f.height - 4};
 }
 
 // Checks a screenshot of the page showing `frame` of `recording` with `pose` (from the poses file):
