@@ -21,7 +21,7 @@ if(HEADTRACK_WITH_ARAVIS)
 endif()
 if(HEADTRACK_WITH_ARAVIS)
   # Training from live cameras end to end (train --input aravis:... --view --keep-recording): fake cameras
-  # at 25 fps serving a simulated training recording, the training page over HTTP, Ctrl-C; about 30 s.
+  # at 25 fps serving a simulated training recording, the training page over HTTP and in Chromium, Ctrl-C; 30-60 s.
   # Skips without root (a network namespace) or the shared data (a real face).
   headtrack_add_test(test_live_train SOURCES test_live_train.cpp LIBS headtrack::stages LABELS integration
                      TIMEOUT 300)

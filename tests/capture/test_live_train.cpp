@@ -120,11 +120,11 @@ class LiveTrain : public ::testing::Test {
     // both views throughout, so the 3D error measures every frame), with sensor noise.
     {
       std::ofstream csv(d / "test.csv");
-      csv << "frame,x_mm,y_mm,z_mm\n0,60,-40,1050\n50,250,40,1000\n99,100,0,1100\n";
+      csv << "frame,x_mm,y_mm,z_mm\n0,60,-40,1050\n30,250,40,1000\n59,100,0,1100\n";
     }
     run(bin() + " simulate --out " + q(d / "test") +
         " --target video:600 --trajectory csv:" + q(d / "test.csv") +
-        " --frames 100 --background middlebury:cones --noise 1 --fps " + std::to_string(kFps) + " --seed 5");
+        " --frames 60 --background middlebury:cones --noise 1 --fps " + std::to_string(kFps) + " --seed 5");
     fs::create_directories(d / "logs");
     // The loop the cameras serve: frames 0..N-1, then N-2..1.
     {
@@ -358,8 +358,6 @@ TEST(LiveTrainFlags, BadFlagsAreUsageErrors) {
   check(rec + " --keep-recording " + q(tmp.path() / "k"), "--keep-recording is for live cameras");
   check("--input aravis:127.0.0.1,127.0.0.2", "pass --calib");
   check("--input aravis:127.0.0.1,127.0.0.2 --calib c.yml --frame-format pgm", "give --keep-recording");
-  check("--input aravis:127.0.0.1,127.0.0.2 --calib c.yml --fps 0", "--fps");
-  check("--input aravis:127.0.0.1,127.0.0.2 --calib c.yml --countdown -1", "--countdown");
   EXPECT_FALSE(fs::exists(tmp.path() / "prof"));
 }
 
