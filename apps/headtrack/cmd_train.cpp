@@ -395,7 +395,7 @@ void run_train(const TrainArgs& a, const CLI::App& cmd) {
       view =
           std::make_unique<engine::view::TrainingView>(engine::view::ViewOptions{view_at}, std::move(scene));
     } catch (const std::runtime_error& e) {
-      throw Error(std::string("--view ") + a.view + ": " + e.what());
+      throw Error(e.what());  // names --view and the address
     }
     page.view = view.get();
     fmt::print("view: the training page at {}\n", view->url());

@@ -25,7 +25,7 @@ engine::view::Address view_address(const std::string& value) {
   try {
     return engine::view::parse_address(value);
   } catch (const std::invalid_argument& e) {
-    throw Error(std::string("--view ") + e.what());
+    throw UsageError(std::string("--view ") + e.what());  // a malformed flag: exit 2
   }
 }
 

@@ -13,7 +13,7 @@ namespace headtrack::app {
 // explicit host, e.g. --view 0.0.0.0:8080).
 CLI::Option* add_view_option(CLI::App* cmd, std::string& view);
 
-// The address of a --view value; Error naming --view when it is malformed.
+// The address of a --view value; UsageError (exit 2) naming --view when it is malformed.
 engine::view::Address view_address(const std::string& value);
 
 // Prints `what` and the page's address, then waits for Ctrl-C or SIGTERM.

@@ -358,6 +358,7 @@ TEST(LiveTrainFlags, BadFlagsAreUsageErrors) {
   check(rec + " --keep-recording " + q(tmp.path() / "k"), "--keep-recording is for live cameras");
   check("--input aravis:127.0.0.1,127.0.0.2", "pass --calib");
   check("--input aravis:127.0.0.1,127.0.0.2 --calib c.yml --frame-format pgm", "give --keep-recording");
+  check("--input aravis:127.0.0.1,127.0.0.2 --calib c.yml --view 127.0.0.1:http", "--view");
   EXPECT_FALSE(fs::exists(tmp.path() / "prof"));
 }
 
