@@ -175,14 +175,18 @@ LiveFrames record_live(const TrainArgs& a, const input::Input& in, track::Rig& r
   cv::Mat l, r;
   io::FrameInfo info;
   Clock::time_point last_pair = Clock::now();
+  bool stalled = false;
   // The next pair; false after 100 ms without one (the page then says so after a second).
   const auto next = [&]() {
     throw_if_interrupted();
     if (in.live->poll(l, r, info, 100) == capture::LiveSource::PollResult::kPair) {
       last_pair = Clock::now();
+      if (stalled) page.state.message.clear();
+      stalled = false;
       return true;
     }
     if (Clock::now() - last_pair > std::chrono::seconds(1)) {
+      stalled = true;
       page.state.message =
           "no frames from the cameras for " + fmt::format("{:.0f}", seconds_since(last_pair)) + " s";
       page.update();
