@@ -60,3 +60,11 @@ target_link_libraries(bench_recognition PRIVATE benchmark::benchmark headtrack::
                                                 headtrack_warnings)
 target_include_directories(bench_recognition PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_compile_definitions(bench_recognition PRIVATE HEADTRACK_DATA_DEFAULT="${PROJECT_SOURCE_DIR}/../shared/data")
+
+# Several recognizers per side (issue 17 item 4): lock rate, first lock and recognition time with K = 1,
+# 2, 3 recognizer banks per side on the hard scenes.
+add_executable(bench_banks bench_banks.cpp)
+target_link_libraries(bench_banks PRIVATE benchmark::benchmark headtrack::stages headtrack::profiling fmt::fmt
+                                          headtrack_warnings)
+target_include_directories(bench_banks PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+target_compile_definitions(bench_banks PRIVATE HEADTRACK_DATA_DEFAULT="${PROJECT_SOURCE_DIR}/../shared/data")

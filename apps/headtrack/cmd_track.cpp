@@ -202,7 +202,10 @@ void run_track(const TrackArgs& a) {
              a.shading.empty() ? "" : ", shading " + a.shading);
   for (int i = 0; i < session->tracker().user_count(); ++i) {
     const track::Profile& u = session->tracker().user_profile(i);
-    log::debug("profile {} in {}: face {}x{}{}", u.user, a.profiles, u.face.width, u.face.height,
+    log::debug("profile {} in {}: face {}x{}{}{}", u.user, a.profiles, u.face.width, u.face.height,
+               u.bank_count() < 2 ? std::string()
+                                  : fmt::format(", {} recognizer banks ({})", u.bank_count(),
+                                                track::to_string(u.bank_split)),
                session->tracker().user_count() < 2
                    ? std::string()
                    : fmt::format("; its recognizer on the other users' faces: {:.3f} % left, {:.3f} % right",

@@ -24,7 +24,8 @@ namespace fs = std::filesystem;
 
 struct TrainArgs {
   std::string input, user, profiles, ellipse_left, ellipse_right, calib, shading, cascade;
-  std::string recognizer = "som", lamstar_window = "64x85";
+  std::string recognizer = "som", lamstar_window = "64x85", bank_split = "time";
+  int banks = 1;
   bool auto_ellipse = false;
   bool force = false;
   int frames = 512;
@@ -86,6 +87,14 @@ void run_train(const TrainArgs& a) {
   opt.user = a.user;
   opt.frames = a.frames;
   opt.seed = a.seed;
+  opt.banks = a.banks;
+  opt.bank_split = track::parse_bank_split(a.bank_split);  // CLI11 checked the spelling
+  if (a.banks > 1 && a.frames < a.banks * track::kMinBankFrames) {
+    throw UsageError(fmt::format("--banks {}: needs at least {} training frames ({} a bank), --frames is {}",
+                                 a.banks, a.banks * track::kMinBankFrames, track::kMinBankFrames, a.frames));
+  }
+  if (a.banks > 1 && a.recognizer == "lamstar")
+    throw UsageError("--banks K > 1 is for the SOM recognizers; --recognizer lamstar trains one detector");
   try {
     if (!a.ellipse_left.empty()) {
       opt.left = track::parse_ellipse(a.ellipse_left);
@@ -159,6 +168,17 @@ void run_train(const TrainArgs& a) {
   fmt::print(
       "first frame: face centre left ({},{}) right ({},{}) after the head tracker; {} corrections by it\n",
       p.first_left.x, p.first_left.y, p.first_right.x, p.first_right.y, p.corrections);
+  if (p.bank_count() > 1) {
+    std::string sizes = fmt::format("{}", p.bank0_frames);
+    for (const track::ExtraBank& b : p.extra_banks) sizes += fmt::format(", {}", b.frames);
+    fmt::print("{} recognizer banks per camera, parted by {}: {} frames\n", p.bank_count(),
+               track::to_string(p.bank_split), sizes);
+  }
+  if (a.banks > p.bank_count()) {
+    fmt::print(
+        "note: {} banks asked, {} made: the face windows fell into fewer clusters of at least {} frames\n",
+        a.banks, p.bank_count(), track::kMinBankFrames);
+  }
   if (lamstar_result) print_lamstar_report(*lamstar_result);
   fmt::print("profile: {}\n", (profiles / p.user).string());
 }
@@ -195,6 +215,18 @@ void add_train_command(CLI::App& app) {
   cmd->add_option(
          "--lamstar-window", a->lamstar_window,
          "The LAMSTAR detector's internal window WxH (thesis 6.9: 64x85); face windows are resized to it")
+      ->capture_default_str();
+  cmd->add_option("--banks", a->banks,
+                  "Recognizer banks per camera (thesis 7.2): K sets of the three networks, each trained from "
+                  "one part of the session (--bank-split); in tracking every bank of both cameras competes "
+                  "and the winning bank follows the face. 1: one set from the whole session")
+      ->default_val(1)
+      ->check(CLI::Range(1, track::kMaxBanks));
+  cmd->add_option("--bank-split", a->bank_split,
+                  "How --banks K parts the session: time (K consecutive stretches, e.g. a session that "
+                  "turns the head left, then centre, then right) or appearance (K clusters of the face "
+                  "windows, wherever in the session they are)")
+      ->check(CLI::IsMember({"time", "appearance"}))
       ->capture_default_str();
   cmd->add_flag("--force", a->force, "Replace an existing profile of the same user");
   cmd->callback([a] {

@@ -14,7 +14,10 @@ namespace headtrack::track {
 namespace fs = std::filesystem;
 namespace {
 
-constexpr int kProfileVersion = 1;
+// Version 1: one bank per camera. Version 2 (issue 17 item 4): several recognizer banks (extra_banks,
+// bank_split, bank0_frames). A one-bank profile is still written as version 1, which every headtrack
+// reads; version 2 is written only where it is needed, and a version 2 file must have its banks.
+constexpr int kProfileVersion = 2;
 constexpr size_t kRecognizerSize = 256;
 constexpr size_t kDetectorSize = 64;
 constexpr size_t kTrackerSize = 8;
@@ -32,7 +35,35 @@ constexpr BankFile kBanks[] = {{"recognizer", kRecognizerSize, &CameraNets::reco
                                {"detector", kDetectorSize, &CameraNets::detector},
                                {"tracker", kTrackerSize, &CameraNets::tracker}};
 
+std::string bank_file(int bank, const char* side, const char* name) {
+  return (bank == 0 ? std::string() : "bank" + std::to_string(bank) + "_") + side + "_" + name + ".png";
+}
+
 }  // namespace
+
+const char* to_string(BankSplit s) {
+  switch (s) {
+    case BankSplit::kNone:
+      return "none";
+    case BankSplit::kTime:
+      return "time";
+    case BankSplit::kAppearance:
+      return "appearance";
+  }
+  return "?";
+}
+
+BankSplit parse_bank_split(const std::string& text) {
+  if (text == "time") return BankSplit::kTime;
+  if (text == "appearance") return BankSplit::kAppearance;
+  throw std::invalid_argument("'" + text + "' is not a bank split (time or appearance)");
+}
+
+const CameraNets& Profile::nets(int bank, bool left_camera) const {
+  if (bank == 0) return left_camera ? left : right;
+  const ExtraBank& b = extra_banks.at(static_cast<size_t>(bank - 1));
+  return left_camera ? b.left : b.right;
+}
 
 bool RigId::matches(const RigId& o) const {
   auto close = [](double a, double b) {
@@ -61,15 +92,19 @@ void save_profile(const fs::path& profiles, const Profile& p,
   fs::create_directories(profiles, ec);
   if (ec) throw io::InputError("cannot create profiles folder " + q(profiles) + ": " + ec.message());
   try {
+    if (p.bank_count() > kMaxBanks)
+      throw io::InputError("profile of '" + p.user + "': " + std::to_string(p.bank_count()) +
+                           " recognizer banks, at most " + std::to_string(kMaxBanks));
     io::StagingFolder staging(profiles / p.user, /*overwrite=*/true);
-    for (const auto* side : {"left", "right"}) {
-      const CameraNets& nets = std::string(side) == "left" ? p.left : p.right;
-      for (const BankFile& b : kBanks) {
-        net::save_bank_image(staging.path() / (std::string(side) + "_" + b.name + ".png"), nets.*(b.bank));
+    for (int k = 0; k < p.bank_count(); ++k) {
+      for (const auto* side : {"left", "right"}) {
+        const CameraNets& nets = p.nets(k, std::string(side) == "left");
+        for (const BankFile& b : kBanks)
+          net::save_bank_image(staging.path() / bank_file(k, side, b.name), nets.*(b.bank));
       }
     }
     cv::FileStorage fsw(".yml", cv::FileStorage::WRITE | cv::FileStorage::MEMORY);
-    fsw << "version" << kProfileVersion << "user" << p.user;
+    fsw << "version" << (p.extra_banks.empty() ? 1 : kProfileVersion) << "user" << p.user;
     fsw << "face_width" << p.face.width << "face_height" << p.face.height;
     fsw << "image_width" << p.rig.image_size.width << "image_height" << p.rig.image_size.height;
     fsw << "focal_px" << p.rig.focal_px << "baseline_mm" << p.rig.baseline_mm;
@@ -86,6 +121,18 @@ void save_profile(const fs::path& profiles, const Profile& p,
         << "{";
     for (const BankFile& b : kBanks) fsw << b.name << static_cast<int>((p.left.*(b.bank)).count());
     fsw << "}";
+    if (!p.extra_banks.empty()) {
+      // Version 2: how the session was parted, bank 0's frames, and each further bank's sizes and frames.
+      fsw << "bank_split" << to_string(p.bank_split) << "bank0_frames" << p.bank0_frames;
+      fsw << "extra_banks"
+          << "[";
+      for (const ExtraBank& e : p.extra_banks) {
+        fsw << "{";
+        for (const BankFile& b : kBanks) fsw << b.name << static_cast<int>((e.left.*(b.bank)).count());
+        fsw << "frames" << e.frames << "}";
+      }
+      fsw << "]";
+    }
     io::write_file_atomically(staging.path() / "profile.yml", fsw.releaseAndGetString());
     if (extra) extra(staging.path());
     staging.commit();
@@ -110,10 +157,14 @@ Profile load_profile(const fs::path& profiles, const std::string& user, const st
   const io::YamlFile y(file, "profile");
   const cv::FileNode& root = y.root();
   const int64_t version = y.integer(root, "version", 0, INT32_MAX);
-  if (version != kProfileVersion) {
+  if (version < 1 || version > kProfileVersion) {
     throw io::InputError(q(file) + ": profile version " + std::to_string(version) +
-                         ", this headtrack reads " + std::to_string(kProfileVersion));
+                         ", this headtrack reads versions 1 to " + std::to_string(kProfileVersion));
   }
+  if (version == 1 && y.has(root, "extra_banks"))
+    y.fail("'extra_banks' needs version 2 (several recognizer banks)");
+  if (version == 2 && !y.has(root, "extra_banks"))
+    y.fail("profile version 2 needs 'extra_banks' (the further recognizer banks)");
   Profile p;
   p.user = y.text(root, "user");
   if (p.user != user)
@@ -164,14 +215,45 @@ Profile load_profile(const fs::path& profiles, const std::string& user, const st
                 "recognizer_confidence_max",
                 "detector_confidence_median",
                 "detector_confidence_max",
-                "banks"});
-  for (const auto* side : {"left", "right"}) {
-    CameraNets& nets = std::string(side) == "left" ? p.left : p.right;
-    for (const BankFile& b : kBanks) {
-      const auto count =
-          static_cast<size_t>(y.integer(banks, b.name, 1, static_cast<int64_t>(b.count), "banks"));
-      nets.*(b.bank) = net::load_bank_image(dir / (std::string(side) + "_" + b.name + ".png"), p.face.width,
-                                            p.face.height, count);
+                "banks",
+                "bank_split",
+                "bank0_frames",
+                "extra_banks"});
+  // The bank sizes of bank k (0: `banks`, else the k-th entry of extra_banks) and its images.
+  const auto load_bank = [&](int k, const cv::FileNode& sizes, const std::string& where, CameraNets& l,
+                             CameraNets& r) {
+    for (const auto* side : {"left", "right"}) {
+      CameraNets& nets = std::string(side) == "left" ? l : r;
+      for (const BankFile& b : kBanks) {
+        const auto count =
+            static_cast<size_t>(y.integer(sizes, b.name, 1, static_cast<int64_t>(b.count), where));
+        nets.*(b.bank) =
+            net::load_bank_image(dir / bank_file(k, side, b.name), p.face.width, p.face.height, count);
+      }
+    }
+  };
+  load_bank(0, banks, "banks", p.left, p.right);
+  p.bank0_frames = p.training_frames;
+  if (version >= 2) {
+    const std::string split = y.text(root, "bank_split");
+    try {
+      p.bank_split = parse_bank_split(split);
+    } catch (const std::invalid_argument& e) {
+      y.fail(std::string("'bank_split': ") + e.what());
+    }
+    p.bank0_frames = static_cast<int>(y.integer(root, "bank0_frames", 1, INT32_MAX));
+    const cv::FileNode extra = y.required(root, "extra_banks");
+    if (!extra.isSeq() || extra.size() < 1 || extra.size() > kMaxBanks - 1)
+      y.fail("'extra_banks' is not a list of 1 to " + std::to_string(kMaxBanks - 1) + " banks");
+    for (int k = 1; k <= static_cast<int>(extra.size()); ++k) {
+      const cv::FileNode e = extra[k - 1];
+      const std::string where = "extra_banks[" + std::to_string(k - 1) + "]";
+      if (!e.isMap()) y.fail("'" + where + "' is not a map of the bank sizes");
+      y.only(e, {"recognizer", "detector", "tracker", "frames"}, where);
+      ExtraBank b;
+      b.frames = static_cast<int>(y.integer(e, "frames", 1, INT32_MAX, where));
+      load_bank(k, e, where, b.left, b.right);
+      p.extra_banks.push_back(std::move(b));
     }
   }
   return p;

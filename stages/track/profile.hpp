@@ -2,6 +2,8 @@
 //   profile.yml                  user, face size, rig, thresholds, when and from what it was trained
 //   left_recognizer.png ... right_tracker.png   the three banks per camera as lossless grids of faces
 //                                (net/bank_image.hpp) that a person can look at
+//   bank1_left_recognizer.png ...                with several recognizer banks (`train --banks K`,
+//                                version 2), those of banks 1 .. K-1 (bank 0 is the files above)
 // Several users live side by side in one profiles folder (the thesis's "user database"). The
 // background snapshot of the scene (thesis 5.2 (6)) belongs to the rig, not to a user: it lives in
 // PROFILES/background/ (left.png, right.png, background.yml) and serves every user.
@@ -12,6 +14,7 @@
 #include <opencv2/core.hpp>
 #include <optional>
 #include <string>
+#include <vector>
 
 #include "net/som_bank.hpp"
 
@@ -36,6 +39,28 @@ struct RigId {
   std::string describe() const;
 };
 
+// Several recognizer banks per side (thesis 7.2; `train --banks K`): the profile's networks trained K
+// times, each time from one part of the training session (how it was parted: BankSplit), so that a
+// user whose looks change over the session (head turned left, centre, right; glasses on and off) has a
+// recognizer for each. In recognition every bank of every side competes (the lowest SAD wins); the
+// winning bank's detector and tracker then follow the face. Bank 0 is Profile::left/right.
+enum class BankSplit : uint8_t {
+  kNone,        // one bank from the whole session (today's profile)
+  kTime,        // K consecutive stretches of the session, equal in frames
+  kAppearance,  // K clusters of the face windows (k-means by SAD over both cameras' windows)
+};
+const char* to_string(BankSplit s);
+// "time" or "appearance"; std::invalid_argument on anything else.
+BankSplit parse_bank_split(const std::string& text);
+
+// The most recognizer banks a profile holds.
+inline constexpr int kMaxBanks = 8;
+
+struct ExtraBank {
+  CameraNets left, right;
+  int frames = 0;  // training frames (of both cameras) this bank was trained from
+};
+
 struct Profile {
   std::string user;
   cv::Size face;  // the trained face window w x h: the minimum face the tracker finds
@@ -50,7 +75,15 @@ struct Profile {
   // confidence (thesis percent) on the training vectors themselves, median and maximum.
   double recognizer_confidence_median = 0, recognizer_confidence_max = 0;
   double detector_confidence_median = 0, detector_confidence_max = 0;
-  CameraNets left, right;
+  CameraNets left, right;  // bank 0
+  // Banks 1 .. K-1 (empty: one bank, today's profile). bank0_frames: the frames bank 0 was trained from
+  // (training_frames with one bank).
+  std::vector<ExtraBank> extra_banks;
+  BankSplit bank_split = BankSplit::kNone;
+  int bank0_frames = 0;
+  int bank_count() const { return 1 + static_cast<int>(extra_banks.size()); }
+  // Bank b's networks of camera `left` (true) or right.
+  const CameraNets& nets(int bank, bool left) const;
 };
 
 // User names are folder names: letters, digits, '-', '_' and '.', not starting with '.'.

@@ -198,10 +198,15 @@ struct Tracker::SideState {
   std::unique_ptr<scan::WindowSearch> search;
 };
 
-struct Tracker::User {
-  const Profile* profile = nullptr;
+// One recognizer bank of a user (profile.hpp, "Several recognizer banks"): its networks per side.
+struct Tracker::Bank {
   std::array<double, 2> impostor{0, 0};  // left, right: the recognizer on the other users' faces
   std::unique_ptr<SideState> left = std::make_unique<SideState>(), right = std::make_unique<SideState>();
+};
+
+struct Tracker::User {
+  const Profile* profile = nullptr;
+  std::vector<Bank> banks;  // the profile's banks (one for a one-bank profile)
 };
 
 namespace {
@@ -311,25 +316,31 @@ Tracker::Tracker(std::vector<const Profile*> users_in, const TrackerConfig& conf
   for (const Profile* profile : users_in) {
     users_.emplace_back();
     users_.back().profile = profile;
+    users_.back().banks.resize(static_cast<size_t>(profile->bank_count()));
     const int u = static_cast<int>(users_.size()) - 1;
-    for (Side s : {Side::kLeft, Side::kRight}) {
-      SideState& st = side(u, s);
-      st.nets = s == Side::kLeft ? &profile->left : &profile->right;
-      for (int l = 0; l < kLevels; ++l) {
-        st.scans.push_back(std::make_unique<scan::RecognitionScan>(profile->face.width, profile->face.height,
-                                                                   pyr.size(l), kernels));
-      }
-      st.search = std::make_unique<scan::WindowSearch>(profile->face.width, profile->face.height, kernels);
-      if (background && config.background_test) {
-        const cv::Mat& snap = s == Side::kLeft ? background->left : background->right;
-        if (snap.size() != image) throw std::invalid_argument("tracker: background snapshot of another size");
-        bp.level[0] = snap;
-        std::array<cv::Mat, kLevels - 1> reduced;
-        pyr.process(snap, std::span<cv::Mat>(reduced.data(), reduced.size()));
-        for (int l = 1; l < kLevels; ++l) bp.level[l] = reduced[l - 1];
+    for (int b = 0; b < profile->bank_count(); ++b) {
+      units_.emplace_back(u, b);
+      for (Side s : {Side::kLeft, Side::kRight}) {
+        SideState& st = side(u, b, s);
+        st.nets = &profile->nets(b, s == Side::kLeft);
         for (int l = 0; l < kLevels; ++l) {
-          st.backgrounds.push_back(std::make_unique<scan::BackgroundTest>(bp.level[l], profile->face.width,
-                                                                          profile->face.height, kernels));
+          st.scans.push_back(std::make_unique<scan::RecognitionScan>(
+              profile->face.width, profile->face.height, pyr.size(l), kernels));
+        }
+        st.search = std::make_unique<scan::WindowSearch>(profile->face.width, profile->face.height, kernels);
+        // The background test does not depend on the bank: bank 0's serves every bank.
+        if (b == 0 && background && config.background_test) {
+          const cv::Mat& snap = s == Side::kLeft ? background->left : background->right;
+          if (snap.size() != image)
+            throw std::invalid_argument("tracker: background snapshot of another size");
+          bp.level[0] = snap;
+          std::array<cv::Mat, kLevels - 1> reduced;
+          pyr.process(snap, std::span<cv::Mat>(reduced.data(), reduced.size()));
+          for (int l = 1; l < kLevels; ++l) bp.level[l] = reduced[l - 1];
+          for (int l = 0; l < kLevels; ++l) {
+            st.backgrounds.push_back(std::make_unique<scan::BackgroundTest>(bp.level[l], profile->face.width,
+                                                                            profile->face.height, kernels));
+          }
         }
       }
     }
@@ -338,20 +349,26 @@ Tracker::Tracker(std::vector<const Profile*> users_in, const TrackerConfig& conf
   // vectors), per camera. A bank that matches every face well (a "generic" face) then has a low level,
   // and a lock is judged by its confidence relative to it.
   if (users_.size() > 1) {
-    for (size_t u = 0; u < users_.size(); ++u) {
+    for (const auto& [u, b] : units_) {
       for (Side s : {Side::kLeft, Side::kRight}) {
         std::vector<const net::SomBank*> others;
-        for (size_t v = 0; v < users_.size(); ++v)
-          if (v != u) others.push_back(&side(static_cast<int>(v), s).nets->recognizer);
-        users_[u].impostor[s == Side::kLeft ? 0 : 1] =
-            bank_impostor_level(side(static_cast<int>(u), s).nets->recognizer, others, kernels);
+        for (const auto& [v, c] : units_)
+          if (v != u) others.push_back(&side(v, c, s).nets->recognizer);
+        users_[static_cast<size_t>(u)].banks[static_cast<size_t>(b)].impostor[s == Side::kLeft ? 0 : 1] =
+            bank_impostor_level(side(u, b, s).nets->recognizer, others, kernels);
       }
     }
   }
 }
 
-double Tracker::impostor_level(int user, Side s) const {
-  return users_.at(static_cast<size_t>(user)).impostor[s == Side::kRight ? 1 : 0];
+double Tracker::impostor_level(int user, Side s, int bank) const {
+  return users_.at(static_cast<size_t>(user))
+      .banks.at(static_cast<size_t>(bank))
+      .impostor[s == Side::kRight ? 1 : 0];
+}
+
+int Tracker::bank_count(int user) const {
+  return static_cast<int>(users_.at(static_cast<size_t>(user)).banks.size());
 }
 
 Tracker::~Tracker() = default;
@@ -364,9 +381,9 @@ const Profile& Tracker::user_profile(int user) const {
   return *users_.at(static_cast<size_t>(user)).profile;
 }
 
-Tracker::SideState& Tracker::side(int user, Side s) {
-  User& u = users_[static_cast<size_t>(user)];
-  return s == Side::kRight ? *u.right : *u.left;
+Tracker::SideState& Tracker::side(int user, int bank, Side s) {
+  Bank& b = users_[static_cast<size_t>(user)].banks[static_cast<size_t>(bank)];
+  return s == Side::kRight ? *b.right : *b.left;
 }
 
 void Tracker::set_task_runner(TaskRunner run) {
@@ -380,10 +397,12 @@ void Tracker::set_recognizer(std::unique_ptr<Recognizer> r) {
 }
 
 void Tracker::recognize(const ImagePyramid& left, const ImagePyramid& right, std::vector<SideCandidate>& l,
-                        std::vector<SideCandidate>& r) {
+                        std::vector<SideCandidate>& r, std::vector<int>& lb, std::vector<int>& rb) {
   const int n = static_cast<int>(users_.size());
   l.assign(static_cast<size_t>(n), SideCandidate{});
   r.assign(static_cast<size_t>(n), SideCandidate{});
+  lb.assign(static_cast<size_t>(n), 0);
+  rb.assign(static_cast<size_t>(n), 0);
   left.require_all();  // window-only frames (a loss recognized in the same frame)
   right.require_all();
   if (recognizer_) {
@@ -398,14 +417,17 @@ void Tracker::recognize(const ImagePyramid& left, const ImagePyramid& right, std
   const auto image = [&](int side, int level) -> const cv::Mat& {
     return (side == 0 ? left : right).level[static_cast<size_t>(level)];
   };
-  std::vector<scan::ScanResult> results(static_cast<size_t>(n) * 2 * kLevels);
+  // The (user, bank) units' scans of both sides at every level: with one bank a user, unit u is user u.
+  const int units = static_cast<int>(units_.size());
+  std::vector<scan::ScanResult> results(static_cast<size_t>(units) * 2 * kLevels);
   const auto task = [&](int i) {
-    const int u = i / (2 * kLevels), s = (i / kLevels) % 2, lv = i % kLevels;
+    const auto [u, b] = units_[static_cast<size_t>(i / (2 * kLevels))];
+    const int s = (i / kLevels) % 2, lv = i % kLevels;
     const Profile& profile = *users_[static_cast<size_t>(u)].profile;
     const cv::Mat& img = image(s, lv);
     if (img.cols < profile.face.width || img.rows < profile.face.height) return;
     const Side sd = s == 0 ? Side::kLeft : Side::kRight;
-    SideState& st = side(u, sd);
+    SideState& st = side(u, b, sd);
     scan::RecognitionParams p = params;
     if (last_side_ == sd) {
       // Where the face was last seen, at this level: the scan descends from there too.
@@ -414,23 +436,28 @@ void Tracker::recognize(const ImagePyramid& left, const ImagePyramid& right, std
     }
     results[static_cast<size_t>(i)] = st.scans[static_cast<size_t>(lv)]->scan(img, st.nets->recognizer, p);
   };
-  const int tasks = n * 2 * kLevels;
+  const int tasks = units * 2 * kLevels;
   if (run_) {
     run_(tasks, task);
   } else {
     for (int i = 0; i < tasks; ++i) task(i);
   }
-  for (int u = 0; u < n; ++u) {
+  // Each user's and side's best over its banks and levels (in bank, then level order; ties to the
+  // lower bank and level): every bank of every side competes by SAD, as the two sides do.
+  for (int unit = 0; unit < units; ++unit) {
+    const auto [u, b] = units_[static_cast<size_t>(unit)];
     for (int s = 0; s < 2; ++s) {
-      SideState& st = side(u, s == 0 ? Side::kLeft : Side::kRight);
+      const Side sd = s == 0 ? Side::kLeft : Side::kRight;
+      const SideState& bg = side(u, 0, sd);  // bank 0 holds the side's background tests
       SideCandidate& best = (s == 0 ? l : r)[static_cast<size_t>(u)];
+      int& best_bank = (s == 0 ? lb : rb)[static_cast<size_t>(u)];
       for (int lv = 0; lv < kLevels; ++lv) {
-        const scan::ScanResult& res = results[static_cast<size_t>((u * 2 + s) * kLevels + lv)];
+        const scan::ScanResult& res = results[static_cast<size_t>((unit * 2 + s) * kLevels + lv)];
         best.evaluations += res.evaluations;
         if (!res.found || res.sad >= best.sad) continue;
         const cv::Mat& img = image(s, lv);
-        if (!st.backgrounds.empty() &&
-            !st.backgrounds[static_cast<size_t>(lv)]->is_face(img, res.position, res.sad)) {
+        if (!bg.backgrounds.empty() &&
+            !bg.backgrounds[static_cast<size_t>(lv)]->is_face(img, res.position, res.sad)) {
           best.background_rejected = true;
           continue;
         }
@@ -439,6 +466,7 @@ void Tracker::recognize(const ImagePyramid& left, const ImagePyramid& right, std
         best.position = res.position;
         best.sad = res.sad;
         best.confidence = res.confidence;
+        best_bank = b;
       }
     }
   }
@@ -458,12 +486,14 @@ void Tracker::reset() {
   last_side_ = Side::kNone;
 }
 
-bool Tracker::lock_on(Pose& pose, int user, const SideCandidate& l, const SideCandidate& r) {
+bool Tracker::lock_on(Pose& pose, int user, const SideCandidate& l, const SideCandidate& r, int bank_l,
+                      int bank_r) {
   const Side s = arbitrate(l, r);
   if (s == Side::kNone) return false;
   const SideCandidate* chosen = s == Side::kLeft ? &l : &r;
   mode_ = Mode::kTrack;
   user_ = user;
+  bank_ = s == Side::kLeft ? bank_l : bank_r;
   tracked_ = s;
   level_ = chosen->level;
   position_.reset();
@@ -477,9 +507,10 @@ bool Tracker::lock_on(Pose& pose, int user, const SideCandidate& l, const SideCa
 
 bool Tracker::recognize_and_lock(Pose& pose, const ImagePyramid& left, const ImagePyramid& right) {
   std::vector<SideCandidate> l, r;
-  recognize(left, right, l, r);
+  std::vector<int> lb, rb;
+  recognize(left, right, l, r, lb, rb);
   for (size_t u = 0; u < l.size(); ++u) pose.evaluations += l[u].evaluations + r[u].evaluations;
-  if (users_.size() == 1) return lock_on(pose, 0, l[0], r[0]);
+  if (users_.size() == 1) return lock_on(pose, 0, l[0], r[0], lb[0], rb[0]);
   // The user database: the user whose better side matches best, named only within the identification
   // threshold (an untrained face, however close to one user, is not that user).
   // Each user's confidence relative to how well their recognizer matches the other users' faces: a
@@ -489,7 +520,7 @@ bool Tracker::recognize_and_lock(Pose& pose, const ImagePyramid& left, const Ima
   for (size_t u = 0; u < l.size(); ++u) {
     const Side s = arbitrate(l[u], r[u]);
     if (s == Side::kNone) continue;
-    const double level = impostor_level(static_cast<int>(u), s);
+    const double level = impostor_level(static_cast<int>(u), s, (s == Side::kLeft ? lb : rb)[u]);
     const double ratio = (s == Side::kLeft ? l[u] : r[u]).confidence / std::max(level, 1e-6);
     if (best < 0 || ratio < best_ratio) {
       best = static_cast<int>(u);
@@ -498,7 +529,8 @@ bool Tracker::recognize_and_lock(Pose& pose, const ImagePyramid& left, const Ima
   }
   pose.identification = best_ratio;
   if (best < 0 || best_ratio > config_.identification_ratio) return false;
-  return lock_on(pose, best, l[static_cast<size_t>(best)], r[static_cast<size_t>(best)]);
+  const auto at = static_cast<size_t>(best);
+  return lock_on(pose, best, l[at], r[at], lb[at], rb[at]);
 }
 
 Pose Tracker::process(int64_t frame_id, const ImagePyramid& left, const ImagePyramid& right) {
@@ -509,7 +541,7 @@ Pose Tracker::process(int64_t frame_id, const ImagePyramid& left, const ImagePyr
   if (mode_ == Mode::kRecognize) {
     if (!recognize_and_lock(pose, left, right)) return pose;
   } else {
-    SideState& st = side(user_, tracked_);
+    SideState& st = side(user_, bank_, tracked_);
     const cv::Mat& img = (tracked_ == Side::kLeft ? left : right).level[level_];
     const cv::Point2d p = position_.next();
     const cv::Point predicted(static_cast<int>(std::lround(p.x)), static_cast<int>(std::lround(p.y)));
@@ -532,6 +564,7 @@ Pose Tracker::process(int64_t frame_id, const ImagePyramid& left, const ImagePyr
   }
   pose.located = true;
   pose.user = user_;
+  pose.bank = bank_;
   pose.side = tracked_;
   pose.level = level_;
   locate_3d(pose, left, right, pose.mode == Mode::kTrack);
@@ -551,8 +584,8 @@ std::optional<Tracker::FramePlan> Tracker::plan(int64_t frame_id) const {
   FramePlan plan;
   LevelAreas& mine = tracked_ == Side::kLeft ? plan.left : plan.right;
   LevelAreas& other = tracked_ == Side::kLeft ? plan.right : plan.left;
-  const User& u = users_[static_cast<size_t>(user_)];
-  const cv::Rect search = (tracked_ == Side::kRight ? u.right : u.left)->search->read_area(at);
+  const Bank& b = users_[static_cast<size_t>(user_)].banks[static_cast<size_t>(bank_)];
+  const cv::Rect search = (tracked_ == Side::kRight ? b.right : b.left)->search->read_area(at);
   mine.level[static_cast<size_t>(level_)] = search;
   // Every face window the search can end on, at level 0 (stereo reads it and its neighbours).
   cv::Rect base = pyramid_.rect_to_base(search, level_);

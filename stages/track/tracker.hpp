@@ -25,6 +25,12 @@
 //   "The user database"); that user's detector and tracker follow the
 //   face until it is lost, and every lock (after a loss too) compares all users again. With one user
 //   the tracker is the thesis's, frame for frame.
+// Several recognizer banks per side (profile.hpp, `train --banks K`; thesis 7.2): every bank of a user
+//   scans both sides (more tasks of the same TaskRunner), a user's side candidate is the best window of
+//   all its banks by SAD (the banks share the face window size, so SADs compare; a bank's window counts
+//   only at or under the recognition threshold and past the background test, as one bank's does),
+//   arbitration picks the side as before, and the winning bank's detector and tracker follow the face
+//   until it is lost. With one bank a user the tracker is as before, frame for frame.
 #pragma once
 
 #include <cstdint>
@@ -114,6 +120,8 @@ struct Pose {
   uint64_t evaluations = 0;  // network windows scored this frame
   // The tracked user: an index into the tracker's users (Tracker::user_profile), -1 when not located.
   int user = -1;
+  // The user's recognizer bank that locked (profile.hpp, several banks), -1 when not located.
+  int bank = -1;
   // With several users, on a frame that recognized: the best user's identification ratio (0 otherwise).
   double identification = 0;
   // The position predicted ahead of this frame's camera time (prediction/pose_predictor.hpp), set by
@@ -157,9 +165,11 @@ class Tracker {
   const TrackerConfig& config() const { return config_; }
   int user_count() const;
   const Profile& user_profile(int user) const;
-  // With several users: the median confidence of `user`'s recognizer (camera `s`) on the other users'
-  // recognizer vectors, percent (0 with one user).
-  double impostor_level(int user, Side s) const;
+  // With several users: the median confidence of `user`'s recognizer (camera `s`, bank `bank`) on the
+  // other users' recognizer vectors (all their banks), percent (0 with one user).
+  double impostor_level(int user, Side s, int bank = 0) const;
+  // The recognizer banks of `user` (profile.hpp).
+  int bank_count(int user) const;
 
   // Who runs a frame's recognition scans (see TaskRunner); an empty one restores the default.
   void set_task_runner(TaskRunner run);
@@ -187,22 +197,26 @@ class Tracker {
 
  private:
   struct SideState;
+  struct Bank;
   struct User;
-  SideState& side(int user, Side s);
+  SideState& side(int user, int bank, Side s);
   // Every user's recognition of both sides over every level: the (user, side, level) scans as tasks,
   // then each user's and side's best in level order (ties to the lower level; the background test on a
   // window that would be best). l[u], r[u]: user u's candidates.
+  // lb[u], rb[u]: the bank of user u whose window each side's candidate is.
   void recognize(const ImagePyramid& left, const ImagePyramid& right, std::vector<SideCandidate>& l,
-                 std::vector<SideCandidate>& r);
+                 std::vector<SideCandidate>& r, std::vector<int>& lb, std::vector<int>& rb);
   // recognize(), then the lock: arbitration (arbitration.hpp) between the two sides, with several users
   // the best user within the identification threshold; on a lock, TRACK mode from this frame on.
   bool recognize_and_lock(Pose& pose, const ImagePyramid& left, const ImagePyramid& right);
   void locate_3d(Pose& pose, const ImagePyramid& left, const ImagePyramid& right, bool tracking);
   void lose();
-  bool lock_on(Pose& pose, int user, const SideCandidate& l, const SideCandidate& r);
+  bool lock_on(Pose& pose, int user, const SideCandidate& l, const SideCandidate& r, int bank_l, int bank_r);
 
   std::vector<User> users_;
-  int user_ = 0;  // the user tracked (or last tracked)
+  std::vector<std::pair<int, int>> units_;  // every (user, bank), users in order, then banks
+  int user_ = 0;                            // the user tracked (or last tracked)
+  int bank_ = 0;                            // and the bank that locked on them
   TrackerConfig config_;
   cv::Size image_;
   const kernels::Table* kernels_;

@@ -6,6 +6,8 @@
 #include <ctime>
 #include <sstream>
 
+#include <fmt/format.h>
+
 #include "net/training.hpp"
 #include "stereo/stereo_matcher.hpp"
 #include "stereo/triangulation.hpp"
@@ -23,16 +25,79 @@ std::string utc_now() {
   return buf;
 }
 
-// Median and maximum confidence of each training vector against a bank.
-std::pair<double, double> confidence_stats(const net::SomBank& bank, const net::SomBank& samples,
-                                           const kernels::Table& k) {
+// Median and maximum confidence of each training vector against the best of `banks` (one bank: that
+// bank's).
+std::pair<double, double> confidence_stats(const std::vector<const net::SomBank*>& banks,
+                                           const net::SomBank& samples, const kernels::Table& k) {
   std::vector<double> c;
   c.reserve(samples.count());
-  for (size_t i = 0; i < samples.count(); ++i)
-    c.push_back(bank.confidence(bank.winner(samples.vector(i), k).sad));
+  for (size_t i = 0; i < samples.count(); ++i) {
+    double best = 100;
+    for (const net::SomBank* bank : banks)
+      best = std::min(best, bank->confidence(bank->winner(samples.vector(i), k).sad));
+    c.push_back(best);
+  }
   if (c.empty()) return {0, 0};
   std::sort(c.begin(), c.end());
   return {c[c.size() / 2], c.back()};
+}
+
+net::SomBank subset(const net::SomBank& all, const std::vector<size_t>& frames) {
+  net::SomBank b(all.width(), all.height(), frames.size());
+  for (size_t i : frames) b.push_back(all.vector(i));
+  return b;
+}
+
+// k-means of the frames (both cameras' windows) by SAD to the clusters' means, from `start`.
+std::vector<std::vector<size_t>> appearance_clusters(const net::SomBank& left, const net::SomBank& right,
+                                                     std::vector<std::vector<size_t>> parts) {
+  const size_t n = left.count(), ll = left.length(), lr = right.length();
+  std::vector<int> of(n, -1);
+  for (;;) {
+    for (int iteration = 0; iteration < 30; ++iteration) {
+      // The means, rounded to bytes.
+      const size_t k = parts.size();
+      std::vector<std::vector<uint8_t>> mean(k, std::vector<uint8_t>(ll + lr));
+      for (size_t c = 0; c < k; ++c) {
+        std::vector<double> sum(ll + lr, 0.0);
+        for (size_t i : parts[c]) {
+          for (size_t j = 0; j < ll; ++j) sum[j] += left.vector(i)[j];
+          for (size_t j = 0; j < lr; ++j) sum[ll + j] += right.vector(i)[j];
+        }
+        const double m = static_cast<double>(std::max<size_t>(1, parts[c].size()));
+        for (size_t j = 0; j < ll + lr; ++j) mean[c][j] = static_cast<uint8_t>(std::lround(sum[j] / m));
+      }
+      bool moved = false;
+      std::vector<std::vector<size_t>> next(k);
+      for (size_t i = 0; i < n; ++i) {
+        uint64_t best = UINT64_MAX;
+        int at = 0;
+        for (size_t c = 0; c < k; ++c) {
+          uint64_t d = 0;
+          for (size_t j = 0; j < ll; ++j)
+            d += static_cast<uint64_t>(std::abs(left.vector(i)[j] - mean[c][j]));
+          for (size_t j = 0; j < lr; ++j)
+            d += static_cast<uint64_t>(std::abs(right.vector(i)[j] - mean[c][ll + j]));
+          if (d < best) {  // ties to the lower cluster
+            best = d;
+            at = static_cast<int>(c);
+          }
+        }
+        moved |= of[i] != at;
+        of[i] = at;
+        next[static_cast<size_t>(at)].push_back(i);
+      }
+      parts = std::move(next);
+      if (!moved) break;
+    }
+    // A cluster too small to train a detector from is dissolved, and the rest clustered again.
+    const auto small = std::min_element(parts.begin(), parts.end(),
+                                        [](const auto& a, const auto& b) { return a.size() < b.size(); });
+    if (parts.size() == 1 || small->size() >= static_cast<size_t>(kMinBankFrames)) break;
+    parts.erase(small);
+    std::fill(of.begin(), of.end(), -1);
+  }
+  return parts;
 }
 
 }  // namespace
@@ -60,6 +125,76 @@ CameraNets train_camera_nets(const net::SomBank& training, uint64_t seed, const 
   nets.detector = net::train_som(training, kDetectorVectors, net::SomParams{}, seed, kernels);
   nets.tracker = net::train_som(training, kTrackerVectors, net::SomParams{}, seed + 1, kernels);
   return nets;
+}
+
+std::vector<std::vector<size_t>> split_training(const net::SomBank& left, const net::SomBank& right,
+                                                int banks, BankSplit split,
+                                                const kernels::Table& /*kernels*/) {
+  const size_t n = left.count();
+  if (right.count() != n)
+    throw std::invalid_argument("split_training: the cameras' training sets differ in size");
+  if (banks < 1 || banks > kMaxBanks)
+    throw std::invalid_argument("the number of recognizer banks must be 1 to " + std::to_string(kMaxBanks));
+  if (banks > 1 && n < static_cast<size_t>(banks) * kMinBankFrames) {
+    throw std::invalid_argument(std::to_string(banks) + " recognizer banks need at least " +
+                                std::to_string(banks * kMinBankFrames) + " training frames (" +
+                                std::to_string(kMinBankFrames) + " a bank), the session has " +
+                                std::to_string(n));
+  }
+  std::vector<std::vector<size_t>> parts(static_cast<size_t>(banks));
+  const auto k = static_cast<size_t>(banks);
+  for (size_t i = 0; i < n; ++i) parts[i * k / n].push_back(i);
+  if (banks == 1 || split == BankSplit::kTime || split == BankSplit::kNone) return parts;
+  return appearance_clusters(left, right, std::move(parts));
+}
+
+void train_banks(Profile& p, const net::SomBank& left, const net::SomBank& right, int banks, BankSplit split,
+                 uint64_t seed, const kernels::Table& kernels,
+                 const std::function<void(const std::string&)>& progress) {
+  const auto tell = [&](const std::string& what) {
+    return [&progress, what] {
+      if (progress) progress(what);
+    };
+  };
+  p.extra_banks.clear();
+  p.bank_split = BankSplit::kNone;
+  p.bank0_frames = static_cast<int>(left.count());
+  std::vector<const net::SomBank*> rec_l, rec_r, det_l, det_r;
+  if (banks == 1) {
+    // The thesis's profile, exactly as before there were several banks.
+    p.left = train_camera_nets(left, seed, kernels, tell("left banks"));
+    p.right = train_camera_nets(right, seed + 2, kernels, tell("right banks"));
+  } else {
+    const std::vector<std::vector<size_t>> parts = split_training(left, right, banks, split, kernels);
+    p.bank_split = parts.size() > 1 ? split : BankSplit::kNone;
+    for (size_t k = 0; k < parts.size(); ++k) {
+      const uint64_t s = seed + 4 * k;
+      const std::string of = parts.size() > 1 ? fmt::format(" (bank {} of {})", k + 1, parts.size()) : "";
+      CameraNets l = train_camera_nets(subset(left, parts[k]), s, kernels, tell("left banks" + of));
+      CameraNets r = train_camera_nets(subset(right, parts[k]), s + 2, kernels, tell("right banks" + of));
+      if (k == 0) {
+        p.left = std::move(l);
+        p.right = std::move(r);
+        p.bank0_frames = static_cast<int>(parts[k].size());
+      } else {
+        p.extra_banks.push_back({std::move(l), std::move(r), static_cast<int>(parts[k].size())});
+      }
+    }
+  }
+  for (int k = 0; k < p.bank_count(); ++k) {
+    rec_l.push_back(&p.nets(k, true).recognizer);
+    rec_r.push_back(&p.nets(k, false).recognizer);
+    det_l.push_back(&p.nets(k, true).detector);
+    det_r.push_back(&p.nets(k, false).detector);
+  }
+  const auto [rl_med, rl_max] = confidence_stats(rec_l, left, kernels);
+  const auto [rr_med, rr_max] = confidence_stats(rec_r, right, kernels);
+  const auto [dl_med, dl_max] = confidence_stats(det_l, left, kernels);
+  const auto [dr_med, dr_max] = confidence_stats(det_r, right, kernels);
+  p.recognizer_confidence_median = std::max(rl_med, rr_med);
+  p.recognizer_confidence_max = std::max(rl_max, rr_max);
+  p.detector_confidence_median = std::max(dl_med, dr_med);
+  p.detector_confidence_max = std::max(dl_max, dr_max);
 }
 
 CollectedTraining collect_training(io::FrameSource& source, Rig& rig, const TrainOptions& options,
@@ -148,21 +283,10 @@ Profile train_user(io::FrameSource& source, Rig& rig, const TrainOptions& option
   for (const auto* col : {&collect_l, &collect_r}) {
     for (const auto& s : col->steps()) p.corrections += s.corrected;
   }
-  auto banks_done = [&](const char* side) {
-    return [&progress, n, side] {
-      if (progress) progress(n, n, side);
-    };
-  };
-  p.left = train_camera_nets(collect_l.training_set(), options.seed, kernels, banks_done("left banks"));
-  p.right = train_camera_nets(collect_r.training_set(), options.seed + 2, kernels, banks_done("right banks"));
-  const auto [rl_med, rl_max] = confidence_stats(p.left.recognizer, collect_l.training_set(), kernels);
-  const auto [rr_med, rr_max] = confidence_stats(p.right.recognizer, collect_r.training_set(), kernels);
-  const auto [dl_med, dl_max] = confidence_stats(p.left.detector, collect_l.training_set(), kernels);
-  const auto [dr_med, dr_max] = confidence_stats(p.right.detector, collect_r.training_set(), kernels);
-  p.recognizer_confidence_median = std::max(rl_med, rr_med);
-  p.recognizer_confidence_max = std::max(rl_max, rr_max);
-  p.detector_confidence_median = std::max(dl_med, dr_med);
-  p.detector_confidence_max = std::max(dl_max, dr_max);
+  train_banks(p, collect_l.training_set(), collect_r.training_set(), options.banks, options.bank_split,
+              options.seed, kernels, [&](const std::string& what) {
+                if (progress) progress(n, n, what.c_str());
+              });
   p.training_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   return p;
 }

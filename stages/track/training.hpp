@@ -7,6 +7,7 @@
 #include <functional>
 #include <optional>
 #include <string>
+#include <vector>
 
 #include "io/frame_source.hpp"
 #include "track/profile.hpp"
@@ -29,6 +30,10 @@ struct TrainOptions {
   std::optional<Ellipse> right;  // found by stereo matching of the left window when absent
   int frames = 512;
   uint64_t seed = 1;
+  // Recognizer banks per camera (thesis 7.2, profile.hpp "Several recognizer banks"): 1 is one set of
+  // networks from the whole session (the thesis's profile); K > 1 parts the session by `bank_split`.
+  int banks = 1;
+  BankSplit bank_split = BankSplit::kTime;
   // Called after each training frame with its level-0 images (rectified, corrected) and where the
   // collectors took that frame's face windows (e.g. for another recognizer's training); may be empty.
   std::function<void(const cv::Mat& left, const cv::Mat& right, cv::Point left_centre,
@@ -63,5 +68,28 @@ inline constexpr size_t kDetectorVectors = 64;
 inline constexpr size_t kTrackerVectors = 8;
 CameraNets train_camera_nets(const net::SomBank& training, uint64_t seed, const kernels::Table& kernels,
                              const std::function<void()>& after_recognizer = {});
+
+// Several recognizer banks. Each bank needs at least kMinBankFrames training frames (the detector's 64
+// vectors are trained from them).
+inline constexpr int kMinBankFrames = 64;
+// Which training frames (indices into the training sets, the two cameras' frames paired by index) each
+// of up to `banks` banks is trained from, each in recording order:
+//   kTime: `banks` consecutive stretches, equal within one frame;
+//   kAppearance: k-means of the frames by the SAD of both cameras' face windows to the cluster means,
+//     started from the time stretches' means (deterministic); a cluster that ends under kMinBankFrames is
+//     dissolved into the others, so fewer banks than asked may come back (never none).
+// std::invalid_argument when banks < 1 or there are fewer than banks * kMinBankFrames frames (banks > 1).
+std::vector<std::vector<size_t>> split_training(const net::SomBank& left, const net::SomBank& right,
+                                                int banks, BankSplit split,
+                                                const kernels::Table& kernels = kernels::active());
+
+// The profile's networks from the two cameras' training sets: with banks == 1 exactly as train_user has
+// always trained them (left seed, right seed + 2, the whole session), else one set of networks per part
+// of split_training (bank k: seeds seed + 4k and seed + 4k + 2), bank 0 in profile.left/right and the
+// rest in profile.extra_banks; the recognizer and detector confidence statistics from the best bank of
+// each training vector. `progress` (may be empty) is told after each camera's banks.
+void train_banks(Profile& profile, const net::SomBank& left, const net::SomBank& right, int banks,
+                 BankSplit split, uint64_t seed, const kernels::Table& kernels = kernels::active(),
+                 const std::function<void(const std::string& what)>& progress = {});
 
 }  // namespace headtrack::track

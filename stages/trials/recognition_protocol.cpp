@@ -54,8 +54,8 @@ ProtocolResult run_recognizer_protocol(const sim::FaceSets& sets, const std::fil
     profile.training_frames =
         static_cast<int>(first.training[0].size() / sim::HardSceneMaker::vector_length(first.window));
     const int w = first.window.width, h = first.window.height;
-    profile.left = track::train_camera_nets(net::SomBank(w, h, first.training[0]), seed, kernels);
-    profile.right = track::train_camera_nets(net::SomBank(w, h, first.training[1]), seed + 2, kernels);
+    track::train_banks(profile, net::SomBank(w, h, first.training[0]), net::SomBank(w, h, first.training[1]),
+                       options.banks, options.bank_split, seed, kernels);
     sim::RigConfig rc;
     rc.size = first.image;
     const calib::Rectification rect = calib::rectify(sim::Rig(rc).calibration());
@@ -69,6 +69,7 @@ ProtocolResult run_recognizer_protocol(const sim::FaceSets& sets, const std::fil
     run.identity = first.identity;
     run.set = first.set;
     run.window = first.window;
+    run.banks = profile.bank_count();
     req.training = false;
     track::ImagePyramid left, right;
     for (int f = 0; f < options.frames; ++f) {

@@ -28,6 +28,10 @@ struct ProtocolOptions {
   double vga_share = 0;  // the thesis's 320x240
   track::TrackerConfig tracker;
   uint64_t seed = 1;  // each person's run: seed mixed with the person's index
+  // The profile's recognizer banks per camera (track/training.hpp train_banks; 1: the thesis's profile)
+  // and how the training session is parted between them.
+  int banks = 1;
+  track::BankSplit bank_split = track::BankSplit::kTime;
 };
 
 struct PersonRun {
@@ -38,6 +42,7 @@ struct PersonRun {
   int right = 0;           // of those, on the user
   int wrong = 0;           // on someone or something else
   int first_lock = -1;     // the first frame locked on the user, -1 when never
+  int banks = 1;           // the profile's recognizer banks (fewer than asked when clusters were small)
   double worst_wrong = 0;  // the best (lowest) recognizer confidence of a wrong lock, percent
   bool false_positive() const { return wrong > 0; }
 };

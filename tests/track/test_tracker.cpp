@@ -6,11 +6,16 @@
 // by the training driver's own train_camera_nets from jittered views of the face.
 #include <gtest/gtest.h>
 
+#include <unistd.h>
+#include <algorithm>
 #include <cmath>
+#include <filesystem>
+#include <fstream>
 #include <opencv2/imgproc.hpp>
 #include <random>
 
 #include "calib/stereo_calibration.hpp"
+#include "io/frame_source.hpp"
 #include "scan/window_scorer.hpp"
 #include "sim/rig.hpp"
 #include "track/arbitration.hpp"
@@ -83,25 +88,30 @@ struct Scene {
   }
 };
 
-// A profile trained on 512 jittered views of the face (sub-pixel shifts, +-3 % gain), as a training
-// recording gives them, by the training driver's own network training.
-Profile make_profile(const Scene& s) {
+// `count` jittered views of `face` (sub-pixel shifts, +-3 % gain) appended to `set`, as a training
+// recording gives them.
+void add_views(net::SomBank& set, const cv::Mat& face, int count, uint32_t seed) {
   scan::WindowScorer scorer(kW, kH);
-  net::SomBank set(kW, kH, 512);
   std::vector<uint8_t> v(set.length());
-  std::mt19937 rng(3);
+  std::mt19937 rng(seed);
   std::uniform_real_distribution<double> shift(-0.7, 0.7), gain(0.97, 1.03);
   cv::Mat canvas(kH * 2, kW * 2, CV_8UC1);
-  for (int i = 0; i < 512; ++i) {
+  for (int i = 0; i < count; ++i) {
     canvas.setTo(cv::Scalar(60));
     cv::Mat moved;
     const cv::Mat m = (cv::Mat_<double>(2, 3) << 1, 0, shift(rng), 0, 1, shift(rng));
-    cv::warpAffine(s.face, moved, m, s.face.size(), cv::INTER_LINEAR, cv::BORDER_REPLICATE);
+    cv::warpAffine(face, moved, m, face.size(), cv::INTER_LINEAR, cv::BORDER_REPLICATE);
     moved.convertTo(moved, CV_8UC1, gain(rng));
     paste(canvas, moved, {kW, kH});
     scorer.gather(canvas, {kW, kH}, v.data());
     set.push_back(v.data());
   }
+}
+
+// A profile trained on 512 jittered views of the face, by the training driver's own network training.
+Profile make_profile(const Scene& s) {
+  net::SomBank set(kW, kH, 512);
+  add_views(set, s.face, 512, 3);
   Profile p;
   p.user = "synthetic";
   p.face = {kW, kH};
@@ -257,6 +267,222 @@ TEST_F(TrackerStates, ResetForgetsTheTrack) {
   const Pose p = step(t, 1, cv::Point(150, 110));
   EXPECT_EQ(p.mode, Mode::kRecognize) << "the frame after reset() recognizes";
   EXPECT_TRUE(p.located);
+}
+
+// --- Several recognizer banks per side (issue 17 item 4) ------------------------------------------------
+
+// Another look of the user (the head turned, glasses, another light): darker skin, wider-set eyes
+// behind dark frames, a beard. The first face's networks do not take it for the user (over 9 %).
+cv::Mat make_other_look() {
+  cv::Mat f(kH + 16, kW + 16, CV_8UC1, cv::Scalar(170));
+  const cv::Point c(f.cols / 2, f.rows / 2);
+  cv::ellipse(f, c, {kW / 2 + 2, kH / 2 + 2}, 0, 0, 360, cv::Scalar(115), cv::FILLED);
+  cv::rectangle(f, c + cv::Point(-15, -11), c + cv::Point(-3, -3), cv::Scalar(20), cv::FILLED);
+  cv::rectangle(f, c + cv::Point(3, -11), c + cv::Point(15, -3), cv::Scalar(20), cv::FILLED);
+  cv::ellipse(f, c + cv::Point(0, 15), {12, 8}, 0, 0, 360, cv::Scalar(45), cv::FILLED);
+  std::mt19937 rng(9);
+  std::normal_distribution<double> n(0, 6);
+  for (int y = 0; y < f.rows; ++y)
+    for (int x = 0; x < f.cols; ++x)
+      f.at<uint8_t>(y, x) = cv::saturate_cast<uint8_t>(f.at<uint8_t>(y, x) + n(rng));
+  cv::GaussianBlur(f, f, {3, 3}, 0.7);
+  return f;
+}
+
+Profile profile_from(const net::SomBank& set, int banks, BankSplit split) {
+  Profile p;
+  p.user = "synthetic";
+  p.face = {kW, kH};
+  p.training_frames = static_cast<int>(set.count());
+  train_banks(p, set, set, banks, split, 1, kernels::active());
+  return p;
+}
+
+bool same_bank(const net::SomBank& a, const net::SomBank& b) {
+  return a.count() == b.count() && a.data() == b.data();
+}
+
+TEST(RecognizerBanks, OneBankIsTheProfileTrainedFromTheWholeSession) {
+  net::SomBank set(kW, kH, 512);
+  add_views(set, make_face(), 512, 3);
+  const Profile p = profile_from(set, 1, BankSplit::kAppearance);
+  EXPECT_EQ(p.bank_count(), 1);
+  EXPECT_EQ(p.bank_split, BankSplit::kNone);
+  EXPECT_EQ(p.bank0_frames, 512);
+  // Exactly the networks train_user built before there were banks: the whole session, seeds 1 and 3.
+  const CameraNets l = train_camera_nets(set, 1, kernels::active());
+  const CameraNets r = train_camera_nets(set, 3, kernels::active());
+  EXPECT_TRUE(same_bank(p.left.recognizer, l.recognizer));
+  EXPECT_TRUE(same_bank(p.left.detector, l.detector));
+  EXPECT_TRUE(same_bank(p.left.tracker, l.tracker));
+  EXPECT_TRUE(same_bank(p.right.detector, r.detector));
+  EXPECT_TRUE(same_bank(p.right.tracker, r.tracker));
+}
+
+TEST(RecognizerBanks, TimeAndAppearanceSplits) {
+  // 512 frames: the two looks in alternating stretches of 64 (the user turns away and back).
+  const cv::Mat a = make_face(), b = make_other_look();
+  net::SomBank set(kW, kH, 512);
+  for (int k = 0; k < 8; ++k) add_views(set, k % 2 == 0 ? a : b, 64, 20 + static_cast<uint32_t>(k));
+  const auto time = split_training(set, set, 3, BankSplit::kTime);
+  ASSERT_EQ(time.size(), 3U);
+  EXPECT_EQ(time[0].size() + time[1].size() + time[2].size(), 512U);
+  EXPECT_EQ(time[0].front(), 0U);
+  EXPECT_EQ(time[2].back(), 511U);
+  for (const auto& part : time) EXPECT_TRUE(std::is_sorted(part.begin(), part.end()));
+  // By appearance, the two looks fall into two banks whatever their places in the session.
+  const auto looks = split_training(set, set, 2, BankSplit::kAppearance);
+  ASSERT_EQ(looks.size(), 2U);
+  for (const auto& part : looks) {
+    ASSERT_EQ(part.size(), 256U);
+    const bool first_look = (part.front() / 64) % 2 == 0;
+    for (size_t i : part) EXPECT_EQ((i / 64) % 2 == 0, first_look) << "frame " << i;
+  }
+  EXPECT_THROW(split_training(set, set, 9, BankSplit::kTime), std::invalid_argument);
+  net::SomBank short_set(kW, kH, 100);
+  add_views(short_set, a, 100, 5);
+  EXPECT_THROW(split_training(short_set, short_set, 2, BankSplit::kTime), std::invalid_argument)
+      << "two banks need 128 frames";
+}
+
+TEST(RecognizerBanks, TwoBanksRecognizeBothHalvesWhereOneHalfsBankMissesTheOther) {
+  Scene scene;
+  const cv::Mat look_b = make_other_look();
+  net::SomBank session(kW, kH, 512), first_half(kW, kH, 256);
+  add_views(session, scene.face, 256, 3);
+  add_views(first_half, scene.face, 256, 3);
+  add_views(session, look_b, 256, 4);
+  const Profile two = profile_from(session, 2, BankSplit::kTime);
+  ASSERT_EQ(two.bank_count(), 2);
+  EXPECT_EQ(two.bank0_frames, 256);
+  EXPECT_EQ(two.extra_banks[0].frames, 256);
+  const Profile half = profile_from(first_half, 1, BankSplit::kTime);
+  const auto recognize = [&](const Profile& p, const cv::Mat& face, cv::Point at) {
+    Tracker t(p, TrackerConfig{}, scene.rect.Q, kImage);
+    scene.face = face;
+    auto [l, r] = scene.frame(at, 40);
+    return t.process(0, l, r);
+  };
+  const cv::Mat look_a = scene.face.clone();
+  for (const cv::Point at : {cv::Point(150, 110), cv::Point(90, 140)}) {
+    const Pose a2 = recognize(two, look_a, at);
+    ASSERT_TRUE(a2.located) << "the first half's look";
+    EXPECT_EQ(a2.bank, 0);
+    EXPECT_NEAR(a2.centre.x, at.x, 1.5);
+    EXPECT_NEAR(a2.centre.y, at.y, 1.5);
+    const Pose b2 = recognize(two, look_b, at);
+    ASSERT_TRUE(b2.located) << "the second half's look";
+    EXPECT_EQ(b2.bank, 1);
+    EXPECT_NEAR(b2.centre.x, at.x, 1.5);
+    EXPECT_NEAR(b2.centre.y, at.y, 1.5);
+    EXPECT_TRUE(recognize(half, look_a, at).located);
+    const Pose b1 = recognize(half, look_b, at);
+    EXPECT_FALSE(b1.located) << "one bank of the first half took the other look at " << b1.confidence << " %";
+  }
+  // The second look is tracked by the bank that recognized it, frame after frame.
+  scene.face = look_b;
+  Tracker t(two, TrackerConfig{}, scene.rect.Q, kImage);
+  cv::Point at(120, 100);
+  for (int k = 0; k < 10; ++k, at += cv::Point(3, 1)) {
+    auto [l, r] = scene.frame(at, 40);
+    const Pose p = t.process(k, l, r);
+    ASSERT_TRUE(p.located) << "frame " << k;
+    EXPECT_EQ(p.mode, k == 0 ? Mode::kRecognize : Mode::kTrack) << "frame " << k;
+    EXPECT_EQ(p.bank, 1) << "frame " << k;
+    EXPECT_NEAR(p.centre.x, at.x, 1.5) << "frame " << k;
+  }
+}
+
+TEST(RecognizerBanks, ProfileVersionTwoRoundTripsAndVersionOneStillLoads) {
+  namespace fs = std::filesystem;
+  const fs::path dir = fs::temp_directory_path() / ("headtrack_banks_" + std::to_string(::getpid()));
+  fs::remove_all(dir);
+  net::SomBank session(kW, kH, 512);
+  add_views(session, make_face(), 256, 3);
+  add_views(session, make_other_look(), 256, 4);
+  Profile two = profile_from(session, 2, BankSplit::kAppearance);
+  two.rig = {kImage, 400, 60};
+  two.trained_at = "2026-12-18T06:00:00Z";
+  two.trained_from = "synthetic";
+  save_profile(dir, two);
+  const Profile back = load_profile(dir, "synthetic");
+  ASSERT_EQ(back.bank_count(), 2);
+  EXPECT_EQ(back.bank_split, BankSplit::kAppearance);
+  EXPECT_EQ(back.bank0_frames, two.bank0_frames);
+  EXPECT_EQ(back.extra_banks[0].frames, two.extra_banks[0].frames);
+  for (int k = 0; k < 2; ++k) {
+    for (bool left : {true, false}) {
+      EXPECT_TRUE(same_bank(back.nets(k, left).recognizer, two.nets(k, left).recognizer)) << k << left;
+      EXPECT_TRUE(same_bank(back.nets(k, left).detector, two.nets(k, left).detector)) << k << left;
+      EXPECT_TRUE(same_bank(back.nets(k, left).tracker, two.nets(k, left).tracker)) << k << left;
+    }
+  }
+  const auto yml = [&] {
+    std::ifstream in(dir / "synthetic" / "profile.yml");
+    return std::string(std::istreambuf_iterator<char>(in), {});
+  };
+  EXPECT_NE(yml().find("version: 2"), std::string::npos);
+  EXPECT_TRUE(fs::exists(dir / "synthetic" / "bank1_right_tracker.png"));
+  // A one-bank profile is written as version 1 (as before banks; any headtrack reads it), and loads.
+  Profile one = profile_from(session, 1, BankSplit::kTime);
+  one.rig = two.rig;
+  save_profile(dir, one);
+  const std::string v1 = yml();
+  EXPECT_NE(v1.find("version: 1"), std::string::npos);
+  EXPECT_EQ(v1.find("extra_banks"), std::string::npos);
+  EXPECT_EQ(v1.find("bank_split"), std::string::npos);
+  EXPECT_FALSE(fs::exists(dir / "synthetic" / "bank1_left_recognizer.png")) << "replaced whole";
+  const Profile loaded = load_profile(dir, "synthetic");
+  EXPECT_EQ(loaded.bank_count(), 1);
+  EXPECT_TRUE(same_bank(loaded.left.recognizer, one.left.recognizer));
+  // Version 1 with banks, or version 2 without them, is refused naming the file.
+  const auto rewrite = [&](const std::string& from, const std::string& to) {
+    std::string t = yml();
+    t.replace(t.find(from), from.size(), to);
+    std::ofstream(dir / "synthetic" / "profile.yml") << t;
+  };
+  rewrite("version: 1", "version: 2");
+  try {
+    load_profile(dir, "synthetic");
+    ADD_FAILURE() << "version 2 without extra_banks loaded";
+  } catch (const io::InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("needs 'extra_banks'"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("profile.yml"), std::string::npos) << e.what();
+  }
+  save_profile(dir, two);
+  rewrite("version: 2", "version: 1");
+  EXPECT_THROW(load_profile(dir, "synthetic"), io::InputError);
+  save_profile(dir, two);
+  fs::remove(dir / "synthetic" / "bank1_left_detector.png");
+  try {
+    load_profile(dir, "synthetic");
+    ADD_FAILURE() << "a missing bank image loaded";
+  } catch (const io::InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("bank1_left_detector.png"), std::string::npos) << e.what();
+  }
+  fs::remove_all(dir);
+}
+
+TEST_F(TrackerStates, ACopyOfTheBankChangesNoPose) {
+  // A second bank equal to the first: every window ties, and ties go to bank 0, so the poses are the
+  // one-bank tracker's (only the count of windows scored doubles).
+  Profile twice = *profile_;
+  twice.extra_banks.push_back({profile_->left, profile_->right, 512});
+  twice.bank_split = BankSplit::kTime;
+  Tracker one = make(), two(twice, TrackerConfig{}, scene_->rect.Q, kImage);
+  cv::Point at(150, 110);
+  for (int k = 0; k < 12; ++k, at += cv::Point(k == 6 ? 60 : 3, 1)) {
+    auto [l, r] = scene_->frame(k == 4 ? std::nullopt : std::optional<cv::Point>(at), 40);
+    const Pose a = one.process(k, l, r), b = two.process(k, l, r);
+    EXPECT_EQ(a.located, b.located) << "frame " << k;
+    EXPECT_EQ(a.mode, b.mode) << "frame " << k;
+    EXPECT_EQ(a.centre, b.centre) << "frame " << k;
+    EXPECT_EQ(a.confidence, b.confidence) << "frame " << k;
+    EXPECT_EQ(a.smoothed_mm, b.smoothed_mm) << "frame " << k;
+    if (b.located) {
+      EXPECT_EQ(b.bank, 0) << "frame " << k;
+    }
+  }
 }
 
 }  // namespace
