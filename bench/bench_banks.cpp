@@ -2,8 +2,10 @@
 // rate and first-lock time on the hard scenes (sim/hard_scenes.hpp) against one bank per side, and the
 // cost in recognition time.
 //
-//   bench_banks [--split=report|tune] [--people=N] [--frames=N] [--results=bench/RESULTS.md]
-//               [Google Benchmark flags, e.g. --benchmark_repetitions=5]
+//   bench_banks [--split=report|tune] [--people=N] [--frames=N] [--sets=orl,video] [--skip-protocol]
+//               [--results=bench/RESULTS.md] [Google Benchmark flags, e.g. --benchmark_repetitions=5]
+// --sets keeps the people of those face sets (default all); --people N an even spread of N of them (0:
+// all).
 //
 // 1. The recognizer-only protocol (trials/recognition_protocol.hpp: per person a profile from that
 //    person's 512-frame training, then `--frames` test frames, each recognized afresh over both cameras
@@ -47,6 +49,7 @@ using namespace headtrack;
 fs::path g_data;
 sim::FaceSets g_sets;
 std::string g_sections;
+std::string g_people_sets;  // --sets, as given (empty: every set)
 
 struct Config {
   int banks;
@@ -128,13 +131,15 @@ void protocol(const std::vector<int>& who, int frames) {
     per_person += "\n";
   }
   const std::string text = fmt::format(
-      "### Lock rate and first lock ({} split, recognizer-only protocol)\n\n{} people of the {} split "
-      "(an even spread over its face sets), one run each of {} frames at 320x240 with 3-5 others of the "
+      "### Lock rate and first lock ({} split, recognizer-only protocol{})\n\n{} people of the {} split "
+      "(an even spread over {}), one run each of {} frames at 320x240 with 3-5 others of the "
       "split in view; per person a profile from the person's 512-frame training with K banks per side, "
       "then every frame recognized afresh (both cameras, three levels, background test against the empty "
       "rig, recognition threshold 9 %, the default config). The same scenes for every K.\n\n{}\n"
       "Frames locked on the user per person (of {}):\n\n{}\n",
-      sim::to_string(g_sets.split), who.size(), sim::to_string(g_sets.split), frames, t, frames, per_person);
+      sim::to_string(g_sets.split), g_people_sets.empty() ? "" : ", " + g_people_sets, who.size(),
+      sim::to_string(g_sets.split), g_people_sets.empty() ? "its face sets" : "the sets " + g_people_sets,
+      frames, t, frames, per_person);
   fmt::print("{}", text);
   g_sections += text;
 }
@@ -244,7 +249,7 @@ std::string timing_table(const Collecting& c, const std::string& load_before) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  std::string results, split = "report";
+  std::string results, split = "report", sets;
   int people = 30, frames = 30;
   bool do_protocol = true;
   std::vector<char*> args;
@@ -258,6 +263,9 @@ int main(int argc, char** argv) {
       people = std::stoi(a.substr(9));
     } else if (a.rfind("--frames=", 0) == 0) {
       frames = std::stoi(a.substr(9));
+    } else if (a.rfind("--sets=", 0) == 0) {
+      sets = "," + a.substr(7) + ",";
+      g_people_sets = a.substr(7);
     } else if (a == "--skip-protocol") {
       do_protocol = false;
     } else {
@@ -277,13 +285,20 @@ int main(int argc, char** argv) {
     return 1;
   }
   try {
-    std::vector<int> who(g_sets.people.size());
-    std::iota(who.begin(), who.end(), 0);
+    std::vector<int> who;
+    for (size_t i = 0; i < g_sets.people.size(); ++i)
+      if (sets.empty() || sets.find("," + g_sets.people[i].set + ",") != std::string::npos)
+        who.push_back(static_cast<int>(i));
     if (people > 0 && people < static_cast<int>(who.size())) {
       std::vector<int> pick;  // an even spread over the split's sets (they are listed set by set)
+      pick.reserve(static_cast<size_t>(people));
       for (int k = 0; k < people; ++k)
         pick.push_back(who[static_cast<size_t>(k) * who.size() / static_cast<size_t>(people)]);
       who = pick;
+    }
+    if (who.empty()) {
+      fmt::print(stderr, "bench_banks: no people of the sets {} in the {} split\n", sets, split);
+      return 1;
     }
     const std::string load_start = headtrack::bench::load_average();
     if (do_protocol) protocol(who, frames);
@@ -308,9 +323,9 @@ int main(int argc, char** argv) {
                  g_sections;
     if (!results.empty()) {
       headtrack::bench::write_results_section(
-          results, "bench-banks-" + split,
-          fmt::format("## Several recognizers per side, {} split (bench/bench_banks, issue 17 item 4)\n\n",
-                      split) +
+          results, "bench-banks-" + split + (g_people_sets.empty() ? "" : "-" + g_people_sets),
+          fmt::format("## Several recognizers per side, {} split{} (bench/bench_banks, issue 17 item 4)\n\n",
+                      split, g_people_sets.empty() ? "" : ", " + g_people_sets) +
               g_sections);
       fmt::print("wrote {}\n", results);
     }

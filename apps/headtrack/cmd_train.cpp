@@ -28,6 +28,7 @@ struct TrainArgs {
   int banks = 1;
   bool auto_ellipse = false;
   bool force = false;
+  bool add = false;
   int frames = 512;
   uint64_t seed = 1;
 };
@@ -80,8 +81,12 @@ void run_train(const TrainArgs& a) {
   if (!fs::exists(profiles) && !fs::is_directory(fs::absolute(profiles).parent_path()))
     throw Error("--profiles " + a.profiles + ": its folder " + fs::absolute(profiles).parent_path().string() +
                 " does not exist");
-  if (!a.force && fs::exists(profiles / a.user)) {
-    throw Error("a profile for '" + a.user + "' exists in " + a.profiles + " (--force replaces it)");
+  if (a.add && !fs::exists(profiles / a.user))
+    throw Error("--add: no profile for '" + a.user + "' in " + a.profiles +
+                " to add this session's banks to");
+  if (!a.force && !a.add && fs::exists(profiles / a.user)) {
+    throw Error("a profile for '" + a.user + "' exists in " + a.profiles +
+                " (--force replaces it, --add adds this session's banks to it)");
   }
   track::TrainOptions opt;
   opt.user = a.user;
@@ -107,10 +112,26 @@ void run_train(const TrainArgs& a) {
   } catch (const std::invalid_argument& e) {
     throw UsageError(std::string("--ellipse-left/--ellipse-right: ") + e.what());
   }
+  if (a.add && a.recognizer == "lamstar")
+    throw UsageError("--add adds SOM recognizer banks; --recognizer lamstar trains a profile of its own");
   auto source = input::open_input(a.input).source;
   track::Rig rig = track::open_rig(a.input, source->size(),
                                    a.calib.empty() ? std::nullopt : std::optional<fs::path>(a.calib),
                                    a.shading.empty() ? std::nullopt : std::optional<fs::path>(a.shading));
+  // --add: the profile this session's banks go to, read (and checked: its rig) before the work.
+  std::optional<track::Profile> base;
+  if (a.add) {
+    base = track::load_profile(profiles, a.user, rig.id);
+    if (a.auto_ellipse) opt.left.size = base->face;  // the cascade's centre, the profile's window
+    if (opt.left.size != base->face || (opt.right && opt.right->size != base->face)) {
+      throw UsageError(fmt::format("--add: the profile's face window is {}x{}; give the ellipses that size",
+                                   base->face.width, base->face.height));
+    }
+    if (base->bank_count() + a.banks > track::kMaxBanks) {
+      throw UsageError(fmt::format("--add: the profile has {} banks, --banks {} more would be over {}",
+                                   base->bank_count(), a.banks, track::kMaxBanks));
+    }
+  }
   // --recognizer lamstar: the chapter 6 detector trained beside the SOM networks (which still track).
   std::optional<track::LamstarTraining> lamstar;
   std::optional<track::Background> background;
@@ -154,8 +175,24 @@ void run_train(const TrainArgs& a) {
   } catch (const std::invalid_argument& e) {
     throw Error(e.what());
   }
-  track::save_profile(profiles, p, [&](const fs::path& folder) {
-    if (lamstar_result) track::LamstarTraining::save(*lamstar_result, folder);
+  const fs::path folder = profiles / a.user;
+  // What is saved: this session's profile, or with --add the existing one with this session's banks.
+  if (base) {
+    try {
+      track::add_banks(*base, p);
+    } catch (const std::invalid_argument& e) {
+      throw Error("--add: " + std::string(e.what()));
+    }
+  }
+  const track::Profile& out = base ? *base : p;
+  track::save_profile(profiles, out, [&](const fs::path& staging) {
+    if (lamstar_result) track::LamstarTraining::save(*lamstar_result, staging);
+    if (!base) return;
+    // The profile is replaced whole: what it held beside the SOM banks (its LAMSTAR models) goes along.
+    for (Side s : {Side::kLeft, Side::kRight}) {
+      const fs::path model = track::lamstar_model_file(folder, s);
+      if (fs::exists(model)) fs::copy_file(model, track::lamstar_model_file(staging, s));
+    }
   });
   progress.show(fmt::format("training {}: done", a.user), true);
   fmt::print("trained '{}' from {} frames of {} in {:.2f} s\n", p.user, p.training_frames, p.trained_from,
@@ -168,11 +205,14 @@ void run_train(const TrainArgs& a) {
   fmt::print(
       "first frame: face centre left ({},{}) right ({},{}) after the head tracker; {} corrections by it\n",
       p.first_left.x, p.first_left.y, p.first_right.x, p.first_right.y, p.corrections);
-  if (p.bank_count() > 1) {
-    std::string sizes = fmt::format("{}", p.bank0_frames);
-    for (const track::ExtraBank& b : p.extra_banks) sizes += fmt::format(", {}", b.frames);
-    fmt::print("{} recognizer banks per camera, parted by {}: {} frames\n", p.bank_count(),
-               track::to_string(p.bank_split), sizes);
+  if (base) {
+    fmt::print("added this session's {} bank(s) to the profile of '{}'\n", p.bank_count(), out.user);
+  }
+  if (out.bank_count() > 1) {
+    std::string sizes = fmt::format("{}", out.bank0_frames);
+    for (const track::ExtraBank& b : out.extra_banks) sizes += fmt::format(", {}", b.frames);
+    fmt::print("{} recognizer banks per camera, parted by {}: {} frames\n", out.bank_count(),
+               track::to_string(out.bank_split), sizes);
   }
   if (a.banks > p.bank_count()) {
     fmt::print(
@@ -228,7 +268,12 @@ void add_train_command(CLI::App& app) {
                   "windows, wherever in the session they are)")
       ->check(CLI::IsMember({"time", "appearance"}))
       ->capture_default_str();
-  cmd->add_flag("--force", a->force, "Replace an existing profile of the same user");
+  auto* force = cmd->add_flag("--force", a->force, "Replace an existing profile of the same user");
+  cmd->add_flag("--add", a->add,
+                "Add this session's recognizer banks (--banks of them) to the user's existing profile "
+                "instead of replacing it (another day, glasses, another light); the face window must be the "
+                "profile's, and it is replaced whole or not at all")
+      ->excludes(force);
   cmd->callback([a] {
     if (a->ellipse_left.empty() && !a->auto_ellipse)
       throw UsageError("give --ellipse-left cx,cy,w,h or --auto-ellipse");

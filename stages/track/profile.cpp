@@ -49,6 +49,8 @@ const char* to_string(BankSplit s) {
       return "time";
     case BankSplit::kAppearance:
       return "appearance";
+    case BankSplit::kSessions:
+      return "sessions";
   }
   return "?";
 }
@@ -56,7 +58,8 @@ const char* to_string(BankSplit s) {
 BankSplit parse_bank_split(const std::string& text) {
   if (text == "time") return BankSplit::kTime;
   if (text == "appearance") return BankSplit::kAppearance;
-  throw std::invalid_argument("'" + text + "' is not a bank split (time or appearance)");
+  if (text == "sessions") return BankSplit::kSessions;
+  throw std::invalid_argument("'" + text + "' is not a bank split (time, appearance or sessions)");
 }
 
 const CameraNets& Profile::nets(int bank, bool left_camera) const {
@@ -129,7 +132,7 @@ void save_profile(const fs::path& profiles, const Profile& p,
       for (const ExtraBank& e : p.extra_banks) {
         fsw << "{";
         for (const BankFile& b : kBanks) fsw << b.name << static_cast<int>((e.left.*(b.bank)).count());
-        fsw << "frames" << e.frames << "}";
+        fsw << "frames" << e.frames << "trained_from" << e.trained_from << "}";
       }
       fsw << "]";
     }
@@ -249,9 +252,10 @@ Profile load_profile(const fs::path& profiles, const std::string& user, const st
       const cv::FileNode e = extra[k - 1];
       const std::string where = "extra_banks[" + std::to_string(k - 1) + "]";
       if (!e.isMap()) y.fail("'" + where + "' is not a map of the bank sizes");
-      y.only(e, {"recognizer", "detector", "tracker", "frames"}, where);
+      y.only(e, {"recognizer", "detector", "tracker", "frames", "trained_from"}, where);
       ExtraBank b;
       b.frames = static_cast<int>(y.integer(e, "frames", 1, INT32_MAX, where));
+      b.trained_from = y.text(e, "trained_from", where);
       load_bank(k, e, where, b.left, b.right);
       p.extra_banks.push_back(std::move(b));
     }

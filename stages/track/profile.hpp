@@ -48,9 +48,10 @@ enum class BankSplit : uint8_t {
   kNone,        // one bank from the whole session (today's profile)
   kTime,        // K consecutive stretches of the session, equal in frames
   kAppearance,  // K clusters of the face windows (k-means by SAD over both cameras' windows)
+  kSessions,    // banks from several training sessions (`train --add`), each parted as it was trained
 };
 const char* to_string(BankSplit s);
-// "time" or "appearance"; std::invalid_argument on anything else.
+// "time", "appearance" or "sessions"; std::invalid_argument on anything else.
 BankSplit parse_bank_split(const std::string& text);
 
 // The most recognizer banks a profile holds.
@@ -58,7 +59,8 @@ inline constexpr int kMaxBanks = 8;
 
 struct ExtraBank {
   CameraNets left, right;
-  int frames = 0;  // training frames (of both cameras) this bank was trained from
+  int frames = 0;            // training frames (of both cameras) this bank was trained from
+  std::string trained_from;  // the training recording
 };
 
 struct Profile {

@@ -452,7 +452,9 @@ void Tracker::recognize(const ImagePyramid& left, const ImagePyramid& right, std
       SideCandidate& best = (s == 0 ? l : r)[static_cast<size_t>(u)];
       int& best_bank = (s == 0 ? lb : rb)[static_cast<size_t>(u)];
       for (int lv = 0; lv < kLevels; ++lv) {
-        const scan::ScanResult& res = results[static_cast<size_t>((unit * 2 + s) * kLevels + lv)];
+        const scan::ScanResult& res =
+            results[(static_cast<size_t>(unit) * 2 + static_cast<size_t>(s)) * kLevels +
+                    static_cast<size_t>(lv)];
         best.evaluations += res.evaluations;
         if (!res.found || res.sad >= best.sad) continue;
         const cv::Mat& img = image(s, lv);

@@ -177,7 +177,7 @@ void train_banks(Profile& p, const net::SomBank& left, const net::SomBank& right
         p.right = std::move(r);
         p.bank0_frames = static_cast<int>(parts[k].size());
       } else {
-        p.extra_banks.push_back({std::move(l), std::move(r), static_cast<int>(parts[k].size())});
+        p.extra_banks.push_back({std::move(l), std::move(r), static_cast<int>(parts[k].size()), {}});
       }
     }
   }
@@ -195,6 +195,31 @@ void train_banks(Profile& p, const net::SomBank& left, const net::SomBank& right
   p.recognizer_confidence_max = std::max(rl_max, rr_max);
   p.detector_confidence_median = std::max(dl_med, dr_med);
   p.detector_confidence_max = std::max(dl_max, dr_max);
+}
+
+void add_banks(Profile& p, const Profile& s) {
+  if (s.face != p.face) {
+    throw std::invalid_argument(fmt::format(
+        "the profile's face window is {}x{}, this session's {}x{}: banks compare on one window size",
+        p.face.width, p.face.height, s.face.width, s.face.height));
+  }
+  if (!s.rig.matches(p.rig))
+    throw std::invalid_argument("the profile was trained on another rig (" + p.rig.describe() + ")");
+  if (p.bank_count() + s.bank_count() > kMaxBanks) {
+    throw std::invalid_argument(fmt::format("the profile has {} banks, this session {}: at most {} in all",
+                                            p.bank_count(), s.bank_count(), kMaxBanks));
+  }
+  p.extra_banks.push_back({s.left, s.right, s.bank0_frames, s.trained_from});
+  for (const ExtraBank& e : s.extra_banks) p.extra_banks.push_back(e);
+  p.bank_split = BankSplit::kSessions;
+  p.training_frames += s.training_frames;
+  p.training_seconds += s.training_seconds;
+  p.corrections += s.corrections;
+  p.trained_at = s.trained_at;
+  p.recognizer_confidence_median = std::max(p.recognizer_confidence_median, s.recognizer_confidence_median);
+  p.recognizer_confidence_max = std::max(p.recognizer_confidence_max, s.recognizer_confidence_max);
+  p.detector_confidence_median = std::max(p.detector_confidence_median, s.detector_confidence_median);
+  p.detector_confidence_max = std::max(p.detector_confidence_max, s.detector_confidence_max);
 }
 
 CollectedTraining collect_training(io::FrameSource& source, Rig& rig, const TrainOptions& options,
@@ -287,6 +312,7 @@ Profile train_user(io::FrameSource& source, Rig& rig, const TrainOptions& option
               options.seed, kernels, [&](const std::string& what) {
                 if (progress) progress(n, n, what.c_str());
               });
+  for (ExtraBank& e : p.extra_banks) e.trained_from = p.trained_from;
   p.training_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   return p;
 }

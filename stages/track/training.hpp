@@ -88,6 +88,12 @@ std::vector<std::vector<size_t>> split_training(const net::SomBank& left, const 
 // of split_training (bank k: seeds seed + 4k and seed + 4k + 2), bank 0 in profile.left/right and the
 // rest in profile.extra_banks; the recognizer and detector confidence statistics from the best bank of
 // each training vector. `progress` (may be empty) is told after each camera's banks.
+// `train --add`: the banks of `session` (the same user's profile from another training session, of the
+// same face window and rig) appended to `profile`'s as further banks (bank split kSessions); the
+// training statistics become the worse of the two, the frame counts and seconds their sums, trained_at
+// the session's. std::invalid_argument on another face size or rig, or more than kMaxBanks in all.
+void add_banks(Profile& profile, const Profile& session);
+
 void train_banks(Profile& profile, const net::SomBank& left, const net::SomBank& right, int banks,
                  BankSplit split, uint64_t seed, const kernels::Table& kernels = kernels::active(),
                  const std::function<void(const std::string& what)>& progress = {});

@@ -29,6 +29,17 @@ namespace {
 constexpr int kW = 36, kH = 48;
 const cv::Size kImage{320, 240};
 
+// Fine texture (seeded noise, slightly blurred) over a drawn patch.
+cv::Mat textured(cv::Mat f, uint32_t seed) {
+  std::mt19937 rng(seed);
+  std::normal_distribution<double> n(0, 6);
+  for (int y = 0; y < f.rows; ++y)
+    for (int x = 0; x < f.cols; ++x)
+      f.at<uint8_t>(y, x) = cv::saturate_cast<uint8_t>(f.at<uint8_t>(y, x) + n(rng));
+  cv::GaussianBlur(f, f, {3, 3}, 0.7);
+  return f;
+}
+
 // A face-like patch: a smooth oval with darker eyes, nose and mouth, and some fine texture.
 cv::Mat make_face() {
   cv::Mat f(kH + 16, kW + 16, CV_8UC1, cv::Scalar(90));
@@ -38,13 +49,7 @@ cv::Mat make_face() {
   cv::circle(f, c + cv::Point(8, -7), 4, cv::Scalar(40), cv::FILLED);
   cv::line(f, c + cv::Point(0, -3), c + cv::Point(-2, 6), cv::Scalar(120), 2);
   cv::ellipse(f, c + cv::Point(0, 13), {8, 3}, 0, 0, 360, cv::Scalar(70), cv::FILLED);
-  std::mt19937 rng(7);
-  std::normal_distribution<double> n(0, 6);
-  for (int y = 0; y < f.rows; ++y)
-    for (int x = 0; x < f.cols; ++x)
-      f.at<uint8_t>(y, x) = cv::saturate_cast<uint8_t>(f.at<uint8_t>(y, x) + n(rng));
-  cv::GaussianBlur(f, f, {3, 3}, 0.7);
-  return f;
+  return textured(f, 7);
 }
 
 cv::Mat make_background(uint32_t seed) {
@@ -280,13 +285,7 @@ cv::Mat make_other_look() {
   cv::rectangle(f, c + cv::Point(-15, -11), c + cv::Point(-3, -3), cv::Scalar(20), cv::FILLED);
   cv::rectangle(f, c + cv::Point(3, -11), c + cv::Point(15, -3), cv::Scalar(20), cv::FILLED);
   cv::ellipse(f, c + cv::Point(0, 15), {12, 8}, 0, 0, 360, cv::Scalar(45), cv::FILLED);
-  std::mt19937 rng(9);
-  std::normal_distribution<double> n(0, 6);
-  for (int y = 0; y < f.rows; ++y)
-    for (int x = 0; x < f.cols; ++x)
-      f.at<uint8_t>(y, x) = cv::saturate_cast<uint8_t>(f.at<uint8_t>(y, x) + n(rng));
-  cv::GaussianBlur(f, f, {3, 3}, 0.7);
-  return f;
+  return textured(f, 9);
 }
 
 Profile profile_from(const net::SomBank& set, int banks, BankSplit split) {
@@ -379,6 +378,20 @@ TEST(RecognizerBanks, TwoBanksRecognizeBothHalvesWhereOneHalfsBankMissesTheOther
     const Pose b1 = recognize(half, look_b, at);
     EXPECT_FALSE(b1.located) << "one bank of the first half took the other look at " << b1.confidence << " %";
   }
+  // Two sessions (train --add): the first half's profile with the second half's banks added.
+  net::SomBank second_half(kW, kH, 256);
+  add_views(second_half, look_b, 256, 4);
+  Profile merged = half;
+  add_banks(merged, profile_from(second_half, 1, BankSplit::kTime));
+  ASSERT_EQ(merged.bank_count(), 2);
+  EXPECT_EQ(merged.bank_split, BankSplit::kSessions);
+  EXPECT_EQ(merged.training_frames, 512);
+  const Pose bm = recognize(merged, look_b, {150, 110});
+  EXPECT_TRUE(bm.located);
+  EXPECT_EQ(bm.bank, 1);
+  Profile other_size = profile_from(second_half, 1, BankSplit::kTime);
+  other_size.face = {kW + 2, kH};
+  EXPECT_THROW(add_banks(merged, other_size), std::invalid_argument);
   // The second look is tracked by the bank that recognized it, frame after frame.
   scene.face = look_b;
   Tracker t(two, TrackerConfig{}, scene.rect.Q, kImage);
@@ -467,7 +480,7 @@ TEST_F(TrackerStates, ACopyOfTheBankChangesNoPose) {
   // A second bank equal to the first: every window ties, and ties go to bank 0, so the poses are the
   // one-bank tracker's (only the count of windows scored doubles).
   Profile twice = *profile_;
-  twice.extra_banks.push_back({profile_->left, profile_->right, 512});
+  twice.extra_banks.push_back({profile_->left, profile_->right, 512, "synthetic"});
   twice.bank_split = BankSplit::kTime;
   Tracker one = make(), two(twice, TrackerConfig{}, scene_->rect.Q, kImage);
   cv::Point at(150, 110);

@@ -77,5 +77,52 @@ TEST(TrainingFormats, PngAndPgmRecordingsTrainTheSameBanks) {
   EXPECT_EQ(train(root / "copy", root / "profiles_copy"), from_png);
 }
 
+// `train --banks K` and `train --add` from the command line: a short session (128 frames, the least two
+// banks take), the banks in the profile, the refusals before any work, and a profile left whole by them.
+TEST(TrainingBanks, BanksAndAddFromTheCommandLine) {
+  test::TempDir tmp;
+  const fs::path& root = tmp.path();
+  const std::string h = q(test::headtrack_binary());
+  const std::string face = sim::write_blob_face(root).string() + "@0,0,100,120";
+  auto r = test::run_command(h + " simulate --target image:" + face +
+                             " --noise 1 --trajectory training --frames 128 --seed 2 --out " + q(root / "s"));
+  ASSERT_EQ(r.status, 0) << r.output;
+  const std::string ellipse = sim::first_target_ellipse(root / "s");
+  const std::string train = h + " train --input " + q(root / "s") + " --user u --profiles " + q(root / "p") +
+                            " --frames 128 --ellipse-left " + ellipse;
+  r = test::run_command(train + " --banks 3");
+  EXPECT_EQ(r.status, 2) << r.output;
+  EXPECT_NE(r.output.find("needs at least 192 training frames"), std::string::npos) << r.output;
+  r = test::run_command(train + " --add");
+  EXPECT_EQ(r.status, 1) << r.output;
+  EXPECT_NE(r.output.find("no profile for 'u'"), std::string::npos) << r.output;
+  r = test::run_command(train + " --banks 2 --bank-split appearance");
+  ASSERT_EQ(r.status, 0) << r.output;
+  EXPECT_NE(r.output.find("2 recognizer banks per camera, parted by appearance"), std::string::npos)
+      << r.output;
+  EXPECT_EQ(track::load_profile(root / "p", "u").bank_count(), 2);
+  const std::string before = read_bytes(root / "p" / "u" / "profile.yml");
+  // A face window other than the profile's is refused before the work, the profile untouched.
+  const track::Ellipse e = track::parse_ellipse(ellipse);
+  r = test::run_command(h + " train --input " + q(root / "s") + " --user u --profiles " + q(root / "p") +
+                        " --frames 128 --add --ellipse-left " + std::to_string(e.centre.x) + "," +
+                        std::to_string(e.centre.y) + "," + std::to_string(e.size.width + 2) + "," +
+                        std::to_string(e.size.height));
+  EXPECT_EQ(r.status, 2) << r.output;
+  EXPECT_NE(r.output.find("face window"), std::string::npos) << r.output;
+  EXPECT_EQ(read_bytes(root / "p" / "u" / "profile.yml"), before);
+  r = test::run_command(train + " --add --force");
+  EXPECT_EQ(r.status, 2) << r.output;
+  // Another session's bank added: three in all, the new one from that recording.
+  r = test::run_command(train + " --add");
+  ASSERT_EQ(r.status, 0) << r.output;
+  const track::Profile p = track::load_profile(root / "p", "u");
+  ASSERT_EQ(p.bank_count(), 3);
+  EXPECT_EQ(p.bank_split, track::BankSplit::kSessions);
+  EXPECT_EQ(p.extra_banks[1].frames, 128);
+  EXPECT_EQ(p.training_frames, 256);
+  EXPECT_TRUE(fs::exists(root / "p" / "u" / "bank2_right_tracker.png"));
+}
+
 }  // namespace
 }  // namespace headtrack
