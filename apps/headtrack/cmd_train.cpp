@@ -37,9 +37,11 @@ using Clock = std::chrono::steady_clock;
 
 struct TrainArgs {
   std::string input, user, profiles, ellipse_left, ellipse_right, calib, shading, cascade;
-  std::string recognizer = "som", lamstar_window = "64x85";
+  std::string recognizer = "som", lamstar_window = "64x85", bank_split = "time";
+  int banks = 1;
   bool auto_ellipse = false;
   bool force = false;
+  bool add = false;
   int frames = 512;
   uint64_t seed = 1;
   // Live cameras.
@@ -321,8 +323,12 @@ void run_train(const TrainArgs& a, const CLI::App& cmd) {
   if (!fs::exists(profiles) && !fs::is_directory(fs::absolute(profiles).parent_path()))
     throw Error("--profiles " + a.profiles + ": its folder " + fs::absolute(profiles).parent_path().string() +
                 " does not exist");
-  if (!a.force && fs::exists(profiles / a.user)) {
-    throw Error("a profile for '" + a.user + "' exists in " + a.profiles + " (--force replaces it)");
+  if (a.add && !fs::exists(profiles / a.user))
+    throw Error("--add: no profile for '" + a.user + "' in " + a.profiles +
+                " to add this session's banks to");
+  if (!a.force && !a.add && fs::exists(profiles / a.user)) {
+    throw Error("a profile for '" + a.user + "' exists in " + a.profiles +
+                " (--force replaces it, --add adds this session's banks to it)");
   }
   if (!a.keep_recording.empty()) {
     const fs::path k(a.keep_recording);
@@ -338,6 +344,14 @@ void run_train(const TrainArgs& a, const CLI::App& cmd) {
   opt.user = a.user;
   opt.frames = a.frames;
   opt.seed = a.seed;
+  opt.banks = a.banks;
+  opt.bank_split = track::parse_bank_split(a.bank_split);  // CLI11 checked the spelling
+  if (a.banks > 1 && a.frames < a.banks * track::kMinBankFrames) {
+    throw UsageError(fmt::format("--banks {}: needs at least {} training frames ({} a bank), --frames is {}",
+                                 a.banks, a.banks * track::kMinBankFrames, track::kMinBankFrames, a.frames));
+  }
+  if (a.banks > 1 && a.recognizer == "lamstar")
+    throw UsageError("--banks K > 1 is for the SOM recognizers; --recognizer lamstar trains one detector");
   std::optional<track::Ellipse> given;
   try {
     if (!a.ellipse_left.empty()) given = track::parse_ellipse(a.ellipse_left);
@@ -345,6 +359,8 @@ void run_train(const TrainArgs& a, const CLI::App& cmd) {
   } catch (const std::invalid_argument& e) {
     throw UsageError(std::string("--ellipse-left/--ellipse-right: ") + e.what());
   }
+  if (a.add && a.recognizer == "lamstar")
+    throw UsageError("--add adds SOM recognizer banks; --recognizer lamstar trains a profile of its own");
   input::Input in;
   if (live) {
     input::InputOptions o;
@@ -360,6 +376,22 @@ void run_train(const TrainArgs& a, const CLI::App& cmd) {
   track::Rig rig = track::open_rig(a.input, in.source->size(),
                                    a.calib.empty() ? std::nullopt : std::optional<fs::path>(a.calib),
                                    a.shading.empty() ? std::nullopt : std::optional<fs::path>(a.shading));
+  // --add: the profile this session's banks go to, read (and checked: its rig) before the work.
+  std::optional<track::Profile> base;
+  if (a.add) {
+    base = track::load_profile(profiles, a.user, rig.id);
+    // With --auto-ellipse: the cascade's centre, the profile's window (live cameras: once recorded).
+    if (!live && a.auto_ellipse) opt.left.size = base->face;
+    if ((given && given->size != base->face) || (!live && opt.left.size != base->face) ||
+        (opt.right && opt.right->size != base->face)) {
+      throw UsageError(fmt::format("--add: the profile's face window is {}x{}; give the ellipses that size",
+                                   base->face.width, base->face.height));
+    }
+    if (base->bank_count() + a.banks > track::kMaxBanks) {
+      throw UsageError(fmt::format("--add: the profile has {} banks, --banks {} more would be over {}",
+                                   base->bank_count(), a.banks, track::kMaxBanks));
+    }
+  }
   // --recognizer lamstar: the chapter 6 detector trained beside the SOM networks (which still track).
   std::optional<track::Background> background;
   std::optional<lamstar::LamstarParams> lamstar_params;
@@ -442,6 +474,7 @@ void run_train(const TrainArgs& a, const CLI::App& cmd) {
     held = std::move(recorded.frames);
     source = held.get();
     opt.left = recorded.left;
+    if (base) opt.left.size = base->face;  // --add: the profile's window (a given one was checked to be)
     if (!given)
       log::info("auto ellipse (left) on the first recorded frame: {},{},{},{}", opt.left.centre.x,
                 opt.left.centre.y, opt.left.size.width, opt.left.size.height);
@@ -506,8 +539,24 @@ void run_train(const TrainArgs& a, const CLI::App& cmd) {
     failed(e.what());
     throw;
   }
-  track::save_profile(profiles, p, [&](const fs::path& folder) {
-    if (lamstar_result) track::LamstarTraining::save(*lamstar_result, folder);
+  const fs::path folder = profiles / a.user;
+  // What is saved: this session's profile, or with --add the existing one with this session's banks.
+  if (base) {
+    try {
+      track::add_banks(*base, p);
+    } catch (const std::invalid_argument& e) {
+      throw Error("--add: " + std::string(e.what()));
+    }
+  }
+  const track::Profile& out = base ? *base : p;
+  track::save_profile(profiles, out, [&](const fs::path& staging) {
+    if (lamstar_result) track::LamstarTraining::save(*lamstar_result, staging);
+    if (!base) return;
+    // The profile is replaced whole: what it held beside the SOM banks (its LAMSTAR models) goes along.
+    for (Side s : {Side::kLeft, Side::kRight}) {
+      const fs::path model = track::lamstar_model_file(folder, s);
+      if (fs::exists(model)) fs::copy_file(model, track::lamstar_model_file(staging, s));
+    }
   });
   progress.show(fmt::format("training {}: done", a.user), true);
   fmt::print("trained '{}' from {} frames of {} in {:.2f} s\n", p.user, p.training_frames, p.trained_from,
@@ -520,6 +569,20 @@ void run_train(const TrainArgs& a, const CLI::App& cmd) {
   fmt::print(
       "first frame: face centre left ({},{}) right ({},{}) after the head tracker; {} corrections by it\n",
       p.first_left.x, p.first_left.y, p.first_right.x, p.first_right.y, p.corrections);
+  if (base) {
+    fmt::print("added this session's {} bank(s) to the profile of '{}'\n", p.bank_count(), out.user);
+  }
+  if (out.bank_count() > 1) {
+    std::string sizes = fmt::format("{}", out.bank0_frames);
+    for (const track::ExtraBank& b : out.extra_banks) sizes += fmt::format(", {}", b.frames);
+    fmt::print("{} recognizer banks per camera, parted by {}: {} frames\n", out.bank_count(),
+               track::to_string(out.bank_split), sizes);
+  }
+  if (a.banks > p.bank_count()) {
+    fmt::print(
+        "note: {} banks asked, {} made: the face windows fell into fewer clusters of at least {} frames\n",
+        a.banks, p.bank_count(), track::kMinBankFrames);
+  }
   if (lamstar_result) print_lamstar_report(*lamstar_result);
   fmt::print("profile: {}\n", (profiles / p.user).string());
   if (view) {
@@ -585,8 +648,25 @@ void add_train_command(CLI::App& app) {
           "Serve the training page on [HOST:]PORT: the cameras with the ellipse that seeds training, the "
           "frames recorded of N, then training's progress (alone: 127.0.0.1:8080, this machine only); the "
           "page stays up after training until Ctrl-C");
-  cmd->add_flag("--force", a->force,
-                "Replace an existing profile of the same user (and --keep-recording DIR)");
+  cmd->add_option("--banks", a->banks,
+                  "Recognizer banks per camera (thesis 7.2): K sets of the three networks, each trained from "
+                  "one part of the session (--bank-split); in tracking every bank of both cameras competes "
+                  "and the winning bank follows the face. 1: one set from the whole session")
+      ->default_val(1)
+      ->check(CLI::Range(1, track::kMaxBanks));
+  cmd->add_option("--bank-split", a->bank_split,
+                  "How --banks K parts the session: time (K consecutive stretches, e.g. a session that "
+                  "turns the head left, then centre, then right) or appearance (K clusters of the face "
+                  "windows, wherever in the session they are)")
+      ->check(CLI::IsMember({"time", "appearance"}))
+      ->capture_default_str();
+  auto* force = cmd->add_flag("--force", a->force,
+                              "Replace an existing profile of the same user (and --keep-recording DIR)");
+  cmd->add_flag("--add", a->add,
+                "Add this session's recognizer banks (--banks of them) to the user's existing profile "
+                "instead of replacing it (another day, glasses, another light); the face window must be the "
+                "profile's, and it is replaced whole or not at all")
+      ->excludes(force);
   cmd->callback([a, cmd] {
     if (a->ellipse_left.empty() && !a->auto_ellipse)
       throw UsageError("give --ellipse-left cx,cy,w,h or --auto-ellipse");
