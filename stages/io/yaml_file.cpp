@@ -81,7 +81,17 @@ void check_top_level_indentation(const std::string& text, const YamlFile& file) 
     ++line_number;
     // Text after a document marker on its line is a field at its column ("---  s: 2": 5), as OpenCV
     // reads it (and loops on "---s:2\nb:\n-" as on " s:2\nb:\n-").
-    const size_t from = line.substr(0, 3) == "---" ? 3 : 0;
+    const bool marker = line.substr(0, 3) == "---";
+    // A second document after the fields: a file holds one map (OpenCV writes its marker before the
+    // fields), and OpenCV 4.6 loops on an indented first field, a marker, then a block list (" h:0\n----
+    // \n  ", " h:0\n---\n  -\n": tests/fuzz/fuzz_calibration).
+    if (marker && first_indent != std::string::npos) {
+      file.fail(
+          fmt::format("line {}: a document marker ('---') after the fields (line {}); a file holds one "
+                      "YAML document",
+                      line_number, first_line));
+    }
+    const size_t from = marker ? 3 : 0;
     const size_t indent = line.find_first_not_of(' ', from);
     if (indent == std::string_view::npos) continue;
     const char c = line[indent];

@@ -110,15 +110,21 @@ TEST(YamlFile, AParserFailureOutsideOpenCVsOwnErrorsIsAnInputError) {
 }
 
 // Found by tests/fuzz/fuzz_scene and fuzz_calibration (regressions/scene/, regressions/calibration/):
-// OpenCV 4.6's parser never returned from these (the first field indented, a later line less so, then a
-// block list); the reader refuses them before OpenCV sees them. The same fields lined up still load.
+// OpenCV 4.6's parser never returned from these (the first field indented, then a later line less so or
+// a document marker, then a block list); the reader refuses them before OpenCV sees them. The same
+// fields lined up still load.
 TEST(YamlFile, ATopLevelLineIndentedLessThanTheFirstFieldIsRefusedNotParsedForever) {
   EXPECT_THAT(error_of([] { YamlFile::from_text(" s: 2\nb:\n-\n", "scene.yml"); }),
               HasSubstr("scene.yml: line 2: indented by 0 spaces, less than the first field's 1 (line 1)"));
   EXPECT_THAT(error_of([] { YamlFile::from_text("# c\n\n   s: 2\n  b:\n  - 1\n", "calib.yml"); }),
               HasSubstr("calib.yml: line 4: indented by 2 spaces, less than the first field's 3 (line 3)"));
   EXPECT_THAT(error_of([] { YamlFile::from_text(" h: 0\n---\n-\n", "calib.yml"); }),
-              HasSubstr("calib.yml: line 3: indented by 0 spaces, less than the first field's 1 (line 1)"));
+              HasSubstr("calib.yml: line 2: a document marker ('---') after the fields (line 1)"));
+  // A marker after the fields with the list deeper than the first field (the fuzzers' second find).
+  EXPECT_THAT(error_of([] { YamlFile::from_text(" h:0\n----\n  ", "calib.yml"); }),
+              HasSubstr("calib.yml: line 2: a document marker ('---') after the fields (line 1)"));
+  EXPECT_THAT(error_of([] { YamlFile::from_text("# c\n h:0\n---\n  -\n", "calib.yml"); }),
+              HasSubstr("calib.yml: line 3: a document marker ('---') after the fields (line 2)"));
   EXPECT_THAT(error_of([] { YamlFile::from_text("---  s: 2\n b:\n -\n", "scene.yml"); }),
               HasSubstr("scene.yml: line 2: indented by 1 space, less than the first field's 5 (line 1)"));
   const YamlFile lined_up = YamlFile::from_text(" s: 2\n b:\n   - 1\n# a comment\n", "ok.yml");
