@@ -160,6 +160,15 @@ TEST(Chessboard, IntrinsicsMatchBouguetsToolbox) {
   EXPECT_NEAR(fit.rms_px, std::hypot(0.10179, 0.09492), 0.002);
 }
 
+// `pairs` chessboard pairs rendered through `rig` and their corners found (the pairs it skipped printed).
+StereoViews rendered_views(const test::SyntheticRig& rig, int pairs) {
+  test::TempDir dir;
+  rig.write_pairs(dir.path(), pairs);
+  StereoViews views = detect_views(find_image_pairs(dir.path()), rig.inner_corners);
+  for (const auto& s : views.skipped) std::printf("skipped %s\n", s.c_str());
+  return views;
+}
+
 // How far apart two models of one camera move its pixels when they undistort them (each to the pixels
 // of its own camera matrix), in pixels: at most and on average over a grid of the pixels inside `seen`
 // (the hull of the corners the calibration saw: outside it the model is extrapolated). A shift common to
@@ -193,10 +202,7 @@ std::pair<double, double> distortion_error_px(const cv::Mat& K_true, const cv::M
 // the pixels inside the area the boards covered, where leaving the distortion out is off by pixels.
 TEST(Chessboard, RecoversASyntheticRigsDistortion) {
   const test::SyntheticRig rig = test::SyntheticRig::with_distortion();
-  test::TempDir dir;
-  rig.write_pairs(dir.path(), 14);
-  const StereoViews views = detect_views(find_image_pairs(dir.path()), rig.inner_corners);
-  for (const auto& s : views.skipped) std::printf("skipped %s\n", s.c_str());
+  const StereoViews views = rendered_views(rig, 14);
   ASSERT_GE(views.views.size(), 12u);
   const StereoCalibration c = calibrate_stereo(views, Board{rig.inner_corners, rig.square});
   const cv::Mat none = cv::Mat::zeros(1, 5, CV_64F);
@@ -337,10 +343,7 @@ TEST(Chessboard, ABoardNotFoundIsSkippedAndReported) {
 // A rig rendered with exact geometry: the calibration must find its baseline and focal lengths.
 TEST(Chessboard, RecoversASyntheticRig) {
   const test::SyntheticRig rig;
-  test::TempDir dir;
-  rig.write_pairs(dir.path(), 10);
-  const StereoViews views = detect_views(find_image_pairs(dir.path()), rig.inner_corners);
-  for (const auto& s : views.skipped) std::printf("skipped %s\n", s.c_str());
+  const StereoViews views = rendered_views(rig, 10);
   ASSERT_GE(views.views.size(), 8u);
   const StereoCalibration c = calibrate_stereo(views, Board{rig.inner_corners, rig.square});
   std::printf("synthetic rig: RMS %.4f px, |T| %.3f mm (true %.3f), f1 %.2f (true 600), f2 %.2f (true 610)\n",
