@@ -9,6 +9,7 @@
 #include "io/frame_source.hpp"
 #include "io/limits.hpp"
 #include "io/text_input.hpp"
+#include "io/yaml_subset.hpp"
 
 namespace headtrack::io {
 
@@ -63,52 +64,6 @@ std::string parse_error_text(const std::string& err, int added_lines) {
   return "line " + std::to_string(std::max(1, std::stoi(number) - added_lines)) + ": " + what;
 }
 
-// OpenCV 4.6's YAML parser never returns from a file whose first field is indented and a later line
-// less so when that line starts a block list: " s: 2\nb:\n-" (found by tests/fuzz/fuzz_scene and
-// fuzz_calibration). In YAML the fields of the top map line up under the first one: a content line
-// indented less than the first is an error anyway, so it is refused here, before OpenCV reads the text.
-// Blank lines, comments, directives and document markers ("---", which OpenCV's parser loops on the
-// same way: " h: 0\n---\n-") are not fields; headtrack's files are one document each.
-void check_top_level_indentation(const std::string& text, const YamlFile& file) {
-  size_t first_indent = std::string::npos;
-  int first_line = 0;
-  int line_number = 0;
-  for (size_t start = 0; start < text.size();) {
-    size_t end = text.find('\n', start);
-    if (end == std::string::npos) end = text.size();
-    const std::string_view line(text.data() + start, end - start);
-    start = end + 1;
-    ++line_number;
-    // Text after a document marker on its line is a field at its column ("---  s: 2": 5), as OpenCV
-    // reads it (and loops on "---s:2\nb:\n-" as on " s:2\nb:\n-").
-    const bool marker = line.substr(0, 3) == "---";
-    // A second document after the fields: a file holds one map (OpenCV writes its marker before the
-    // fields), and OpenCV 4.6 loops on an indented first field, a marker, then a block list (" h:0\n----
-    // \n  ", " h:0\n---\n  -\n": tests/fuzz/fuzz_calibration).
-    if (marker && first_indent != std::string::npos) {
-      file.fail(
-          fmt::format("line {}: a document marker ('---') after the fields (line {}); a file holds one "
-                      "YAML document",
-                      line_number, first_line));
-    }
-    const size_t from = marker ? 3 : 0;
-    const size_t indent = line.find_first_not_of(' ', from);
-    if (indent == std::string_view::npos) continue;
-    const char c = line[indent];
-    if (c == '#' || c == '\r' || c == '\t') continue;
-    if (indent == 0 && (c == '%' || line.substr(0, 3) == "...")) continue;
-    if (first_indent == std::string::npos) {
-      first_indent = indent;
-      first_line = line_number;
-    } else if (indent < first_indent) {
-      file.fail(
-          fmt::format("line {}: indented by {} space{}, less than the first field's {} (line {}); the "
-                      "fields of the top map line up",
-                      line_number, indent, indent == 1 ? "" : "s", first_indent, first_line));
-    }
-  }
-}
-
 std::string number_text(double v) {
   return fmt::format("{:g}", v);
 }
@@ -128,20 +83,19 @@ YamlFile YamlFile::from_text(const std::string& text, const std::string& name) {
 
 YamlFile::YamlFile(const std::string& text_in, std::string name) : name_(std::move(name)) {
   if (text_in.find('\0') != std::string::npos) fail("holds a NUL byte (a binary file, not YAML)");
-  // FileStorage tells the format of text in memory by its start: the YAML directive, '<' (XML) or '{'
-  // (JSON); plain YAML files lack the directive, so it is added.
+  // OpenCV's YAML reader wants its directive first; plain YAML files lack it, so it is added.
   std::string text = text_in.rfind("\xEF\xBB\xBF", 0) == 0 ? text_in.substr(3) : text_in;
-  const size_t first = text.find_first_not_of(" \t\r\n");
-  const bool xml_or_json = first != std::string::npos && (text[first] == '<' || text[first] == '{');
-  if (!xml_or_json) check_top_level_indentation(text, *this);
+  // OpenCV 4.6's parser never returns from some malformed files: it reads only text in the subset of YAML
+  // that io/yaml_subset.hpp states (what OpenCV writes and headtrack's files use).
+  if (const auto error = yaml_subset_error(text)) fail(*error);
   int added_lines = 0;
-  if (text.rfind("%YAML", 0) != 0 && !xml_or_json) {
+  if (text.rfind("%YAML", 0) != 0) {
     text.insert(0, "%YAML:1.0\n");
     added_lines = 1;
   }
   try {
-    if (!storage_.open(text, cv::FileStorage::READ | cv::FileStorage::MEMORY | cv::FileStorage::FORMAT_AUTO))
-      fail("cannot be parsed (not YAML, JSON or XML of OpenCV's FileStorage)");
+    if (!storage_.open(text, cv::FileStorage::READ | cv::FileStorage::MEMORY | cv::FileStorage::FORMAT_YAML))
+      fail("cannot be parsed as YAML");
   } catch (const cv::Exception& e) {
     fail(fmt::format("not readable as YAML: {}", parse_error_text(e.err, added_lines)));
   } catch (const std::exception&) {

@@ -153,7 +153,9 @@ TEST_F(CalibrateCli, CorruptCalibYmlIsNamedByCheck) {
   r = test::run_command(q(test::headtrack_binary()) + " calibrate check --calib " +
                         q(out_dir_ / "garbage.yml") + " --pairs " + q(pairs_) + " --square 25");
   EXPECT_EQ(r.status, 1) << r.output;
-  EXPECT_NE(r.output.find("garbage.yml: not readable as YAML"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("garbage.yml: line 1: '{' at the start: headtrack reads YAML fields"),
+            std::string::npos)
+      << r.output;
   // The truth itself checks out: its squares come back 25 mm within a fraction of a percent.
   r = test::run_command(q(test::headtrack_binary()) + " calibrate check --calib " + q(out_) + " --pairs " +
                         q(pairs_) + " --square 25");

@@ -100,18 +100,22 @@ TEST(YamlFile, DuplicateKeysAreRefusedAtAnyDepth) {  // [14]
 }
 
 // Found by tests/fuzz/fuzz_scene (regressions/scene/): OpenCV 4.6's parser threw std::length_error
-// (basic_string::_M_create) on this scene file, which ended headtrack with "terminate called".
+// (basic_string::_M_create) on this scene file, which ended headtrack with "terminate called". The
+// reader's subset check (io/yaml_subset.hpp) now refuses it first (a byte that is not UTF-8).
 TEST(YamlFile, AParserFailureOutsideOpenCVsOwnErrorsIsAnInputError) {
   const std::string text =
       "frames: 2\nb:\n  - type: face\n    \xa7mage: f.png\n    ://jectory:\n      type: sweep\n"
       "      from: [0, 0, 1000]";
   EXPECT_THAT(error_of([&] { YamlFile::from_text(text, "scene.yml"); }),
-              HasSubstr("scene.yml: not readable as YAML"));
+              HasSubstr("scene.yml: line 4: not UTF-8 text (byte 0xa7)"));
+  EXPECT_THAT(
+      error_of([&] { YamlFile::from_text("frames: 2\nb:\n  - type: face\n    ://jectory:\n", "s.yml"); }),
+      HasSubstr("s.yml: line 4: '://jectory:' is not a field"));
 }
 
-// Found by tests/fuzz/fuzz_scene and fuzz_calibration (regressions/scene/, regressions/calibration/):
-// OpenCV 4.6's parser never returned from these (the first field indented, then a later line less so or
-// a document marker, then a block list); the reader refuses them before OpenCV sees them. The same
+// Found by tests/fuzz (regressions/scene/, regressions/calibration/): OpenCV 4.6's parser never returned
+// from these (the first field indented, then a later line less so or a document marker, then a block
+// list; a list at the top, then end markers). The reader refuses them before OpenCV sees them; the same
 // fields lined up still load.
 TEST(YamlFile, ATopLevelLineIndentedLessThanTheFirstFieldIsRefusedNotParsedForever) {
   EXPECT_THAT(error_of([] { YamlFile::from_text(" s: 2\nb:\n-\n", "scene.yml"); }),
@@ -120,18 +124,103 @@ TEST(YamlFile, ATopLevelLineIndentedLessThanTheFirstFieldIsRefusedNotParsedForev
               HasSubstr("calib.yml: line 4: indented by 2 spaces, less than the first field's 3 (line 3)"));
   EXPECT_THAT(error_of([] { YamlFile::from_text(" h: 0\n---\n-\n", "calib.yml"); }),
               HasSubstr("calib.yml: line 2: a document marker ('---') after the fields (line 1)"));
-  // A marker after the fields with the list deeper than the first field (the fuzzers' second find).
+  // "h:0" is not a field (YAML's colon takes a space after it): the fuzzers' second find stops there.
   EXPECT_THAT(error_of([] { YamlFile::from_text(" h:0\n----\n  ", "calib.yml"); }),
-              HasSubstr("calib.yml: line 2: a document marker ('---') after the fields (line 1)"));
-  EXPECT_THAT(error_of([] { YamlFile::from_text("# c\n h:0\n---\n  -\n", "calib.yml"); }),
+              HasSubstr("calib.yml: line 1: 'h:0' is not a field"));
+  EXPECT_THAT(error_of([] { YamlFile::from_text("# c\n h: 0\n---\n  -\n", "calib.yml"); }),
               HasSubstr("calib.yml: line 3: a document marker ('---') after the fields (line 2)"));
   EXPECT_THAT(error_of([] { YamlFile::from_text("---  s: 2\n b:\n -\n", "scene.yml"); }),
-              HasSubstr("scene.yml: line 2: indented by 1 space, less than the first field's 5 (line 1)"));
+              HasSubstr("scene.yml: line 1: text after the document marker '---'"));
+  // The third and fourth finds (fuzz_recording, fuzz_calibration), minimised: a list at the top, then
+  // end markers with text after them.
+  EXPECT_THAT(error_of([] { YamlFile::from_text("\xEF\xBB\xBF-a\n...-/s\n=.", "meta.yml"); }),
+              HasSubstr("meta.yml: line 1: '-a' is not a field"));
+  EXPECT_THAT(error_of([] { YamlFile::from_text("a: 1\n...-/s\n", "meta.yml"); }),
+              HasSubstr("meta.yml: line 2: text after the document end marker '...'"));
+  EXPECT_THAT(error_of([] { YamlFile::from_text("a: 1\n...\nb: 2\n", "meta.yml"); }),
+              HasSubstr("meta.yml: line 3: text after the end of the document ('...' on line 2)"));
   const YamlFile lined_up = YamlFile::from_text(" s: 2\n b:\n   - 1\n# a comment\n", "ok.yml");
   EXPECT_EQ(static_cast<int>(lined_up.root()["s"]), 2);
   // OpenCV's own files: a directive and a document marker at the start of the line, fields after them.
   const YamlFile opencv = YamlFile::from_text("%YAML:1.0\n---\na: 1\nb:\n  - 2\n", "cv.yml");
   EXPECT_EQ(static_cast<int>(opencv.root()["a"]), 1);
+}
+
+// The subset of YAML the reader takes (io/yaml_subset.hpp): what OpenCV writes and headtrack's files use
+// loads; each line of what lies outside it is refused with its line and what is wrong.
+TEST(YamlFile, ReadsTheStatedSubsetOfYamlAndNamesTheLineOfAnythingElse) {
+  const YamlFile y = YamlFile::from_text(
+      "%YAML:1.0\r\n---\r\n# a comment\r\nsize: [ 320, 240 ]  # trailing\r\n"
+      "K: !!opencv-matrix\n   rows: 1\n   cols: 3\n   dt: d\n   data: [ 5.2e+02, -0.5,\n       .5 ]\n"
+      "rig: {width: 320, from: [0, -1, 1000], name: \"a b\", sub: {k: v}}\n"
+      "people:\n  - name: target\n    trajectory:\n      type: sweep\n  - name: 'other one'\n"
+      "list:\n  - 1\n  - two\n  -\n    nested: 3\npath: faces/a-b_c.png\nsource: \"aravis:127.0.0.1,x\"\n"
+      "text: \"tab\\there \\\"q\\\" \\\\\"\nlast: .nan\n...\n# done\n",
+      "ok.yml");
+  const cv::FileNode& r = y.root();
+  EXPECT_EQ(static_cast<int>(r["size"][1]), 240);
+  EXPECT_DOUBLE_EQ(y.matrix(r, "K", 1, 3).at<double>(0, 2), 0.5);
+  EXPECT_EQ(static_cast<int>(r["rig"]["from"][2]), 1000);
+  EXPECT_EQ(static_cast<std::string>(r["rig"]["sub"]["k"]), "v");
+  EXPECT_EQ(static_cast<std::string>(r["people"][1]["name"]), "other one");
+  EXPECT_EQ(static_cast<std::string>(r["people"][0]["trajectory"]["type"]), "sweep");
+  EXPECT_EQ(static_cast<int>(r["list"][2]["nested"]), 3);
+  EXPECT_EQ(static_cast<std::string>(r["path"]), "faces/a-b_c.png");
+  EXPECT_EQ(static_cast<std::string>(r["source"]), "aravis:127.0.0.1,x");
+  EXPECT_EQ(static_cast<std::string>(r["text"]), "tab\there \"q\" \\");
+  const std::pair<const char*, const char*> refused[] = {
+      {"a: 1\n\tb: 2\n", "line 2: a tab in the indentation"},
+      {"a: 1\nb: 2\x01\n", "line 2: a control character (byte 0x01)"},
+      {"a: 1\rb: 2\n", "line 1: a carriage return inside the line"},
+      {"<?xml version=\"1.0\"?>\n<opencv_storage/>\n",
+       "line 1: '<' at the start: headtrack reads YAML fields ('key: value' lines), not XML"},
+      {"{\"a\": 1}\n",
+       "line 1: '{' at the start: headtrack reads YAML fields ('key: value' lines), not JSON"},
+      {"- 1\n- 2\n", "line 1: a list at the top"},
+      {"a: 1\n  b: 2\n", "line 2: indented by 2 spaces: the block it would belong to is at 0 spaces"},
+      {"a:\n  b: 1\n - 2\n", "line 3: indented by 1 space: the block it would belong to is at 0 spaces"},
+      {"a:\n  - 1\n  b: 2\n", "line 3: a field where a list item ('- ...') is expected"},
+      {"a:\n  b: 1\n  - 2\n", "line 3: a list item where a field ('key: value') is expected"},
+      {"a: - 1\n", "line 1: a list item after a field on one line"},
+      {"a:\n  - - 1\n", "line 2: a list inside a list item on one line"},
+      {"a: b: c\n", "line 1: ': ' inside a value"},
+      {"a: x]\n", "line 1: ']' inside a value"},
+      {"a: &x 1\n", "line 1: a value may not start with '&'"},
+      {"a: |\n  text\n", "line 1: a value may not start with '|'"},
+      {"a: \"open\n", "line 1: quoted text (\"...\") not closed on its line"},
+      {"a: \"C:\\data\"\n", "line 1: the escape '\\d' in quoted text"},
+      {"a: \"x\" y\n", "line 1: text after the value: 'y'"},
+      {"a: [1, 2\nb: 3\n", "line 2: the '[' opened on line 1 is not closed"},
+      {"a: [1, 2\n", "line 1: the '[' opened here is never closed"},
+      {"a: [1, , 2]\n", "line 1: a value may not start with ','"},
+      {"a: [1, 2,]\n", "line 1: a value may not start with ']'"},
+      {"a: [1 2]\n", "line 1: '2' where ',' or ']' is expected"},
+      {"a: {b 1}\n", "line 1: 'b' in '{...}' is not followed by ': '"},
+      {"a: {1: 2}\n", "line 1: '1' where a field's name is expected"},
+      {"a: [1] x\n", "line 1: text after the value: 'x'"},
+      {"a:\n- 1\n", "line 2: the list under 'a:' (line 1) lines up with its key"},
+      {"a:\nb: 1\n", "line 1: 'a:' has no value"},
+      {"a: 1\nb:\n", "line 2: 'b:' has no value"},
+      {"a:\n  -\n  - 2\n", "line 2: a list item with no value"},
+      {"a: aravis:1\n", "line 1: ':' inside an unquoted value"},
+      {"a: \"t\tb\"\n", "line 1: a tab in quoted text"},
+      {"a: \"x\"y\n", "line 1: text after the value: 'y'"},
+      {"m: !!opencv-matrix\nb: 1\n", "line 1: 'm' is a matrix (!!opencv-matrix) with no fields"},
+      {"m: !!opencv-matrix\n", "line 1: 'm' is a matrix (!!opencv-matrix) with no fields"},
+      {"m: !!str x\n", "line 1: the tag '!!str'"},
+      {"%TAG ! x\na: 1\n", "line 1: the directive '%TAG ! x'"},
+      {"a: 1\n%YAML:1.0\n", "line 2: a directive ('%...') not on the first line"},
+      {"---\n---\na: 1\n", "line 2: a second document marker"},
+      {"a: 1\nb c: 2\n", "line 2: 'b' is not a field"},
+      {"a: 1\n\"b\": 2\n", "line 2: '\"b\":' is not a field: a field's name starts with a letter or '_'"},
+      {"a: \xc3\x28\n", "line 1: not UTF-8 text (byte 0xc3)"},
+      {"a: \xed\xa0\x80\n", "line 1: not UTF-8 text (byte 0xed)"},
+  };
+  for (const auto& [text, message] : refused) {
+    EXPECT_THAT(error_of([&] { YamlFile::from_text(text, "f.yml"); }),
+                HasSubstr(std::string("f.yml: ") + message))
+        << "text: " << text;
+  }
 }
 
 TEST(YamlFile, NumbersFlagsAndTextAreReadStrictly) {  // [14]

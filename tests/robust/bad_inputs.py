@@ -455,7 +455,7 @@ def build_cases(ctx):
         calib_case(name, edit=edit, exp=(exp,))
     # The frames give the size a calibration lacks (OpenCV's own files have none): K1 is what is missing.
     calib_case("empty", text="", exp=("missing 'K1'",))
-    calib_case("JSON garbage", text="{{{ not yaml", exp=("not readable as YAML",))
+    calib_case("JSON garbage", text="{{{ not yaml", exp=("line 1: '{' at the start: headtrack reads YAML fields",))
     add(Case("calib.yml", "/dev/zero", track_argv("{F}/test", "--calib", "/dev/zero"), ("character device",)))
     add(Case("calib.yml", "a folder", track_argv("{F}/test", "--calib", "{S}"), ("{S}",)))
     add(Case("calib.yml", "missing", track_argv("{F}/test", "--calib", "{S}/none.yml"), ("no such calibration file",)))

@@ -92,7 +92,8 @@ TEST(SimScene, BadSceneFilesNameTheFileAndTheKey) {
   test::TempDir tmp;
   const fs::path f = tmp.path() / "bad.yml";
   write(f, "rig: {width: 320\npeople: [ {a: 1\n");
-  expect_input_error([&] { load_scene(f, {}); }, {f.string(), "not readable as YAML"});
+  expect_input_error([&] { load_scene(f, {}); },
+                     {f.string(), "line 2: the '{' opened on line 1 is not closed"});
   write(f, "frames: 10\nrigg: {width: 320}\n");
   expect_input_error([&] { load_scene(f, {}); }, {f.string(), "rigg", "unknown key"});
   write(f, "people:\n  - image: x.png\n    trajectory: {type: zigzag}\n");
