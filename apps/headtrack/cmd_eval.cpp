@@ -17,6 +17,10 @@ namespace fs = std::filesystem;
 constexpr const char* kMeasures = R"(
 Measures (thesis 5.3), over the frames of truth.csv (a frame without a pose counts as not located):
   target visible: truth's `visible` of person 1 (face centre in both images, labelled person 1).
+  several users in the poses file (track --user all|LIST, --max-users N): each user is measured on its
+    own rows against the truth person of the same name (the scene's `name:`), as that person's target;
+    identity swaps: its located frames on another user's face. JSON: schema "headtrack-eval-users/1",
+    users[] of {user, person, swapped_frames, eval (headtrack-eval/1)}.
   located ("locked"): the pose's `located`. A located pose is classified by the label map of its
     tracked side at its centre pixel (centre_x,centre_y rounded): label 1 correct lock, label k > 1
     wrong face, 0 non-face. Without label maps (FALLBACK, said in the output): inside the target's
@@ -69,10 +73,37 @@ void run_eval(const EvalArgs& a) {
     }
   }
   eval::Evaluation e;
+  std::vector<eval::UserEvaluation> users;
   try {
-    e = eval::evaluate(truth, poses.poses, labels.get(), a.config);
+    // Several users in the file (track --user all|LIST, --max-users): each one measured on its own.
+    if (poses.users.size() > 1 || poses.rows_per_frame > 1)
+      users = eval::evaluate_users(truth, poses, labels.get(), a.config);
+    else
+      e = eval::evaluate(truth, poses.poses, labels.get(), a.config);
   } catch (const std::invalid_argument& x) {
     throw UsageError(std::string("--settle/--min-static/--median-window: ") + x.what());
+  }
+  if (!users.empty()) {
+    if (a.json) {
+      std::string s = "{\"schema\": \"headtrack-eval-users/1\", \"users\": [";
+      for (size_t i = 0; i < users.size(); ++i) {
+        std::string one = eval::format_json(users[i].eval);
+        while (!one.empty() && (one.back() == '\n' || one.back() == ' ')) one.pop_back();
+        s += fmt::format("{}{{\"user\": \"{}\", \"person\": {}, \"swapped_frames\": {}, \"eval\": {}}}",
+                         i ? ", " : "", users[i].user, users[i].person, users[i].swapped, one);
+      }
+      fmt::print("{}]}}\n", s);
+      return;
+    }
+    fmt::print("truth {}\nposes {} ({} users, {} row{} a frame)\nlabels {}\n", a.truth, a.poses, users.size(),
+               poses.rows_per_frame, poses.rows_per_frame == 1 ? "" : "s",
+               labels ? labels->dir().string() : "none (no labels/ beside truth.csv)");
+    for (const auto& u : users) {
+      fmt::print("\n== user {} (truth person {}): {} frames on another user's face (identity swaps)\n",
+                 u.user, u.person, u.swapped);
+      fmt::print("{}", eval::format_table(u.eval));
+    }
+    return;
   }
   if (a.json) {
     fmt::print("{}", eval::format_json(e));

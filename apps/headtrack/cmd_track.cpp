@@ -53,6 +53,7 @@ struct TrackArgs {
   double pace = 0;                      // > 0: replay at this multiple of the recorded pace (io::PacedSource)
   double predict_ms = -1;               // >= 0: send the position predicted this far ahead
   std::string predictor = "velocity";   // the motion model (prediction/pose_predictor.hpp)
+  int max_users = 1;                    // users tracked at once (Tracker::set_max_users)
 };
 
 // Ctrl-C or SIGTERM ends a live run cleanly (the poses file and the latency log are finished): the
@@ -130,8 +131,28 @@ void run_track(const TrackArgs& a) {
         "--roi-margin: regions of interest need two live cameras (--input NAME:LEFT,RIGHT), not " + a.input);
   if (a.roi_margin >= 0 && a.serial)
     throw UsageError("--roi-margin needs the flow graph (leave out --serial)");
+  if (a.max_users > 1) {
+    // Several users at once need several users: a list of at least that many, or `all` holding them.
+    const std::size_t listed = a.user == "all" ? 0 : engine::flow::parse_user_list(a.user).size();
+    if (a.user != "all" && listed < 2)
+      throw UsageError(
+          fmt::format("--max-users {} tracks several users at once: give them with --user all "
+                      "or a list a,b,c (--user {} is one)",
+                      a.max_users, a.user));
+    const std::size_t loaded = listed > 0 ? listed : engine::flow::session_users(a.profiles, a.user).size();
+    if (static_cast<std::size_t>(a.max_users) > loaded)
+      throw UsageError(fmt::format("--max-users {}: more than the {} users {} (--user {})", a.max_users,
+                                   loaded, listed > 0 ? "listed" : "in " + a.profiles, a.user));
+    if (a.roi_margin >= 0)
+      throw UsageError(
+          "--max-users with --roi-margin: the cameras' region follows one face and would cut "
+          "the others out");
+    if (a.recognizer == "lamstar")
+      throw UsageError("--max-users: the LAMSTAR recognizer (--recognizer lamstar) tracks one user");
+  }
   engine::flow::SessionDescription d;
   d.input = a.input;
+  d.max_users = a.max_users;
   d.input_options.files.fps = a.fps;
   d.pace = a.pace;
   capture::CaptureOptions& co = d.input_options.cameras;
@@ -249,6 +270,11 @@ void run_track(const TrackArgs& a) {
              stats.seconds > 0 ? static_cast<double>(stats.frames) / stats.seconds : 0.0, r.runner);
   fmt::print("face located in {} frames, 3D position in {}; tracking mode in {}; first lock at frame {}\n",
              r.located, r.valid, r.tracking, r.first_lock);
+  if (a.max_users > 1)
+    fmt::print(
+        "users at once: up to {} tracked in the same frames, a poses row and a headtrack packet "
+        "each per frame; the opentrack packet follows the first track\n",
+        a.max_users);
   if (r.located_by_user.size() > 1) {
     std::string who;
     for (const auto& [name, frames] : r.located_by_user)
@@ -307,6 +333,14 @@ void add_track_command(CLI::App& app) {
         }
       });
   cmd->add_option("--profiles", a->profiles, "The profiles folder")->required();
+  cmd->add_option("--max-users", a->max_users,
+                  "Track up to this many of the --user users at once (multi-user VR; default 1), each with "
+                  "its own window, stereo match and smoothing, lost and found again on its own; the users "
+                  "not tracked are recognized with the tracked faces masked out, so nobody is tracked twice. "
+                  "Each frame gives a poses row and a headtrack packet per track (naming its user, or "
+                  "nobody while that track is free); the opentrack packet, DDS and --predict-ms follow the "
+                  "first track (a free first track takes the next lock); not with --roi-margin")
+      ->check(CLI::Range(1, 64));
   cmd->add_option("--poses", a->poses, "Write one row per frame to this CSV file");
   cmd->add_option(
       "--config", a->config,

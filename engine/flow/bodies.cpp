@@ -67,7 +67,13 @@ void front_end(track::CameraFrontEnd& fe, bool left, FrameWork& w, const track::
 
 void track_frame(track::Tracker& tracker, FrameWork& w) {
   ScopedStage s(w.record, Stage::tracker);
-  w.pose = tracker.process(w.info.frame_id, w.left, w.right);
+  if (tracker.max_users() == 1) {
+    w.pose = tracker.process(w.info.frame_id, w.left, w.right);
+  } else {
+    tracker.process(w.info.frame_id, w.left, w.right, w.more_poses);
+    w.pose = w.more_poses.front();
+    w.more_poses.erase(w.more_poses.begin());
+  }
   w.record.mode = log_mode(w.pose.mode);
 }
 
@@ -99,29 +105,43 @@ float edge_distance(const track::Pose& p, cv::Size image) {
   return static_cast<float>(std::max(0.0, d) / p.window.width);
 }
 
+namespace {
+
+// The headtrack packet of one track's pose in frame w.
+output::HeadtrackPacket packet_of(const Outputs& out, const FrameWork& w, const track::Pose& pose,
+                                  headtrack::engine::Mode mode) {
+  output::HeadtrackPacket p;
+  p.frame_id = w.info.frame_id;
+  p.camera_ns = w.info.left_timestamp_ns;
+  p.mode = output::packet_mode(mode);
+  p.side = output::wire_side(pose.side);
+  p.valid = pose.valid;
+  p.confidence = static_cast<float>(pose.confidence);
+  p.raw_mm = {pose.raw_mm.x, pose.raw_mm.y, pose.raw_mm.z};
+  p.smoothed_mm = {pose.smoothed_mm.x, pose.smoothed_mm.y, pose.smoothed_mm.z};
+  if (pose.located && pose.user >= 0 && static_cast<size_t>(pose.user) < out.user_names.size()) {
+    p.user = pose.user;
+    p.user_name = out.user_names[static_cast<size_t>(pose.user)];
+  }
+  return p;
+}
+
+}  // namespace
+
 void output(Outputs& out, FrameWork& w) {
   w.record.stamp_start(Stage::output);
   if (out.predictor != nullptr) predict(*out.predictor, w.info, w.pose);
   output::HeadtrackPacket p;
-  if (out.udp != nullptr || out.dds != nullptr) {
-    p.frame_id = w.info.frame_id;
-    p.camera_ns = w.info.left_timestamp_ns;
-    p.mode = output::packet_mode(w.record.mode);
-    p.side = output::wire_side(w.pose.side);
-    p.valid = w.pose.valid;
-    p.confidence = static_cast<float>(w.pose.confidence);
-    p.raw_mm = {w.pose.raw_mm.x, w.pose.raw_mm.y, w.pose.raw_mm.z};
-    p.smoothed_mm = {w.pose.smoothed_mm.x, w.pose.smoothed_mm.y, w.pose.smoothed_mm.z};
-    if (w.pose.located && w.pose.user >= 0 && static_cast<size_t>(w.pose.user) < out.user_names.size()) {
-      p.user = w.pose.user;
-      p.user_name = out.user_names[static_cast<size_t>(w.pose.user)];
-    }
-  }
+  if (out.udp != nullptr || out.dds != nullptr) p = packet_of(out, w, w.pose, w.record.mode);
   // With prediction on, the opentrack packet (what a display reads) carries the predicted position.
   std::optional<packet::Vec3> ahead;
   if (w.pose.predicted)
     ahead = packet::Vec3{w.pose.predicted_mm.x, w.pose.predicted_mm.y, w.pose.predicted_mm.z};
   w.record.output_ns = out.udp != nullptr ? out.udp->send(p, ahead) : steady_now_ns();
+  // The other tracks: a headtrack packet each (the opentrack packet is the first track's).
+  if (out.udp != nullptr)
+    for (const track::Pose& more : w.more_poses)
+      out.udp->send_headtrack(packet_of(out, w, more, log_mode(more.mode)));
   if (out.dds != nullptr) {
     out.dds->publish(p, edge_distance(w.pose, w.left.level[0].size()));
   }

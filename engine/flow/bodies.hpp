@@ -26,7 +26,10 @@ struct FrameWork {
   track::ImagePyramid left, right;    // rectified level 0 and its reductions
   io::FrameInfo info;
   LatencyRecord record;
-  track::Pose pose;
+  track::Pose pose;  // the first track's
+  // With several users at once (Tracker::set_max_users, track --max-users N > 1): the other tracks'
+  // poses, in track order (empty with one).
+  std::vector<track::Pose> more_poses;
 };
 
 class RegionFeedback;  // region_feedback.hpp
@@ -61,7 +64,8 @@ void front_end(track::CameraFrontEnd& fe, bool left, FrameWork& w, const track::
 // The tracker's part of the frame, recognition of both sides included (serially).
 void track_frame(track::Tracker& tracker, FrameWork& w);
 
-// Sends and logs the frame's result.
+// Sends and logs the frame's result: the first track's pose in both UDP packets (and DDS, the latency
+// log's record), every other track's in a headtrack packet of its own after it.
 void output(Outputs& out, FrameWork& w);
 
 // The prediction of one frame's pose: the predictor is fed the frame's camera time and its positions

@@ -145,6 +145,14 @@ void Session::build(std::optional<track::Background> background) {
   }
   tracker_ = std::make_unique<track::Tracker>(users_, d_.tracker, rig_->rectification.Q, source_->size(),
                                               std::move(background));
+  if (d_.max_users != 1) {
+    if (d_.max_users < 1 || d_.max_users > static_cast<int>(users_.size()))
+      throw io::InputError(fmt::format("{} users at once, but {} user{} loaded (--user {})", d_.max_users,
+                                       users_.size(), users_.size() == 1 ? " is" : "s are", d_.user));
+    if (d_.lamstar_recognizer)
+      throw io::InputError("the LAMSTAR recognizer tracks one user, not several at once");
+    tracker_->set_max_users(d_.max_users);
+  }
   // Two outputs of one name would each replace the other's file.
   io::check_distinct_outputs(
       {{"the poses file", d_.poses.value_or("")}, {"the latency log", d_.latency_log.value_or("")}});
@@ -218,13 +226,23 @@ SessionResult Session::run(const std::function<void(const FrameWork&)>& on_pose)
   const int64_t last_frame = expected_frames() - 1;  // replay numbers every frame: ids 0 .. n - 1
   out.on_pose = [&](const FrameWork& w) {
     const track::Pose& p = w.pose;
-    if (csv_) csv_->write(p);
-    r.located += p.located;
-    r.valid += p.valid;
-    r.tracking += p.mode == headtrack::Mode::kTrack;
-    if (p.located && r.first_lock < 0) r.first_lock = p.frame_id;
-    if (p.located && p.user >= 0 && static_cast<size_t>(p.user) < r.located_by_user.size())
-      ++r.located_by_user[static_cast<size_t>(p.user)].second;
+    bool located = p.located, valid = p.valid, tracking = p.mode == headtrack::Mode::kTrack;
+    const auto count = [&](const track::Pose& t) {
+      if (csv_) csv_->write(t);
+      if (t.located && t.user >= 0 && static_cast<size_t>(t.user) < r.located_by_user.size())
+        ++r.located_by_user[static_cast<size_t>(t.user)].second;
+    };
+    count(p);
+    for (const track::Pose& more : w.more_poses) {  // several users at once: a row each
+      count(more);
+      located = located || more.located;
+      valid = valid || more.valid;
+      tracking = tracking || more.mode == headtrack::Mode::kTrack;
+    }
+    r.located += located;
+    r.valid += valid;
+    r.tracking += tracking;
+    if (located && r.first_lock < 0) r.first_lock = p.frame_id;
     if (tap_) tap_->on_frame(w, p.frame_id == last_frame);
     if (on_pose) on_pose(w);
   };

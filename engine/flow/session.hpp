@@ -56,6 +56,10 @@ struct SessionDescription {
   std::filesystem::path profiles;
   std::string user;
   track::TrackerConfig tracker;
+  // How many of the users are tracked at once (Tracker::set_max_users; track --max-users): 1 to the
+  // number of users. Each track's pose is a row of the poses file and a headtrack packet of its own; the
+  // opentrack packet, DDS, the prediction, region feedback and a tap follow the first track.
+  int max_users = 1;
   // Who locks on the user in RECOGNIZE mode: the profile's SOM recognizers (thesis 5.2), or with
   // `lamstar_recognizer` its LAMSTAR detectors (thesis chapter 6: a profile trained with
   // `train --recognizer lamstar`; track/lamstar_recognizer.hpp). The TRACK mode is the SOM detector's and
@@ -100,7 +104,7 @@ struct SessionDescription {
 struct SessionResult {
   GraphStats run;           // frames, seconds, drops at the head (graph), latency records lost
   std::string runner;       // "serial runner" or "flow graph, N threads, M frames in flight[, live]"
-  int64_t located = 0;      // frames with the face located
+  int64_t located = 0;      // frames with a face located (by any track)
   int64_t valid = 0;        // of those, with a 3D position
   int64_t tracking = 0;     // frames processed in TRACK mode
   int64_t first_lock = -1;  // the first frame located, -1 if none

@@ -181,6 +181,12 @@ int64_t PoseOutput::send(HeadtrackPacket packet, const std::optional<packet::Vec
   return packet.send_ns;
 }
 
+int64_t PoseOutput::send_headtrack(HeadtrackPacket packet) noexcept {
+  packet.send_ns = steady_now_ns();
+  if (headtrack_) headtrack_->send(encode_headtrack(packet));
+  return packet.send_ns;
+}
+
 UdpOutputConfig udp_config(std::string_view opentrack, std::string_view headtrack) {
   UdpOutputConfig c;
   c.opentrack = parse_endpoint(opentrack);

@@ -101,6 +101,10 @@ class PoseOutput {
   int64_t send(HeadtrackPacket packet,
                const std::optional<packet::Vec3>& opentrack_mm = std::nullopt) noexcept;
 
+  // The headtrack packet alone (stamped as send() does): another tracked user's in the same frame
+  // (track --max-users). Returns send_ns.
+  int64_t send_headtrack(HeadtrackPacket packet) noexcept;
+
   // Both senders' warning hook (UdpSender::set_warning).
   void set_warning(const std::function<void(const std::string&)>& warn);
 

@@ -1,5 +1,11 @@
 #include "eval/evaluation.hpp"
 
+#include <fmt/format.h>
+
+#include <set>
+
+#include "io/frame_source.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -39,20 +45,31 @@ bool face_inside(const TruthRow& r, const RigInfo& rig) {
   return inside(r.left) && inside(r.right);
 }
 
-Lock classify(const track::Pose* p, const std::vector<TruthRow>& rows, LabelLookup* labels) {
+// `on`: the person the pose lies on (0: none; -1: not located).
+Lock classify(const track::Pose* p, const std::vector<TruthRow>& rows, LabelLookup* labels, int target,
+              int& on) {
+  on = -1;
   if (p == nullptr || !p->located || p->side == track::Side::kNone) return Lock::kNotLocated;
   if (labels != nullptr) {
     const cv::Point px(static_cast<int>(std::lround(p->centre.x)),
                        static_cast<int>(std::lround(p->centre.y)));
     const int l = labels->label(p->frame_id, p->side, px);
-    return l == 1 ? Lock::kCorrect : l == 0 ? Lock::kNonFace : Lock::kWrongFace;
+    on = l;
+    return l == target ? Lock::kCorrect : l == 0 ? Lock::kNonFace : Lock::kWrongFace;
   }
   for (const TruthRow& r : rows) {
-    if (r.person == 1 && in_box(r, p->side, p->centre)) return Lock::kCorrect;
+    if (r.person == target && in_box(r, p->side, p->centre)) {
+      on = r.person;
+      return Lock::kCorrect;
+    }
   }
   for (const TruthRow& r : rows) {
-    if (r.person != 1 && in_box(r, p->side, p->centre)) return Lock::kWrongFace;
+    if (r.person != target && in_box(r, p->side, p->centre)) {
+      on = r.person;
+      return Lock::kWrongFace;
+    }
   }
+  on = 0;
   return Lock::kNonFace;
 }
 
@@ -175,8 +192,10 @@ Evaluation evaluate(const Truth& truth, const std::vector<track::Pose>& poses, L
   for (const auto& [frame, rows] : truth.frames) {
     const auto it = by_frame.find(frame);
     const track::Pose* p = it == by_frame.end() ? nullptr : it->second;
-    const TruthRow* t = truth.target(frame);
-    const Lock l = classify(p, rows, labels);
+    const TruthRow* t = truth.person_row(frame, config.target);
+    int on = -1;
+    const Lock l = classify(p, rows, labels, config.target, on);
+    e.per_frame_person.push_back(on);
     frame_ids.push_back(frame);
     target.push_back(t);
     pose.push_back(p);
@@ -208,7 +227,7 @@ Evaluation evaluate(const Truth& truth, const std::vector<track::Pose>& poses, L
     if (e.first_visible_frame && !e.first_lock_frame && l == Lock::kCorrect && t != nullptr) {
       e.first_lock_frame = frame;
       e.time_to_lock_frames = frame - *e.first_visible_frame;
-      e.time_to_lock_s = t->time_s - truth.target(*e.first_visible_frame)->time_s;
+      e.time_to_lock_s = t->time_s - truth.person_row(*e.first_visible_frame, config.target)->time_s;
     }
   }
   e.tracker_performance = ratio(e.correct_visible, e.target_visible);
@@ -367,12 +386,43 @@ PositionError position_error(const Truth& truth, const std::vector<track::Pose>&
     const Lock lock = i < e.per_frame.size() ? e.per_frame[i] : Lock::kNotLocated;
     ++i;
     const auto it = by_frame.find(frame);
-    const TruthRow* t = truth.target(frame);
+    const TruthRow* t = truth.person_row(frame, e.config.target);
     if (lock != Lock::kCorrect || it == by_frame.end() || !it->second->valid || t == nullptr) continue;
     const cv::Point3d d = it->second->smoothed_mm - t->position_mm;
     errors.push_back(std::sqrt(d.dot(d)));
   }
   return {errors.empty() ? 0.0 : median(errors), static_cast<int>(errors.size())};
+}
+
+std::vector<UserEvaluation> evaluate_users(const Truth& truth, const PoseFile& poses, LabelLookup* labels,
+                                           const EvalConfig& config) {
+  // Every name the truth gives a person.
+  std::map<std::string, int> person_of;
+  for (const auto& [frame, rows] : truth.frames)
+    for (const TruthRow& r : rows) person_of.emplace(r.name, r.person);
+  std::vector<UserEvaluation> out;
+  std::set<int> persons;
+  for (const std::string& user : poses.users) {
+    const auto it = person_of.find(user);
+    if (it == person_of.end())
+      throw io::InputError(
+          fmt::format("'{}': user '{}' is no person of '{}' (a scene names its people: "
+                      "name: {})",
+                      poses.file, user, truth.file, user));
+    persons.insert(it->second);
+    out.push_back({user, it->second, {}, 0});
+  }
+  for (size_t u = 0; u < out.size(); ++u) {
+    std::vector<track::Pose> mine;
+    for (const track::Pose& p : poses.poses)
+      if (p.user == static_cast<int>(u)) mine.push_back(p);
+    EvalConfig c = config;
+    c.target = out[u].person;
+    out[u].eval = evaluate(truth, mine, labels, c);
+    for (int on : out[u].eval.per_frame_person)
+      out[u].swapped += on > 0 && on != out[u].person && persons.count(on) > 0;
+  }
+  return out;
 }
 
 }  // namespace headtrack::eval

@@ -71,6 +71,7 @@ struct EvalConfig {
   int settle_frames = 5;
   int min_static_frames = 2;
   int median_window = 9;  // odd
+  int target = 1;         // the truth person measured (1: the target user; evaluate_users: each user's)
 };
 
 enum class Lock { kNotLocated, kCorrect, kWrongFace, kNonFace };
@@ -123,6 +124,8 @@ struct Evaluation {
   std::optional<Vec3> smallest_step_mm;  // an axis with no non-zero step reads 0
   DepthError depth;
   std::vector<Lock> per_frame;  // in truth frame order
+  // The person a located pose lies on (its label, or the box it is in): 0 none, -1 not located.
+  std::vector<int> per_frame_person;
 };
 
 // labels: null for the face-box fallback. Throws std::invalid_argument on a bad config.
@@ -130,6 +133,19 @@ Evaluation evaluate(const Truth& truth, const std::vector<track::Pose>& poses, L
                     const EvalConfig& config = {});
 
 double median(std::vector<double> v);
+
+// A poses file of several users (track --user all|LIST, --max-users N): each user measured against the
+// truth person of the same name (scene files name people: `name: s11`), on that user's rows.
+struct UserEvaluation {
+  std::string user;
+  int person = 0;  // the truth person
+  Evaluation eval;
+  // Identity swaps: located frames on the face of another user of the file (their truth person).
+  int swapped = 0;
+};
+// Throws io::InputError naming the poses file when a user has no truth person of that name.
+std::vector<UserEvaluation> evaluate_users(const Truth& truth, const PoseFile& poses, LabelLookup* labels,
+                                           const EvalConfig& config = {});
 
 // The 3D error of the smoothed position against the truth over the frames `e` counts as correct locks
 // with a 3D position: its median in mm, and how many frames there were (0: none, median 0).

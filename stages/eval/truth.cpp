@@ -93,11 +93,11 @@ std::optional<RigInfo> parse_rig(std::string_view line) {
 
 }  // namespace
 
-const TruthRow* Truth::target(int64_t frame) const {
+const TruthRow* Truth::person_row(int64_t frame, int person) const {
   const auto it = frames.find(frame);
   if (it == frames.end()) return nullptr;
   for (const TruthRow& r : it->second) {
-    if (r.person == 1) return &r;
+    if (r.person == person) return &r;
   }
   return nullptr;
 }
@@ -222,7 +222,13 @@ int LabelMaps::label(int64_t frame, track::Side side, cv::Point pixel) {
 PoseFile read_poses_for(const fs::path& path, const Truth& truth) {
   PoseFile f;
   f.file = path.string();
-  f.poses = track::read_pose_csv(path, &f.lines);
+  f.poses = track::read_pose_csv(path, &f.lines, &f.users);
+  if (f.poses.empty()) throw io::InputError("'" + f.file + "': no poses");
+  // Several users at once: the first frame's run of rows sets how many rows every frame has.
+  while (static_cast<size_t>(f.rows_per_frame) < f.poses.size() &&
+         f.poses[static_cast<size_t>(f.rows_per_frame)].frame_id == f.poses.front().frame_id)
+    ++f.rows_per_frame;
+  const auto n = static_cast<size_t>(f.rows_per_frame);
   std::set<int64_t> seen;
   for (size_t i = 0; i < f.poses.size(); ++i) {
     const int64_t id = f.poses[i].frame_id;
@@ -231,9 +237,20 @@ PoseFile read_poses_for(const fs::path& path, const Truth& truth) {
       throw io::InputError(fmt::format(
           "{}: frame {} is not a frame of '{}' (a poses file of another recording?)", where, id, truth.file));
     }
-    if (!seen.insert(id).second) throw io::InputError(fmt::format("{}: frame {} appears twice", where, id));
+    if (i % n == 0) {
+      if (!seen.insert(id).second) throw io::InputError(fmt::format("{}: frame {} appears twice", where, id));
+      continue;
+    }
+    if (id != f.poses[i - i % n].frame_id)
+      throw io::InputError(fmt::format("{}: frame {} has {} rows, the first frame {}", where,
+                                       f.poses[i - i % n].frame_id, i % n, n));
+    for (size_t j = i - i % n; j < i; ++j)
+      if (f.poses[i].user >= 0 && f.poses[j].user == f.poses[i].user)
+        throw io::InputError(fmt::format("{}: frame {} names user '{}' twice", where, id,
+                                         f.users.at(static_cast<size_t>(f.poses[i].user))));
   }
-  if (f.poses.empty()) throw io::InputError("'" + f.file + "': no poses");
+  if (f.poses.size() % n != 0)
+    throw io::InputError(fmt::format("'{}': its last frame has fewer than {} rows", f.file, n));
   return f;
 }
 

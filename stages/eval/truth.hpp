@@ -42,7 +42,9 @@ struct Truth {
   // Every frame of the recording that has rows, in order, with its rows (persons in file order).
   std::map<int64_t, std::vector<TruthRow>> frames;
   // The target's row of `frame`, or null if the target has none there.
-  const TruthRow* target(int64_t frame) const;
+  const TruthRow* target(int64_t frame) const { return person_row(frame, 1); }
+  // Person `person`'s row of `frame`, or null.
+  const TruthRow* person_row(int64_t frame, int person) const;
 };
 
 // Reads truth.csv; io::InputError naming the file and line on anything malformed (no "# rig:" line, a
@@ -78,11 +80,15 @@ class LabelMaps : public LabelLookup {
 struct PoseFile {
   std::string file;
   std::vector<track::Pose> poses;
-  std::vector<int> lines;  // lines[i]: the line of poses[i]
+  std::vector<int> lines;          // lines[i]: the line of poses[i]
+  std::vector<std::string> users;  // the user column's names (a pose's `user` indexes them)
+  int rows_per_frame = 1;          // several users at once (track --max-users N): N rows a frame
 };
 
 // Reads a poses file (track::read_pose_csv) and checks it against the truth: every frame id must be a
-// frame of truth.csv and appear once; io::InputError naming the poses file and line otherwise.
+// frame of truth.csv and appear once, or (several users at once) in runs of the same length on
+// consecutive lines, naming each user at most once; io::InputError naming the poses file and line
+// otherwise.
 PoseFile read_poses_for(const std::filesystem::path& path, const Truth& truth);
 
 }  // namespace headtrack::eval

@@ -6,6 +6,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstring>
+#include <limits>
 #include <opencv2/imgproc.hpp>
 #include <set>
 #include <stdexcept>
@@ -307,8 +308,8 @@ Tracker::Tracker(std::vector<const Profile*> users_in, const TrackerConfig& conf
           }(),
           kernels),
       triangulator_(q),
-      pyramid_(pyramid::PyramidConfig{image, 1.2, kLevels - 1}),
-      smoother_(config.smoothing_window) {
+      pyramid_(pyramid::PyramidConfig{image, 1.2, kLevels - 1}) {
+  tracks_.emplace_back(config.smoothing_window);
   d_min_ = matcher_.config().min_disparity;
   d_max_ = matcher_.config().max_disparity;
   const pyramid::Pyramid& pyr = pyramid_;
@@ -386,6 +387,22 @@ Tracker::SideState& Tracker::side(int user, int bank, Side s) {
   return s == Side::kRight ? *b.right : *b.left;
 }
 
+const Tracker::SideState& Tracker::side(int user, int bank, Side s) const {
+  const Bank& b = users_[static_cast<size_t>(user)].banks[static_cast<size_t>(bank)];
+  return s == Side::kRight ? *b.right : *b.left;
+}
+
+void Tracker::set_max_users(int n) {
+  if (n < 1 || n > user_count())
+    throw std::invalid_argument(fmt::format("tracker: {} users at once, with {} user{} loaded", n,
+                                            user_count(), user_count() == 1 ? "" : "s"));
+  if (n > 1 && recognizer_)
+    throw std::invalid_argument("tracker: a recognizer of its own serves one user, not several at once");
+  tracks_.clear();
+  for (int i = 0; i < n; ++i) tracks_.emplace_back(config_.smoothing_window);
+  user_seen_.assign(static_cast<size_t>(user_count()), {Side::kNone, cv::Point2d(-1, -1)});
+}
+
 void Tracker::set_task_runner(TaskRunner run) {
   run_ = std::move(run);
 }
@@ -397,7 +414,8 @@ void Tracker::set_recognizer(std::unique_ptr<Recognizer> r) {
 }
 
 void Tracker::recognize(const ImagePyramid& left, const ImagePyramid& right, std::vector<SideCandidate>& l,
-                        std::vector<SideCandidate>& r, std::vector<int>& lb, std::vector<int>& rb) {
+                        std::vector<SideCandidate>& r, std::vector<int>& lb, std::vector<int>& rb,
+                        const std::vector<char>* skip, const std::function<cv::Point2d(int, Side)>& hint) {
   const int n = static_cast<int>(users_.size());
   l.assign(static_cast<size_t>(n), SideCandidate{});
   r.assign(static_cast<size_t>(n), SideCandidate{});
@@ -423,15 +441,22 @@ void Tracker::recognize(const ImagePyramid& left, const ImagePyramid& right, std
   const auto task = [&](int i) {
     const auto [u, b] = units_[static_cast<size_t>(i / (2 * kLevels))];
     const int s = (i / kLevels) % 2, lv = i % kLevels;
+    if (skip != nullptr && (*skip)[static_cast<size_t>(u)] != 0) return;
     const Profile& profile = *users_[static_cast<size_t>(u)].profile;
     const cv::Mat& img = image(s, lv);
     if (img.cols < profile.face.width || img.rows < profile.face.height) return;
     const Side sd = s == 0 ? Side::kLeft : Side::kRight;
     SideState& st = side(u, b, sd);
     scan::RecognitionParams p = params;
-    if (last_side_ == sd) {
+    if (hint) {
+      const cv::Point2d seen = hint(u, sd);
+      if (seen.x >= 0) {
+        const cv::Point2d at = pyramid_.from_base(seen, lv);
+        p.hint = {static_cast<int>(std::lround(at.x)), static_cast<int>(std::lround(at.y))};
+      }
+    } else if (tracks_.front().last_side == sd) {
       // Where the face was last seen, at this level: the scan descends from there too.
-      const cv::Point2d at = pyramid_.from_base(last_seen_, lv);
+      const cv::Point2d at = pyramid_.from_base(tracks_.front().last_seen, lv);
       p.hint = {static_cast<int>(std::lround(at.x)), static_cast<int>(std::lround(at.y))};
     }
     results[static_cast<size_t>(i)] = st.scans[static_cast<size_t>(lv)]->scan(img, st.nets->recognizer, p);
@@ -474,45 +499,57 @@ void Tracker::recognize(const ImagePyramid& left, const ImagePyramid& right, std
   }
 }
 
-void Tracker::lose() {
-  mode_ = Mode::kRecognize;
-  tracked_ = Side::kNone;
-  level_ = -1;
-  position_.reset();
-  disparity_.reset();
-  smoother_.reset();
+void Tracker::lose(Track& t) {
+  t.mode = Mode::kRecognize;
+  t.tracked = Side::kNone;
+  t.level = -1;
+  t.position.reset();
+  t.disparity.reset();
+  t.smoother.reset();
 }
 
 void Tracker::reset() {
-  lose();
-  last_side_ = Side::kNone;
+  for (Track& t : tracks_) {
+    lose(t);
+    t.last_side = Side::kNone;
+  }
+  for (auto& seen : user_seen_) seen = {Side::kNone, cv::Point2d(-1, -1)};
 }
 
-bool Tracker::lock_on(Pose& pose, int user, const SideCandidate& l, const SideCandidate& r, int bank_l,
-                      int bank_r) {
+bool Tracker::lock_on(Track& t, Pose& pose, int user, const SideCandidate& l, const SideCandidate& r,
+                      int bank_l, int bank_r) {
   const Side s = arbitrate(l, r);
   if (s == Side::kNone) return false;
   const SideCandidate* chosen = s == Side::kLeft ? &l : &r;
-  mode_ = Mode::kTrack;
-  user_ = user;
-  bank_ = s == Side::kLeft ? bank_l : bank_r;
-  tracked_ = s;
-  level_ = chosen->level;
-  position_.reset();
-  disparity_.reset();
-  smoother_.reset();
-  current_ = chosen->position;
-  position_.update(cv::Point2d(current_));
+  t.mode = Mode::kTrack;
+  t.user = user;
+  t.bank = s == Side::kLeft ? bank_l : bank_r;
+  t.tracked = s;
+  t.level = chosen->level;
+  t.position.reset();
+  t.disparity.reset();
+  t.smoother.reset();
+  t.current = chosen->position;
+  t.position.update(cv::Point2d(t.current));
   pose.confidence = chosen->confidence;
   return true;
 }
 
-bool Tracker::recognize_and_lock(Pose& pose, const ImagePyramid& left, const ImagePyramid& right) {
+bool Tracker::recognize_and_lock(Track& t, Pose& pose, const ImagePyramid& left, const ImagePyramid& right,
+                                 const std::vector<char>* skip,
+                                 const std::function<cv::Point2d(int, Side)>& hint,
+                                 const std::function<void(int, Side, SideCandidate&)>& filter) {
   std::vector<SideCandidate> l, r;
   std::vector<int> lb, rb;
-  recognize(left, right, l, r, lb, rb);
+  recognize(left, right, l, r, lb, rb, skip, hint);
+  if (filter) {
+    for (size_t u = 0; u < l.size(); ++u) {
+      filter(static_cast<int>(u), Side::kLeft, l[u]);
+      filter(static_cast<int>(u), Side::kRight, r[u]);
+    }
+  }
   for (size_t u = 0; u < l.size(); ++u) pose.evaluations += l[u].evaluations + r[u].evaluations;
-  if (users_.size() == 1) return lock_on(pose, 0, l[0], r[0], lb[0], rb[0]);
+  if (users_.size() == 1) return lock_on(t, pose, 0, l[0], r[0], lb[0], rb[0]);
   // The user database: the user whose better side matches best, named only within the identification
   // threshold (an untrained face, however close to one user, is not that user).
   // Each user's confidence relative to how well their recognizer matches the other users' faces: a
@@ -520,6 +557,7 @@ bool Tracker::recognize_and_lock(Pose& pose, const ImagePyramid& left, const Ima
   int best = -1;
   double best_ratio = 0;
   for (size_t u = 0; u < l.size(); ++u) {
+    if (skip != nullptr && (*skip)[u] != 0) continue;
     const Side s = arbitrate(l[u], r[u]);
     if (s == Side::kNone) continue;
     const double level = impostor_level(static_cast<int>(u), s, (s == Side::kLeft ? lb : rb)[u]);
@@ -532,88 +570,294 @@ bool Tracker::recognize_and_lock(Pose& pose, const ImagePyramid& left, const Ima
   pose.identification = best_ratio;
   if (best < 0 || best_ratio > config_.identification_ratio) return false;
   const auto at = static_cast<size_t>(best);
-  return lock_on(pose, best, l[at], r[at], lb[at], rb[at]);
+  return lock_on(t, pose, best, l[at], r[at], lb[at], rb[at]);
+}
+
+bool Tracker::track_step(Track& t, Pose& pose, const ImagePyramid& left, const ImagePyramid& right) {
+  SideState& st = side(t.user, t.bank, t.tracked);
+  const cv::Mat& img = (t.tracked == Side::kLeft ? left : right).level[static_cast<size_t>(t.level)];
+  const cv::Point2d p = t.position.next();
+  const cv::Point predicted(static_cast<int>(std::lround(p.x)), static_cast<int>(std::lround(p.y)));
+  (t.tracked == Side::kLeft ? left : right).require(t.level, st.search->read_area(predicted));
+  const scan::SearchResult res =
+      st.search->search(img, predicted, st.nets->detector, st.nets->tracker, config_.detection_threshold);
+  pose.evaluations += res.detector_evaluations + res.tracker_evaluations;
+  if (!res.found) {
+    lose(t);
+    return false;
+  }
+  t.current = res.position;
+  t.position.update(cv::Point2d(t.current));
+  pose.confidence = res.tracker_confidence;
+  return true;
 }
 
 Pose Tracker::process(int64_t frame_id, const ImagePyramid& left, const ImagePyramid& right) {
+  if (tracks_.size() > 1) {
+    std::vector<Pose> poses;
+    process_tracks(frame_id, left, right, poses);
+    return poses.front();
+  }
+  Track& t = tracks_.front();
   Pose pose;
   pose.frame_id = frame_id;
   last_frame_ = frame_id;
-  pose.mode = mode_;
-  if (mode_ == Mode::kRecognize) {
-    if (!recognize_and_lock(pose, left, right)) return pose;
-  } else {
-    SideState& st = side(user_, bank_, tracked_);
-    const cv::Mat& img = (tracked_ == Side::kLeft ? left : right).level[level_];
-    const cv::Point2d p = position_.next();
-    const cv::Point predicted(static_cast<int>(std::lround(p.x)), static_cast<int>(std::lround(p.y)));
-    (tracked_ == Side::kLeft ? left : right).require(level_, st.search->read_area(predicted));
-    const scan::SearchResult res =
-        st.search->search(img, predicted, st.nets->detector, st.nets->tracker, config_.detection_threshold);
-    pose.evaluations = res.detector_evaluations + res.tracker_evaluations;
-    if (!res.found) {
-      lose();
-      if (!config_.recognize_on_loss) return pose;
-      // The face left the predicted window (a jump larger than w/2, or a fast move): recognize it in
-      // this same frame rather than report it lost and wait for the next.
-      pose.mode = Mode::kRecognize;
-      if (!recognize_and_lock(pose, left, right)) return pose;
-    } else {
-      current_ = res.position;
-      position_.update(cv::Point2d(current_));
-      pose.confidence = res.tracker_confidence;
-    }
+  pose.mode = t.mode;
+  if (t.mode == Mode::kRecognize) {
+    if (!recognize_and_lock(t, pose, left, right)) return pose;
+  } else if (!track_step(t, pose, left, right)) {
+    if (!config_.recognize_on_loss) return pose;
+    // The face left the predicted window (a jump larger than w/2, or a fast move): recognize it in
+    // this same frame rather than report it lost and wait for the next.
+    pose.mode = Mode::kRecognize;
+    if (!recognize_and_lock(t, pose, left, right)) return pose;
   }
   pose.located = true;
-  pose.user = user_;
-  pose.bank = bank_;
-  pose.side = tracked_;
-  pose.level = level_;
-  locate_3d(pose, left, right, pose.mode == Mode::kTrack);
-  last_side_ = tracked_;
-  last_seen_ = pose.centre;
+  pose.user = t.user;
+  pose.bank = t.bank;
+  pose.side = t.tracked;
+  pose.level = t.level;
+  locate_3d(t, pose, left, right, pose.mode == Mode::kTrack);
+  t.last_side = t.tracked;
+  t.last_seen = pose.centre;
   return pose;
 }
 
-std::optional<Tracker::FramePlan> Tracker::plan(int64_t frame_id) const {
-  if (!config_.window_front_end || mode_ != Mode::kTrack || last_frame_ < 0 || frame_id <= last_frame_)
-    return std::nullopt;
-  // The prediction k frames on (k = 1: position_.next(), where process() will search).
-  const double k = static_cast<double>(frame_id - last_frame_);
-  const cv::Point2d now(current_);
-  const cv::Point2d p = now + k * (position_.next() - now);
-  const cv::Point at(static_cast<int>(std::lround(p.x)), static_cast<int>(std::lround(p.y)));
-  FramePlan plan;
-  LevelAreas& mine = tracked_ == Side::kLeft ? plan.left : plan.right;
-  LevelAreas& other = tracked_ == Side::kLeft ? plan.right : plan.left;
-  const Bank& b = users_[static_cast<size_t>(user_)].banks[static_cast<size_t>(bank_)];
-  const cv::Rect search = (tracked_ == Side::kRight ? b.right : b.left)->search->read_area(at);
-  mine.level[static_cast<size_t>(level_)] = search;
-  // Every face window the search can end on, at level 0 (stereo reads it and its neighbours).
-  cv::Rect base = pyramid_.rect_to_base(search, level_);
-  base = cv::Rect(base.x - 2, base.y - 2, base.width + 4, base.height + 4);
-  mine.level[0] = unite(mine.level[0], base);
-  int lo = d_min_, hi = d_max_;
-  if (disparity_.has_value()) {
-    // Disparity changes slowly: the next frame's prediction serves a frame or two on.
-    const int c = static_cast<int>(std::lround(disparity_.next()));
-    lo = c - config_.disparity_margin;
-    hi = c + config_.disparity_margin;
+void Tracker::process(int64_t frame_id, const ImagePyramid& left, const ImagePyramid& right,
+                      std::vector<Pose>& poses) {
+  if (tracks_.size() > 1) {
+    process_tracks(frame_id, left, right, poses);
+    return;
   }
-  other.level[0] = matcher_.read_area(tracked_, base, lo, hi);
+  poses.resize(1);
+  poses.front() = process(frame_id, left, right);
+}
+
+// --- Several users at once -------------------------------------------------------------------------
+
+namespace {
+
+// The share of `a`'s area that `b` covers.
+double covered(const cv::Rect& a, const cv::Rect& b) {
+  if (a.area() <= 0) return 0;
+  return static_cast<double>((a & b).area()) / static_cast<double>(a.area());
+}
+
+cv::Rect grown(const cv::Rect& r, double share) {
+  const int dx = static_cast<int>(std::lround(r.width * share / 2)),
+            dy = static_cast<int>(std::lround(r.height * share / 2));
+  return {r.x - dx, r.y - dy, r.width + 2 * dx, r.height + 2 * dy};
+}
+
+}  // namespace
+
+cv::Rect Tracker::left_window(const Track& t, const Pose& p) const {
+  if (!p.located || p.window.width <= 0) return {};
+  cv::Rect w(static_cast<int>(std::lround(p.centre.x - p.window.width / 2.0)),
+             static_cast<int>(std::lround(p.centre.y - p.window.height / 2.0)), p.window.width,
+             p.window.height);
+  if (p.side == Side::kLeft) return w;
+  double d = 0;
+  if (p.valid)
+    d = p.disparity;
+  else if (t.disparity.has_value())
+    d = t.disparity.next();
+  else
+    return {};
+  w.x += static_cast<int>(std::lround(d));  // disparity = left x - right x
+  return w;
+}
+
+double Tracker::own_ratio(const Track& t, const ImagePyramid& left, const ImagePyramid& right) const {
+  const SideState& st = side(t.user, t.bank, t.tracked);
+  const net::SomBank& bank = st.nets->recognizer;
+  const ImagePyramid& pyr = t.tracked == Side::kLeft ? left : right;
+  const cv::Mat& img = pyr.level[static_cast<size_t>(t.level)];
+  const cv::Rect w(t.current.x - bank.width() / 2, t.current.y - bank.height() / 2, bank.width(),
+                   bank.height());
+  if ((w & cv::Rect(0, 0, img.cols, img.rows)) != w) return std::numeric_limits<double>::infinity();
+  pyr.require(t.level, w);
+  std::vector<uint8_t> packed(bank.length());
+  kernels_->gather(img.ptr<uint8_t>(w.y) + w.x, static_cast<ptrdiff_t>(img.step), bank.spans().data(),
+                   bank.spans().size(), packed.data());
+  const double confidence = bank.confidence(bank.winner(packed.data(), *kernels_).sad);
+  return confidence / std::max(impostor_level(t.user, t.tracked, t.bank), 1e-6);
+}
+
+void Tracker::process_tracks(int64_t frame_id, const ImagePyramid& left, const ImagePyramid& right,
+                             std::vector<Pose>& poses) {
+  last_frame_ = frame_id;
+  const size_t n = tracks_.size();
+  poses.assign(n, Pose{});
+  const auto located = [&](size_t i) {
+    Track& t = tracks_[i];
+    Pose& pose = poses[i];
+    pose.located = true;
+    pose.user = t.user;
+    pose.bank = t.bank;
+    pose.side = t.tracked;
+    pose.level = t.level;
+  };
+  // Every track's TRACK step, then its stereo.
+  for (size_t i = 0; i < n; ++i) {
+    Track& t = tracks_[i];
+    poses[i].frame_id = frame_id;
+    poses[i].mode = t.mode;
+    if (t.mode != Mode::kTrack || !track_step(t, poses[i], left, right)) continue;
+    located(i);
+    locate_3d(t, poses[i], left, right, true);
+  }
+  // Two tracks on one face (a crossing): the better own recognizer keeps it, ties to the earlier track.
+  for (size_t i = 0; i < n; ++i) {
+    for (size_t j = i + 1; j < n; ++j) {
+      if (!poses[i].located || !poses[j].located) continue;
+      const cv::Rect a = left_window(tracks_[i], poses[i]), b = left_window(tracks_[j], poses[j]);
+      if (a.area() <= 0 || b.area() <= 0) continue;
+      const double shared =
+          static_cast<double>((a & b).area()) / static_cast<double>(std::min(a.area(), b.area()));
+      if (shared <= 0.5) continue;
+      const size_t loser = own_ratio(tracks_[j], left, right) < own_ratio(tracks_[i], left, right) ? i : j;
+      lose(tracks_[loser]);
+      Pose lost;
+      lost.frame_id = frame_id;
+      lost.mode = Mode::kTrack;
+      lost.evaluations = poses[loser].evaluations;
+      poses[loser] = lost;
+    }
+  }
+  // The first free track (free since the last frame, or lost in this one with recognize_on_loss).
+  size_t f = n;
+  for (size_t i = 0; i < n && f == n; ++i)
+    if (tracks_[i].mode != Mode::kTrack && (poses[i].mode == Mode::kRecognize || config_.recognize_on_loss))
+      f = i;
+  if (f < n) {
+    // The users tracked are not recognized; their faces are masked out of the frames recognition reads.
+    std::vector<char> skip(users_.size(), 0);
+    std::array<std::vector<cv::Rect>, 2> masks;  // level 0, per side
+    for (size_t i = 0; i < n; ++i) {
+      const Track& t = tracks_[i];
+      const Pose& p = poses[i];
+      if (t.mode != Mode::kTrack || !p.located) continue;
+      skip[static_cast<size_t>(t.user)] = 1;
+      const cv::Rect own = grown(cv::Rect(static_cast<int>(std::lround(p.centre.x - p.window.width / 2.0)),
+                                          static_cast<int>(std::lround(p.centre.y - p.window.height / 2.0)),
+                                          p.window.width, p.window.height),
+                                 0.2);
+      const int mine = p.side == Side::kLeft ? 0 : 1;
+      masks[static_cast<size_t>(mine)].push_back(own);
+      // In the other image: at the disparity (left x - right x), else anywhere along the same rows the
+      // depth range allows.
+      const int sign = p.side == Side::kLeft ? -1 : 1;
+      cv::Rect other = own;
+      if (t.disparity.has_value()) {
+        other.x += sign * static_cast<int>(std::lround(p.valid ? p.disparity : t.disparity.next()));
+      } else {
+        const int lo = sign < 0 ? own.x - d_max_ : own.x + d_min_;
+        const int hi = sign < 0 ? own.x - d_min_ : own.x + d_max_;
+        other = cv::Rect(lo, own.y, hi - lo + own.width, own.height);
+      }
+      masks[static_cast<size_t>(1 - mine)].push_back(other);
+    }
+    left.require_all();
+    right.require_all();
+    for (int s = 0; s < 2; ++s) {
+      const ImagePyramid& in = s == 0 ? left : right;
+      ImagePyramid& out = s == 0 ? masked_left_ : masked_right_;
+      for (int lv = 0; lv < kLevels; ++lv) {
+        const cv::Mat& src = in.level[static_cast<size_t>(lv)];
+        cv::Mat& dst = out.level[static_cast<size_t>(lv)];
+        src.copyTo(dst);
+        const cv::Rect all(0, 0, dst.cols, dst.rows);
+        for (const cv::Rect& m : masks[static_cast<size_t>(s)]) {
+          const cv::Point2d tl = pyramid_.from_base(cv::Point2d(m.tl()), lv);
+          const cv::Point2d br = pyramid_.from_base(cv::Point2d(m.br()), lv);
+          const cv::Rect at =
+              cv::Rect(cv::Point(static_cast<int>(std::floor(tl.x)), static_cast<int>(std::floor(tl.y))),
+                       cv::Point(static_cast<int>(std::ceil(br.x)), static_cast<int>(std::ceil(br.y)))) &
+              all;
+          if (at.area() <= 0) continue;
+          cv::Mat roi = dst(at);
+          roi.setTo(cv::mean(src(at)));
+        }
+      }
+    }
+    const auto hint = [&](int u, Side s) {
+      const auto& seen = user_seen_[static_cast<size_t>(u)];
+      return seen.first == s ? seen.second : cv::Point2d(-1, -1);
+    };
+    // A candidate window still over a tracked one by more than a quarter is no candidate.
+    const auto filter = [&](int u, Side s, SideCandidate& c) {
+      if (!c.found) return;
+      const cv::Size face = users_[static_cast<size_t>(u)].profile->face;
+      const cv::Rect w = pyramid_.rect_to_base(
+          cv::Rect(c.position.x - face.width / 2, c.position.y - face.height / 2, face.width, face.height),
+          c.level);
+      for (const cv::Rect& m : masks[s == Side::kLeft ? 0 : 1])
+        if (covered(w, m) > 0.25) c.found = false;
+    };
+    Track& t = tracks_[f];
+    Pose& pose = poses[f];
+    if (pose.mode == Mode::kTrack) pose.mode = Mode::kRecognize;  // lost in this frame, recognized again
+    if (recognize_and_lock(t, pose, masked_left_, masked_right_, &skip, hint, filter)) {
+      located(f);
+      locate_3d(t, pose, left, right, false);
+    }
+  }
+  for (size_t i = 0; i < n; ++i) {
+    if (!poses[i].located) continue;
+    Track& t = tracks_[i];
+    t.last_side = t.tracked;
+    t.last_seen = poses[i].centre;
+    user_seen_[static_cast<size_t>(t.user)] = {t.tracked, poses[i].centre};
+  }
+}
+
+std::optional<Tracker::FramePlan> Tracker::plan(int64_t frame_id) const {
+  if (!config_.window_front_end || last_frame_ < 0 || frame_id <= last_frame_) return std::nullopt;
+  // A free track recognizes: every pixel.
+  for (const Track& t : tracks_)
+    if (t.mode != Mode::kTrack) return std::nullopt;
+  FramePlan plan;
+  for (const Track& t : tracks_) add_plan(t, frame_id, plan);
   return plan;
 }
 
-void Tracker::locate_3d(Pose& pose, const ImagePyramid& left, const ImagePyramid& right, bool tracking) {
+void Tracker::add_plan(const Track& t, int64_t frame_id, FramePlan& plan) const {
+  // The prediction k frames on (k = 1: position.next(), where process() will search).
+  const double k = static_cast<double>(frame_id - last_frame_);
+  const cv::Point2d now(t.current);
+  const cv::Point2d p = now + k * (t.position.next() - now);
+  const cv::Point at(static_cast<int>(std::lround(p.x)), static_cast<int>(std::lround(p.y)));
+  LevelAreas& mine = t.tracked == Side::kLeft ? plan.left : plan.right;
+  LevelAreas& other = t.tracked == Side::kLeft ? plan.right : plan.left;
+  const Bank& b = users_[static_cast<size_t>(t.user)].banks[static_cast<size_t>(t.bank)];
+  const cv::Rect search = (t.tracked == Side::kRight ? b.right : b.left)->search->read_area(at);
+  mine.level[static_cast<size_t>(t.level)] = unite(mine.level[static_cast<size_t>(t.level)], search);
+  // Every face window the search can end on, at level 0 (stereo reads it and its neighbours).
+  cv::Rect base = pyramid_.rect_to_base(search, t.level);
+  base = cv::Rect(base.x - 2, base.y - 2, base.width + 4, base.height + 4);
+  mine.level[0] = unite(mine.level[0], base);
+  int lo = d_min_, hi = d_max_;
+  if (t.disparity.has_value()) {
+    // Disparity changes slowly: the next frame's prediction serves a frame or two on.
+    const int c = static_cast<int>(std::lround(t.disparity.next()));
+    lo = c - config_.disparity_margin;
+    hi = c + config_.disparity_margin;
+  }
+  other.level[0] = unite(other.level[0], matcher_.read_area(t.tracked, base, lo, hi));
+}
+
+void Tracker::locate_3d(Track& t, Pose& pose, const ImagePyramid& left, const ImagePyramid& right,
+                        bool tracking) {
   const pyramid::Pyramid& pyr = pyramid_;
-  const cv::Point centre_l = current_;
-  const cv::Size face = users_[static_cast<size_t>(user_)].profile->face;
+  const cv::Point centre_l = t.current;
+  const cv::Size face = users_[static_cast<size_t>(t.user)].profile->face;
   const cv::Rect window_l(centre_l.x - face.width / 2, centre_l.y - face.height / 2, face.width, face.height);
-  const cv::Rect window = pyr.rect_to_base(window_l, level_);
-  const cv::Point2d centre = pyr.to_base(cv::Point2d(centre_l), level_);
+  const cv::Rect window = pyr.rect_to_base(window_l, t.level);
+  const cv::Point2d centre = pyr.to_base(cv::Point2d(centre_l), t.level);
   pose.centre = centre;
   pose.window = window.size();
-  const Side s = tracked_ == Side::kLeft ? Side::kLeft : Side::kRight;
+  const Side s = t.tracked == Side::kLeft ? Side::kLeft : Side::kRight;
   // What the match reads (window-only frames): the window and its neighbours, the other image's band.
   const ImagePyramid& mine = s == Side::kLeft ? left : right;
   const ImagePyramid& other = s == Side::kLeft ? right : left;
@@ -623,11 +867,11 @@ void Tracker::locate_3d(Pose& pose, const ImagePyramid& left, const ImagePyramid
     return matcher_.match(left.level[0], right.level[0], s, window, d_min_, d_max_);
   };
   stereo::Match m;
-  if (tracking && disparity_.has_value()) {
-    const int d = static_cast<int>(std::lround(disparity_.next()));
+  if (tracking && t.disparity.has_value()) {
+    const int d = static_cast<int>(std::lround(t.disparity.next()));
     other.require(0,
                   matcher_.read_area(s, window, d - config_.disparity_margin, d + config_.disparity_margin));
-    m = matcher_.match_around(left.level[0], right.level[0], s, window, disparity_.next(),
+    m = matcher_.match_around(left.level[0], right.level[0], s, window, t.disparity.next(),
                               config_.disparity_margin);
     if (m.reject == stereo::Reject::RangeEdge) m = full_range();
   } else {
@@ -641,8 +885,8 @@ void Tracker::locate_3d(Pose& pose, const ImagePyramid& left, const ImagePyramid
   pose.valid = true;
   pose.disparity = m.disparity;
   pose.raw_mm = *p;
-  pose.smoothed_mm = smoother_.push(*p);
-  disparity_.update(m.disparity);
+  pose.smoothed_mm = t.smoother.push(*p);
+  t.disparity.update(m.disparity);
 }
 
 }  // namespace headtrack::track

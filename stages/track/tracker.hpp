@@ -31,6 +31,21 @@
 //   only at or under the recognition threshold and past the background test, as one bank's does),
 //   arbitration picks the side as before, and the winning bank's detector and tracker follow the face
 //   until it is lost. With one bank a user the tracker is as before, frame for frame.
+// Several users at once (set_max_users(N), `track --max-users N`; issue 17 item 2): up to N tracks, each
+//   with its own mode, side, level, predicted window, stereo match, disparity prediction and median
+//   smoothing, each lost and re-found on its own. A frame first runs the TRACK step of every track (in
+//   track order), then their stereo; two tracks whose level-0 windows (in the left image: a right-side
+//   window moved by its disparity) overlap by more than half the smaller one are on one face: the track
+//   whose own recognizer (its user's locking bank, at its window) matches better relative to that bank's
+//   confidence on the other users' faces (impostor_level) keeps it, the other is lost (a crossing: the
+//   face in front wins, the one behind is found again when it shows). Then, while a track is free, the
+//   users not being tracked are recognized on copies of the frame's levels in which every tracked face
+//   window (grown by a fifth; in the other image at its disparity, or over the whole disparity range
+//   before there is one) is filled flat with its mean, and a window that still overlaps a tracked one
+//   by more than a quarter is no candidate: one person is never tracked twice. The lock is the user
+//   database's rule over those users; one lock a frame, into the first free track. While a track is
+//   free recognition runs every frame (the cost of looking for the next user). With N = 1 (the
+//   default) this is the one-track tracker above, frame for frame.
 #pragma once
 
 #include <cstdint>
@@ -161,7 +176,7 @@ class Tracker {
   Tracker(const Tracker&) = delete;
   Tracker& operator=(const Tracker&) = delete;
 
-  Mode mode() const { return mode_; }
+  Mode mode() const { return tracks_.front().mode; }  // the first track's
   const TrackerConfig& config() const { return config_; }
   int user_count() const;
   const Profile& user_profile(int user) const;
@@ -177,7 +192,17 @@ class Tracker {
   void set_recognizer(std::unique_ptr<Recognizer> r);
 
   // One frame: recognition of both sides in RECOGNIZE mode, the search in TRACK mode, then stereo.
+  // With max_users() > 1: the first track's pose (process(..., poses) gives every track's).
   Pose process(int64_t frame_id, const ImagePyramid& left, const ImagePyramid& right);
+  // One frame, every track's pose (max_users() of them, in track order; a free track's is not located).
+  // With one track, poses = {process(frame_id, left, right)}.
+  void process(int64_t frame_id, const ImagePyramid& left, const ImagePyramid& right,
+               std::vector<Pose>& poses);
+
+  // How many users are tracked at once (1 by default). Throws std::invalid_argument unless
+  // 1 <= n <= user_count(), or n > 1 with a recognizer of its own (set_recognizer). Resets the tracks.
+  void set_max_users(int n);
+  int max_users() const { return static_cast<int>(tracks_.size()); }
 
   // Forgets the track (mode back to RECOGNIZE) and where the face was last seen.
   void reset();
@@ -199,24 +224,61 @@ class Tracker {
   struct SideState;
   struct Bank;
   struct User;
+  // One track's state (one user followed): the mode, the prediction and the smoothing.
+  struct Track {
+    explicit Track(int smoothing_window) : smoother(smoothing_window) {}
+    Mode mode = Mode::kRecognize;
+    Side tracked = Side::kNone;
+    int level = -1;
+    cv::Point current{-1, -1};                          // the face window centre at level, this frame
+    prediction::LinearPredictor<cv::Point2d> position;  // at level
+    prediction::LinearPredictor<double> disparity;
+    smoothing::MedianFilter smoother;
+    int user = 0;  // the user tracked (or last tracked)
+    int bank = 0;  // and the bank that locked on them
+    // Where the face was last located (level-0 centre in that side's image): recognition descends from
+    // there too, until the next lock.
+    Side last_side = Side::kNone;
+    cv::Point2d last_seen{-1, -1};
+  };
   SideState& side(int user, int bank, Side s);
+  const SideState& side(int user, int bank, Side s) const;
   // Every user's recognition of both sides over every level: the (user, side, level) scans as tasks,
   // then each user's and side's best in level order (ties to the lower level; the background test on a
   // window that would be best). l[u], r[u]: user u's candidates.
   // lb[u], rb[u]: the bank of user u whose window each side's candidate is.
+  // `skip` (when given): users not scanned (they are tracked); `hint(u, side)`: where user u's scan
+  // descends from on that side at level 0 ((-1, -1): nowhere).
   void recognize(const ImagePyramid& left, const ImagePyramid& right, std::vector<SideCandidate>& l,
-                 std::vector<SideCandidate>& r, std::vector<int>& lb, std::vector<int>& rb);
+                 std::vector<SideCandidate>& r, std::vector<int>& lb, std::vector<int>& rb,
+                 const std::vector<char>* skip = nullptr,
+                 const std::function<cv::Point2d(int, Side)>& hint = {});
   // recognize(), then the lock: arbitration (arbitration.hpp) between the two sides, with several users
   // the best user within the identification threshold; on a lock, TRACK mode from this frame on.
-  bool recognize_and_lock(Pose& pose, const ImagePyramid& left, const ImagePyramid& right);
-  void locate_3d(Pose& pose, const ImagePyramid& left, const ImagePyramid& right, bool tracking);
-  void lose();
-  bool lock_on(Pose& pose, int user, const SideCandidate& l, const SideCandidate& r, int bank_l, int bank_r);
+  // Several tracks: `skip` and `hint` as recognize(); `filter(u, side, c)` may drop user u's candidate c.
+  bool recognize_and_lock(Track& t, Pose& pose, const ImagePyramid& left, const ImagePyramid& right,
+                          const std::vector<char>* skip = nullptr,
+                          const std::function<cv::Point2d(int, Side)>& hint = {},
+                          const std::function<void(int, Side, SideCandidate&)>& filter = {});
+  void locate_3d(Track& t, Pose& pose, const ImagePyramid& left, const ImagePyramid& right, bool tracking);
+  void lose(Track& t);
+  bool lock_on(Track& t, Pose& pose, int user, const SideCandidate& l, const SideCandidate& r, int bank_l,
+               int bank_r);
+  // The TRACK step of one track: false when it lost the face (the track is then in RECOGNIZE mode).
+  bool track_step(Track& t, Pose& pose, const ImagePyramid& left, const ImagePyramid& right);
+  void add_plan(const Track& t, int64_t frame_id, FramePlan& plan) const;
+  // Several tracks: one frame (see the header comment).
+  void process_tracks(int64_t frame_id, const ImagePyramid& left, const ImagePyramid& right,
+                      std::vector<Pose>& poses);
+  // A located pose's face window at level 0 in the left image (a right-side one moved by its
+  // disparity: this frame's, else the predicted one); empty when it cannot be placed there.
+  cv::Rect left_window(const Track& t, const Pose& p) const;
+  // How well track t's own recognizer (its user's locking bank, on its side) matches its window this
+  // frame: confidence over that bank's impostor level (lower is better).
+  double own_ratio(const Track& t, const ImagePyramid& left, const ImagePyramid& right) const;
 
   std::vector<User> users_;
   std::vector<std::pair<int, int>> units_;  // every (user, bank), users in order, then banks
-  int user_ = 0;                            // the user tracked (or last tracked)
-  int bank_ = 0;                            // and the bank that locked on them
   TrackerConfig config_;
   cv::Size image_;
   const kernels::Table* kernels_;
@@ -227,18 +289,12 @@ class Tracker {
   pyramid::Pyramid pyramid_;
   int d_min_ = 0, d_max_ = 0;
 
-  Mode mode_ = Mode::kRecognize;
-  Side tracked_ = Side::kNone;
-  int level_ = -1;
-  cv::Point current_{-1, -1};                          // the face window centre at level_, this frame
-  prediction::LinearPredictor<cv::Point2d> position_;  // at level_
-  prediction::LinearPredictor<double> disparity_;
-  smoothing::MedianFilter smoother_;
-  int64_t last_frame_ = -1;  // the frame process() saw last
-  // Where the face was last located (level-0 centre in that side's image): recognition descends from
-  // there too, until the next lock.
-  Side last_side_ = Side::kNone;
-  cv::Point2d last_seen_{-1, -1};
+  std::vector<Track> tracks_;  // max_users() of them; the first is the one-user tracker's
+  int64_t last_frame_ = -1;    // the frame process() saw last
+  // Several tracks: where each user was last located (level-0 centre, side), for their recognition.
+  std::vector<std::pair<Side, cv::Point2d>> user_seen_;
+  // Several tracks: the masked copies of a frame's levels that recognition reads (reused buffers).
+  ImagePyramid masked_left_, masked_right_;
 };
 
 }  // namespace headtrack::track
