@@ -15,3 +15,7 @@ headtrack_add_test(test_window_front_end SOURCES test_window_front_end.cpp
 # The user database (track --user all): three ORL users trained on 128 frames, a real UDP receiver.
 headtrack_add_test(test_user_database SOURCES test_user_database.cpp
                    LIBS headtrack::stages headtrack::receiver GTest::gmock LABELS integration)
+# Several users at once (track --max-users): two ORL users trained on 128 frames crossing, a stranger,
+# real UDP receivers, per-user evaluation against the truth.
+headtrack_add_test(test_multi_user SOURCES test_multi_user.cpp
+                   LIBS headtrack::stages headtrack::receiver GTest::gmock LABELS integration)
