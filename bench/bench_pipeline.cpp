@@ -40,6 +40,7 @@
 #include "scan/background_test.hpp"
 #include "scan/recognition_scan.hpp"
 #include "sim/blob_face.hpp"
+#include "sim/scene.hpp"
 #include "sim/scene_flags.hpp"
 #include "sim/simulation.hpp"
 #include "track/profile.hpp"
@@ -147,6 +148,77 @@ Material& material(int width) {
       track::open_rig((dir / "test").string(), file->size(), std::nullopt, std::nullopt));
   m.profile = track::load_profile(dir / "profiles", "bench", m.rig->id);
   return g_material.emplace(width, std::move(m)).first->second;
+}
+
+// Several users at once (issue 17 item 2, track --max-users): two users trained from ORL faces of the
+// shared data (subjects 11 and 12, view 1, 256 training frames, 320x240, Middlebury tsukuba behind) and
+// a recording of both in view at once (later views, slow loops left and right of the sweet spot, never
+// crossing) with an untrained third person (ORL 14) standing between them, higher up. Null without the
+// shared data.
+struct UsersMaterial {
+  std::unique_ptr<engine::flow::MemorySource> frames;
+  std::unique_ptr<track::Rig> rig;
+  std::vector<track::Profile> profiles;
+};
+std::optional<UsersMaterial> g_users;
+
+UsersMaterial* users_material() {
+  if (g_users) return &*g_users;
+  const char* data_env = std::getenv("HEADTRACK_DATA");
+  const fs::path data = data_env != nullptr ? fs::path(data_env) : fs::path(HEADTRACK_DATA_DEFAULT);
+  if (!fs::exists(data / "SOURCES.md")) return nullptr;
+  const fs::path dir = g_work / "users320";
+  fs::create_directories(dir);
+  UsersMaterial m;
+  for (int s : {11, 12}) {
+    const std::string user = fmt::format("s{}", s);
+    sim::SceneFlags train;
+    train.size = "320x240";
+    train.noise = 1;
+    train.background = "middlebury:tsukuba";
+    train.target = fmt::format("orl:{}/1", s);
+    train.trajectory = "training";
+    train.frames = 256;
+    train.seed = static_cast<uint64_t>(s);
+    const fs::path rec = dir / ("train_" + user);
+    simulate_once(rec, train, data);
+    if (!fs::exists(dir / "profiles" / user)) {
+      auto source = io::open_source(rec.string());
+      track::Rig rig = track::open_rig(rec.string(), source->size(), std::nullopt, std::nullopt);
+      track::TrainOptions to;
+      to.user = user;
+      to.frames = 256;
+      to.left = track::parse_ellipse(sim::first_target_ellipse(rec));
+      track::save_profile(dir / "profiles", track::train_user(*source, rig, to));
+    }
+  }
+  const fs::path scene = dir / "both.yml", both = dir / "both";
+  if (!fs::exists(both)) {
+    std::ofstream(scene) << R"(frames: 200
+seed: 4
+background: {type: middlebury, name: tsukuba}
+people:
+  - {name: s11, type: orl, subject: 11, view: 9,
+     trajectory: {type: sweep, from: [-20, 40, 1400], to: [60, 20, 1500], period_s: 5}}
+  - {name: s12, type: orl, subject: 12, view: 8,
+     trajectory: {type: sweep, from: [320, 30, 1550], to: [260, 50, 1450], period_s: 4}}
+  - {name: stranger, type: orl, subject: 14, view: 9, trajectory: {type: static, at: [150, -220, 1600]}}
+sensor: {noise_sigma: 1}
+)";
+    sim::SimulationOptions so;
+    so.out = both.string() + ".part";
+    so.overwrite = true;
+    sim::write_simulation(sim::load_scene(scene, data), so);
+    fs::rename(so.out, both);
+  }
+  auto file = io::open_source(both.string());
+  m.frames = std::make_unique<engine::flow::MemorySource>(*file);
+  m.rig =
+      std::make_unique<track::Rig>(track::open_rig(both.string(), file->size(), std::nullopt, std::nullopt));
+  for (const char* user : {"s11", "s12"})
+    m.profiles.push_back(track::load_profile(dir / "profiles", user, m.rig->id));
+  g_users.emplace(std::move(m));
+  return &*g_users;
 }
 
 // --scan-profile: where a recognition frame's time goes. For the first `frames` frames of the
@@ -276,6 +348,8 @@ struct Case {
   // The full-frame front end on every frame (tracker config window_front_end: false), the baseline of
   // the window-only front end (issue 19), which every other case runs.
   bool full_frame = false;
+  // > 0: the two-user material (UsersMaterial, tracking mode), this many tracked at once (--max-users).
+  int users = 0;
 };
 
 // A camera at `fps` over a recording in memory: frame k is due at start + k / fps (start: the first
@@ -322,11 +396,24 @@ double percentile_us(const std::vector<int64_t>& sorted, double p) {
 }
 
 void bm_pipeline(benchmark::State& state, Case c) {
+  UsersMaterial* um = nullptr;
+  if (c.users > 0) {
+    um = users_material();
+    if (um == nullptr) {
+      state.SkipWithError("several users need the shared data's ORL faces (HEADTRACK_DATA)");
+      return;
+    }
+  }
   Material& m = material(c.width);
   track::TrackerConfig config;
   if (c.mode == Mode::recognition) config.recognition_threshold = 0.0;
   config.window_front_end = !c.full_frame;
-  engine::flow::MemorySource& frames = c.mode == Mode::tracking ? *m.tracking : *m.frames;
+  engine::flow::MemorySource& frames = um != nullptr              ? *um->frames
+                                       : c.mode == Mode::tracking ? *m.tracking
+                                                                  : *m.frames;
+  std::vector<const track::Profile*> users;
+  if (um != nullptr)
+    for (const track::Profile& p : um->profiles) users.push_back(&p);
   struct Sample {
     int64_t latency_ns, output_ns;
     bool track;
@@ -355,11 +442,18 @@ void bm_pipeline(benchmark::State& state, Case c) {
         vo.address.port = 0;  // a free port on 127.0.0.1
         d.tap = engine::view::live_view_tap(vo, nullptr);
       }
-      engine::flow::Session session(src, *m.rig, m.profile, std::nullopt, d);
+      d.max_users = std::max(1, c.users);
+      std::optional<engine::flow::Session> session;
+      if (um != nullptr)
+        session.emplace(src, *um->rig, users, std::nullopt, d);
+      else
+        session.emplace(src, *m.rig, m.profile, std::nullopt, d);
       samples.clear();
-      const engine::flow::SessionResult r = session.run([&](const engine::flow::FrameWork& w) {
-        samples.push_back({w.record.output_ns - w.record.arrival_ns, w.record.output_ns,
-                           w.pose.mode == headtrack::Mode::kTrack});
+      // In TRACK: every track (several users: all of them locked).
+      const engine::flow::SessionResult r = session->run([&](const engine::flow::FrameWork& w) {
+        bool track = w.pose.mode == headtrack::Mode::kTrack;
+        for (const track::Pose& p : w.more_poses) track = track && p.mode == headtrack::Mode::kTrack;
+        samples.push_back({w.record.output_ns - w.record.arrival_ns, w.record.output_ns, track});
       });
       const engine::flow::RunStats& st = r.run;
       lost += r.run.dropped_total();
@@ -455,8 +549,9 @@ std::string runner_name(const Case& c) {
 
 std::string case_name(const Case& c) {
   const std::string pace = c.pace_fps > 0 ? fmt::format("/paced{:.0f}", c.pace_fps) : "";
-  return fmt::format("pipeline/{}x{}/{}{}/{}{}{}", c.width, c.width * 3 / 4, to_string(c.mode), pace,
-                     runner_name(c), c.view ? "/view" : "", c.full_frame ? "/full_frame" : "");
+  return fmt::format("pipeline/{}x{}/{}{}/{}{}{}{}", c.width, c.width * 3 / 4, to_string(c.mode), pace,
+                     runner_name(c), c.view ? "/view" : "", c.full_frame ? "/full_frame" : "",
+                     c.users > 0 ? fmt::format("/users{}", c.users) : "");
 }
 
 std::vector<Case> cases() {
@@ -491,6 +586,12 @@ std::vector<Case> cases() {
       cs.push_back({width, Mode::tracking, Runner::graph, tokens, repeat, 0, false, true});
     const double rate = width == 320 ? 1000 : 500;
     cs.push_back({width, Mode::tracking, Runner::graph, 1, 2, rate, false, true});
+  }
+  // Issue 17 item 2: one and two users tracked at once on the same two-user recording, 320x240.
+  for (int users : {1, 2}) {
+    cs.push_back({320, Mode::tracking, Runner::serial, 0, 5, 0, false, false, users});
+    for (int tokens : {1, 2})
+      cs.push_back({320, Mode::tracking, Runner::graph, tokens, 5, 0, false, false, users});
   }
   return cs;
 }
@@ -554,7 +655,7 @@ std::string results_table(const CollectingReporter& rep, int repetitions) {
   std::string paced, view, window;
   for (const Case& c : cases()) {
     auto it = rep.rows.find(case_name(c));
-    if (it == rep.rows.end()) continue;
+    if (it == rep.rows.end() || c.users > 0) continue;
     if (c.full_frame) {
       Case wc = c;
       wc.full_frame = false;
@@ -652,6 +753,42 @@ std::string results_table(const CollectingReporter& rep, int repetitions) {
   return t;
 }
 
+// Several users at once (issue 17 item 2): fps and p99 of two users against one, same run, same recording.
+std::string users_table(const CollectingReporter& rep, int repetitions) {
+  std::string rows;
+  for (const Case& c : cases()) {
+    if (c.users != 2) continue;
+    Case one = c;
+    one.users = 1;
+    auto a = rep.rows.find(case_name(one)), b = rep.rows.find(case_name(c));
+    if (a == rep.rows.end() || b == rep.rows.end()) continue;
+    const auto &x = a->second, &y = b->second;
+    const double ratio = x.fps > 0 ? y.fps / x.fps : 0.0;
+    rows += fmt::format(
+        "| {} | {:.0f} | {:.0f} | {:.2f} ({}) | {:.0f} | {:.0f} | {:.2f} | {:.2f} | {:.1f} | {:.1f} |\n",
+        c.runner == Runner::serial ? "serial" : fmt::format("graph, {} tokens", c.tokens), x.fps, y.fps,
+        ratio, ratio >= 0.5 ? "goal 0.5 met" : "under the 0.5 goal", x.p99_track, y.p99_track,
+        x.p99_track > 0 ? y.p99_track / x.p99_track : 0.0, y.track_share, x.warmup, y.warmup);
+  }
+  if (rows.empty()) return {};
+  std::string t = "## Several users at once (bench/bench_pipeline `/users` cases, issue 17 item 2)\n\n";
+  t += fmt::format("Machine: {}\n\n", profiling::describe_machine());
+  t += fmt::format(
+      "320x240, a 200-frame recording of two trained users in view at once (ORL s11 and s12 of the shared "
+      "data, later views than trained on, slow loops left and right of the sweet spot) and an untrained "
+      "person between them, preloaded in memory; the same recording and database (both users) tracked with "
+      "`--max-users 1` (one of them tracked, no recognition once locked) and `--max-users 2` (both), in "
+      "the same run. Warm-up (until every track is locked) left out as in the tracking rows above; p99 of "
+      "the frames in TRACK (every track locked). Medians of {} repetitions, each of 5 passes. Goal: two "
+      "users at least half the one-user fps.\n\n",
+      repetitions);
+  t += "| runner | fps, 1 user | fps, 2 users | ratio | p99 us, 1 user | p99 us, 2 users | ratio | share in "
+       "TRACK, "
+       "2 users | warm-up, 1 | warm-up, 2 |\n";
+  t += "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n";
+  return t + rows;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -702,7 +839,14 @@ int main(int argc, char** argv) {
   try {
     benchmark::RunSpecifiedBenchmarks(&rep);
     if (!results.empty()) {
-      headtrack::bench::write_results_section(results, "bench-pipeline", results_table(rep, repetitions));
+      // Each section only when this run measured it (a --benchmark_filter run keeps the others).
+      bool main_rows = false;
+      for (const Case& c : cases())
+        main_rows = main_rows || (c.users == 0 && rep.rows.count(case_name(c)) > 0);
+      if (main_rows)
+        headtrack::bench::write_results_section(results, "bench-pipeline", results_table(rep, repetitions));
+      const std::string users = users_table(rep, repetitions);
+      if (!users.empty()) headtrack::bench::write_results_section(results, "bench-pipeline-users", users);
       fmt::print("wrote {}\n", results);
     }
   } catch (const std::exception& e) {

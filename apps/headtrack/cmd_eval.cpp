@@ -54,7 +54,7 @@ Measures (thesis 5.3), over the frames of truth.csv (a frame without a pose coun
   depth_error{n, median_mm, p95_mm, raw_median_mm, raw_p95_mm}; a measure without data is null.)";
 
 struct EvalArgs {
-  std::string truth, poses, labels;
+  std::string truth, poses, labels, user;
   bool json = false;
   eval::EvalConfig config;
 };
@@ -76,10 +76,16 @@ void run_eval(const EvalArgs& a) {
   std::vector<eval::UserEvaluation> users;
   try {
     // Several users in the file (track --user all|LIST, --max-users): each one measured on its own.
-    if (poses.users.size() > 1 || poses.rows_per_frame > 1)
+    if (poses.users.size() > 1 || poses.rows_per_frame > 1 || !a.user.empty()) {
       users = eval::evaluate_users(truth, poses, labels.get(), a.config);
-    else
+      if (!a.user.empty()) {
+        std::erase_if(users, [&](const eval::UserEvaluation& u) { return u.user != a.user; });
+        if (users.empty())
+          throw Error(fmt::format("--user {}: no row of '{}' names this user", a.user, a.poses));
+      }
+    } else {
       e = eval::evaluate(truth, poses.poses, labels.get(), a.config);
+    }
   } catch (const std::invalid_argument& x) {
     throw UsageError(std::string("--settle/--min-static/--median-window: ") + x.what());
   }
@@ -122,6 +128,9 @@ void add_eval_command(CLI::App& app) {
   cmd->add_option("--labels", args->labels,
                   "Label maps folder (labels/left, labels/right; default: labels/ beside truth.csv)");
   cmd->add_flag("--json", args->json, "Machine-readable output (schema headtrack-eval/1)");
+  cmd->add_option("--user", args->user,
+                  "Measure only this user's rows, against the truth person of the same name (a poses file of "
+                  "several users, or of one user who is not truth's person 1)");
   cmd->add_option("--settle", args->config.settle_frames,
                   "Frames skipped at the start of a static segment (default 5)")
       ->check(whole_at_least(0));
