@@ -6,7 +6,8 @@
 // the unsmoothed one (both empty when not valid); confidence: thesis percent, 0 perfect; centre: face
 // window centre in the tracked image (level-0 pixels); stereo: why the stereo match was rejected, if;
 // user: the tracked user's name (empty when not located; the user database, track --user all). Files
-// written before the user column (19 columns) still read, with no user.
+// written before the user column (19 columns) still read, with no user. With several users at once
+// (track --max-users N) every frame has N consecutive rows, one a track, in track order.
 #pragma once
 
 #include <filesystem>
