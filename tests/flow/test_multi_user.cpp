@@ -10,14 +10,13 @@
 #include <gtest/gtest.h>
 
 #include <fstream>
-#include <map>
 #include <set>
-#include <sstream>
 #include <tuple>
 
 #include "eval/evaluation.hpp"
 #include "eval/truth.hpp"
 #include "headtrack/packet.hpp"
+#include "sim/simulation.hpp"
 #include "support/test_support.hpp"
 #include "support/udp_sink.hpp"
 #include "track/pose_csv.hpp"
@@ -73,7 +72,7 @@ class MultiUserTest : public ::testing::Test {
       ASSERT_EQ(r.status, 0) << r.output;
       r = test::run_command(q(test::headtrack_binary()) + " -q train --input " + q(rec) +
                             " --frames 128 --user s" + std::to_string(s) + " --profiles " +
-                            q(root / "profiles") + " --ellipse-left " + first_box(rec));
+                            q(root / "profiles") + " --ellipse-left " + sim::first_target_ellipse(rec));
       ASSERT_EQ(r.status, 0) << r.output;
     }
     auto r = test::run_command(sim + bg + "--out " + q(root / "empty") + " --target none --frames 16");
@@ -91,21 +90,6 @@ class MultiUserTest : public ::testing::Test {
   }
   void SetUp() override {
     if (!data_) HEADTRACK_MISSING() << "needs ORL faces and Middlebury: " << test::data_dir_hint();
-  }
-
-  // The first frame's face box of the target, as --ellipse-left cx,cy,w,h.
-  static std::string first_box(const fs::path& rec) {
-    std::ifstream in(rec / "truth.csv");
-    std::string line;
-    while (std::getline(in, line) && (line.empty() || line[0] == '#' || line.rfind("frame", 0) == 0)) {
-    }
-    std::vector<std::string> c;
-    std::stringstream ss(line);
-    for (std::string f; std::getline(ss, f, ',');) c.push_back(f);
-    const auto n = [&](size_t i) {
-      return std::to_string(static_cast<int>(std::lround(std::stod(c.at(i)))));
-    };
-    return n(8) + "," + n(9) + "," + n(12) + "," + n(13);  // left_x, left_y, face_w, face_h
   }
 
   struct Run {
