@@ -341,7 +341,8 @@ void add_track_command(CLI::App& app) {
                   "nobody while that track is free); the opentrack packet, DDS and --predict-ms follow the "
                   "first track (a free first track takes the next lock); not with --roi-margin")
       ->check(CLI::Range(1, 64));
-  cmd->add_option("--poses", a->poses, "Write one row per frame to this CSV file");
+  cmd->add_option("--poses", a->poses,
+                  "Write one row per frame (one per track with --max-users) to this CSV file");
   cmd->add_option(
       "--config", a->config,
       "Tracker thresholds and ranges (YAML; defaults suit the simulator's rig): `headtrack config "
