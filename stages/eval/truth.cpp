@@ -228,6 +228,11 @@ PoseFile read_poses_for(const fs::path& path, const Truth& truth) {
   while (static_cast<size_t>(f.rows_per_frame) < f.poses.size() &&
          f.poses[static_cast<size_t>(f.rows_per_frame)].frame_id == f.poses.front().frame_id)
     ++f.rows_per_frame;
+  // One frame's rows alone cannot tell tracks from a frame written twice: several rows a frame need a
+  // file of several frames.
+  if (f.rows_per_frame > 1 && f.poses.size() <= static_cast<size_t>(f.rows_per_frame))
+    throw io::InputError(
+        fmt::format("'{}' line {}: frame {} appears twice", f.file, f.lines[1], f.poses.front().frame_id));
   const auto n = static_cast<size_t>(f.rows_per_frame);
   std::set<int64_t> seen;
   for (size_t i = 0; i < f.poses.size(); ++i) {
@@ -242,8 +247,9 @@ PoseFile read_poses_for(const fs::path& path, const Truth& truth) {
       continue;
     }
     if (id != f.poses[i - i % n].frame_id)
-      throw io::InputError(fmt::format("{}: frame {} has {} rows, the first frame {}", where,
-                                       f.poses[i - i % n].frame_id, i % n, n));
+      throw io::InputError(
+          fmt::format("{}: frame {} among frame {}'s rows: every frame has {} rows (one a track)", where, id,
+                      f.poses[i - i % n].frame_id, n));
     for (size_t j = i - i % n; j < i; ++j)
       if (f.poses[i].user >= 0 && f.poses[j].user == f.poses[i].user)
         throw io::InputError(fmt::format("{}: frame {} names user '{}' twice", where, id,

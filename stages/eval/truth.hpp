@@ -87,8 +87,8 @@ struct PoseFile {
 
 // Reads a poses file (track::read_pose_csv) and checks it against the truth: every frame id must be a
 // frame of truth.csv and appear once, or (several users at once) in runs of the same length on
-// consecutive lines, naming each user at most once; io::InputError naming the poses file and line
-// otherwise.
+// consecutive lines in a file of several frames, naming each user at most once; io::InputError naming the
+// poses file and line otherwise.
 PoseFile read_poses_for(const std::filesystem::path& path, const Truth& truth);
 
 }  // namespace headtrack::eval

@@ -123,6 +123,49 @@ TEST(PoseFile, FramesNotInTruthNameTheLine) {
   EXPECT_THROW(read_poses_for(dir.path() / "missing.csv", t), io::InputError);
 }
 
+// Several users at once (track --max-users N): N consecutive rows a frame, each user named once a frame.
+TEST(PoseFile, SeveralRowsAFrameAreTracks) {
+  test::TempDir dir;
+  const Truth t = parse(std::string(kHeader) + kRow0 + kRow1);
+  // rows: (frame, user or -1 for a free track)
+  auto write = [&](const std::vector<std::pair<int64_t, int>>& rows) {
+    std::ofstream out(dir.path() / "p.csv");
+    out << track::pose_csv_header() << "\n";
+    for (const auto& [id, user] : rows) {
+      track::Pose p;
+      p.frame_id = id;
+      p.located = user >= 0;
+      p.side = user >= 0 ? Side::kLeft : Side::kNone;
+      p.user = user;
+      if (p.located) {
+        p.centre = {100, 100};
+        p.window = {40, 48};
+        p.level = 0;
+      }
+      out << track::pose_csv_row(p, user == 0 ? "ann" : user == 1 ? "bob" : "") << "\n";
+    }
+  };
+  write({{0, 0}, {0, 1}, {1, -1}, {1, 1}});
+  const PoseFile ok = read_poses_for(dir.path() / "p.csv", t);
+  EXPECT_EQ(ok.rows_per_frame, 2);
+  EXPECT_EQ(ok.users, (std::vector<std::string>{"ann", "bob"}));
+  const auto error = [&] {
+    try {
+      read_poses_for(dir.path() / "p.csv", t);
+    } catch (const io::InputError& e) {
+      return std::string(e.what());
+    }
+    return std::string("no error");
+  };
+  write({{0, 0}, {0, 1}, {1, 1}, {1, 1}});
+  EXPECT_NE(error().find("line 5: frame 1 names user 'bob' twice"), std::string::npos) << error();
+  write({{0, 0}, {0, 1}, {1, 1}});
+  EXPECT_NE(error().find("fewer than 2 rows"), std::string::npos) << error();
+  write({{0, 0}, {0, 1}, {1, 1}, {0, -1}});
+  EXPECT_NE(error().find("line 5: frame 0 among frame 1's rows: every frame has 2 rows"), std::string::npos)
+      << error();
+}
+
 TEST(LabelMaps, ReadsThePixelOfTheSide) {
   test::TempDir dir;
   std::filesystem::create_directories(dir.path() / "left");
