@@ -25,6 +25,7 @@
 #include <map>
 #include <memory>
 #include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
 #include <optional>
 #include <sstream>
 #include <stdexcept>
@@ -415,20 +416,22 @@ void bm_pipeline(benchmark::State& state, Case c) {
 }
 
 // The live view's cost on the tracker's thread: one on_frame call, with a frame not due (the counters and
-// rings only) or due every call (the images copied into the triple buffer, the encoder woken), 320x240.
+// rings only) or due every call (the images copied, at 640x480 reduced, into the triple buffer, the
+// encoder woken); the frame's width is the second argument.
 void bm_view_tap(benchmark::State& state) {
   engine::view::ViewOptions vo;
   vo.address.port = 0;
   vo.display_fps = state.range(0) != 0 ? 1e9 : 1e-6;
+  const int width = static_cast<int>(state.range(1)), height = width * 3 / 4;
   engine::view::SceneInfo scene;
-  scene.image = {320, 240};
+  scene.image = {width, height};
   engine::view::LiveView view(vo, scene);
   engine::flow::FrameWork w;
-  w.left.level[0] = cv::Mat(240, 320, CV_8U, cv::Scalar(100));
-  w.right.level[0] = cv::Mat(240, 320, CV_8U, cv::Scalar(120));
+  w.left.level[0] = cv::Mat(height, width, CV_8U, cv::Scalar(100));
+  w.right.level[0] = cv::Mat(height, width, CV_8U, cv::Scalar(120));
   w.pose.located = w.pose.valid = true;
   w.pose.window = {40, 48};
-  w.pose.centre = {160, 120};
+  w.pose.centre = {static_cast<float>(width) / 2, static_cast<float>(height) / 2};
   int64_t id = 0;
   for (auto _ : state) {
     w.pose.frame_id = w.info.frame_id = id++;
@@ -437,16 +440,24 @@ void bm_view_tap(benchmark::State& state) {
   view.flush();
 }
 
-// The encoder thread's work per frame taken: one 320x240 image as JPEG (the page's quality), on a frame
-// of the tracking recording's material.
+// The encoder thread's work per frame taken: one image as JPEG (the page's quality), on a frame of the
+// tracking recording's material (first argument: its width), at its own size (second argument 1) or
+// reduced as the view sends it (at most ViewOptions::max_image_width wide).
 void bm_view_encode(benchmark::State& state) {
-  Material& m = material(320);
+  Material& m = material(static_cast<int>(state.range(0)));
   cv::Mat left, right;
   io::FrameInfo info;
   m.tracking->rewind();
   m.tracking->read(left, right, info);
-  const int quality = engine::view::ViewOptions{}.jpeg_quality;
-  for (auto _ : state) benchmark::DoNotOptimize(engine::view::encode_jpeg(left, quality));
+  const engine::view::ViewOptions vo;
+  cv::Mat shown = left;
+  if (state.range(1) == 0) {
+    int r = 1;
+    while (left.cols / r > vo.max_image_width) r *= 2;
+    if (r > 1) cv::resize(left, shown, cv::Size(left.cols / r, left.rows / r), 0, 0, cv::INTER_AREA);
+  }
+  state.SetLabel(fmt::format("{}x{}", shown.cols, shown.rows));
+  for (auto _ : state) benchmark::DoNotOptimize(engine::view::encode_jpeg(shown, vo.jpeg_quality));
 }
 
 std::string runner_name(const Case& c) {
@@ -628,9 +639,9 @@ std::string results_table(const CollectingReporter& rep, int repetitions) {
   }
   if (!view.empty()) {
     t += "\nWith the live view (issue 16): the same tracking runs with the view's tap on the session (30 "
-         "frames "
-         "a second copied, encoded as JPEG + JSON on a nice-19 thread, served on 127.0.0.1; no browser "
-         "connected), against the runs without it in the same run. Goal: fps and p99 within 3 %.\n\n";
+         "frames a second copied, reduced to at most 320 pixels wide and encoded as JPEG + JSON on a "
+         "SCHED_IDLE thread, served on 127.0.0.1; no browser connected), against the runs without it in "
+         "the same run. Goal: fps and p99 within 3 %.\n\n";
     t += "| size | input | runner | fps | fps, view | ratio | p99 us | p99 us, view | ratio |\n";
     t += "|---|---|---|---:|---:|---:|---:|---:|---:|\n";
     t += view;
@@ -687,9 +698,13 @@ int main(int argc, char** argv) {
         ->UseManualTime()
         ->Unit(benchmark::kMillisecond);
   }
-  benchmark::RegisterBenchmark("view_tap/on_frame/not_due", bm_view_tap)->Arg(0);
-  benchmark::RegisterBenchmark("view_tap/on_frame/due", bm_view_tap)->Arg(1);
-  benchmark::RegisterBenchmark("view_tap/encode_jpeg_320x240", bm_view_encode)->Unit(benchmark::kMicrosecond);
+  benchmark::RegisterBenchmark("view_tap/on_frame/not_due", bm_view_tap)->Args({0, 320});
+  benchmark::RegisterBenchmark("view_tap/on_frame/due", bm_view_tap)->Args({1, 320})->Args({1, 640});
+  benchmark::RegisterBenchmark("view_tap/encode_jpeg", bm_view_encode)
+      ->Args({320, 0})
+      ->Args({640, 1})
+      ->Args({640, 0})
+      ->Unit(benchmark::kMicrosecond);
   benchmark::Initialize(&n, args.data());
   if (benchmark::ReportUnrecognizedArguments(n, args.data())) return 1;
   CollectingReporter rep;

@@ -2,9 +2,12 @@
 
 #include <fmt/format.h>
 
+#include <pthread.h>
+#include <sched.h>
 #include <algorithm>
 #include <cmath>
 #include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
 #include <string_view>
 #include <vector>
 
@@ -39,7 +42,18 @@ void mark_finished(std::string& state) {
 LiveView::LiveView(const ViewOptions& options, SceneInfo scene)
     : options_(options), scene_(std::move(scene)), info_(view::info_json(scene_)) {
   if (!(options_.display_fps > 0)) throw std::invalid_argument("the view's display rate must be > 0");
+  if (options_.max_image_width < 1) throw std::invalid_argument("the view's image width must be >= 1");
   period_ns_ = static_cast<int64_t>(1e9 / options_.display_fps);
+  // The slots' images, allocated and written once here: the tracker's copies reuse them (a first copy
+  // into fresh memory page-faults: up to 2 ms seen at 640x480 on the loaded machine).
+  if (!scene_.image.empty()) {
+    for (Snapshot& s : slots_) {
+      s.left.create(scene_.image, CV_8U);
+      s.right.create(scene_.image, CV_8U);
+      s.left.setTo(0);
+      s.right.setTo(0);
+    }
+  }
   encoder_thread_ = std::thread([this] { encoder(); });
   try {
     server_ = std::make_unique<Server>(options_.address, *this);
@@ -85,11 +99,13 @@ void LiveView::on_frame(const flow::FrameWork& w, bool last) noexcept {
     taken_any_ = true;
     last_taken_ns_ = now;
     Snapshot& s = slots_[static_cast<size_t>(back_)];
-    // copyTo reuses the slot's buffers once they have the frames' size: nothing is allocated after the
-    // first frames.
+    // copyTo and resize reuse the slot's buffers (allocated at the frames' size by the constructor):
+    // nothing is allocated here.
     // A window-only frame (issue 19) holds only the tracker's windows: the rest is computed for the view.
     w.left.require(0, cv::Rect(cv::Point(0, 0), w.left.level[0].size()));
     w.right.require(0, cv::Rect(cv::Point(0, 0), w.right.level[0].size()));
+    // A plain copy: at 640x480 15 us CPU an image against 47 us for cv::resize's 2x area reduction
+    // (bench_pipeline view_tap): the reduction for the page is the encoder's.
     w.left.level[0].copyTo(s.left);
     w.right.level[0].copyTo(s.right);
     s.pose = p;
@@ -116,6 +132,12 @@ void LiveView::on_frame(const flow::FrameWork& w, bool last) noexcept {
   seen_ = std::min(seen_ + 1, 2);
 }
 
+int LiveView::reduction(int width) const {
+  int r = 1;
+  while (width / r > options_.max_image_width) r *= 2;
+  return r;
+}
+
 void LiveView::on_drop(DropReason reason) noexcept {
   dropped_[static_cast<size_t>(reason)].fetch_add(1, std::memory_order_relaxed);
 }
@@ -133,6 +155,17 @@ void LiveView::on_end() noexcept {
 
 void LiveView::encoder() {
   lower_this_thread_priority();
+  pthread_setname_np(pthread_self(), "headtrack-view");  // for top and perf
+  // An image as the page gets it: reduced by 2, 4, ... (area average) when wider than max_image_width,
+  // into `scratch`; the JPEG of a 320x240 reduction of a 640x480 frame is 3x cheaper than the frame's.
+  std::array<cv::Mat, 2> reduced;
+  const auto shown = [this](const cv::Mat& image, cv::Mat& scratch) -> const cv::Mat& {
+    const int r = reduction(image.cols);
+    if (r == 1) return image;
+    cv::resize(image, scratch, cv::Size(std::max(1, image.cols / r), std::max(1, image.rows / r)), 0, 0,
+               cv::INTER_AREA);
+    return scratch;
+  };
   uint64_t seen = 0;
   while (true) {
     wake_.wait(seen, std::memory_order_acquire);
@@ -142,8 +175,18 @@ void LiveView::encoder() {
     front_ = middle_.exchange(front_, std::memory_order_acq_rel) & kIndex;
     const Snapshot& s = slots_[static_cast<size_t>(front_)];
     Published out;
-    out.left = encode_jpeg(s.left, options_.jpeg_quality);
-    out.right = encode_jpeg(s.right, options_.jpeg_quality);
+    // Between its steps (a reduction, a JPEG: each at most about 150 us at 320x240) the encoder gives
+    // its core back: a tracker thread that is runnable but not woken (TBB's workers yield while they
+    // wait for work; a tick preempts) would otherwise wait out the encoder's whole slice, up to a
+    // 4 ms tick, even at SCHED_IDLE (perf sched, bench/RESULTS.md).
+    const cv::Mat& left = shown(s.left, reduced[0]);
+    sched_yield();
+    out.left = encode_jpeg(left, options_.jpeg_quality);
+    sched_yield();
+    const cv::Mat& right = shown(s.right, reduced[1]);
+    sched_yield();
+    out.right = encode_jpeg(right, options_.jpeg_quality);
+    sched_yield();
     {
       std::lock_guard lock(mutex_);
       out.seq = published_count_;

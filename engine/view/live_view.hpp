@@ -5,9 +5,12 @@
 // seconds' positions and latencies in rings of its own, and at most once per display period (30 fps by
 // default, and the input's last frame) copies the two level-0 images (after shading correction and
 // rectification) with those rings into the back slot of a triple buffer and swaps it with the middle
-// one, a single atomic exchange. A thread of its own at the lowest priority (nice 19) takes the newest
-// middle slot when it is free to, encodes the JPEGs and the state JSON and publishes them to the
-// server. A frame the encoder had no time for is overwritten by the next one: dropped, never queued.
+// one, a single atomic exchange. The slots' buffers are allocated and touched when the view starts, so a
+// copy never page-faults. A thread of its own at the lowest priority (SCHED_IDLE: it runs only on a core
+// no tracker thread wants, and yields at once to one that wakes) takes the newest middle slot when it is
+// free to, reduces images wider than max_image_width by 2, 4, ..., encodes the JPEGs and the state JSON
+// and publishes them to the server. A frame the encoder had no time for is overwritten by the next one:
+// dropped, never queued.
 #pragma once
 
 #include <array>
@@ -38,6 +41,10 @@ struct ViewOptions {
   double display_fps = 30;  // frames taken for the page per second at most
   double history_s = 3;     // the trail of positions, and the window of the latency percentiles
   int jpeg_quality = 85;
+  // The page's images at most this wide: a wider frame is reduced by 2, 4, ... (an area average, on the
+  // encoder's thread; the page draws it at the frame's size, the windows in the frame's pixels). At
+  // 640x480 this cuts the encoder's work per image about 2.5x (bench/RESULTS.md, issue 16).
+  int max_image_width = 320;
 };
 
 class LiveView final : public flow::FrameTap, public Backend {
@@ -107,6 +114,8 @@ class LiveView final : public flow::FrameTap, public Backend {
   };
 
   void encoder();
+  // The reduction (1, 2, 4, ...) of a frame `width` wide for the page.
+  int reduction(int width) const;
   // Every frame taken so far is published or was overwritten (with mutex_ held).
   bool all_published() const;
   std::string state_of(const Snapshot& s, int64_t seq) const;

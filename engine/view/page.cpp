@@ -94,10 +94,12 @@ function ellipse(ctx, r, colour) {
 
 function drawCamera(canvas, img, s, isTracked, isPartner, truthBox) {
   const ctx = canvas.getContext("2d");
-  if (canvas.width !== img.naturalWidth || canvas.height !== img.naturalHeight) {
-    canvas.width = img.naturalWidth; canvas.height = img.naturalHeight;
-  }
-  ctx.drawImage(img, 0, 0);
+  // A live image reduced for the page (wider than the view's max_image_width) is drawn at the frame's
+  // size, where the windows are.
+  const reduced = info.image && img.naturalWidth < info.image[0];
+  const W = reduced ? info.image[0] : img.naturalWidth, H = reduced ? info.image[1] : img.naturalHeight;
+  if (canvas.width !== W || canvas.height !== H) { canvas.width = W; canvas.height = H; }
+  ctx.drawImage(img, 0, 0, W, H);
   if (truthBox) box(ctx, truthBox, "#ff00ff", 2, [4, 3]);
   if (isTracked) {
     box(ctx, s.search_box, "#ff8800", 1, [6, 4]);

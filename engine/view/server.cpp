@@ -2,6 +2,7 @@
 
 #include <fmt/format.h>
 #include <httplib.h>
+#include <sched.h>
 #include <sys/resource.h>
 #include <unistd.h>
 
@@ -15,9 +16,16 @@
 
 namespace headtrack::engine::view {
 
-void lower_this_thread_priority() noexcept {
-  // On Linux a thread's nice value is its own (PRIO_PROCESS with the thread id).
+bool lower_this_thread_priority(bool idle) noexcept {
+  // On Linux a thread's policy and nice value are its own (the thread id). Nice 19 first: it is what
+  // the thread keeps where SCHED_IDLE is refused (a seccomp filter, a kernel without it).
   (void)setpriority(PRIO_PROCESS, static_cast<id_t>(::gettid()), 19);
+  // SCHED_IDLE needs no privilege (any thread may lower itself to it). A nice-19 thread still takes a
+  // share of a busy core in full slices (on 6.x kernels a woken tracker thread may wait up to one slice,
+  // about 1-3 ms, behind it); a SCHED_IDLE one is preempted at once by any normal thread that wakes.
+  if (!idle) return false;
+  const sched_param param{};
+  return ::sched_setscheduler(::gettid(), SCHED_IDLE, &param) == 0;
 }
 
 Address parse_address(const std::string& text) {
@@ -89,7 +97,9 @@ Server::Server(const Address& address, Backend& backend)
                     "machine's?)",
                     address_.host, address_.port));
   thread_ = std::thread([this] {
-    lower_this_thread_priority();
+    // Nice 19, not SCHED_IDLE: the accepting thread only hands connections to the pool, and the
+    // constructor waits for it to run, which at SCHED_IDLE on a busy machine can take long.
+    lower_this_thread_priority(false);
     http_->listen_after_bind();
     listen_returned_.store(true);
   });

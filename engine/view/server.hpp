@@ -14,8 +14,8 @@
 //                               it is past flip N (a long poll of up to 1 s); 404 from other backends
 //   POST /api/probe/shown?flip=N  the probe's page drew flip N
 //
-// The server's threads (its accepting thread and its pool) run at the lowest priority (nice 19), so
-// the page never takes a core from the tracker.
+// The server's pool threads run at the lowest priority (SCHED_IDLE, or nice 19 where that is refused),
+// its accepting thread at nice 19, so the page never takes a core from the tracker.
 #pragma once
 
 #include <atomic>
@@ -90,7 +90,9 @@ class Server {
   std::thread thread_;
 };
 
-// This thread at the lowest priority (nice 19): the view's encoder and server threads.
-void lower_this_thread_priority() noexcept;
+// This thread at the lowest priority: the view's encoder and server threads. SCHED_IDLE (it runs only
+// when no normal thread wants its core, and yields at once to one that wakes); true when it got it,
+// false when the system refused it (or `idle` is false) and the thread runs at nice 19 instead.
+bool lower_this_thread_priority(bool idle = true) noexcept;
 
 }  // namespace headtrack::engine::view

@@ -4,8 +4,12 @@
 #include <gtest/gtest.h>
 
 #include <httplib.h>
+#include <sched.h>
 
 #include <atomic>
+#include <chrono>
+#include <filesystem>
+#include <fstream>
 #include <memory>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
@@ -235,10 +239,13 @@ TEST(ViewTap, TakesAtMostOneFramePerDisplayPeriodAndTheLastAlways) {
 }
 
 TEST(ViewTap, SaysTheRunEndedOnlyWithItsLastFrame) {
-  // The run ends (on_end) right after its last frame, before the encoder (nice 19, a large image) has
-  // published it: the state then still shows the earlier frame, and must not say the run ended; once
-  // the last frame is published, its state says so. (CI once saw "finished" with frame 22 of 40.)
-  LiveView view(options(1e-6), scene());
+  // The run ends (on_end) right after its last frame, before the encoder (lowest priority, a large
+  // image, encoded at its own size) has published it: the state then still shows the earlier frame, and
+  // must not say the run ended; once the last frame is published, its state says so. (CI once saw
+  // "finished" with frame 22 of 40.)
+  ViewOptions o = options(1e-6);
+  o.max_image_width = 2400;
+  LiveView view(o, scene());
   Frames f(cv::Size(2400, 1800));
   view.on_frame(f.frame(1), false);
   view.flush();
@@ -246,8 +253,9 @@ TEST(ViewTap, SaysTheRunEndedOnlyWithItsLastFrame) {
   view.on_end();
   const std::optional<std::string> early = view.state_json(-1);
   ASSERT_TRUE(early.has_value());
-  if (early->find("\"finished\":true") != std::string::npos)
+  if (early->find("\"finished\":true") != std::string::npos) {
     EXPECT_NE(early->find("\"frame\":99,"), std::string::npos) << *early;
+  }
   view.flush();
   const std::string state = get(view.port(), "/api/state");
   EXPECT_NE(state.find("\"frame\":99,"), std::string::npos) << state;
@@ -266,6 +274,67 @@ TEST(ViewTap, TheNewestFrameWinsAndNothingQueues) {
   EXPECT_LE(c.published, c.taken);
   EXPECT_GE(c.published, 1);
   EXPECT_NE(get(view.port(), "/api/state").find("\"frame\":499,"), std::string::npos);
+}
+
+TEST(ViewTap, ServesAFrameWiderThanThePageReducedAndDrawsItAtTheFramesSize) {
+  // 640x480 with the default max_image_width (320): the page gets a 320x240 JPEG, the 2x2 average of
+  // the frame, while the info and the windows stay in the frame's pixels.
+  SceneInfo big = scene();
+  big.image = {640, 480};
+  LiveView view(options(1e9), big);
+  Frames f(big.image);
+  view.on_frame(f.frame(3), false);
+  view.flush();
+  EXPECT_NE(get(view.port(), "/api/info").find("\"image\":[640,480]"), std::string::npos);
+  EXPECT_NE(get(view.port(), "/api/state").find("\"face_box\":[33,48,20,24]"), std::string::npos)
+      << get(view.port(), "/api/state");
+  for (const Side side : {Side::kLeft, Side::kRight}) {
+    const std::string jpeg = get(view.port(), side == Side::kLeft ? "/api/left.jpg" : "/api/right.jpg");
+    const cv::Mat img = cv::imdecode(std::vector<uchar>(jpeg.begin(), jpeg.end()), cv::IMREAD_GRAYSCALE);
+    ASSERT_EQ(img.size(), cv::Size(320, 240)) << to_string(side);
+    cv::Mat want;
+    cv::resize(side == Side::kLeft ? f.w.left.level[0] : f.w.right.level[0], want, img.size(), 0, 0,
+               cv::INTER_AREA);
+    EXPECT_LT(mean_abs_diff(img, want), 3.0) << "the reduced image is the frame's (JPEG)";
+  }
+  // At its own size when allowed.
+  ViewOptions o = options(1e9);
+  o.max_image_width = 640;
+  LiveView full(o, big);
+  full.on_frame(f.frame(4), false);
+  full.flush();
+  const std::string jpeg = get(full.port(), "/api/left.jpg");
+  EXPECT_EQ(cv::imdecode(std::vector<uchar>(jpeg.begin(), jpeg.end()), cv::IMREAD_GRAYSCALE).size(),
+            big.image);
+}
+
+TEST(ViewTap, EncodesOnAnIdlePriorityThread) {
+  // The encoder ("headtrack-view") runs at SCHED_IDLE (no privilege needed to lower oneself to it): a
+  // tracker thread that wakes takes its core at once. Where the system refuses it, nice 19.
+  LiveView view(options(30), scene());
+  // The thread names itself after lowering its priority, when it starts: once named, its policy is set.
+  std::vector<pid_t> named;
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(30);
+  while (named.empty() && std::chrono::steady_clock::now() < deadline) {
+    for (const auto& task : std::filesystem::directory_iterator("/proc/self/task")) {
+      std::ifstream comm(task.path() / "comm");
+      std::string name;
+      std::getline(comm, name);
+      if (name == "headtrack-view") named.push_back(static_cast<pid_t>(std::stol(task.path().filename())));
+    }
+    if (named.empty()) std::this_thread::yield();
+  }
+  ASSERT_EQ(named.size(), 1U) << "no (or several) headtrack-view threads: the encoder names itself";
+  EXPECT_EQ(sched_getscheduler(named[0]), SCHED_IDLE) << "the view's encoder is not at SCHED_IDLE";
+  // The server's threads lower themselves the same way.
+  int policy = -1;
+  bool idle = false;
+  std::thread([&] {
+    idle = engine::view::lower_this_thread_priority();
+    policy = sched_getscheduler(0);
+  }).join();
+  EXPECT_TRUE(idle);
+  EXPECT_EQ(policy, SCHED_IDLE);
 }
 
 TEST(ViewTap, CountsDropsAtTheHeadByReason) {
