@@ -56,7 +56,7 @@ LiveView::LiveView(const ViewOptions& options, SceneInfo scene)
   }
   encoder_thread_ = std::thread([this] { encoder(); });
   try {
-    server_ = std::make_unique<Server>(options_.address, *this);
+    server_ = std::make_unique<Server>(options_.address, *this, options_.idle_priority);
   } catch (...) {
     stop_.store(true);
     wake_.fetch_add(1);
@@ -154,7 +154,7 @@ void LiveView::on_end() noexcept {
 }
 
 void LiveView::encoder() {
-  lower_this_thread_priority();
+  lower_this_thread_priority(options_.idle_priority);
   pthread_setname_np(pthread_self(), "headtrack-view");  // for top and perf
   // An image as the page gets it: reduced by 2, 4, ... (area average) when wider than max_image_width,
   // into `scratch`; the JPEG of a 320x240 reduction of a 640x480 frame is 3x cheaper than the frame's.

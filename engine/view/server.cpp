@@ -71,8 +71,11 @@ void no_cache(httplib::Response& res) {
 
 }  // namespace
 
-Server::Server(const Address& address, Backend& backend)
-    : address_(address), backend_(backend), http_(std::make_unique<httplib::Server>()) {
+Server::Server(const Address& address, Backend& backend, bool idle_priority)
+    : address_(address),
+      backend_(backend),
+      idle_priority_(idle_priority),
+      http_(std::make_unique<httplib::Server>()) {
   // Enough threads for a page's requests and the streams' (each open stream holds one).
   http_->new_task_queue = [] { return new httplib::ThreadPool(kMaxStreams + 8); };
   http_->set_keep_alive_timeout(2);
@@ -119,10 +122,10 @@ std::string Server::url() const {
 }
 
 void Server::routes() {
-  http_->set_pre_routing_handler([](const httplib::Request&, httplib::Response&) {
+  http_->set_pre_routing_handler([this](const httplib::Request&, httplib::Response&) {
     thread_local bool lowered = false;
     if (!lowered) {
-      lower_this_thread_priority();
+      lower_this_thread_priority(idle_priority_);
       lowered = true;
     }
     return httplib::Server::HandlerResponse::Unhandled;

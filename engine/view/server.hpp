@@ -67,7 +67,9 @@ class Server {
  public:
   // Listens on `address` at once (port 0: a free port, see port()); throws std::runtime_error naming
   // the address when it cannot. `backend` outlives the server.
-  Server(const Address& address, Backend& backend);
+  // idle_priority false: the pool threads at nice 19 rather than SCHED_IDLE (tests of the server's and
+  // the tap's rules, which on a busy machine would wait for an idle core).
+  Server(const Address& address, Backend& backend, bool idle_priority = true);
   ~Server();  // stops: open streams end, the threads are joined
   Server(const Server&) = delete;
   Server& operator=(const Server&) = delete;
@@ -82,6 +84,7 @@ class Server {
 
   Address address_;
   Backend& backend_;
+  bool idle_priority_ = true;
   std::unique_ptr<httplib::Server> http_;
   std::atomic<bool> stopping_{false};
   std::atomic<int> streams_{0};

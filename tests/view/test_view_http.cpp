@@ -49,6 +49,9 @@ ViewOptions options(double display_fps) {
   ViewOptions o;
   o.address.port = 0;  // any free port on 127.0.0.1
   o.display_fps = display_fps;
+  // Nice 19, not SCHED_IDLE: these tests check the tap's and the server's rules, and at SCHED_IDLE on a
+  // busy machine (ctest -j2) they wait for an idle core (EncodesOnAnIdlePriorityThread checks the default).
+  o.idle_priority = false;
   return o;
 }
 
@@ -311,7 +314,10 @@ TEST(ViewTap, ServesAFrameWiderThanThePageReducedAndDrawsItAtTheFramesSize) {
 TEST(ViewTap, EncodesOnAnIdlePriorityThread) {
   // The encoder ("headtrack-view") runs at SCHED_IDLE (no privilege needed to lower oneself to it): a
   // tracker thread that wakes takes its core at once. Where the system refuses it, nice 19.
-  LiveView view(options(30), scene());
+  ViewOptions o = options(30);
+  o.idle_priority = ViewOptions{}.idle_priority;
+  ASSERT_TRUE(o.idle_priority) << "the view's default is SCHED_IDLE";
+  LiveView view(o, scene());
   // The thread names itself after lowering its priority, when it starts: once named, its policy is set.
   std::vector<pid_t> named;
   const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(30);
