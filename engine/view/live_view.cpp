@@ -56,7 +56,7 @@ LiveView::LiveView(const ViewOptions& options, SceneInfo scene)
   }
   encoder_thread_ = std::thread([this] { encoder(); });
   try {
-    server_ = std::make_unique<Server>(options_.address, *this, options_.idle_priority);
+    server_ = std::make_unique<Server>(options_.address, *this);
   } catch (...) {
     stop_.store(true);
     wake_.fetch_add(1);

@@ -45,8 +45,8 @@ struct ViewOptions {
   // encoder's thread; the page draws it at the frame's size, the windows in the frame's pixels). At
   // 640x480 this cuts the encoder's work per image about 2.5x (bench/RESULTS.md, issue 16).
   int max_image_width = 320;
-  // The encoder's and the server's threads at SCHED_IDLE (server.hpp); false: nice 19, for tests of the
-  // tap's rules (at SCHED_IDLE test_view_http took 20-25 s instead of 9-10 s at load 12).
+  // The encoder's thread at SCHED_IDLE (server.hpp); false: nice 19, for tests of the tap's rules (at
+  // SCHED_IDLE test_view_http took 20-25 s instead of 9-10 s at load 12).
   bool idle_priority = true;
 };
 

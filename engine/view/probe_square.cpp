@@ -66,10 +66,7 @@ poll();
 
 }  // namespace
 
-// The server at nice 19, not SCHED_IDLE: its handler stamps when the page drew a flip (probe_shown), and
-// a stamp that waited for an idle core would count as the cameras' latency.
-ProbeSquare::ProbeSquare(const Address& address)
-    : server_(std::make_unique<Server>(address, *this, /*idle_priority=*/false)) {}
+ProbeSquare::ProbeSquare(const Address& address) : server_(std::make_unique<Server>(address, *this)) {}
 
 ProbeSquare::~ProbeSquare() {
   {

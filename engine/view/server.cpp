@@ -71,11 +71,8 @@ void no_cache(httplib::Response& res) {
 
 }  // namespace
 
-Server::Server(const Address& address, Backend& backend, bool idle_priority)
-    : address_(address),
-      backend_(backend),
-      idle_priority_(idle_priority),
-      http_(std::make_unique<httplib::Server>()) {
+Server::Server(const Address& address, Backend& backend)
+    : address_(address), backend_(backend), http_(std::make_unique<httplib::Server>()) {
   // Enough threads for a page's requests and the streams' (each open stream holds one).
   http_->new_task_queue = [] { return new httplib::ThreadPool(kMaxStreams + 8); };
   http_->set_keep_alive_timeout(2);
@@ -100,8 +97,6 @@ Server::Server(const Address& address, Backend& backend, bool idle_priority)
                     "machine's?)",
                     address_.host, address_.port));
   thread_ = std::thread([this] {
-    // Nice 19, not SCHED_IDLE: the accepting thread only hands connections to the pool, and the
-    // constructor waits for it to run, which at SCHED_IDLE on a busy machine can take long.
     lower_this_thread_priority(false);
     http_->listen_after_bind();
     listen_returned_.store(true);
@@ -122,10 +117,13 @@ std::string Server::url() const {
 }
 
 void Server::routes() {
-  http_->set_pre_routing_handler([this](const httplib::Request&, httplib::Response&) {
+  // Nice 19, not SCHED_IDLE: a request costs little, and a page (or the latency probe's page, whose
+  // handler stamps when a flip was drawn) served at SCHED_IDLE by a machine whose cores are busy, the
+  // browser's included, waits for an idle core (test_live_train's screenshot timed out so at load 12).
+  http_->set_pre_routing_handler([](const httplib::Request&, httplib::Response&) {
     thread_local bool lowered = false;
     if (!lowered) {
-      lower_this_thread_priority(idle_priority_);
+      lower_this_thread_priority(false);
       lowered = true;
     }
     return httplib::Server::HandlerResponse::Unhandled;

@@ -14,8 +14,8 @@
 //                               it is past flip N (a long poll of up to 1 s); 404 from other backends
 //   POST /api/probe/shown?flip=N  the probe's page drew flip N
 //
-// The server's pool threads run at the lowest priority (SCHED_IDLE, or nice 19 where that is refused),
-// its accepting thread at nice 19, so the page never takes a core from the tracker.
+// The server's threads (its accepting thread and its pool) run at nice 19, so the page never takes a
+// core from the tracker; the live view's encoder, which does the view's real work, at SCHED_IDLE.
 #pragma once
 
 #include <atomic>
@@ -67,9 +67,7 @@ class Server {
  public:
   // Listens on `address` at once (port 0: a free port, see port()); throws std::runtime_error naming
   // the address when it cannot. `backend` outlives the server.
-  // idle_priority false: the pool threads at nice 19 rather than SCHED_IDLE (tests of the server's and
-  // the tap's rules, which on a busy machine would wait for an idle core).
-  Server(const Address& address, Backend& backend, bool idle_priority = true);
+  Server(const Address& address, Backend& backend);
   ~Server();  // stops: open streams end, the threads are joined
   Server(const Server&) = delete;
   Server& operator=(const Server&) = delete;
@@ -84,7 +82,6 @@ class Server {
 
   Address address_;
   Backend& backend_;
-  bool idle_priority_ = true;
   std::unique_ptr<httplib::Server> http_;
   std::atomic<bool> stopping_{false};
   std::atomic<int> streams_{0};
@@ -93,7 +90,7 @@ class Server {
   std::thread thread_;
 };
 
-// This thread at the lowest priority: the view's encoder and server threads. SCHED_IDLE (it runs only
+// This thread at the lowest priority: the live view's encoder. SCHED_IDLE (it runs only
 // when no normal thread wants its core, and yields at once to one that wakes); true when it got it,
 // false when the system refused it (or `idle` is false) and the thread runs at nice 19 instead.
 bool lower_this_thread_priority(bool idle = true) noexcept;

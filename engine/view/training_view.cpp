@@ -83,7 +83,7 @@ void TrainingView::flush() {
 }
 
 void TrainingView::encoder() {
-  lower_this_thread_priority();
+  lower_this_thread_priority(false);  // nice 19: the trainer is not latency-bound, the page should move
   cv::Mat left, right;
   while (true) {
     TrainingState state;

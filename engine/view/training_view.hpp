@@ -6,7 +6,7 @@
 //
 // The trainer's side (show, update) never waits for an encoder: it copies the two images at most once
 // per display period into one pending slot under a mutex held only for the copy, and a thread of its
-// own at the lowest priority (SCHED_IDLE, server.hpp) encodes the newest pending slot; a slot it had no time
+// own at the lowest priority (nice 19) encodes the newest pending slot; a slot it had no time
 // for is replaced by the next one, never queued.
 #pragma once
 

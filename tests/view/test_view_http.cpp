@@ -49,8 +49,8 @@ ViewOptions options(double display_fps) {
   ViewOptions o;
   o.address.port = 0;  // any free port on 127.0.0.1
   o.display_fps = display_fps;
-  // Nice 19, not SCHED_IDLE: these tests check the tap's and the server's rules, and at SCHED_IDLE on a
-  // busy machine (ctest -j2) they wait for an idle core (EncodesOnAnIdlePriorityThread checks the default).
+  // Nice 19, not SCHED_IDLE: these tests check the tap's rules, and at SCHED_IDLE on a busy machine
+  // (ctest -j2) they wait for an idle core (EncodesOnAnIdlePriorityThread checks the default).
   o.idle_priority = false;
   return o;
 }
@@ -332,7 +332,7 @@ TEST(ViewTap, EncodesOnAnIdlePriorityThread) {
   }
   ASSERT_EQ(named.size(), 1U) << "no (or several) headtrack-view threads: the encoder names itself";
   EXPECT_EQ(sched_getscheduler(named[0]), SCHED_IDLE) << "the view's encoder is not at SCHED_IDLE";
-  // The server's threads lower themselves the same way.
+  // Any thread lowers itself so, no privilege needed.
   int policy = -1;
   bool idle = false;
   std::thread([&] {
