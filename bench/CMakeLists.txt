@@ -68,3 +68,10 @@ target_link_libraries(bench_banks PRIVATE benchmark::benchmark headtrack::stages
                                           headtrack_warnings)
 target_include_directories(bench_banks PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_compile_definitions(bench_banks PRIVATE HEADTRACK_DATA_DEFAULT="${PROJECT_SOURCE_DIR}/../shared/data")
+
+# Locking a static and a returning user (issue 13 item 2): the lock grid and the re-lock runs of
+# trials/lock_grid.hpp on both splits of the hard scenes. Counts, not time.
+add_executable(bench_lock bench_lock.cpp)
+target_link_libraries(bench_lock PRIVATE headtrack::stages headtrack::profiling fmt::fmt headtrack_warnings)
+target_include_directories(bench_lock PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+target_compile_definitions(bench_lock PRIVATE HEADTRACK_DATA_DEFAULT="${PROJECT_SOURCE_DIR}/../shared/data")

@@ -1,8 +1,11 @@
 #include "scan/recognition_scan.hpp"
 
+#include "scan/background_test.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <opencv2/imgproc.hpp>
+#include <stdexcept>
 
 #include "headtrack/kernels/ellipse.hpp"
 
@@ -390,6 +393,20 @@ uint16_t RecognitionScan::screen_at(cv::Point tl) {
   return out;
 }
 
+uint32_t RecognitionScan::background_screen_at(cv::Point tl) const {
+  uint32_t s = 0;
+  for (int j = 0; j < 8; ++j) {
+    const int y = tl.y + cell_origin_.y + j * cell_.height, x = tl.x + cell_origin_.x;
+    const uint8_t* a = box_.ptr(y) + x;
+    const uint8_t* b = bg_box_.ptr(y) + x;
+    for (int i = 0; i < 8; ++i) {
+      if (cell_mask_[static_cast<size_t>(8 * j + i)] == 0) continue;
+      s += static_cast<uint32_t>(std::abs(int{a[i * cell_.width]} - int{b[i * cell_.width]}));
+    }
+  }
+  return s;
+}
+
 template <class Score>
 RecognitionScan::Scored RecognitionScan::descend(Scored p, cv::Point step, Score&& score) {
   for (;;) {
@@ -418,6 +435,15 @@ void RecognitionScan::scan_screened(const cv::Mat& image, const net::SomBank& ba
   const ScreenBank& sb = screen_bank(bank, params.screen_vectors);
   // The box means (cell-sized boxes anchored at their top-left pixel).
   cv::blur(image, box_, cell_, cv::Point(0, 0), cv::BORDER_REPLICATE);
+  if (params.background != nullptr) {
+    const cv::Mat& snap = params.background->snapshot();
+    if (snap.size() != image.size())
+      throw std::invalid_argument("recognition scan: the background snapshot is not of the image's size");
+    if (bg_box_of_ != snap.data || bg_box_.size() != snap.size()) {
+      cv::blur(snap, bg_box_, cell_, cv::Point(0, 0), cv::BORDER_REPLICATE);
+      bg_box_of_ = snap.data;
+    }
+  }
   const int cw = cell_.width;
   // The screening grid: window top-lefts every step cells, as phases of the cell width across (so each
   // row of one phase is one run of the kernel) and every step cells down.
@@ -491,6 +517,10 @@ void RecognitionScan::scan_screened(const cv::Mat& image, const net::SomBank& ba
           }
         }
       }
+      // With a background snapshot, a minimum no closer to the screening bank than to the snapshot at
+      // the same place is background: it does not take a place among the best minima.
+      if (minimum && params.background != nullptr && background_screen_at({tl_x(c), r * gy}) <= v)
+        minimum = false;
       if (minimum) minima_.push_back({{tl_x(c) + w / 2, r * gy + h / 2}, v});
     }
   }
@@ -522,6 +552,13 @@ void RecognitionScan::scan_screened(const cv::Mat& image, const net::SomBank& ba
     return sub ? climb_sad_at(image, q, climb_bank, bound(b)) : sad_at(image, q, bank, bound(b));
   };
   const auto exact = [&](cv::Point q) { return sub ? cell(q).climb_exact : cell(q).exact; };
+  // The background test on a window whose climb-bank SAD is `climb` (the climb bank is a subset of the
+  // bank, so the bank's SAD is at most that): refused when no vector is closer than the snapshot.
+  const auto background = [&](cv::Point q, uint32_t climb) {
+    if (params.background == nullptr) return false;
+    const uint32_t bg = params.background->background_sad(image, q);
+    return climb >= bg && scorer_.score_below(image, q, bank, bg).index == UINT32_MAX;
+  };
   if (params.screen_rank_full) {
     // Ranked again at full resolution by the climb bank's SAD at each minimum. Only the best ncand
     // matter: each is scored against the ncand-th best so far (+ 1, so that ties come out exact and go
@@ -531,7 +568,7 @@ void RecognitionScan::scan_screened(const cv::Mat& image, const net::SomBank& ba
     for (Scored& m : minima_) {
       const uint32_t b = kept.size() < ncand ? UINT32_MAX : kept.back() + 1;
       m.sad = climb_score(m.p, b);
-      if (!exact(m.p)) {
+      if (!exact(m.p) || background(m.p, m.sad)) {
         m.sad = UINT32_MAX;
         continue;
       }
@@ -539,6 +576,11 @@ void RecognitionScan::scan_screened(const cv::Mat& image, const net::SomBank& ba
       if (kept.size() > ncand) kept.pop_back();
     }
     std::sort(minima_.begin(), minima_.end(), better);
+    if (params.background != nullptr) {  // the refused ones (and those out) are last
+      const auto out =
+          std::find_if(minima_.begin(), minima_.end(), [](const Scored& m) { return m.sad == UINT32_MAX; });
+      ncand = std::min(ncand, static_cast<size_t>(out - minima_.begin()));
+    }
   }
   if (valid_.contains(params.hint)) {
     minima_.insert(minima_.begin() + static_cast<ptrdiff_t>(ncand), Scored{params.hint, 0});
@@ -547,6 +589,11 @@ void RecognitionScan::scan_screened(const cv::Mat& image, const net::SomBank& ba
   for (size_t i = 0; i < ncand; ++i) {
     // A descent only asks whether a neighbour beats the current window: scored against it as a bound.
     tops_.push_back(descend({minima_[i].p, climb_score(minima_[i].p, UINT32_MAX)}, {xo_, yo_}, climb_score));
+  }
+  if (params.background != nullptr) {
+    tops_.erase(
+        std::remove_if(tops_.begin(), tops_.end(), [&](const Scored& t) { return background(t.p, t.sad); }),
+        tops_.end());
   }
   // The tops by the climb bank's SAD; each scored with the whole bank only as far as it could beat the
   // best so far (a top that cannot is left at a lower bound and not refined).

@@ -58,6 +58,8 @@
 
 namespace headtrack::scan {
 
+class BackgroundTest;
+
 // x_offset, y_offset of the thesis: w/10, h/10, at least 1.
 inline int offset_x(int w) {
   return w / 10 > 0 ? w / 10 : 1;
@@ -130,6 +132,12 @@ struct RecognitionParams {
   // kScreened: a window centre to descend from as well, at full resolution (the tracker's last known
   // face: a user lost for a moment is usually still near it); (-1, -1) for none.
   cv::Point hint{-1, -1};
+  // kScreened: the background test of this image (thesis 5.2 (6); the snapshot at this image's size), or
+  // null. With it, a screening minimum or a climb's top that the test refuses (no recognizer vector
+  // closer to the window than the snapshot's window at the same place) is dropped before it can take a
+  // candidate's place: a background window that matches the recognizer better than the user's face
+  // would otherwise be the scan's one answer, refused by the tracker, and the face never found.
+  BackgroundTest* background = nullptr;
 };
 
 class RecognitionScan {
@@ -194,6 +202,8 @@ class RecognitionScan {
   void scan_best_first(const cv::Mat& image, const net::SomBank& bank, uint32_t threshold,
                        const RecognitionParams& p);
   void scan_screened(const cv::Mat& image, const net::SomBank& bank, const RecognitionParams& p);
+  cv::Mat bg_box_;                      // the box means of the background snapshot last given
+  const uint8_t* bg_box_of_ = nullptr;  // that snapshot's pixels
   // The screening bank (cell means of every k-th vector, in the screen layout), built once per bank.
   struct ScreenBank {
     std::vector<uint8_t> layout;
@@ -205,6 +215,9 @@ class RecognitionScan {
   // The screening score of the window whose top-left pixel is tl (inside the image), from the phase
   // images of the current scan.
   uint16_t screen_at(cv::Point tl);
+  // The screening score of the window at tl against the background snapshot's cell means at the same
+  // place (bg_box_, of params.background's snapshot): the background test at the screen's resolution.
+  uint32_t background_screen_at(cv::Point tl) const;
   // Moves from `p` to the best 8-neighbour `step` pixels away while one is better, the step halved down
   // to 1 pixel; `score(q, bound)` is the function descended (screening or a bank's SAD), exact under
   // `bound` (the value to beat) and at or over it otherwise. Returns where it stops.

@@ -99,7 +99,8 @@ HardScene HardSceneMaker::make(uint64_t seed, uint64_t frame, const HardSceneReq
   // Two streams of draws: the run's (rig, user, window, background, sensor, training) from the seed alone,
   // the frame's (where everyone is) from the seed and the frame.
   Draw d(seed);
-  Draw fd(mix_seed(seed, frame + 1));
+  Draw fd(mix_seed(
+      seed, static_cast<uint64_t>(request.layout >= 0 ? request.layout : static_cast<int64_t>(frame)) + 1));
   HardScene s;
   s.seed = seed;
   s.frame_index = frame;
@@ -129,6 +130,10 @@ HardScene HardSceneMaker::make(uint64_t seed, uint64_t frame, const HardSceneReq
   // mm per sprite pixel: the face box of a face crop is its physical width.
   const double mm_per_px = first.mm_per_px;
   const auto depth = [&](double a) { return rig.focal_px() * mm_per_px / a; };
+  const double z_train = depth(a_train);
+  const cv::Vec3d sweet = sweet_spot(rc);
+  s.train_depth_mm = z_train;
+  s.home_mm = {sweet[0], sweet[1], z_train};
 
   // The sensor.
   SensorConfig& sc = s.sensor;
@@ -162,7 +167,23 @@ HardScene HardSceneMaker::make(uint64_t seed, uint64_t frame, const HardSceneReq
     if (x1 < x0) x0 = x1 = (x0 + x1) / 2;  // a face too near for both views: centred between them
     u.centre[0] = {fd.uniform(x0, x1), fd.uniform(y0, y1)};
     u.centre[1] = u.centre[0] - cv::Point2d(disp, 0);
+    if (request.user_mm) {
+      // The same draws were made above, so the rest of the layout does not depend on where the user is.
+      const cv::Vec3d& p = *request.user_mm;
+      if (!(p[2] > 0))
+        throw io::InputError(fmt::format("hard scenes: the user's depth {} mm is not ahead", p[2]));
+      u.z = p[2];
+      u.a = rig.focal_px() * mm_per_px / u.z;
+      s.scale = u.a / a_train;
+      u.centre = {rig.project(p, 0), rig.project(p, 1)};
+    }
     s.truth = u.centre;
+    const double ubw = c * s.window.width * s.scale + n * s.window.height * s.scale;
+    const double ubh = n * s.window.width * s.scale + c * s.window.height * s.scale;
+    for (const cv::Point2d& q : u.centre) {
+      s.user_whole = s.user_whole && q.x - ubw / 2 >= -0.5 && q.x + ubw / 2 <= s.image.width - 0.5 &&
+                     q.y - ubh / 2 >= -0.5 && q.y + ubh / 2 <= s.image.height - 0.5;
+    }
     layers.push_back(u);
   }
   // Other people.
@@ -187,8 +208,9 @@ HardScene HardSceneMaker::make(uint64_t seed, uint64_t frame, const HardSceneReq
     for (int attempt = 0; attempt < 20 && !placed; ++attempt) {
       const cv::Point2d c(fd.uniform(0, s.image.width + disp), fd.uniform(0, s.image.height));
       // Never over the user's face box in the left image (their heads may touch).
-      placed = std::abs(c.x - s.truth[0].x) > (fw + s.window.width * s.scale) / 2 ||
-               std::abs(c.y - s.truth[0].y) > (fh + s.window.height * s.scale) / 2;
+      const bool off_rows = std::abs(c.y - s.truth[0].y) > (fh + s.window.height * s.scale) / 2;
+      placed = off_rows || (!request.others_off_rows &&
+                            std::abs(c.x - s.truth[0].x) > (fw + s.window.width * s.scale) / 2);
       o.centre = {c, c - cv::Point2d(disp, 0)};
     }
     if (!placed) continue;
@@ -210,8 +232,6 @@ HardScene HardSceneMaker::make(uint64_t seed, uint64_t frame, const HardSceneReq
   // The training recording near the sweet spot.
   const std::vector<kernels::Span> spans = kernels::ellipse_spans(s.window.width, s.window.height);
   const size_t len = kernels::span_pixels(spans);
-  const double z_train = depth(a_train);
-  const cv::Vec3d sweet = sweet_spot(rc);
   const cv::Point2d home[2] = {rig.project({sweet[0], sweet[1], z_train}, 0),
                                rig.project({sweet[0], sweet[1], z_train}, 1)};
   const int n = o_.training_frames;

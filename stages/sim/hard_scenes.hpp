@@ -25,6 +25,7 @@
 #include <filesystem>
 #include <map>
 #include <opencv2/core.hpp>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -54,6 +55,18 @@ struct HardSceneRequest {
   int max_others = -1;    // -1: the options' max_others
   double vga_share = -1;  // -1: the options'
   bool training = true;   // false: no training vectors (a run's later frames share its first's)
+  // A static or scripted user (the lock trials, trials/lock_grid.hpp): the user's face centre in the rig's
+  // frame (mm, the left camera's: x right, y down, z forward) instead of a drawn place; the user's size
+  // follows from the depth (the trained size at HardScene::train_depth_mm). The face may lie partly or
+  // wholly out of view.
+  std::optional<cv::Vec3d> user_mm;
+  // >= 0: the view, roll and other people are those of frame `layout` of the run whatever the frame (a
+  // static scene: the frames differ in their sensor noise, and in the user's place with user_mm); -1:
+  // each frame's own.
+  int64_t layout = -1;
+  // Other people never on the rows of the user's face box (a user walking across the view is never
+  // hidden by them).
+  bool others_off_rows = false;
 };
 
 struct HardScene {
@@ -69,6 +82,9 @@ struct HardScene {
   std::array<cv::Mat, 2> frame;      // left, right (CV_8UC1)
   std::array<cv::Mat, 2> empty;      // the empty rig, same sensors
   std::array<cv::Point2d, 2> truth;  // the user's face centre in each image (integer = pixel centre)
+  bool user_whole = true;     // the user's face box (rolled: its bounding box) lies whole in both images
+  double train_depth_mm = 0;  // the depth at which the user's face is the trained window's size
+  cv::Vec3d home_mm;          // where the training recording's user stood (the rig's sweet spot)
   std::array<std::vector<uint8_t>, 2> training;  // per camera: the training vectors, end to end
 };
 

@@ -47,6 +47,13 @@ constexpr Field kFields[] = {
      nullptr,
      nullptr,
      &TrackerConfig::background_test},
+    {{"background_search", K::boolean, 0, 1, "",
+      "with the background test, the recognition scan drops the places the test refuses before it picks "
+      "where to search to the pixel, so a background window that matches the recognizer better than the "
+      "user cannot hide the user; false: only the scan's one answer per level is tested"},
+     nullptr,
+     nullptr,
+     &TrackerConfig::background_search},
     {{"recognize_on_loss", K::boolean, 0, 1, "",
       "a frame that loses the track is recognized again at once instead of on the next frame"},
      nullptr,
@@ -328,8 +335,9 @@ Tracker::Tracker(std::vector<const Profile*> users_in, const TrackerConfig& conf
               profile->face.width, profile->face.height, pyr.size(l), kernels));
         }
         st.search = std::make_unique<scan::WindowSearch>(profile->face.width, profile->face.height, kernels);
-        // The background test does not depend on the bank: bank 0's serves every bank.
-        if (b == 0 && background && config.background_test) {
+        // The background test does not depend on the bank: bank 0's decides for every bank; each bank
+        // has its own for its scans (a frame's scans run at the same time, and a test has scratch buffers).
+        if (background && config.background_test) {
           const cv::Mat& snap = s == Side::kLeft ? background->left : background->right;
           if (snap.size() != image)
             throw std::invalid_argument("tracker: background snapshot of another size");
@@ -429,6 +437,8 @@ void Tracker::recognize(const ImagePyramid& left, const ImagePyramid& right, std
     const Side sd = s == 0 ? Side::kLeft : Side::kRight;
     SideState& st = side(u, b, sd);
     scan::RecognitionParams p = params;
+    if (!st.backgrounds.empty() && config_.background_search)
+      p.background = st.backgrounds[static_cast<size_t>(lv)].get();
     if (last_side_ == sd) {
       // Where the face was last seen, at this level: the scan descends from there too.
       const cv::Point2d at = pyramid_.from_base(last_seen_, lv);

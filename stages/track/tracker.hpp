@@ -65,8 +65,11 @@ struct TrackerConfig {
   double recognition_threshold = 9.0;  // a recognizer window at or under it is the user
   double detection_threshold = 10.0;   // a detector window over it loses the track
   bool background_test = true;         // when a background snapshot exists
-  bool recognize_on_loss = true;       // a frame that loses the track is recognized again at once
-  double min_depth_mm = 600;           // the stereo search range, as depths
+  // With the background test: the recognition scan drops the candidates the test refuses before it picks
+  // where to descend (RecognitionParams::background); false: only the scan's one answer is tested.
+  bool background_search = true;
+  bool recognize_on_loss = true;  // a frame that loses the track is recognized again at once
+  double min_depth_mm = 600;      // the stereo search range, as depths
   double max_depth_mm = 4000;
   int disparity_margin = 8;  // +- pixels around the predicted disparity while tracking
   int smoothing_window = 4;  // the median of the last four

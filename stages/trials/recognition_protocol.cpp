@@ -34,6 +34,41 @@ int ProtocolResult::locks_right() const {
   return n;
 }
 
+sim::HardSceneRequest person_request(int person, int min_others, int max_others, double vga_share) {
+  sim::HardSceneRequest req;
+  req.identity = person;
+  req.min_others = min_others;
+  req.max_others = max_others;
+  req.vga_share = vga_share;
+  return req;
+}
+
+bool on_user(const sim::HardScene& scene, const track::Pose& pose) {
+  const cv::Point2d truth = scene.truth[pose.side == Side::kRight ? 1 : 0];
+  return pose.located && std::abs(pose.centre.x - truth.x) <= scene.window.width * scene.scale / 2 &&
+         std::abs(pose.centre.y - truth.y) <= scene.window.height * scene.scale / 2;
+}
+
+SceneUser scene_user(const sim::HardScene& first, int banks, track::BankSplit split, uint64_t seed,
+                     const kernels::Table& kernels) {
+  SceneUser u;
+  track::Profile& profile = u.profile;
+  profile.user = "trial";
+  profile.face = first.window;
+  profile.training_frames =
+      static_cast<int>(first.training[0].size() / sim::HardSceneMaker::vector_length(first.window));
+  const int w = first.window.width, h = first.window.height;
+  track::train_banks(profile, net::SomBank(w, h, first.training[0]), net::SomBank(w, h, first.training[1]),
+                     banks, split, seed, kernels);
+  sim::RigConfig rc;
+  rc.size = first.image;
+  u.q = calib::rectify(sim::Rig(rc).calibration()).Q.clone();
+  u.background.left = first.empty[0].clone();
+  u.background.right = first.empty[1].clone();
+  u.background.frames = 1;
+  return u;
+}
+
 ProtocolResult run_recognizer_protocol(const sim::FaceSets& sets, const std::filesystem::path& data,
                                        const std::vector<int>& people, const ProtocolOptions& options,
                                        const kernels::Table& kernels) {
@@ -41,29 +76,12 @@ ProtocolResult run_recognizer_protocol(const sim::FaceSets& sets, const std::fil
   ProtocolResult result;
   for (const int person : people) {
     const uint64_t seed = sim::mix_seed(options.seed, static_cast<uint64_t>(person));
-    sim::HardSceneRequest req;
-    req.identity = person;
-    req.min_others = options.min_others;
-    req.max_others = options.max_others;
-    req.vga_share = options.vga_share;
+    sim::HardSceneRequest req =
+        person_request(person, options.min_others, options.max_others, options.vga_share);
     const sim::HardScene first = maker.make(seed, 0, req);
-    // The profile, as `headtrack train` builds it from a collection.
-    track::Profile profile;
-    profile.user = "protocol";
-    profile.face = first.window;
-    profile.training_frames =
-        static_cast<int>(first.training[0].size() / sim::HardSceneMaker::vector_length(first.window));
-    const int w = first.window.width, h = first.window.height;
-    track::train_banks(profile, net::SomBank(w, h, first.training[0]), net::SomBank(w, h, first.training[1]),
-                       options.banks, options.bank_split, seed, kernels);
-    sim::RigConfig rc;
-    rc.size = first.image;
-    const calib::Rectification rect = calib::rectify(sim::Rig(rc).calibration());
-    track::Background background;
-    background.left = first.empty[0].clone();
-    background.right = first.empty[1].clone();
-    background.frames = 1;
-    track::Tracker tracker(profile, options.tracker, rect.Q, first.image, background, kernels);
+    const SceneUser user = scene_user(first, options.banks, options.bank_split, seed, kernels);
+    const track::Profile& profile = user.profile;
+    track::Tracker tracker(profile, options.tracker, user.q, first.image, user.background, kernels);
     track::CameraFrontEnd front(first.image, std::nullopt, std::nullopt);
     PersonRun run;
     run.identity = first.identity;
@@ -81,10 +99,7 @@ ProtocolResult run_recognizer_protocol(const sim::FaceSets& sets, const std::fil
       ++run.frames;
       if (!pose.located) continue;
       ++run.locks;
-      const cv::Point2d truth = s.truth[pose.side == Side::kRight ? 1 : 0];
-      const bool on_user = std::abs(pose.centre.x - truth.x) <= w * s.scale / 2 &&
-                           std::abs(pose.centre.y - truth.y) <= h * s.scale / 2;
-      if (on_user) {
+      if (on_user(s, pose)) {
         ++run.right;
         if (run.first_lock < 0) run.first_lock = f;
       } else {

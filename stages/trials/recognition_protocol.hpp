@@ -55,6 +55,24 @@ struct ProtocolResult {
   int locks_right() const;
 };
 
+// What a tracker of a hard scene's run needs (shared by the trials): the user's profile as `headtrack
+// train` builds it from the scene's training (`banks` recognizer banks per camera, parted by `split`),
+// the rig's disparity-to-depth matrix, and the empty rig as the background snapshot.
+struct SceneUser {
+  track::Profile profile;
+  cv::Mat q;
+  track::Background background;
+};
+SceneUser scene_user(const sim::HardScene& first, int banks, track::BankSplit split, uint64_t seed,
+                     const kernels::Table& kernels = kernels::active());
+
+// The scene request of one person's run: that identity, others in view in [min_others, max_others].
+sim::HardSceneRequest person_request(int person, int min_others, int max_others, double vga_share);
+
+// A located pose is on the user when its centre is within half the user's face window (at the user's size
+// in that frame) of the user's true centre in the tracked image.
+bool on_user(const sim::HardScene& scene, const track::Pose& pose);
+
 // Runs the protocol for `people` (indices into sets.people; each its own run). Throws io::InputError
 // when the face sets are empty or a background cannot be read.
 ProtocolResult run_recognizer_protocol(const sim::FaceSets& sets, const std::filesystem::path& data,
