@@ -5,7 +5,7 @@
 //
 //   bench_lock [--results=bench/RESULTS.md] [--split=tune|report|both] [--per-set=N] [--fine-points=N]
 //              [--reach=MM] [--relock-runs=N] [--vga-share=X] [--seed=N] [--no-diagnose]
-//              [--no-background-search]
+//              [--background-search]   (the tracker config's background_search, off by default)
 //
 // --per-set people of each face set of the split (spread over the set; a video set has one), each with
 // its own scene run (seed mixed with the person). Both splits by default: the tune split first (what
@@ -71,8 +71,8 @@ int main(int argc, char** argv) {
       o.vga_share = std::stod(*vg);
     } else if (const auto sd = value("--seed")) {
       o.seed = std::stoull(*sd);
-    } else if (a == "--no-background-search") {
-      o.tracker.background_search = false;
+    } else if (a == "--background-search") {
+      o.tracker.background_search = true;
     } else if (a == "--no-diagnose") {
       o.diagnose = false;
     } else {
@@ -85,7 +85,7 @@ int main(int argc, char** argv) {
     return 2;
   }
   const fs::path data = bench::data_folder(HEADTRACK_DATA_DEFAULT);
-  if (!o.tracker.background_search) fmt::print("bench_lock: background_search off (the scan as before)\n");
+  if (o.tracker.background_search) fmt::print("bench_lock: background_search on\n");
   const std::string load_before = bench::load_average();
   const auto t0 = std::chrono::steady_clock::now();
   std::string body = fmt::format(
@@ -102,7 +102,7 @@ int main(int argc, char** argv) {
       profiling::describe_machine(), results.empty() ? "" : " --results=" + results,
       fmt::format(" --split={} --per-set={} --fine-points={} --reach={:g} --relock-runs={}{}", split, per_set,
                   o.fine_points, o.fine_reach_mm, o.relock_runs,
-                  o.tracker.background_search ? "" : " --no-background-search"),
+                  o.tracker.background_search ? " --background-search" : ""),
       per_set, o.tracker.recognition_threshold, 100 * o.vga_share);
   try {
     for (const sim::FaceSplit s : {sim::FaceSplit::kTune, sim::FaceSplit::kReport}) {

@@ -50,7 +50,8 @@ constexpr Field kFields[] = {
     {{"background_search", K::boolean, 0, 1, "",
       "with the background test, the recognition scan drops the places the test refuses before it picks "
       "where to search to the pixel, so a background window that matches the recognizer better than the "
-      "user cannot hide the user; false: only the scan's one answer per level is tested"},
+      "user cannot hide the user, but a face cut by the image border may then be locked beside its centre; "
+      "false: only the scan's one answer per level is tested"},
      nullptr,
      nullptr,
      &TrackerConfig::background_search},

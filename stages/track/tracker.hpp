@@ -66,8 +66,10 @@ struct TrackerConfig {
   double detection_threshold = 10.0;   // a detector window over it loses the track
   bool background_test = true;         // when a background snapshot exists
   // With the background test: the recognition scan drops the candidates the test refuses before it picks
-  // where to descend (RecognitionParams::background); false: only the scan's one answer is tested.
-  bool background_search = true;
+  // where to descend (RecognitionParams::background); false: only the scan's one answer is tested. Off
+  // by default: it locks users the scan's answer hid (bench/RESULTS.md, bench_lock), but also faces cut
+  // by the image border beside their centre (tests/e2e DummyRulerXyz: 9 such frames of 190).
+  bool background_search = false;
   bool recognize_on_loss = true;  // a frame that loses the track is recognized again at once
   double min_depth_mm = 600;      // the stereo search range, as depths
   double max_depth_mm = 4000;

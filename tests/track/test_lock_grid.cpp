@@ -84,6 +84,7 @@ TEST(LockGrid, AStaticFaceIsLockedWithinTwoFramesAndAReturningUserAgain) {
   o.relock_runs = 1;
   o.vga_share = 0;
   o.max_frames = 3;
+  o.tracker.background_search = true;
   const LockGridResult r = run_lock_grid(*sets, *test::data_dir(), who, o);
   std::printf("seed %llu\n%s", static_cast<unsigned long long>(o.seed), lock_grid_tables(r).c_str());
   GridCount all;
@@ -99,7 +100,7 @@ TEST(LockGrid, AStaticFaceIsLockedWithinTwoFramesAndAReturningUserAgain) {
     }
   }
   ASSERT_GT(all.positions, 100);
-  // Before background_search (the scan's one answer per level tested) the ORL subject was never locked
+  // Without background_search (the scan's one answer per level tested) the ORL subject was never locked
   // on its venus background (a patch of it matched the recognizer better than the face): 67 % here
   // with seed 1.
   EXPECT_GE(static_cast<double>(all.within) / all.positions, 0.95) << "seed " << o.seed;
