@@ -44,39 +44,44 @@ std::vector<int> pick_people(const sim::FaceSets& sets, int per_set) {
 
 }  // namespace
 
-int main(int argc, char** argv) {
+int run(int argc, char** argv) {
   std::string results, split = "both";
   int per_set = 3;
   eval::LockGridOptions o;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
-    const auto value = [&](const char* flag) -> std::optional<std::string> {
-      const std::string f = std::string(flag) + "=";
-      if (a.rfind(f, 0) == 0) return a.substr(f.size());
-      return std::nullopt;
-    };
-    if (const auto v = value("--results")) {
-      results = *v;
-    } else if (const auto sp = value("--split")) {
-      split = *sp;
-    } else if (const auto n = value("--per-set")) {
-      per_set = std::stoi(*n);
-    } else if (const auto fp = value("--fine-points")) {
-      o.fine_points = std::stoi(*fp);
-    } else if (const auto mm = value("--reach")) {
-      o.fine_reach_mm = std::stod(*mm);
-    } else if (const auto rr = value("--relock-runs")) {
-      o.relock_runs = std::stoi(*rr);
-    } else if (const auto vg = value("--vga-share")) {
-      o.vga_share = std::stod(*vg);
-    } else if (const auto sd = value("--seed")) {
-      o.seed = std::stoull(*sd);
-    } else if (a == "--background-search") {
-      o.tracker.background_search = true;
-    } else if (a == "--no-diagnose") {
-      o.diagnose = false;
-    } else {
-      fmt::print(stderr, "bench_lock: unknown argument '{}'\n", a);
+    try {
+      const auto value = [&](const char* flag) -> std::optional<std::string> {
+        const std::string f = std::string(flag) + "=";
+        if (a.rfind(f, 0) == 0) return a.substr(f.size());
+        return std::nullopt;
+      };
+      if (const auto v = value("--results")) {
+        results = *v;
+      } else if (const auto sp = value("--split")) {
+        split = *sp;
+      } else if (const auto n = value("--per-set")) {
+        per_set = std::stoi(*n);
+      } else if (const auto fp = value("--fine-points")) {
+        o.fine_points = std::stoi(*fp);
+      } else if (const auto mm = value("--reach")) {
+        o.fine_reach_mm = std::stod(*mm);
+      } else if (const auto rr = value("--relock-runs")) {
+        o.relock_runs = std::stoi(*rr);
+      } else if (const auto vg = value("--vga-share")) {
+        o.vga_share = std::stod(*vg);
+      } else if (const auto sd = value("--seed")) {
+        o.seed = std::stoull(*sd);
+      } else if (a == "--background-search") {
+        o.tracker.background_search = true;
+      } else if (a == "--no-diagnose") {
+        o.diagnose = false;
+      } else {
+        fmt::print(stderr, "bench_lock: unknown argument '{}'\n", a);
+        return 2;
+      }
+    } catch (const std::logic_error&) {  // std::stoi and friends
+      fmt::print(stderr, "bench_lock: {}: not a number\n", a);
       return 2;
     }
   }
@@ -139,4 +144,13 @@ int main(int argc, char** argv) {
     fmt::print("wrote {}\n", results);
   }
   return 0;
+}
+
+int main(int argc, char** argv) {
+  try {
+    return run(argc, argv);
+  } catch (const std::exception& e) {
+    fmt::print(stderr, "bench_lock: {}\n", e.what());  // a number that does not parse, or worse
+    return 2;
+  }
 }
