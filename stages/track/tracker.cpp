@@ -48,6 +48,14 @@ constexpr Field kFields[] = {
      nullptr,
      nullptr,
      &TrackerConfig::background_test},
+    {{"background_search", K::boolean, 0, 1, "",
+      "with the background test, the recognition scan drops the places the test refuses before it picks "
+      "where to search to the pixel, so a background window that matches the recognizer better than the "
+      "user cannot hide the user, but a face cut by the image border may then be locked beside its centre; "
+      "false: only the scan's one answer per level is tested"},
+     nullptr,
+     nullptr,
+     &TrackerConfig::background_search},
     {{"recognize_on_loss", K::boolean, 0, 1, "",
       "a frame that loses the track is recognized again at once instead of on the next frame"},
      nullptr,
@@ -329,8 +337,9 @@ Tracker::Tracker(std::vector<const Profile*> users_in, const TrackerConfig& conf
               profile->face.width, profile->face.height, pyr.size(l), kernels));
         }
         st.search = std::make_unique<scan::WindowSearch>(profile->face.width, profile->face.height, kernels);
-        // The background test does not depend on the bank: bank 0's serves every bank.
-        if (b == 0 && background && config.background_test) {
+        // The background test does not depend on the bank: bank 0's decides for every bank; each bank
+        // has its own for its scans (a frame's scans run at the same time, and a test has scratch buffers).
+        if (background && config.background_test) {
           const cv::Mat& snap = s == Side::kLeft ? background->left : background->right;
           if (snap.size() != image)
             throw std::invalid_argument("tracker: background snapshot of another size");
@@ -448,6 +457,8 @@ void Tracker::recognize(const ImagePyramid& left, const ImagePyramid& right, std
     const Side sd = s == 0 ? Side::kLeft : Side::kRight;
     SideState& st = side(u, b, sd);
     scan::RecognitionParams p = params;
+    if (!st.backgrounds.empty() && config_.background_search)
+      p.background = st.backgrounds[static_cast<size_t>(lv)].get();
     if (hint) {
       const cv::Point2d seen = hint(u, sd);
       if (seen.x >= 0) {
