@@ -96,6 +96,9 @@ ProbeResult probe_bmp(const Bytes& b) {
 // "P5 320 240 255": whitespace-separated tokens, '#' comments to the end of the line.
 ProbeResult probe_pnm(const Bytes& b) {
   const unsigned char kind = b.p[1];
+  // OpenCV's PNM and PAM decoders take "P1".."P7" only with white space after it; anything else goes to
+  // whichever decoder claims it next.
+  if (b.n < 3 || !std::isspace(b.p[2])) return bad("PNM whose 'P' and digit are not followed by white space");
   std::size_t o = 2;
   auto token = [&](std::string& out) {
     out.clear();
@@ -196,6 +199,11 @@ ProbeResult probe_webp(const Bytes& b) {
 ProbeResult probe_image(const unsigned char* data, std::size_t size) {
   const Bytes b{data, size};
   if (size == 0) return bad("empty file, not an image");
+  // OpenCV hands a file with "DICM" at byte 128 to GDCM, whose reader aborts the process on malformed
+  // input (an assertion; found by tests/fuzz/fuzz_frame_image with a PAM header in front): headtrack
+  // reads no DICOM, so it is refused whatever its first bytes say.
+  if (b.has(128, 4) && std::memcmp(b.p + 128, "DICM", 4) == 0)
+    return bad("a DICOM file ('DICM' at byte 128), not a format headtrack reads");
   if (b.starts("\x89PNG\r\n\x1a\n", 8)) return probe_png(b);
   if (b.starts("\xFF\xD8", 2)) return probe_jpeg(b);
   if (b.starts("BM", 2)) return probe_bmp(b);

@@ -316,6 +316,31 @@ TEST(ImageInput, EveryFormatsHeaderGivesItsSize) {
   EXPECT_EQ(big.header->size, cv::Size(40000, 3));
 }
 
+// Found by tests/fuzz/fuzz_frame_image (regressions/frame_image/): "P7" without white space after it, and
+// "DICM" at byte 128. The probe took it for a PAM header; OpenCV's PAM decoder did not, and GDCM's reader
+// aborted the process on an assertion. A DICOM mark is refused whatever comes first, and so is a PNM
+// magic number that OpenCV's PNM decoders would not take.
+TEST(ImageInput, ADicomMarkOrAMagicNumberOpenCVDoesNotTakeIsRefusedBeforeDecoding) {
+  std::string dicom = "P7\nWIDTH 4\nHEIGHT 4\nDEPTH 1\nMAXVAL 255\nTUPLTYPE GRAYSCALE\nENDHDR\n";
+  dicom.resize(128, '\0');
+  dicom += "DICM" + std::string(64, '\0');
+  EXPECT_THAT(probe_image(reinterpret_cast<const unsigned char*>(dicom.data()), dicom.size()).error,
+              HasSubstr("a DICOM file ('DICM' at byte 128)"));
+  EXPECT_THAT(error_of([&] {
+                decode_image_checked("f.pam", reinterpret_cast<const unsigned char*>(dicom.data()),
+                                     dicom.size(), cv::IMREAD_UNCHANGED);
+              }),
+              HasSubstr("f.pam: cannot decode the image: a DICOM file"));
+  const std::string glued = "P71\rHEIGHT 4\rWIDTH 4\r";
+  EXPECT_THAT(probe_image(reinterpret_cast<const unsigned char*>(glued.data()), glued.size()).error,
+              HasSubstr("PNM whose 'P' and digit are not followed by white space"));
+  const std::string pam =
+      "P7\nWIDTH 3\nHEIGHT 2\nDEPTH 1\nMAXVAL 255\nTUPLTYPE GRAYSCALE\nENDHDR\n" + std::string(6, '\x40');
+  const cv::Mat m = decode_image_checked("ok.pam", reinterpret_cast<const unsigned char*>(pam.data()),
+                                         pam.size(), cv::IMREAD_UNCHANGED);
+  EXPECT_EQ(m.size(), cv::Size(3, 2));
+}
+
 TEST(ImageInput, LimitsCanBeRaised) {
   const InputLimits saved = input_limits();
   InputLimits l;
