@@ -18,6 +18,7 @@
 #include "log.hpp"
 #include "profiling/latency_probe.hpp"
 #include "track/tracker.hpp"
+#include "tracking_session.hpp"
 
 namespace headtrack::app {
 namespace {
@@ -67,24 +68,7 @@ void run_latency_probe(ProbeArgs& a) {
     throw UsageError(std::string("--view ") + e.what());
   }
 
-  engine::flow::SessionDescription d;
-  d.input = a.input;
-  capture::CaptureOptions& co = d.input_options.cameras;
-  if (a.fps > 0) co.fps = a.fps;
-  co.realtime_priority = a.realtime;
-  co.log = [](const std::string& line) { log::info_line(line); };
-  if (!a.calib.empty()) d.calib = a.calib;
-  if (!a.shading.empty()) d.shading = a.shading;
-  d.profiles = a.profiles;
-  d.user = a.user;
-  if (!a.config.empty()) d.tracker = track::load_tracker_config(a.config);
-  if (!a.no_udp) {
-    try {
-      d.udp = engine::output::udp_config(a.udp, a.udp_headtrack);
-    } catch (const std::invalid_argument& e) {
-      throw UsageError(std::string("--udp/--udp-headtrack: ") + e.what());
-    }
-  }
+  engine::flow::SessionDescription d = tracking_session(a);
   d.graph.capture_priority = a.realtime;
   d.graph.worker_priority = a.realtime > 0 ? std::max(1, a.realtime - 1) : 0;
   a.probe.log = [](const std::string& line) { log::info_line("latency probe: " + line); };

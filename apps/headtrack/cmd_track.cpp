@@ -26,6 +26,7 @@
 #include "prediction/pose_predictor.hpp"
 #include "progress.hpp"
 #include "track/tracker.hpp"
+#include "tracking_session.hpp"
 #include "view_page.hpp"
 
 namespace headtrack::app {
@@ -150,32 +151,16 @@ void run_track(const TrackArgs& a) {
     if (a.recognizer == "lamstar")
       throw UsageError("--max-users: the LAMSTAR recognizer (--recognizer lamstar) tracks one user");
   }
-  engine::flow::SessionDescription d;
-  d.input = a.input;
+  engine::flow::SessionDescription d = tracking_session(a);
   d.max_users = a.max_users;
   d.input_options.files.fps = a.fps;
   d.pace = a.pace;
-  capture::CaptureOptions& co = d.input_options.cameras;
-  if (a.fps > 0) co.fps = a.fps;
-  co.realtime_priority = a.realtime;
-  co.roi_fps = std::max(0.0, a.roi_fps);
-  // Each change of frame rate, once, on its own line (the progress line is cleared first).
-  co.log = [](const std::string& line) { log::info_line(line); };
-  if (!a.calib.empty()) d.calib = a.calib;
-  if (!a.shading.empty()) d.shading = a.shading;
-  d.profiles = a.profiles;
-  d.user = a.user;
-  if (!a.config.empty()) d.tracker = track::load_tracker_config(a.config);
+  d.input_options.cameras.roi_fps = std::max(0.0, a.roi_fps);
   if (!a.no_udp) {
-    try {
-      d.udp = engine::output::udp_config(a.udp, a.udp_headtrack);
-      d.udp_warning = [](const std::string& line) {
-        std::fprintf(stderr, "%sheadtrack: warning: %s\n", ::isatty(STDERR_FILENO) != 0 ? "\r\x1b[K" : "",
-                     line.c_str());
-      };
-    } catch (const std::invalid_argument& e) {
-      throw UsageError(std::string("--udp/--udp-headtrack: ") + e.what());
-    }
+    d.udp_warning = [](const std::string& line) {
+      std::fprintf(stderr, "%sheadtrack: warning: %s\n", ::isatty(STDERR_FILENO) != 0 ? "\r\x1b[K" : "",
+                   line.c_str());
+    };
   }
   if (a.dds) {
     engine::output::DdsOutputConfig c;

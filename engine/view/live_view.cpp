@@ -99,7 +99,7 @@ void LiveView::on_frame(const flow::FrameWork& w, bool last) noexcept {
     taken_any_ = true;
     last_taken_ns_ = now;
     Snapshot& s = slots_[static_cast<size_t>(back_)];
-    // copyTo and resize reuse the slot's buffers (allocated at the frames' size by the constructor):
+    // copyTo reuses the slot's buffers (allocated at the frames' size by the constructor):
     // nothing is allocated here.
     // A window-only frame (issue 19) holds only the tracker's windows: the rest is computed for the view.
     w.left.require(0, cv::Rect(cv::Point(0, 0), w.left.level[0].size()));
