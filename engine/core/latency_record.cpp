@@ -8,7 +8,7 @@ constexpr std::array<std::string_view, kStageCount> kStageNames = {
     HEADTRACK_ENGINE_STAGES(HEADTRACK_ENGINE_STAGE_NAME)
 #undef HEADTRACK_ENGINE_STAGE_NAME
 };
-constexpr std::array<std::string_view, kModeCount> kModeNames = {"none", "recognize", "track"};
+constexpr std::array<std::string_view, kModeCount> kModeNames = {"none", "recognize", "track", "pending"};
 constexpr std::array<std::string_view, kDropReasonCount> kDropNames = {"", "pool_empty", "no_token",
                                                                        "capture_error"};
 

@@ -69,13 +69,15 @@ inline constexpr Stage stage_at(std::size_t i) noexcept {
   return static_cast<Stage>(i);
 }
 
-// The tracker's mode when it finished the frame; none for a frame that never reached the tracker.
-enum class Mode : uint8_t { none = 0, recognize = 1, track = 2 };
+// The tracker's mode when it finished the frame; none for a frame that never reached the tracker;
+// pending: a live frame that went out not located while the recognition of an earlier frame ran beside
+// it (recognition apart from the frames, engine/flow/deferred_recognition.hpp).
+enum class Mode : uint8_t { none = 0, recognize = 1, track = 2, pending = 3 };
 constexpr Mode log_mode(headtrack::Mode m) {
   return m == headtrack::Mode::kTrack ? Mode::track : Mode::recognize;
 }
-inline constexpr std::size_t kModeCount = 3;
-std::string_view mode_name(Mode m) noexcept;  // "none", "recognize", "track"
+inline constexpr std::size_t kModeCount = 4;
+std::string_view mode_name(Mode m) noexcept;  // "none", "recognize", "track", "pending"
 std::optional<Mode> parse_mode(std::string_view name) noexcept;
 
 // Why a frame was dropped (none: it went through).

@@ -1,5 +1,6 @@
 #include "engine/flow/graph_runner.hpp"
 
+#include "engine/flow/deferred_recognition.hpp"
 #include "engine/flow/frame_tap.hpp"
 
 #include <oneapi/tbb/flow_graph.h>
@@ -7,9 +8,12 @@
 #include <oneapi/tbb/parallel_for.h>
 #include <oneapi/tbb/task_arena.h>
 #include <oneapi/tbb/task_scheduler_observer.h>
+#include <sys/resource.h>
+#include <unistd.h>
 
 #include <atomic>
 #include <chrono>
+#include <condition_variable>
 #include <cstdio>
 #include <exception>
 #include <memory>
@@ -170,6 +174,72 @@ class RealtimeWorkers : public oneapi::tbb::task_scheduler_observer {
   std::atomic<bool> reported_{false};
 };
 
+// Live, recognition apart from the frames (deferred_recognition.hpp): its own thread, outside the arena
+// (both arena threads stay free for frames), below the frames' priority: the normal policy (the workers
+// and the reader may be SCHED_FIFO; the thread would inherit it) and nice + kRecognitionNice, so a frame
+// that needs a core takes it from the recognition rather than wait for it. One recognition at a time.
+class RecognitionThread {
+ public:
+  static constexpr int kRecognitionNice = 5;
+
+  RecognitionThread(DeferredRecognition& deferred, std::atomic<bool>& failed)
+      : deferred_(deferred), failed_(failed), thread_([this] { loop(); }) {}
+  ~RecognitionThread() { join(); }  // on an error of the graph's own: that one is what the run throws
+  RecognitionThread(const RecognitionThread&) = delete;
+  RecognitionThread& operator=(const RecognitionThread&) = delete;
+
+  // The recognition DeferredRecognition::track asked for (the tracker node; never while one runs).
+  void start() {
+    const std::lock_guard lock(mutex_);
+    job_ = true;
+    changed_.notify_one();
+  }
+  // After the graph: the recognition running ends, then the thread; its error, if any, is rethrown.
+  void finish() {
+    join();
+    if (error_) std::rethrow_exception(std::exchange(error_, nullptr));
+  }
+
+ private:
+  void join() {
+    {
+      const std::lock_guard lock(mutex_);
+      stop_ = true;
+      changed_.notify_one();
+    }
+    if (thread_.joinable()) thread_.join();
+  }
+  void loop() {
+    base::make_normal();
+    errno = 0;
+    const int nice = getpriority(PRIO_PROCESS, static_cast<id_t>(gettid()));
+    if (errno == 0) setpriority(PRIO_PROCESS, static_cast<id_t>(gettid()), nice + kRecognitionNice);
+    std::unique_lock lock(mutex_);
+    for (;;) {
+      changed_.wait(lock, [&] { return job_ || stop_; });
+      if (!job_) return;
+      job_ = false;
+      lock.unlock();
+      try {
+        deferred_.run();
+      } catch (...) {
+        error_ = std::current_exception();
+        failed_.store(true);  // the reader stops; the graph drains
+      }
+      lock.lock();
+      if (error_) return;
+    }
+  }
+
+  DeferredRecognition& deferred_;
+  std::atomic<bool>& failed_;
+  std::mutex mutex_;
+  std::condition_variable changed_;
+  bool job_ = false, stop_ = false;
+  std::exception_ptr error_;
+  std::thread thread_;  // last: started once the rest is there
+};
+
 }  // namespace
 
 // The tracker's plans for the frames after the one it finished (Tracker::plan), for the front ends of
@@ -235,6 +305,14 @@ GraphStats run_graph(io::FrameSource& source, track::Rig& rig, track::Tracker& t
   if (options.worker_priority > 0) realtime.emplace(arena, options.worker_priority);
   std::atomic<bool> failed{false};
   PlanBox plans;
+  // Live, one track: recognition on a thread of its own beside the frames (the tracker's deferral is
+  // turned off again when this goes, after the graph).
+  std::optional<DeferredRecognition> deferred;
+  std::optional<RecognitionThread> recognition;
+  if (!replay && options.defer_recognition && tracker.max_users() == 1) {
+    deferred.emplace(tracker);
+    recognition.emplace(*deferred, failed);
+  }
   const auto start = std::chrono::steady_clock::now();
   arena.execute([&] {
     fg::graph g;
@@ -273,7 +351,10 @@ GraphStats run_graph(io::FrameSource& source, track::Rig& rig, track::Tracker& t
         g, [](const Pair& p) { return static_cast<std::size_t>(std::get<0>(p)->seq); });
     fg::function_node<Pair, Slot*> tracker_node(g, fg::serial, guarded(failed, [&](const Pair& p) {
                                                   Slot* s = std::get<0>(p);
-                                                  track_frame(tracker, s->w);
+                                                  if (!deferred)
+                                                    track_frame(tracker, s->w);
+                                                  else if (deferred->track(s->w))
+                                                    recognition->start();
                                                   plans.publish(tracker, s->w.info.frame_id);
                                                   return s;
                                                 }));
@@ -368,9 +449,15 @@ GraphStats run_graph(io::FrameSource& source, track::Rig& rig, track::Tracker& t
     }
     reader.join();
     if (reader_error) std::rethrow_exception(reader_error);
+    if (recognition) recognition->finish();  // its error, after the frames in flight are out
   });
   stats.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   if (outputs.latency != nullptr) stats.latency_lost = outputs.latency->lost();
+  if (deferred) {
+    stats.deferred = true;
+    stats.recognitions = deferred->started();
+    stats.pending = deferred->pending();
+  }
   return stats;
 }
 

@@ -11,6 +11,9 @@
 //   sequencer_node (admission order) ─► tracker (serial; RECOGNIZE: the six scans of both sides'
 //   levels in parallel) ─► sequencer_node ─► output (serial, in order) ─► the slot back to the pool
 //   (+ the limiter)
+//   live, one track (GraphOptions::defer_recognition): a frame that needs recognition hands it to a
+//   thread of its own, outside the arena and below the frames' priority (deferred_recognition.hpp),
+//   and goes on at once; the frames behind it go out pending until it ends, the next adopts its lock
 //   with region feedback (Outputs::regions, live cameras): output ─► sequencer_node ─► feedback
 //   (serial: the pose to the region planner, region_feedback.hpp; then the slot back) ─ ─► the live
 //   source applies the regions at its next read (the graph's one edge back to its head)
@@ -38,6 +41,12 @@ struct GraphOptions {
   // The threads that run the graph's nodes (the arena's workers and the caller) run SCHED_FIFO at
   // this priority while they work in it (1-99; 0: normal); refused: reported once, the run goes on.
   int worker_priority = 0;
+  // Live, one track: recognition apart from the frames (deferred_recognition.hpp): a frame that needs
+  // recognition goes out at once, not located, its recognition runs on a thread of its own beside the
+  // frames behind it (which go out pending), and the first frame after it adopts the lock. false: the
+  // tracker recognizes inside the frame, as in replay (the frames behind it wait in the graph).
+  // Replay never defers.
+  bool defer_recognition = true;
 };
 
 struct GraphStats : RunStats {
@@ -54,6 +63,11 @@ struct GraphStats : RunStats {
   // first frame: 0 when nothing is allocated per frame after warm-up.
   int64_t buffer_reallocations = 0;
   int threads = 0;  // the arena's concurrency the run used
+  // Recognition apart from the frames (live): whether it was on, recognitions started, and frames that
+  // went out pending while one ran.
+  bool deferred = false;
+  int64_t recognitions = 0;
+  int64_t pending = 0;
 };
 
 // Runs `source` through the graph until its end or max_frames admitted frames. Results and latency

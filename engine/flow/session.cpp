@@ -251,8 +251,9 @@ SessionResult Session::run(const std::function<void(const FrameWork&)>& on_pose)
     r.runner = "serial runner";
   } else {
     r.run = run_graph(*stoppable_, *rig_, *tracker_, out, d_.graph, d_.max_frames);
-    r.runner = fmt::format("flow graph, {} threads, {} frames in flight{}", r.run.threads, d_.graph.tokens,
-                           d_.graph.run_mode == RunMode::live ? ", live" : "");
+    r.runner = fmt::format("flow graph, {} threads, {} frames in flight{}{}", r.run.threads, d_.graph.tokens,
+                           d_.graph.run_mode == RunMode::live ? ", live" : "",
+                           r.run.deferred ? ", recognition apart" : "");
   }
   if (tap_) tap_->on_end();
   if (csv_) csv_->finish();

@@ -5,6 +5,7 @@ namespace headtrack::engine::output {
 packet::Mode packet_mode(Mode mode) noexcept {
   switch (mode) {
     case Mode::recognize:
+    case Mode::pending:  // the tracker is recognizing (an earlier frame, beside this one)
       return packet::Mode::recognize;
     case Mode::track:
       return packet::Mode::track;

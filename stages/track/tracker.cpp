@@ -407,6 +407,8 @@ void Tracker::set_max_users(int n) {
                                             user_count(), user_count() == 1 ? "" : "s"));
   if (n > 1 && recognizer_)
     throw std::invalid_argument("tracker: a recognizer of its own serves one user, not several at once");
+  if (n > 1 && defer_)
+    throw std::invalid_argument("tracker: recognition apart from the frames serves one track, not several");
   tracks_.clear();
   for (int i = 0; i < n; ++i) tracks_.emplace_back(config_.smoothing_window);
   user_seen_.assign(static_cast<size_t>(user_count()), {Side::kNone, cv::Point2d(-1, -1)});
@@ -424,7 +426,8 @@ void Tracker::set_recognizer(std::unique_ptr<Recognizer> r) {
 
 void Tracker::recognize(const ImagePyramid& left, const ImagePyramid& right, std::vector<SideCandidate>& l,
                         std::vector<SideCandidate>& r, std::vector<int>& lb, std::vector<int>& rb,
-                        const std::vector<char>* skip, const std::function<cv::Point2d(int, Side)>& hint) {
+                        const std::vector<char>* skip, const std::function<cv::Point2d(int, Side)>& hint,
+                        const TaskRunner* run) {
   const int n = static_cast<int>(users_.size());
   l.assign(static_cast<size_t>(n), SideCandidate{});
   r.assign(static_cast<size_t>(n), SideCandidate{});
@@ -432,11 +435,12 @@ void Tracker::recognize(const ImagePyramid& left, const ImagePyramid& right, std
   rb.assign(static_cast<size_t>(n), 0);
   left.require_all();  // window-only frames (a loss recognized in the same frame)
   right.require_all();
+  static const TaskRunner in_order = [](int count, const std::function<void(int)>& task) {
+    for (int i = 0; i < count; ++i) task(i);
+  };
+  const TaskRunner& runner = run != nullptr ? (*run ? *run : in_order) : (run_ ? run_ : in_order);
   if (recognizer_) {
-    static const TaskRunner in_order = [](int count, const std::function<void(int)>& task) {
-      for (int i = 0; i < count; ++i) task(i);
-    };
-    recognizer_->recognize(left, right, run_ ? run_ : in_order, l[0], r[0]);
+    recognizer_->recognize(left, right, runner, l[0], r[0]);
     return;
   }
   scan::RecognitionParams params;
@@ -472,12 +476,7 @@ void Tracker::recognize(const ImagePyramid& left, const ImagePyramid& right, std
     }
     results[static_cast<size_t>(i)] = st.scans[static_cast<size_t>(lv)]->scan(img, st.nets->recognizer, p);
   };
-  const int tasks = units * 2 * kLevels;
-  if (run_) {
-    run_(tasks, task);
-  } else {
-    for (int i = 0; i < tasks; ++i) task(i);
-  }
+  runner(units * 2 * kLevels, task);
   // Each user's and side's best over its banks and levels (in bank, then level order; ties to the
   // lower bank and level): every bank of every side competes by SAD, as the two sides do.
   for (int unit = 0; unit < units; ++unit) {
@@ -560,7 +559,16 @@ bool Tracker::recognize_and_lock(Track& t, Pose& pose, const ImagePyramid& left,
     }
   }
   for (size_t u = 0; u < l.size(); ++u) pose.evaluations += l[u].evaluations + r[u].evaluations;
-  if (users_.size() == 1) return lock_on(t, pose, 0, l[0], r[0], lb[0], rb[0]);
+  const int best = pick_user(l, r, lb, rb, skip, pose.identification);
+  if (best < 0) return false;
+  const auto at = static_cast<size_t>(best);
+  return lock_on(t, pose, best, l[at], r[at], lb[at], rb[at]);
+}
+
+int Tracker::pick_user(const std::vector<SideCandidate>& l, const std::vector<SideCandidate>& r,
+                       const std::vector<int>& lb, const std::vector<int>& rb, const std::vector<char>* skip,
+                       double& identification) const {
+  if (users_.size() == 1) return 0;
   // The user database: the user whose better side matches best, named only within the identification
   // threshold (an untrained face, however close to one user, is not that user).
   // Each user's confidence relative to how well their recognizer matches the other users' faces: a
@@ -578,10 +586,80 @@ bool Tracker::recognize_and_lock(Track& t, Pose& pose, const ImagePyramid& left,
       best_ratio = ratio;
     }
   }
-  pose.identification = best_ratio;
-  if (best < 0 || best_ratio > config_.identification_ratio) return false;
+  identification = best_ratio;
+  if (best < 0 || best_ratio > config_.identification_ratio) return -1;
+  return best;
+}
+
+Tracker::Hint Tracker::recognition_hint() const {
+  const Track& t = tracks_.front();
+  return {t.last_side, t.last_seen};
+}
+
+void Tracker::set_defer_recognition(bool on) {
+  if (on && tracks_.size() > 1)
+    throw std::invalid_argument("tracker: recognition apart from the frames serves one track, not several");
+  defer_ = on;
+}
+
+Tracker::Lock Tracker::recognize_lock(int64_t frame_id, const ImagePyramid& left, const ImagePyramid& right,
+                                      const Hint& hint, const TaskRunner& run) {
+  Lock lock;
+  lock.frame_id = frame_id;
+  std::vector<SideCandidate> l, r;
+  std::vector<int> lb, rb;
+  // The hint of process(): every user descends from where the face was last seen, on that side.
+  const auto from = [&](int, Side s) { return hint.side == s ? hint.seen : cv::Point2d(-1, -1); };
+  recognize(left, right, l, r, lb, rb, nullptr, from, &run);
+  for (size_t u = 0; u < l.size(); ++u) lock.evaluations += l[u].evaluations + r[u].evaluations;
+  const int best = pick_user(l, r, lb, rb, nullptr, lock.identification);
+  if (best < 0) return lock;
   const auto at = static_cast<size_t>(best);
-  return lock_on(t, pose, best, l[at], r[at], lb[at], rb[at]);
+  const Side s = arbitrate(l[at], r[at]);
+  if (s == Side::kNone) return lock;
+  const SideCandidate& chosen = s == Side::kLeft ? l[at] : r[at];
+  lock.found = true;
+  lock.user = best;
+  lock.bank = s == Side::kLeft ? lb[at] : rb[at];
+  lock.side = s;
+  lock.level = chosen.level;
+  lock.position = chosen.position;
+  lock.confidence = chosen.confidence;
+  return lock;
+}
+
+Pose Tracker::adopt(int64_t frame_id, const Lock& lock, const ImagePyramid& left, const ImagePyramid& right) {
+  Track& t = tracks_.front();
+  Pose pose;
+  pose.frame_id = frame_id;
+  last_frame_ = frame_id;
+  if (!lock.found) {
+    pose.mode = t.mode;
+    return pose;
+  }
+  // lock_on's state, from the lock's frame; this frame is that frame's next one as far as the
+  // prediction goes (one position: next() is the position itself).
+  t.mode = Mode::kTrack;
+  t.user = lock.user;
+  t.bank = lock.bank;
+  t.tracked = lock.side;
+  t.level = lock.level;
+  t.position.reset();
+  t.disparity.reset();
+  t.smoother.reset();
+  t.current = lock.position;
+  t.position.update(cv::Point2d(t.current));
+  pose.mode = Mode::kTrack;
+  if (!track_step(t, pose, left, right)) return pose;
+  pose.located = true;
+  pose.user = t.user;
+  pose.bank = t.bank;
+  pose.side = t.tracked;
+  pose.level = t.level;
+  locate_3d(t, pose, left, right, true);
+  t.last_side = t.tracked;
+  t.last_seen = pose.centre;
+  return pose;
 }
 
 bool Tracker::track_step(Track& t, Pose& pose, const ImagePyramid& left, const ImagePyramid& right) {
@@ -615,9 +693,9 @@ Pose Tracker::process(int64_t frame_id, const ImagePyramid& left, const ImagePyr
   last_frame_ = frame_id;
   pose.mode = t.mode;
   if (t.mode == Mode::kRecognize) {
-    if (!recognize_and_lock(t, pose, left, right)) return pose;
+    if (defer_ || !recognize_and_lock(t, pose, left, right)) return pose;
   } else if (!track_step(t, pose, left, right)) {
-    if (!config_.recognize_on_loss) return pose;
+    if (!config_.recognize_on_loss || defer_) return pose;
     // The face left the predicted window (a jump larger than w/2, or a fast move): recognize it in
     // this same frame rather than report it lost and wait for the next.
     pose.mode = Mode::kRecognize;

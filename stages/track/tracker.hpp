@@ -212,6 +212,46 @@ class Tracker {
   // Forgets the track (mode back to RECOGNIZE) and where the face was last seen.
   void reset();
 
+  // Recognition apart from the frames (issue 13 item 5; the engine's live runs, one track): a frame
+  // that needs recognition is recognized on its own copy, beside the frames that follow, and a later
+  // frame adopts the lock and is tracked from it, so a recognition frame holds up no frame behind it.
+  //   set_defer_recognition(true): process() never recognizes; a frame in RECOGNIZE mode, or one
+  //     that loses the track, comes back not located (mode as it was processed), the tracker in RECOGNIZE.
+  //   recognize_lock(): the recognition of process() in RECOGNIZE mode (both sides, every level, the
+  //     background test, arbitration, with several users identification), as a Lock, touching no
+  //     track: it may run on another thread while this tracker goes on with process() (deferred),
+  //     plan() and adopt() of other frames, one recognize_lock at a time.
+  //   adopt(): the lock's window on a later frame: TRACK mode with the lock's position as the
+  //     prediction (as the frame after a recognition frame is tracked in process()), the TRACK step
+  //     and stereo on this frame; not located when the face is no longer there (RECOGNIZE again).
+  // With defer off (the default) none of this is used and process() is the thesis's, frame for frame.
+  struct Lock {
+    int64_t frame_id = -1;  // the frame recognized
+    bool found = false;     // a side passed arbitration (and, with several users, identification)
+    int user = 0;
+    int bank = 0;
+    Side side = Side::kNone;
+    int level = -1;
+    cv::Point position{-1, -1};  // the face window centre at `level`
+    double confidence = 100.0;   // the recognizer's, percent
+    double identification = 0;   // with several users: the best user's identification ratio
+    uint64_t evaluations = 0;    // windows scored
+  };
+  // Where recognition descends from (the last located face), read between frames for recognize_lock.
+  struct Hint {
+    Side side = Side::kNone;
+    cv::Point2d seen{-1, -1};  // level 0
+  };
+  Hint recognition_hint() const;
+  // Throws std::invalid_argument with max_users() > 1 (several tracks recognize masked frames).
+  void set_defer_recognition(bool on);
+  bool defers_recognition() const { return defer_; }
+  // `run` runs this recognition's scans (empty: in order on the calling thread; not the task runner of
+  // set_task_runner, so it never waits for the threads the frames need).
+  Lock recognize_lock(int64_t frame_id, const ImagePyramid& left, const ImagePyramid& right, const Hint& hint,
+                      const TaskRunner& run = {});
+  Pose adopt(int64_t frame_id, const Lock& lock, const ImagePyramid& left, const ImagePyramid& right);
+
   // What this tracker will read of frame `frame_id` (after the last frame it processed), for the
   // window-only front end: while tracking, the detector's and tracker's search around the position
   // predicted for that frame on the tracked side and level, its level-0 face windows, and the stereo
@@ -254,10 +294,17 @@ class Tracker {
   // lb[u], rb[u]: the bank of user u whose window each side's candidate is.
   // `skip` (when given): users not scanned (they are tracked); `hint(u, side)`: where user u's scan
   // descends from on that side at level 0 ((-1, -1): nowhere).
+  // `run` (when given): who runs the scans instead of the tracker's task runner.
   void recognize(const ImagePyramid& left, const ImagePyramid& right, std::vector<SideCandidate>& l,
                  std::vector<SideCandidate>& r, std::vector<int>& lb, std::vector<int>& rb,
                  const std::vector<char>* skip = nullptr,
-                 const std::function<cv::Point2d(int, Side)>& hint = {});
+                 const std::function<cv::Point2d(int, Side)>& hint = {}, const TaskRunner* run = nullptr);
+  // The user a frame's candidates lock on (with one user, 0: lock_on arbitrates), or -1 with several
+  // users when none is within the identification ratio; `identification`: the best user's ratio (set
+  // with several users only).
+  int pick_user(const std::vector<SideCandidate>& l, const std::vector<SideCandidate>& r,
+                const std::vector<int>& lb, const std::vector<int>& rb, const std::vector<char>* skip,
+                double& identification) const;
   // recognize(), then the lock: arbitration (arbitration.hpp) between the two sides, with several users
   // the best user within the identification threshold; on a lock, TRACK mode from this frame on.
   // Several tracks: `skip` and `hint` as recognize(); `filter(u, side, c)` may drop user u's candidate c.
@@ -296,6 +343,7 @@ class Tracker {
 
   std::vector<Track> tracks_;  // max_users() of them; the first is the one-user tracker's
   int64_t last_frame_ = -1;    // the frame process() saw last
+  bool defer_ = false;         // set_defer_recognition
   // Several tracks: where each user was last located (level-0 centre, side), for their recognition.
   std::vector<std::pair<Side, cv::Point2d>> user_seen_;
   // Several tracks: the masked copies of a frame's levels that recognition reads (reused buffers).

@@ -7,11 +7,15 @@
 #include <sched.h>
 
 #include <algorithm>
+#include <array>
 #include <atomic>
 #include <bit>
 #include <chrono>
 #include <condition_variable>
 #include <fstream>
+#include <functional>
+#include <map>
+#include <memory>
 #include <mutex>
 #include <opencv2/imgcodecs.hpp>
 #include <set>
@@ -80,13 +84,16 @@ class GraphRunner : public ::testing::Test {
   };
 
   // One run over `recording` with a fresh rig and tracker; graph options, or the serial runner.
+  // `setup`, when given, sees the tracker before the run.
   static Run run(const std::string& recording, const std::optional<GraphOptions>& graph,
-                 io::FrameSource* source_override = nullptr, Outputs* extra = nullptr) {
+                 io::FrameSource* source_override = nullptr, Outputs* extra = nullptr,
+                 const std::function<void(track::Tracker&)>& setup = {}) {
     const fs::path rec = dir_->path() / recording;
     auto file_source = io::open_source(rec.string());
     io::FrameSource& source = source_override != nullptr ? *source_override : *file_source;
     track::Rig rig = track::open_rig(rec.string(), source.size(), std::nullopt, std::nullopt);
     track::Tracker tracker(*profile_, track::TrackerConfig{}, rig.rectification.Q, source.size());
+    if (setup) setup(tracker);
     Run result;
     Outputs out;
     if (extra != nullptr) out = *extra;
@@ -344,6 +351,251 @@ TEST_F(GraphRunner, WorkerPriorityHoldsWhileTheThreadsWorkInTheGraph) {
   sched_param sp{};
   pthread_getschedparam(pthread_self(), &policy, &sp);
   EXPECT_EQ(policy, SCHED_OTHER) << "the caller's policy is back after the run";
+}
+
+// Recognition apart from the frames (deferred_recognition.hpp), its two halves without a graph: the lock
+// recognize_lock finds on a frame is process()'s lock on it, and adopt() on the next frame tracks it
+// as process() tracks the frame after a recognition frame; a deferring tracker never recognizes itself.
+TEST_F(GraphRunner, RecognitionApartFindsTheLockOfTheFrameAndTracksFromIt) {
+  int valid = 0;
+  for (const std::string rec : {"sweep", "static"}) {
+    SCOPED_TRACE(rec);
+    auto source = io::open_source((dir_->path() / rec).string());
+    track::Rig rig =
+        track::open_rig((dir_->path() / rec).string(), source->size(), std::nullopt, std::nullopt);
+    track::Tracker in_frame(*profile_, track::TrackerConfig{}, rig.rectification.Q, source->size());
+    track::Tracker apart(*profile_, track::TrackerConfig{}, rig.rectification.Q, source->size());
+    apart.set_defer_recognition(true);
+    std::array<FrameWork, 2> w;
+    for (FrameWork& f : w) {
+      ASSERT_TRUE(capture(*source, f));
+      front_end(*rig.left, true, f);
+      front_end(*rig.right, false, f);
+    }
+    const track::Pose locked = in_frame.process(0, w[0].left, w[0].right);
+    ASSERT_TRUE(locked.located) << "the blob face locks on the first frame";
+    const track::Pose deferred = apart.process(0, w[0].left, w[0].right);
+    EXPECT_FALSE(deferred.located);
+    EXPECT_EQ(deferred.mode, track::Mode::kRecognize);
+    EXPECT_EQ(deferred.evaluations, 0u) << "a deferring tracker does not recognize";
+    EXPECT_EQ(apart.mode(), track::Mode::kRecognize);
+
+    const track::Tracker::Lock lock =
+        apart.recognize_lock(0, w[0].left, w[0].right, apart.recognition_hint());
+    ASSERT_TRUE(lock.found);
+    EXPECT_EQ(lock.frame_id, 0);
+    EXPECT_EQ(lock.side, locked.side);
+    EXPECT_EQ(lock.level, locked.level);
+    EXPECT_EQ(lock.confidence, locked.confidence);
+    EXPECT_EQ(lock.evaluations, locked.evaluations);
+    EXPECT_EQ(apart.mode(), track::Mode::kRecognize) << "recognize_lock touches no track";
+
+    const track::Pose next = in_frame.process(1, w[1].left, w[1].right);
+    const track::Pose adopted = apart.adopt(1, lock, w[1].left, w[1].right);
+    ASSERT_TRUE(next.located);
+    ASSERT_TRUE(adopted.located);
+    EXPECT_EQ(adopted.mode, track::Mode::kTrack);
+    EXPECT_EQ(apart.mode(), track::Mode::kTrack);
+    EXPECT_EQ(adopted.side, next.side);
+    EXPECT_EQ(adopted.level, next.level);
+    EXPECT_EQ(adopted.centre, next.centre) << "the same window as the frame after a recognition frame";
+    EXPECT_EQ(adopted.confidence, next.confidence);
+    EXPECT_EQ(adopted.valid, next.valid);
+    EXPECT_EQ(adopted.stereo, next.stereo);
+    if (adopted.valid && next.valid)
+      EXPECT_NEAR(cv::norm(adopted.raw_mm - next.raw_mm), 0.0, 1.0) << "the same stereo match, within 1 mm";
+    valid += adopted.valid;
+
+    // A lock that found nothing leaves the tracker recognizing.
+    track::Tracker fresh(*profile_, track::TrackerConfig{}, rig.rectification.Q, source->size());
+    fresh.set_defer_recognition(true);
+    const track::Pose none = fresh.adopt(1, track::Tracker::Lock{}, w[1].left, w[1].right);
+    EXPECT_FALSE(none.located);
+    EXPECT_EQ(fresh.mode(), track::Mode::kRecognize);
+  }
+  EXPECT_GT(valid, 0) << "a 3D position compared on one recording at least";
+}
+
+// A recognizer that holds its first recognition until the graph has output `wait_for` frames pending
+// (while it ran), then answers `lock`'s candidate; bounded: after 60 s it gives up and says so (the
+// frames were held behind it), so the test fails instead of hanging.
+class HeldRecognizer : public track::Recognizer {
+ public:
+  HeldRecognizer(const track::Tracker::Lock& lock, int wait_for) : wait_for_(wait_for) {
+    track::SideCandidate& c = lock.side == track::Side::kLeft ? l_ : r_;
+    c.found = true;
+    c.level = lock.level;
+    c.position = lock.position;
+    c.sad = 1;
+    c.confidence = lock.confidence;
+  }
+  void recognize(const track::ImagePyramid&, const track::ImagePyramid&, const track::TaskRunner&,
+                 track::SideCandidate& l, track::SideCandidate& r) override {
+    {
+      std::unique_lock lock(mutex_);
+      if (calls_++ == 0)
+        held_ok_ = changed_.wait_for(lock, std::chrono::seconds(60), [&] { return pending_ >= wait_for_; });
+      released_ = true;
+    }
+    l = l_;
+    r = r_;
+  }
+  void saw_pending() {
+    const std::lock_guard lock(mutex_);
+    ++pending_;
+    changed_.notify_all();
+  }
+  bool released() {
+    const std::lock_guard lock(mutex_);
+    return released_;
+  }
+  bool held_ok() {
+    const std::lock_guard lock(mutex_);
+    return held_ok_;
+  }
+
+ private:
+  track::SideCandidate l_, r_;
+  int wait_for_;
+  std::mutex mutex_;
+  std::condition_variable changed_;
+  int calls_ = 0, pending_ = 0;
+  bool released_ = false, held_ok_ = false;
+};
+
+// The tracker owns its recognizer: this one lends it another that the test keeps.
+class LentRecognizer : public track::Recognizer {
+ public:
+  explicit LentRecognizer(track::Recognizer& r) : r_(r) {}
+  void recognize(const track::ImagePyramid& left, const track::ImagePyramid& right,
+                 const track::TaskRunner& run, track::SideCandidate& l, track::SideCandidate& r) override {
+    r_.recognize(left, right, run, l, r);
+  }
+
+ private:
+  track::Recognizer& r_;
+};
+
+// A live camera over a recording played in a loop, a frame every `period`, that ends `after` frames
+// after `done()` first says true (or at 5000 frames).
+class LoopCamera : public io::FrameSource {
+ public:
+  LoopCamera(MemorySource& frames, std::chrono::microseconds period, std::function<bool()> done, int after)
+      : frames_(frames), period_(period), done_(std::move(done)), after_(after) {}
+  cv::Size size() const override { return frames_.size(); }
+  double fps() const override { return frames_.fps(); }
+  int64_t frame_count() const override { return -1; }
+  std::string describe() const override { return "loop camera"; }
+  bool read(cv::Mat& l, cv::Mat& r, io::FrameInfo& info) override {
+    if (read_ >= 5000) return false;
+    if (left_ < 0 && done_()) left_ = after_;
+    if (left_ == 0) return false;
+    if (left_ > 0) --left_;
+    std::this_thread::sleep_for(period_);
+    if (!frames_.read(l, r, info)) {
+      frames_.rewind();
+      if (!frames_.read(l, r, info)) return false;
+    }
+    info.frame_id = read_++;
+    return true;
+  }
+  int64_t read() const { return read_; }
+
+ private:
+  MemorySource& frames_;
+  std::chrono::microseconds period_;
+  std::function<bool()> done_;
+  int after_;
+  int left_ = -1;
+  int64_t read_ = 0;
+};
+
+// Live, the frames behind a recognition frame go out while it runs (pending), the first frame after it
+// adopts its lock and is tracked, and every frame is accounted for: processed (in frame order, in the
+// log with its mode) or dropped at the head with its reason. The recognition is held until three frames
+// came out pending, so this never depends on how fast anything ran.
+TEST_F(GraphRunner, LiveRecognitionRunsBesideTheFramesBehindIt) {
+  const fs::path rec = dir_->path() / "static";
+  auto file = io::open_source(rec.string());
+  track::Tracker::Lock lock;
+  {
+    track::Rig rig = track::open_rig(rec.string(), file->size(), std::nullopt, std::nullopt);
+    track::Tracker t(*profile_, track::TrackerConfig{}, rig.rectification.Q, file->size());
+    FrameWork f;
+    ASSERT_TRUE(capture(*file, f));
+    front_end(*rig.left, true, f);
+    front_end(*rig.right, false, f);
+    lock = t.recognize_lock(0, f.left, f.right, t.recognition_hint());
+    ASSERT_TRUE(lock.found);
+  }
+  auto again = io::open_source(rec.string());
+  MemorySource frames(*again);
+  HeldRecognizer held(lock, 3);
+  LoopCamera camera(
+      frames, std::chrono::microseconds(1000), [&held] { return held.released(); }, 40);
+  const fs::path log_file = dir_->path() / "apart_latency.csv";
+  LatencyLogOptions lo;
+  lo.run_mode = RunMode::live;
+  LatencyLogWriter log(log_file, lo);
+  Outputs extra;
+  extra.latency = &log;
+  extra.on_pose = [&](const FrameWork& w) {
+    if (w.record.mode == Mode::pending) held.saw_pending();
+  };
+  GraphOptions o;
+  o.run_mode = RunMode::live;
+  o.tokens = 4;
+  o.threads = 2;
+  const Run live = run("static", o, &camera, &extra,
+                       [&](track::Tracker& t) { t.set_recognizer(std::make_unique<LentRecognizer>(held)); });
+  log.close();
+  EXPECT_TRUE(held.held_ok()) << "no frame came out while the recognition ran: they waited behind it";
+  EXPECT_TRUE(live.graph.deferred);
+  EXPECT_GE(live.graph.recognitions, 1);
+  EXPECT_GE(live.graph.pending, 3);
+  EXPECT_EQ(live.stats.frames + live.graph.dropped_total(), camera.read())
+      << "every frame processed or dropped";
+
+  const profiling::LatencyLog parsed = profiling::read_latency_log(log_file);
+  ASSERT_EQ(static_cast<int64_t>(parsed.records.size()), camera.read());
+  std::map<int64_t, Mode> mode_of;
+  int64_t pending = 0;
+  for (const auto& r : parsed.records) {
+    if (r.drop == DropReason::none) mode_of[r.frame_id] = r.mode;
+    pending += r.mode == Mode::pending;
+  }
+  EXPECT_EQ(pending, live.graph.pending) << "the log's pending frames are the end report's";
+  // In frame order: the first frame recognizes (apart), then pending frames only, then the first
+  // located frame, tracked from the lock; no frame located before it.
+  ASSERT_FALSE(live.poses.empty());
+  EXPECT_EQ(live.poses.front().mode, track::Mode::kRecognize);
+  EXPECT_FALSE(live.poses.front().located);
+  EXPECT_EQ(mode_of.at(live.poses.front().frame_id), Mode::recognize);
+  size_t first = 1;
+  while (first < live.poses.size() && !live.poses[first].located) {
+    EXPECT_EQ(mode_of.at(live.poses[first].frame_id), Mode::pending)
+        << "frame " << live.poses[first].frame_id;
+    ++first;
+  }
+  ASSERT_LT(first, live.poses.size()) << "no frame adopted the lock";
+  EXPECT_GE(first, 4u) << "three frames pending at least before the lock was there";
+  EXPECT_EQ(live.poses[first].mode, track::Mode::kTrack);
+  EXPECT_TRUE(live.poses[first].valid);
+  int64_t located = 0;
+  for (size_t i = first; i < live.poses.size(); ++i) located += live.poses[i].located;
+  EXPECT_GT(located, static_cast<int64_t>(live.poses.size() - first) / 2) << "the static face stays tracked";
+  for (size_t i = 1; i < live.poses.size(); ++i)
+    EXPECT_LT(live.poses[i - 1].frame_id, live.poses[i].frame_id);
+
+  // The same camera with --recognize-in-frame's option: nothing pending, the tracker's own recognizer.
+  frames.rewind();
+  LoopCamera short_camera(
+      frames, std::chrono::microseconds(1000), [] { return true; }, 30);
+  o.defer_recognition = false;
+  const Run in_frame = run("static", o, &short_camera);
+  EXPECT_FALSE(in_frame.graph.deferred);
+  EXPECT_EQ(in_frame.graph.pending, 0);
+  EXPECT_TRUE(in_frame.poses.front().located) << "recognized and located in its own frame";
 }
 
 TEST_F(GraphRunner, RejectsBadOptions) {
