@@ -175,15 +175,24 @@ class RealtimeWorkers : public oneapi::tbb::task_scheduler_observer {
 };
 
 // Live, recognition apart from the frames (deferred_recognition.hpp): its own thread, outside the arena
-// (both arena threads stay free for frames), below the frames' priority: the normal policy (the workers
-// and the reader may be SCHED_FIFO; the thread would inherit it) and nice + kRecognitionNice, so a frame
-// that needs a core takes it from the recognition rather than wait for it. One recognition at a time.
+// (both arena threads stay free for frames), below the frames' priority, so a frame that needs a core
+// takes it from the recognition rather than wait for it. With SCHED_FIFO workers at P (track
+// --realtime): SCHED_FIFO at P - 1, under every thread that carries frames, over the machine's normal
+// programs (measured: as a normal thread it took 2-3 frame periods a recognition under the shared
+// machine's load, and 5-7 % of the frames went out pending instead of 0.2 %, for no better p99;
+// bench/RESULTS.md, "Recognition beside the frames"); the normal policy when P is 1. With normal
+// workers: the normal policy at nice + kRecognitionNice, so that the frames' threads win the cores
+// from it. One recognition at a time.
 class RecognitionThread {
  public:
   static constexpr int kRecognitionNice = 5;
 
-  RecognitionThread(DeferredRecognition& deferred, std::atomic<bool>& failed)
-      : deferred_(deferred), failed_(failed), thread_([this] { loop(); }) {}
+  RecognitionThread(DeferredRecognition& deferred, int worker_priority, std::atomic<bool>& failed)
+      : deferred_(deferred),
+        realtime_workers_(worker_priority > 0),
+        priority_(worker_priority > 1 ? worker_priority - 1 : 0),
+        failed_(failed),
+        thread_([this] { loop(); }) {}
   ~RecognitionThread() { join(); }  // on an error of the graph's own: that one is what the run throws
   RecognitionThread(const RecognitionThread&) = delete;
   RecognitionThread& operator=(const RecognitionThread&) = delete;
@@ -210,10 +219,13 @@ class RecognitionThread {
     if (thread_.joinable()) thread_.join();
   }
   void loop() {
-    base::make_normal();
-    errno = 0;
-    const int nice = getpriority(PRIO_PROCESS, static_cast<id_t>(gettid()));
-    if (errno == 0) setpriority(PRIO_PROCESS, static_cast<id_t>(gettid()), nice + kRecognitionNice);
+    // The creating thread may be SCHED_FIFO (a worker): this one is always set.
+    if (priority_ == 0 || !base::make_realtime(priority_)) base::make_normal();
+    if (!realtime_workers_) {
+      errno = 0;
+      const int nice = getpriority(PRIO_PROCESS, static_cast<id_t>(gettid()));
+      if (errno == 0) setpriority(PRIO_PROCESS, static_cast<id_t>(gettid()), nice + kRecognitionNice);
+    }
     std::unique_lock lock(mutex_);
     for (;;) {
       changed_.wait(lock, [&] { return job_ || stop_; });
@@ -232,6 +244,8 @@ class RecognitionThread {
   }
 
   DeferredRecognition& deferred_;
+  bool realtime_workers_;  // the workers run SCHED_FIFO
+  int priority_;           // this thread's SCHED_FIFO priority, 0: the normal policy
   std::atomic<bool>& failed_;
   std::mutex mutex_;
   std::condition_variable changed_;
@@ -311,7 +325,7 @@ GraphStats run_graph(io::FrameSource& source, track::Rig& rig, track::Tracker& t
   std::optional<RecognitionThread> recognition;
   if (!replay && options.defer_recognition && tracker.max_users() == 1) {
     deferred.emplace(tracker);
-    recognition.emplace(*deferred, failed);
+    recognition.emplace(*deferred, options.worker_priority, failed);
   }
   const auto start = std::chrono::steady_clock::now();
   arena.execute([&] {
