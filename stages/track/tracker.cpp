@@ -531,18 +531,34 @@ bool Tracker::lock_on(Track& t, Pose& pose, int user, const SideCandidate& l, co
   const Side s = arbitrate(l, r);
   if (s == Side::kNone) return false;
   const SideCandidate* chosen = s == Side::kLeft ? &l : &r;
+  start_track(t, user, s == Side::kLeft ? bank_l : bank_r, s, chosen->level, chosen->position);
+  pose.confidence = chosen->confidence;
+  return true;
+}
+
+void Tracker::start_track(Track& t, int user, int bank, Side s, int level, cv::Point position) {
   t.mode = Mode::kTrack;
   t.user = user;
-  t.bank = s == Side::kLeft ? bank_l : bank_r;
+  t.bank = bank;
   t.tracked = s;
-  t.level = chosen->level;
+  t.level = level;
   t.position.reset();
   t.disparity.reset();
   t.smoother.reset();
-  t.current = chosen->position;
+  t.current = position;
   t.position.update(cv::Point2d(t.current));
-  pose.confidence = chosen->confidence;
-  return true;
+}
+
+void Tracker::finish_located(Track& t, Pose& pose, const ImagePyramid& left, const ImagePyramid& right,
+                             bool tracking) {
+  pose.located = true;
+  pose.user = t.user;
+  pose.bank = t.bank;
+  pose.side = t.tracked;
+  pose.level = t.level;
+  locate_3d(t, pose, left, right, tracking);
+  t.last_side = t.tracked;
+  t.last_seen = pose.centre;
 }
 
 bool Tracker::recognize_and_lock(Track& t, Pose& pose, const ImagePyramid& left, const ImagePyramid& right,
@@ -639,26 +655,9 @@ Pose Tracker::adopt(int64_t frame_id, const Lock& lock, const ImagePyramid& left
   }
   // lock_on's state, from the lock's frame; this frame is that frame's next one as far as the
   // prediction goes (one position: next() is the position itself).
-  t.mode = Mode::kTrack;
-  t.user = lock.user;
-  t.bank = lock.bank;
-  t.tracked = lock.side;
-  t.level = lock.level;
-  t.position.reset();
-  t.disparity.reset();
-  t.smoother.reset();
-  t.current = lock.position;
-  t.position.update(cv::Point2d(t.current));
+  start_track(t, lock.user, lock.bank, lock.side, lock.level, lock.position);
   pose.mode = Mode::kTrack;
-  if (!track_step(t, pose, left, right)) return pose;
-  pose.located = true;
-  pose.user = t.user;
-  pose.bank = t.bank;
-  pose.side = t.tracked;
-  pose.level = t.level;
-  locate_3d(t, pose, left, right, true);
-  t.last_side = t.tracked;
-  t.last_seen = pose.centre;
+  if (track_step(t, pose, left, right)) finish_located(t, pose, left, right, true);
   return pose;
 }
 
@@ -701,14 +700,7 @@ Pose Tracker::process(int64_t frame_id, const ImagePyramid& left, const ImagePyr
     pose.mode = Mode::kRecognize;
     if (!recognize_and_lock(t, pose, left, right)) return pose;
   }
-  pose.located = true;
-  pose.user = t.user;
-  pose.bank = t.bank;
-  pose.side = t.tracked;
-  pose.level = t.level;
-  locate_3d(t, pose, left, right, pose.mode == Mode::kTrack);
-  t.last_side = t.tracked;
-  t.last_seen = pose.centre;
+  finish_located(t, pose, left, right, pose.mode == Mode::kTrack);
   return pose;
 }
 

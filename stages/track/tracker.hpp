@@ -316,6 +316,11 @@ class Tracker {
   void lose(Track& t);
   bool lock_on(Track& t, Pose& pose, int user, const SideCandidate& l, const SideCandidate& r, int bank_l,
                int bank_r);
+  // TRACK mode on `user`'s bank at (s, level, position): the state of a lock.
+  void start_track(Track& t, int user, int bank, Side s, int level, cv::Point position);
+  // A one-track frame located by t: the pose's track fields, its stereo (locate_3d), where it was seen.
+  void finish_located(Track& t, Pose& pose, const ImagePyramid& left, const ImagePyramid& right,
+                      bool tracking);
   // The TRACK step of one track: false when it lost the face (the track is then in RECOGNIZE mode).
   bool track_step(Track& t, Pose& pose, const ImagePyramid& left, const ImagePyramid& right);
   void add_plan(const Track& t, int64_t frame_id, FramePlan& plan) const;

@@ -402,8 +402,9 @@ TEST_F(GraphRunner, RecognitionApartFindsTheLockOfTheFrameAndTracksFromIt) {
     EXPECT_EQ(adopted.confidence, next.confidence);
     EXPECT_EQ(adopted.valid, next.valid);
     EXPECT_EQ(adopted.stereo, next.stereo);
-    if (adopted.valid && next.valid)
+    if (adopted.valid && next.valid) {
       EXPECT_NEAR(cv::norm(adopted.raw_mm - next.raw_mm), 0.0, 1.0) << "the same stereo match, within 1 mm";
+    }
     valid += adopted.valid;
 
     // A lock that found nothing leaves the tracker recognizing.
