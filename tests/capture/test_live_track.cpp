@@ -62,6 +62,8 @@ struct LiveReport {
   int64_t roi_changes = -1, roi_full_returns = -1, roi_moves = -1;
   std::map<double, int64_t> pairs_at_rate;  // "capture: at R fps (...): N pairs"
   int64_t rate_changes = -1, rate_unknown = -1;
+  // "recognition apart from the frames (live): N recognitions, M frames out not located while one ran"
+  int64_t recognitions = -1, pending = -1;
 };
 
 LiveReport parse_report(const std::string& out) {
@@ -105,6 +107,11 @@ LiveReport parse_report(const std::string& out) {
       r.roi_changes = a;
       r.roi_full_returns = b;
       r.roi_moves = c;
+    } else if (std::sscanf(line.c_str(),
+                           "recognition apart from the frames (live): %lld recognitions, %lld frames out", &a,
+                           &b) == 2) {
+      r.recognitions = a;
+      r.pending = b;
     }
   }
   return r;
@@ -240,14 +247,19 @@ class LiveTrack : public ::testing::Test {
     // The latency log holds every pair read, the dropped ones with their reason, on the host clock.
     EXPECT_EQ(static_cast<int64_t>(run.latency.records.size()), rep.read);
     EXPECT_TRUE(run.latency.camera_clock_is_host);
-    int64_t dropped_rows = 0;
+    int64_t dropped_rows = 0, pending_rows = 0;
     for (const auto& rec : run.latency.records) {
       if (rec.drop != engine::DropReason::none) {
         ++dropped_rows;
         EXPECT_EQ(rec.drop, engine::DropReason::no_token);
       }
+      pending_rows += rec.mode == engine::Mode::pending;
     }
     EXPECT_EQ(dropped_rows, rep.dropped_at_head);
+    // Live, recognition runs beside the frames (the default): the first frame at least started one, and
+    // the frames out while one ran are the log's pending rows.
+    EXPECT_GE(rep.recognitions, 1) << run.output;
+    EXPECT_EQ(rep.pending, pending_rows) << run.output;
 
     Errors e;
     int64_t last_id = -1;
