@@ -534,10 +534,12 @@ void bm_view_tap(benchmark::State& state) {
   view.flush();
 }
 
-// The encoder thread's work per frame taken: one image as JPEG (the page's quality), on a frame of the
-// tracking recording's material (first argument: its width), at its own size (second argument 1) or
-// reduced as the view sends it (at most ViewOptions::max_image_width wide).
-void bm_view_encode(benchmark::State& state) {
+// The encoding of one image for the page: BMP (what the encoder thread makes for every frame taken; the
+// page loads it over loopback) or JPEG (the page's quality: made by a server thread for a page on another
+// machine, and before issue 16's BMP by the encoder thread for every frame), on a frame of the tracking
+// recording's material (first argument: its width), at its own size (second argument 1) or reduced as the
+// view sends it (at most ViewOptions::max_image_width wide).
+void bm_view_encode(benchmark::State& state, engine::view::ImageFormat format) {
   Material& m = material(static_cast<int>(state.range(0)));
   cv::Mat left, right;
   io::FrameInfo info;
@@ -551,7 +553,7 @@ void bm_view_encode(benchmark::State& state) {
     if (r > 1) cv::resize(left, shown, cv::Size(left.cols / r, left.rows / r), 0, 0, cv::INTER_AREA);
   }
   state.SetLabel(fmt::format("{}x{}", shown.cols, shown.rows));
-  for (auto _ : state) benchmark::DoNotOptimize(engine::view::encode_jpeg(shown, vo.jpeg_quality));
+  for (auto _ : state) benchmark::DoNotOptimize(engine::view::encode_image(shown, format, vo.jpeg_quality));
 }
 
 std::string runner_name(const Case& c) {
@@ -740,7 +742,7 @@ std::string results_table(const CollectingReporter& rep, int repetitions) {
   }
   if (!view.empty()) {
     t += "\nWith the live view (issue 16): the same tracking runs with the view's tap on the session (30 "
-         "frames a second copied, reduced to at most 320 pixels wide and encoded as JPEG + JSON on a "
+         "frames a second copied, reduced to at most 320 pixels wide and made into BMPs + JSON on a "
          "SCHED_IDLE thread, served on 127.0.0.1; no browser connected), against the runs without it in "
          "the same run. Goal: fps and p99 within 3 %.\n\n";
     t += "| size | input | runner | fps | fps, view | ratio | p99 us | p99 us, view | ratio |\n";
@@ -837,11 +839,13 @@ int main(int argc, char** argv) {
   }
   benchmark::RegisterBenchmark("view_tap/on_frame/not_due", bm_view_tap)->Args({0, 320});
   benchmark::RegisterBenchmark("view_tap/on_frame/due", bm_view_tap)->Args({1, 320})->Args({1, 640});
-  benchmark::RegisterBenchmark("view_tap/encode_jpeg", bm_view_encode)
-      ->Args({320, 0})
-      ->Args({640, 1})
-      ->Args({640, 0})
-      ->Unit(benchmark::kMicrosecond);
+  for (const auto& [name, format] : {std::pair{"view_tap/encode_bmp", engine::view::ImageFormat::kBmp},
+                                     std::pair{"view_tap/encode_jpeg", engine::view::ImageFormat::kJpeg}})
+    benchmark::RegisterBenchmark(name, bm_view_encode, format)
+        ->Args({320, 0})
+        ->Args({640, 1})
+        ->Args({640, 0})
+        ->Unit(benchmark::kMicrosecond);
   benchmark::Initialize(&n, args.data());
   if (benchmark::ReportUnrecognizedArguments(n, args.data())) return 1;
   CollectingReporter rep;

@@ -156,15 +156,17 @@ void LiveView::on_end() noexcept {
 void LiveView::encoder() {
   lower_this_thread_priority(options_.idle_priority);
   pthread_setname_np(pthread_self(), "headtrack-view");  // for top and perf
-  // An image as the page gets it: reduced by 2, 4, ... (area average) when wider than max_image_width,
-  // into `scratch`; the JPEG of a 320x240 reduction of a 640x480 frame is 3x cheaper than the frame's.
-  std::array<cv::Mat, 2> reduced;
-  const auto shown = [this](const cv::Mat& image, cv::Mat& scratch) -> const cv::Mat& {
+  // An image as the page gets it: a copy, reduced by 2, 4, ... (area average) when wider than
+  // max_image_width; its BMP is a copy too (about 9 us at 320x240; its JPEG would be 165 us).
+  const auto shown = [this](const cv::Mat& image) {
+    cv::Mat out;
     const int r = reduction(image.cols);
-    if (r == 1) return image;
-    cv::resize(image, scratch, cv::Size(std::max(1, image.cols / r), std::max(1, image.rows / r)), 0, 0,
-               cv::INTER_AREA);
-    return scratch;
+    if (r == 1)
+      image.copyTo(out);
+    else
+      cv::resize(image, out, cv::Size(std::max(1, image.cols / r), std::max(1, image.rows / r)), 0, 0,
+                 cv::INTER_AREA);
+    return out;
   };
   uint64_t seen = 0;
   while (true) {
@@ -175,17 +177,13 @@ void LiveView::encoder() {
     front_ = middle_.exchange(front_, std::memory_order_acq_rel) & kIndex;
     const Snapshot& s = slots_[static_cast<size_t>(front_)];
     Published out;
-    // Between its steps (a reduction, a JPEG: each at most about 150 us at 320x240) the encoder gives
-    // its core back: a tracker thread that is runnable but not woken (TBB's workers yield while they
-    // wait for work; a tick preempts) would otherwise wait out the encoder's whole slice, up to a
-    // 4 ms tick, even at SCHED_IDLE (perf sched, bench/RESULTS.md).
-    const cv::Mat& left = shown(s.left, reduced[0]);
+    // Between its steps (a reduction, the images: each tens of us at most) the encoder gives its core
+    // back: a tracker thread that is runnable but not woken (TBB's workers yield while they wait for
+    // work; a tick preempts) would otherwise wait out the encoder's whole slice, up to a 4 ms tick, even
+    // at SCHED_IDLE (perf sched, bench/RESULTS.md).
+    set_image(out, Side::kLeft, shown(s.left));
     sched_yield();
-    out.left = encode_jpeg(left, options_.jpeg_quality);
-    sched_yield();
-    const cv::Mat& right = shown(s.right, reduced[1]);
-    sched_yield();
-    out.right = encode_jpeg(right, options_.jpeg_quality);
+    set_image(out, Side::kRight, shown(s.right));
     sched_yield();
     {
       std::lock_guard lock(mutex_);
@@ -270,9 +268,8 @@ std::optional<std::string> LiveView::state_json(int64_t seq) {
   return published_.state(seq);
 }
 
-std::shared_ptr<const std::string> LiveView::jpeg(Side side, int64_t seq) {
-  std::lock_guard lock(mutex_);
-  return published_.jpeg(side, seq);
+std::shared_ptr<const std::string> LiveView::image(Side side, int64_t seq, ImageFormat format) {
+  return published_image(published_, mutex_, side, seq, format, options_.jpeg_quality);
 }
 
 std::optional<int64_t> LiveView::wait_newer(int64_t after, std::chrono::milliseconds timeout) {

@@ -8,8 +8,9 @@
 // one, a single atomic exchange. The slots' buffers are allocated and touched when the view starts, so a
 // copy never page-faults. A thread of its own at the lowest priority (SCHED_IDLE: it runs only on a core
 // no tracker thread wants, and yields at once to one that wakes) takes the newest middle slot when it is
-// free to, reduces images wider than max_image_width by 2, 4, ..., encodes the JPEGs and the state JSON
-// and publishes them to the server. A frame the encoder had no time for is overwritten by the next one:
+// free to, reduces images wider than max_image_width by 2, 4, ..., makes their BMPs and the state JSON
+// and publishes them to the server (a JPEG, for a page on another machine, is made by the server's
+// thread that is asked for it). A frame the encoder had no time for is overwritten by the next one:
 // dropped, never queued.
 #pragma once
 
@@ -43,7 +44,7 @@ struct ViewOptions {
   int jpeg_quality = 85;
   // The page's images at most this wide: a wider frame is reduced by 2, 4, ... (an area average, on the
   // encoder's thread; the page draws it at the frame's size, the windows in the frame's pixels). At
-  // 640x480 this cuts the encoder's work per image about 2.5x (bench/RESULTS.md, issue 16).
+  // 640x480 this cuts a JPEG's cost about 4x and a BMP's size 4x (bench/RESULTS.md, issue 16).
   int max_image_width = 320;
   // The encoder's thread at SCHED_IDLE (server.hpp); false: nice 19, for tests of the tap's rules (at
   // SCHED_IDLE test_view_http took 20-25 s instead of 9-10 s at load 12).
@@ -70,7 +71,7 @@ class LiveView final : public flow::FrameTap, public Backend {
   // Backend (the server's threads).
   std::string info_json() override;
   std::optional<std::string> state_json(int64_t seq) override;
-  std::shared_ptr<const std::string> jpeg(Side side, int64_t seq) override;
+  std::shared_ptr<const std::string> image(Side side, int64_t seq, ImageFormat format) override;
   std::optional<int64_t> wait_newer(int64_t after, std::chrono::milliseconds timeout) override;
 
   // What became of the frames: offered (every on_frame), taken (copied for the page), published

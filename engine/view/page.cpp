@@ -77,6 +77,12 @@ let info = null, shown = -1, playing = false, want = 0, busy = false;
 function loadImage(url) {
   return new Promise((ok, fail) => { const i = new Image(); i.onload = () => ok(i); i.onerror = fail; i.src = url; });
 }
+// Over loopback the images come uncompressed (BMP: nearly free for the tracker's machine to make); from
+// another machine as JPEG (a tenth of the bytes, encoded by the server when asked).
+const imageType = /^(127\.[0-9.]+|localhost|\[::1\])$/.test(location.hostname) ? "bmp" : "jpg";
+function loadCameras(k) {
+  return Promise.all(["left", "right"].map((side) => loadImage(`/api/${side}.${imageType}?frame=${k}`)));
+}
 
 function box(ctx, r, colour, width, dash) {
   if (!r) return;
@@ -198,7 +204,7 @@ async function show(key) {
   const s = await r.json();
   const k = info.mode === "live" ? s.seq : s.frame;
   if (info.mode === "live" && k === shown) return s;
-  const [l, rr] = await Promise.all([loadImage("/api/left.jpg?frame=" + k), loadImage("/api/right.jpg?frame=" + k)]);
+  const [l, rr] = await loadCameras(k);
   drawCamera($("left"), l, s, s.side === "left", s.side === "right", s.truth_boxes ? s.truth_boxes[0] : null);
   drawCamera($("right"), rr, s, s.side === "right", s.side === "left", s.truth_boxes ? s.truth_boxes[1] : null);
   panels(s);
@@ -242,7 +248,7 @@ async function training() {
     if (r.ok) {
       const s = await r.json(), t = s.training;
       if (s.seq !== shown) {
-        const [l, rr] = await Promise.all([loadImage("/api/left.jpg?frame=" + s.seq), loadImage("/api/right.jpg?frame=" + s.seq)]);
+        const [l, rr] = await loadCameras(s.seq);
         for (const [c, img, b] of [[$("left"), l, s.left_box], [$("right"), rr, s.right_box]]) {
           drawCamera(c, img, { face_box: b }, !!b, false, null);
         }

@@ -45,7 +45,7 @@ class ProbeSquare final : public Backend {
   // Backend: the square's page and its two calls; the view's own endpoints answer "none" (404).
   std::string info_json() override;
   std::optional<std::string> state_json(int64_t) override { return std::nullopt; }
-  std::shared_ptr<const std::string> jpeg(Side, int64_t) override { return nullptr; }
+  std::shared_ptr<const std::string> image(Side, int64_t, ImageFormat) override { return nullptr; }
   std::optional<int64_t> wait_newer(int64_t, std::chrono::milliseconds) override { return std::nullopt; }
   std::string_view page() override;
   std::optional<std::string> probe_wait(int64_t after, std::chrono::milliseconds timeout) override;

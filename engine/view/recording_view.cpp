@@ -76,10 +76,10 @@ std::string RecordingView::info_json() {
   return info_;
 }
 
-RecordingView::Encoded RecordingView::encoded(int64_t frame) {
+RecordingView::Shown RecordingView::shown(int64_t frame) {
   std::lock_guard lock(mutex_);
   if (auto it = cache_.find(frame); it != cache_.end()) return it->second;
-  Encoded e;
+  Shown e;
   const std::string name = io::frame_file_name(frame, meta_.frame_format);
   for (const Side side : {Side::kLeft, Side::kRight}) {
     const auto file = options_.recording / (side == Side::kLeft ? "left" : "right") / name;
@@ -92,7 +92,7 @@ RecordingView::Encoded RecordingView::encoded(int64_t frame) {
       (side == Side::kLeft ? rig_->left : rig_->right)->process(raw, pyramid);
       shown = pyramid.level[0];
     }
-    (side == Side::kLeft ? e.left : e.right) = encode_jpeg(shown, options_.jpeg_quality);
+    (side == Side::kLeft ? e.left : e.right) = std::make_shared<const cv::Mat>(shown.clone());
   }
   cache_[frame] = e;
   order_.push_back(frame);
@@ -103,10 +103,11 @@ RecordingView::Encoded RecordingView::encoded(int64_t frame) {
   return e;
 }
 
-std::shared_ptr<const std::string> RecordingView::jpeg(Side side, int64_t frame) {
+std::shared_ptr<const std::string> RecordingView::image(Side side, int64_t frame, ImageFormat format) {
   if (frame < 0 || frame >= meta_.frame_count) return nullptr;
-  const Encoded e = encoded(frame);
-  return side == Side::kLeft ? e.left : e.right;
+  const Shown e = shown(frame);
+  const auto& image = side == Side::kLeft ? e.left : e.right;
+  return image ? encode_image(*image, format, options_.jpeg_quality) : nullptr;
 }
 
 std::optional<std::string> RecordingView::state_json(int64_t frame) {

@@ -43,14 +43,14 @@ class RecordingView final : public Backend {
 
   std::string info_json() override;
   std::optional<std::string> state_json(int64_t frame) override;
-  std::shared_ptr<const std::string> jpeg(Side side, int64_t frame) override;
+  std::shared_ptr<const std::string> image(Side side, int64_t frame, ImageFormat format) override;
   std::optional<int64_t> wait_newer(int64_t, std::chrono::milliseconds) override { return std::nullopt; }
 
  private:
-  struct Encoded {
-    std::shared_ptr<const std::string> left, right;
+  struct Shown {  // a frame's images after the front end (empty where a file is missing or malformed)
+    std::shared_ptr<const cv::Mat> left, right;
   };
-  Encoded encoded(int64_t frame);
+  Shown shown(int64_t frame);
 
   RecordingViewOptions options_;
   io::RecordingMeta meta_;
@@ -60,7 +60,7 @@ class RecordingView final : public Backend {
   std::optional<eval::Truth> truth_;
 
   std::mutex mutex_;  // the front ends' scratch and the cache
-  std::map<int64_t, Encoded> cache_;
+  std::map<int64_t, Shown> cache_;
   std::list<int64_t> order_;  // oldest first
 };
 

@@ -32,6 +32,17 @@ std::shared_ptr<const std::string> encode_jpeg(const cv::Mat& image, int quality
   return std::make_shared<const std::string>(bytes.begin(), bytes.end());
 }
 
+std::shared_ptr<const std::string> encode_bmp(const cv::Mat& image) {
+  if (image.empty()) return nullptr;
+  std::vector<uchar> bytes;
+  if (!cv::imencode(".bmp", image, bytes)) return nullptr;
+  return std::make_shared<const std::string>(bytes.begin(), bytes.end());
+}
+
+std::shared_ptr<const std::string> encode_image(const cv::Mat& image, ImageFormat format, int quality) {
+  return format == ImageFormat::kBmp ? encode_bmp(image) : encode_jpeg(image, quality);
+}
+
 std::string json_string(const std::string& s) {
   std::string out = "\"";
   for (const char c : s) {

@@ -4,12 +4,14 @@
 // the predicted search window while tracking).
 #pragma once
 
+#include <cstdint>
 #include <memory>
 #include <optional>
 #include <string>
 
 #include <opencv2/core.hpp>
 
+#include "engine/view/server.hpp"
 #include "track/rig.hpp"
 #include "track/tracker.hpp"
 
@@ -54,5 +56,9 @@ std::string json_string(const std::string& s);  // quoted, escaped
 
 // An 8-bit image as JPEG bytes (null when it cannot be encoded, or is empty).
 std::shared_ptr<const std::string> encode_jpeg(const cv::Mat& image, int quality);
+// An 8-bit image as BMP bytes (null when it cannot be encoded, or is empty).
+std::shared_ptr<const std::string> encode_bmp(const cv::Mat& image);
+// `image` in `format` (quality: the JPEG's).
+std::shared_ptr<const std::string> encode_image(const cv::Mat& image, ImageFormat format, int quality);
 
 }  // namespace headtrack::engine::view

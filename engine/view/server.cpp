@@ -183,17 +183,18 @@ void Server::routes() {
     }
     res.set_content(*s, "application/json");
   });
-  http_->Get(R"(/api/(left|right)\.jpg)", [this](const httplib::Request& req, httplib::Response& res) {
+  http_->Get(R"(/api/(left|right)\.(bmp|jpg))", [this](const httplib::Request& req, httplib::Response& res) {
     no_cache(res);
     const Side side = req.matches[1] == "left" ? Side::kLeft : Side::kRight;
+    const ImageFormat format = req.matches[2] == "bmp" ? ImageFormat::kBmp : ImageFormat::kJpeg;
     const int64_t f = frame_param(req);
-    auto jpeg = f < -1 ? nullptr : backend_.jpeg(side, f);
-    if (!jpeg) {
+    auto bytes = f < -1 ? nullptr : backend_.image(side, f, format);
+    if (!bytes) {
       res.status = f < -1 ? 400 : 404;
       res.set_content("no such image\n", "text/plain");
       return;
     }
-    res.set_content(*jpeg, "image/jpeg");
+    res.set_content(*bytes, format == ImageFormat::kBmp ? "image/bmp" : "image/jpeg");
   });
   http_->Get(R"(/stream/(left|right)\.mjpg)", [this](const httplib::Request& req, httplib::Response& res) {
     const Side side = req.matches[1] == "left" ? Side::kLeft : Side::kRight;
@@ -217,7 +218,7 @@ void Server::routes() {
             const auto seq = backend_.wait_newer(last, std::chrono::milliseconds(200));
             if (!seq || *seq == last) continue;
             last = *seq;
-            auto jpeg = backend_.jpeg(side, -1);
+            auto jpeg = backend_.image(side, -1, ImageFormat::kJpeg);
             if (!jpeg) continue;
             const std::string head = fmt::format(
                 "--frame\r\nContent-Type: image/jpeg\r\nContent-Length: {}\r\n\r\n", jpeg->size());

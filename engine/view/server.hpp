@@ -6,8 +6,10 @@
 //   GET /                       the page (HTML, its script and style inline)
 //   GET /api/info               what does not change: the mode (live/review), image size, rig, thresholds
 //   GET /api/state[?frame=N]    one frame's state (live: the newest; review: frame N)
-//   GET /api/left.jpg[?frame=N] that frame's image (live: N is the state's "seq", the newest if gone)
-//   GET /api/right.jpg[?frame=N]
+//   GET /api/left.bmp[?frame=N] that frame's image (live: N is the state's "seq", the newest if gone),
+//   GET /api/right.bmp[?frame=N] uncompressed: what the page loads when it is opened over loopback
+//   GET /api/left.jpg[?frame=N] the same as JPEG: what the page loads from another machine (encoded on
+//   GET /api/right.jpg[?frame=N] the server's thread when asked)
 //   GET /stream/left.mjpg       live: the images as they come, multipart/x-mixed-replace (MJPEG)
 //   GET /stream/right.mjpg
 //   GET /api/probe[?after=N]    the latency probe's square (probe_square.hpp): its flip and colour, once
@@ -15,7 +17,8 @@
 //   POST /api/probe/shown?flip=N  the probe's page drew flip N
 //
 // The server's threads (its accepting thread and its pool) run at nice 19, so the page never takes a
-// core from the tracker; the live view's encoder, which does the view's real work, at SCHED_IDLE.
+// core from the tracker; the live view's encoder, which does the view's real work while nobody watches
+// from another machine, at SCHED_IDLE.
 #pragma once
 
 #include <atomic>
@@ -43,14 +46,20 @@ struct Address {
 // "8080", "127.0.0.1:8080", "0.0.0.0:8080", "localhost:0"; std::invalid_argument saying what is wrong.
 Address parse_address(const std::string& text);
 
+// How the server sends a camera image: BMP (8-bit with a grey palette, uncompressed: about 9 us at
+// 320x240 against 165 us for the JPEG, so the live view's encoder takes almost nothing from a busy
+// core; 77 KB a frame, what the page asks for over loopback) or JPEG (what it asks for from another
+// machine, and the MJPEG stream's parts).
+enum class ImageFormat : uint8_t { kBmp, kJpeg };
+
 class Backend {
  public:
   virtual ~Backend() = default;
   virtual std::string info_json() = 0;
   // A frame's state (frame < 0: the newest); empty when there is none (yet, or out of range).
   virtual std::optional<std::string> state_json(int64_t frame) = 0;
-  // A frame's JPEG (frame < 0: the newest); null when there is none.
-  virtual std::shared_ptr<const std::string> jpeg(Side side, int64_t frame) = 0;
+  // A frame's camera image as BMP or JPEG bytes (frame < 0: the newest); null when there is none.
+  virtual std::shared_ptr<const std::string> image(Side side, int64_t frame, ImageFormat format) = 0;
   // Live: waits up to `timeout` for a frame newer than `after` and returns the newest's number (or
   // `after` when none came); a backend without a live stream returns nullopt (streams are refused).
   virtual std::optional<int64_t> wait_newer(int64_t after, std::chrono::milliseconds timeout) = 0;

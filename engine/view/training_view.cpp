@@ -105,17 +105,18 @@ void TrainingView::encoder() {
     Published out;
     out.seq = seq;
     if (images) {
-      out.left = encode_jpeg(left, options_.jpeg_quality);
-      out.right = encode_jpeg(right, options_.jpeg_quality);
+      set_image(out, Side::kLeft, left.clone());
+      set_image(out, Side::kRight, right.clone());
     }
     out.state = state_of(state, seq);
     std::lock_guard lock(mutex_);
     if (images) {
-      last_left_ = out.left;
-      last_right_ = out.right;
+      last_images_ = out;
     } else {
-      out.left = last_left_;
-      out.right = last_right_;
+      out.left = last_images_.left;
+      out.right = last_images_.right;
+      out.left_bmp = last_images_.left_bmp;
+      out.right_bmp = last_images_.right_bmp;
     }
     ++published_count_;
     ++handled_;
@@ -139,9 +140,8 @@ std::optional<std::string> TrainingView::state_json(int64_t seq) {
   return published_.state(seq);
 }
 
-std::shared_ptr<const std::string> TrainingView::jpeg(Side side, int64_t seq) {
-  std::lock_guard lock(mutex_);
-  return published_.jpeg(side, seq);
+std::shared_ptr<const std::string> TrainingView::image(Side side, int64_t seq, ImageFormat format) {
+  return published_image(published_, mutex_, side, seq, format, options_.jpeg_quality);
 }
 
 std::optional<int64_t> TrainingView::wait_newer(int64_t after, std::chrono::milliseconds timeout) {

@@ -64,7 +64,7 @@ class TrainingView final : public Backend {
 
   std::string info_json() override { return info_; }
   std::optional<std::string> state_json(int64_t seq) override;
-  std::shared_ptr<const std::string> jpeg(Side side, int64_t seq) override;
+  std::shared_ptr<const std::string> image(Side side, int64_t seq, ImageFormat format) override;
   std::optional<int64_t> wait_newer(int64_t after, std::chrono::milliseconds timeout) override;
 
  private:
@@ -86,7 +86,7 @@ class TrainingView final : public Backend {
   int64_t handled_ = 0;    // of those, published or replaced by a newer one
   PublishedFrames published_;
   int64_t published_count_ = 0;
-  std::shared_ptr<const std::string> last_left_, last_right_;
+  Published last_images_;  // the last images published (their seq and state unused)
 
   std::thread encoder_thread_;
   std::unique_ptr<Server> server_;

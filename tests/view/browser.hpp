@@ -23,16 +23,19 @@ inline std::optional<std::string> chromium() {
   return std::nullopt;
 }
 
-// The page at `url` as a 1320x760 screenshot in `file` (`profile`: the browser's own folder).
+// The page at `url` as a 1320x760 screenshot in `file` (`profile`: the browser's own folder; `flags`:
+// more of chromium's, quoted for the shell).
 inline cv::Mat screenshot(const std::string& chrome, const std::string& url,
-                          const std::filesystem::path& file, const std::filesystem::path& profile) {
+                          const std::filesystem::path& file, const std::filesystem::path& profile,
+                          const std::string& flags = "") {
   std::filesystem::remove(file);
   const auto q = [](const std::filesystem::path& p) { return "'" + p.string() + "'"; };
-  const auto r = run_command("timeout 180 " + chrome +
-                             " --headless --no-sandbox --disable-gpu --hide-scrollbars "
-                             "--force-device-scale-factor=1 --window-size=1320,760 "
-                             "--virtual-time-budget=4000 --user-data-dir=" +
-                             q(profile) + " --screenshot=" + q(file) + " '" + url + "'");
+  const auto r =
+      run_command("timeout 180 " + chrome +
+                  " --headless --no-sandbox --disable-gpu --hide-scrollbars "
+                  "--force-device-scale-factor=1 --window-size=1320,760 "
+                  "--virtual-time-budget=4000 " +
+                  flags + " --user-data-dir=" + q(profile) + " --screenshot=" + q(file) + " '" + url + "'");
   EXPECT_TRUE(std::filesystem::exists(file)) << r.output;
   return cv::imread(file.string(), cv::IMREAD_COLOR);
 }

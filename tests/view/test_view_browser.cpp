@@ -228,6 +228,13 @@ TEST(ViewBrowser, TrackViewAndTheRecordingViewDrawTheFaceWhereThePosesSay) {
     // The truth's window (magenta) is drawn too, near the face.
     const cv::Rect tracked = camera_area(shot, all[static_cast<size_t>(frame)].side);
     EXPECT_GT(pixels_of(shot, {255, 0, 255}, tracked).area(), 0) << "the truth's window";
+    // The page opened by a name that is not loopback's (as from another machine; the name mapped to
+    // 127.0.0.1 inside the browser) loads JPEGs instead of BMPs: the same page.
+    const cv::Mat remote = screenshot(
+        *chrome, "http://headtrack-view.test:" + std::to_string(port) + "/#" + std::to_string(frame),
+        out_dir / "view-review-jpeg.png", root / "chrome-remote",
+        "'--host-resolver-rules=MAP headtrack-view.test 127.0.0.1'");
+    check_page(remote, root / "test", frame, all[static_cast<size_t>(frame)]);
     EXPECT_EQ(view.stop(), 130) << view.output();
   }
   // Refusals name what is wrong.

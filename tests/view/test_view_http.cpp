@@ -181,6 +181,8 @@ TEST(ViewServer, ServesThePageInfoStateAndImages) {
   EXPECT_EQ(status, 404);
   get(view.port(), "/api/left.jpg", &status);
   EXPECT_EQ(status, 404);
+  get(view.port(), "/api/left.bmp", &status);
+  EXPECT_EQ(status, 404);
 
   Frames f(scene().image);
   view.on_frame(f.frame(7), false);
@@ -203,6 +205,16 @@ TEST(ViewServer, ServesThePageInfoStateAndImages) {
     const cv::Mat img = cv::imdecode(std::vector<uchar>(jpeg.begin(), jpeg.end()), cv::IMREAD_GRAYSCALE);
     const cv::Mat& want = side == Side::kLeft ? f.w.left.level[0] : f.w.right.level[0];
     EXPECT_LT(mean_abs_diff(img, want), 3.0) << "the image served is the frame's (JPEG)";
+    // The BMP (what the page loads over loopback) is the frame itself, pixel for pixel.
+    const std::string bmp =
+        get(view.port(), side == Side::kLeft ? "/api/left.bmp" : "/api/right.bmp", &status);
+    EXPECT_EQ(status, 200);
+    ASSERT_GT(bmp.size(), 2U);
+    EXPECT_EQ(bmp.substr(0, 2), "BM");
+    const cv::Mat exact = cv::imdecode(std::vector<uchar>(bmp.begin(), bmp.end()), cv::IMREAD_UNCHANGED);
+    ASSERT_EQ(exact.type(), CV_8UC1) << "an 8-bit grey BMP";
+    ASSERT_EQ(exact.size(), want.size());
+    EXPECT_EQ(cv::norm(exact, want, cv::NORM_INF), 0) << "the image served is the frame's (BMP)";
   }
   view.on_end();
   EXPECT_NE(get(view.port(), "/api/state").find("\"finished\":true"), std::string::npos);
@@ -299,6 +311,10 @@ TEST(ViewTap, ServesAFrameWiderThanThePageReducedAndDrawsItAtTheFramesSize) {
     cv::resize(side == Side::kLeft ? f.w.left.level[0] : f.w.right.level[0], want, img.size(), 0, 0,
                cv::INTER_AREA);
     EXPECT_LT(mean_abs_diff(img, want), 3.0) << "the reduced image is the frame's (JPEG)";
+    const std::string bmp = get(view.port(), side == Side::kLeft ? "/api/left.bmp" : "/api/right.bmp");
+    const cv::Mat exact = cv::imdecode(std::vector<uchar>(bmp.begin(), bmp.end()), cv::IMREAD_UNCHANGED);
+    ASSERT_EQ(exact.size(), cv::Size(320, 240)) << to_string(side);
+    EXPECT_EQ(cv::norm(exact, want, cv::NORM_INF), 0) << "the reduced image is the frame's (BMP)";
   }
   // At its own size when allowed.
   ViewOptions o = options(1e9);
