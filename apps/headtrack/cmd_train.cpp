@@ -50,14 +50,22 @@ struct TrainArgs {
   std::string keep_recording, frame_format = "png", view;
 };
 
-// The largest frontal face of `left` by OpenCV's stock Haar cascade, its box narrowed to the thesis's
-// face proportions (the cascade's box is square; a face is taller); none when it finds no face.
+// The frontal face of `left` OpenCV's stock Haar cascade is surest of (the most neighbouring
+// detections merged into it; of as many, the largest), its box narrowed to the thesis's face proportions
+// (the cascade's box is square; a face is taller); none when it finds no face. Not the largest: on the
+// README's simulated training scene the cascade also fires on the background, on a box larger than the
+// face but with 8-9 neighbours where the face has 48-66.
 std::optional<track::Ellipse> find_face(const cv::Mat& left, cv::CascadeClassifier& cascade) {
   std::vector<cv::Rect> faces;
-  cascade.detectMultiScale(left, faces, 1.1, 3, 0, cv::Size(24, 24));
-  if (faces.empty()) return std::nullopt;
-  const cv::Rect f = *std::max_element(
-      faces.begin(), faces.end(), [](const cv::Rect& a, const cv::Rect& b) { return a.area() < b.area(); });
+  std::vector<int> neighbours;
+  cascade.detectMultiScale(left, faces, neighbours, 1.1, 3, 0, cv::Size(24, 24));
+  if (faces.empty() || neighbours.size() != faces.size()) return std::nullopt;
+  size_t best = 0;
+  for (size_t i = 1; i < faces.size(); ++i)
+    if (neighbours[i] > neighbours[best] ||
+        (neighbours[i] == neighbours[best] && faces[i].area() > faces[best].area()))
+      best = i;
+  const cv::Rect f = faces[best];
   const int w = std::max(8, f.width * 3 / 4), h = std::max(8, f.height * 5 / 4);
   return track::Ellipse{{f.x + f.width / 2, f.y + f.height / 2}, {w & ~1, h & ~1}};
 }

@@ -5,7 +5,9 @@
 
 #include <fstream>
 #include <map>
+#include <regex>
 #include <string>
+#include <utility>
 
 #include "io/frame_source.hpp"
 #include "io/recording.hpp"
@@ -122,6 +124,41 @@ TEST(TrainingBanks, BanksAndAddFromTheCommandLine) {
   EXPECT_EQ(p.extra_banks[1].frames, 128);
   EXPECT_EQ(p.training_frames, 256);
   EXPECT_TRUE(fs::exists(root / "p" / "u" / "bank2_right_tracker.png"));
+}
+
+// `train --auto-ellipse` places the training ellipse on the face OpenCV's cascade is surest of: on the
+// README's simulated training scene (a face about 40 px wide at 1.7 m before a Middlebury scene) the
+// cascade also fires on the background, on boxes up to twice the face's (venus: 110 px), and the
+// largest box (the rule before) was the background on 11 of 16 scenes tried. Four of those here: real
+// faces (the franck.mp4 video, two ORL subjects) before four backgrounds.
+TEST(AutoEllipse, FindsTheFaceNotALargerBackgroundDetection) {
+  const auto data = test::data_dir();
+  if (!data) HEADTRACK_MISSING() << test::data_dir_hint();
+  test::TempDir tmp;
+  const std::string h = q(test::headtrack_binary());
+  const std::pair<const char*, const char*> scenes[] = {
+      {"video", "cones"}, {"orl:20", "venus"}, {"video:300", "tsukuba"}, {"orl:5", "teddy"}};
+  int k = 0;
+  for (const auto& [target, background] : scenes) {
+    SCOPED_TRACE(std::string(target) + " before " + background);
+    const fs::path rec = tmp.path() / ("s" + std::to_string(k));
+    const fs::path profiles = tmp.path() / ("p" + std::to_string(k++));
+    auto r = test::run_command(h + " simulate --out " + q(rec) + " --target " + target + " --data " +
+                               q(*data) + " --trajectory training --background middlebury:" + background +
+                               " --frames 16 --seed 3");
+    ASSERT_EQ(r.status, 0) << r.output;
+    r = test::run_command(h + " train --input " + q(rec) + " --user u --profiles " + q(profiles) +
+                          " --auto-ellipse --frames 16");
+    ASSERT_EQ(r.status, 0) << r.output;
+    std::smatch m;
+    ASSERT_TRUE(
+        std::regex_search(r.output, m, std::regex(R"(auto ellipse \(left\): (\d+),(\d+),(\d+),(\d+))")))
+        << r.output;
+    const auto truth = track::parse_ellipse(sim::first_target_ellipse(rec));
+    EXPECT_NEAR(std::stoi(m[1]), truth.centre.x, 8) << r.output;
+    EXPECT_NEAR(std::stoi(m[2]), truth.centre.y, 8) << r.output;
+    EXPECT_NEAR(std::stoi(m[3]), truth.size.width, truth.size.width / 2) << r.output;
+  }
 }
 
 }  // namespace
