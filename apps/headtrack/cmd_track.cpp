@@ -55,7 +55,7 @@ struct TrackArgs {
   double predict_ms = -1;               // >= 0: send the position predicted this far ahead
   std::string predictor = "velocity";   // the motion model (prediction/pose_predictor.hpp)
   int max_users = 1;                    // users tracked at once (Tracker::set_max_users)
-  bool recognize_in_frame = false;      // live: recognition inside the frame (no deferral)
+  bool recognize_apart = false;         // live: recognition beside the frames (deferred)
 };
 
 // Ctrl-C or SIGTERM ends a live run cleanly (the poses file and the latency log are finished): the
@@ -186,7 +186,7 @@ void run_track(const TrackArgs& a) {
   d.graph.capture_priority = a.realtime;
   // The workers one below the threads that receive and read the frames, so those always get a core.
   d.graph.worker_priority = a.realtime > 0 ? std::max(1, a.realtime - 1) : 0;
-  d.graph.defer_recognition = !a.recognize_in_frame;
+  d.graph.defer_recognition = a.recognize_apart;
   d.max_frames = a.frames;
   std::shared_ptr<engine::view::LiveView> page;  // --view: the live page, a tap on the session
   if (!a.view.empty()) d.tap = engine::view::live_view_tap({view_address(a.view)}, &page);
@@ -424,11 +424,11 @@ void add_track_command(CLI::App& app) {
       ->needs(predict);
   auto* serial = cmd->add_flag("--serial", a->serial,
                                "Run every stage one after the other on one thread instead of the flow graph");
-  cmd->add_flag("--recognize-in-frame", a->recognize_in_frame,
-                "Live cameras: recognize inside the frame that needs it, as a recording does (the frames "
-                "behind it wait). Default: the frame goes out at once, not located, its recognition runs "
-                "beside the next frames (out not located, mode pending), and the first frame after it "
-                "adopts the lock and is tracked (one track; recordings never defer)");
+  cmd->add_flag("--recognize-apart", a->recognize_apart,
+                "Live cameras, one user: a frame that needs recognition goes out at once, not located, its "
+                "recognition runs beside the next frames (out not located, mode pending), and the first "
+                "frame after it adopts the lock and is tracked. Default: recognize inside the frame that "
+                "needs it, as a recording does (the frames behind it wait)");
   cmd->add_option("--threads", a->threads, "Worker threads of the flow graph (default: every core)")
       ->check(CLI::Range(1, 1024))
       ->excludes(serial);

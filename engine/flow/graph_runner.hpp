@@ -45,8 +45,10 @@ struct GraphOptions {
   // recognition goes out at once, not located, its recognition runs on a thread of its own beside the
   // frames behind it (which go out pending), and the first frame after it adopts the lock. false: the
   // tracker recognizes inside the frame, as in replay (the frames behind it wait in the graph).
-  // Replay never defers.
-  bool defer_recognition = true;
+  // Replay never defers. Off by default (`track --recognize-apart`): under ASan, where a recognition
+  // takes about 4x longer, test_live_track's 500 fps run with regions of interest lost the face over
+  // and over with it (37 recognitions in 599 frames, no region held long enough to move).
+  bool defer_recognition = false;
 };
 
 struct GraphStats : RunStats {

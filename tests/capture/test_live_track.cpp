@@ -179,6 +179,7 @@ class LiveTrack : public ::testing::Test {
   }
 
   struct LiveRun {
+    bool apart = false;  // run with --recognize-apart
     std::string output;
     LiveReport report;
     std::vector<engine::output::HeadtrackPacket> packets;
@@ -205,6 +206,7 @@ class LiveTrack : public ::testing::Test {
         opentrack.endpoint() + " --udp-headtrack " + headtrack.endpoint() + " --latency-log " + q(log) +
         " --camera-clock realtime " + extra + " 2>&1");
     out.output = r.output;
+    out.apart = extra.find("--recognize-apart") != std::string::npos;
     EXPECT_EQ(r.status, 0) << r.output;
     std::this_thread::sleep_for(std::chrono::milliseconds(200));  // the last datagrams
     for (const auto& bytes : headtrack.finish())
@@ -256,10 +258,15 @@ class LiveTrack : public ::testing::Test {
       pending_rows += rec.mode == engine::Mode::pending;
     }
     EXPECT_EQ(dropped_rows, rep.dropped_at_head);
-    // Live, recognition runs beside the frames (the default): the first frame at least started one, and
-    // the frames out while one ran are the log's pending rows.
-    EXPECT_GE(rep.recognitions, 1) << run.output;
-    EXPECT_EQ(rep.pending, pending_rows) << run.output;
+    // With --recognize-apart, recognition runs beside the frames: the first frame at least started one,
+    // and the frames out while one ran are the log's pending rows; without it, none is pending.
+    if (run.apart) {
+      EXPECT_GE(rep.recognitions, 1) << run.output;
+      EXPECT_EQ(rep.pending, pending_rows) << run.output;
+    } else {
+      EXPECT_EQ(rep.recognitions, -1) << "no recognition apart without the flag\n" << run.output;
+      EXPECT_EQ(pending_rows, 0) << run.output;
+    }
 
     Errors e;
     int64_t last_id = -1;
@@ -310,7 +317,8 @@ TEST_F(LiveTrack, TracksServedCamerasAgainstTruthWithAndWithoutRegionsOfInterest
   }
   ASSERT_GT(reference.mm.size(), 20u) << replay.output;
 
-  const LiveRun full = track_live("full", "");
+  // The full frame with recognition beside the frames (--recognize-apart), the regions without.
+  const LiveRun full = track_live("full", "--recognize-apart");
   const Errors full_e = check_run(full);
   EXPECT_EQ(full.report.region_changes, 0);
   EXPECT_EQ(full.report.windowed_pairs, 0);

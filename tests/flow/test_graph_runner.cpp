@@ -547,6 +547,7 @@ TEST_F(GraphRunner, LiveRecognitionRunsBesideTheFramesBehindIt) {
   o.run_mode = RunMode::live;
   o.tokens = 4;
   o.threads = 2;
+  o.defer_recognition = true;  // track --recognize-apart
   const Run live = run("static", o, &camera, &extra,
                        [&](track::Tracker& t) { t.set_recognizer(std::make_unique<LentRecognizer>(held)); });
   log.close();
@@ -588,7 +589,7 @@ TEST_F(GraphRunner, LiveRecognitionRunsBesideTheFramesBehindIt) {
   for (size_t i = 1; i < live.poses.size(); ++i)
     EXPECT_LT(live.poses[i - 1].frame_id, live.poses[i].frame_id);
 
-  // The same camera with --recognize-in-frame's option: nothing pending, the tracker's own recognizer.
+  // The same camera without --recognize-apart's option: nothing pending, the tracker's own recognizer.
   frames.rewind();
   LoopCamera short_camera(
       frames, std::chrono::microseconds(1000), [] { return true; }, 30);
