@@ -534,6 +534,47 @@ void bm_view_tap(benchmark::State& state) {
   view.flush();
 }
 
+// The encoder thread's whole work for one frame taken, on the tracker's rings full (a second of 1000 fps
+// frames, every stage stamped, every pose valid): the tracker's on_frame of a frame due, then the wait
+// until the encoder published it (the reduction, the BMPs, the state JSON with its trail and latency
+// percentiles). The frame's width is the argument.
+void bm_view_publish(benchmark::State& state) {
+  engine::view::ViewOptions vo;
+  vo.address.port = 0;
+  vo.display_fps = 1e9;  // every frame due
+  const int width = static_cast<int>(state.range(0)), height = width * 3 / 4;
+  engine::view::SceneInfo scene;
+  scene.image = {width, height};
+  engine::view::LiveView view(vo, scene);
+  engine::flow::FrameWork w;
+  w.left.level[0] = cv::Mat(height, width, CV_8U, cv::Scalar(100));
+  w.right.level[0] = cv::Mat(height, width, CV_8U, cv::Scalar(120));
+  w.pose.located = w.pose.valid = true;
+  w.pose.window = {40, 48};
+  w.pose.centre = {static_cast<float>(width) / 2, static_cast<float>(height) / 2};
+  int64_t id = 0;
+  const auto frame = [&] {
+    const int64_t t = engine::steady_now_ns();
+    w.pose.frame_id = w.info.frame_id = id;
+    w.info.left_timestamp_ns = id * 1'000'000;
+    w.pose.smoothed_mm = {static_cast<float>(id % 200), 0.F, 1500.F};
+    w.record.arrival_ns = t - 300'000;
+    for (size_t i = 0; i < engine::kStageCount; ++i) {
+      w.record.stamp_start(engine::stage_at(i), t - 300'000 + static_cast<int64_t>(i) * 20'000 + id % 7);
+      w.record.stamp_end(engine::stage_at(i), t - 290'000 + static_cast<int64_t>(i) * 20'000 + id % 13);
+    }
+    w.record.output_ns = t;
+    ++id;
+    view.on_frame(w, false);
+  };
+  for (int k = 0; k < engine::view::LiveView::kHistory; ++k) frame();
+  view.flush();
+  for (auto _ : state) {
+    frame();
+    view.flush();
+  }
+}
+
 // The encoding of one image for the page: BMP (what the encoder thread makes for every frame taken; the
 // page loads it over loopback) or JPEG (the page's quality: made by a server thread for a page on another
 // machine, and before issue 16's BMP by the encoder thread for every frame), on a frame of the tracking
@@ -839,6 +880,10 @@ int main(int argc, char** argv) {
   }
   benchmark::RegisterBenchmark("view_tap/on_frame/not_due", bm_view_tap)->Args({0, 320});
   benchmark::RegisterBenchmark("view_tap/on_frame/due", bm_view_tap)->Args({1, 320})->Args({1, 640});
+  benchmark::RegisterBenchmark("view_tap/publish", bm_view_publish)
+      ->Arg(320)
+      ->Arg(640)
+      ->Unit(benchmark::kMicrosecond);
   for (const auto& [name, format] : {std::pair{"view_tap/encode_bmp", engine::view::ImageFormat::kBmp},
                                      std::pair{"view_tap/encode_jpeg", engine::view::ImageFormat::kJpeg}})
     benchmark::RegisterBenchmark(name, bm_view_encode, format)

@@ -6,6 +6,7 @@
 #include <sched.h>
 #include <algorithm>
 #include <cmath>
+#include <iterator>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 #include <string_view>
@@ -20,14 +21,20 @@ namespace {
 constexpr int kIndex = 3;
 
 // p50 and p99 (nearest rank) of the values, which it sorts; (-1, -1) when empty.
+// The nearest-rank p50 and p99 of v (reordered): two selections, not a sort (up to kHistory values a
+// stage, every display period, on the encoder's thread).
 std::pair<double, double> p50_p99(std::vector<float>& v) {
   if (v.empty()) return {-1, -1};
-  std::sort(v.begin(), v.end());
-  const auto at = [&](double q) {
+  const auto rank = [&](double q) {
     const auto i = static_cast<size_t>(std::ceil(q * static_cast<double>(v.size()))) - 1;
-    return static_cast<double>(v[std::min(i, v.size() - 1)]);
+    return std::min(i, v.size() - 1);
   };
-  return {at(0.50), at(0.99)};
+  const size_t i50 = rank(0.50), i99 = rank(0.99);
+  std::nth_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(i50), v.end());
+  const double p50 = v[i50];
+  std::nth_element(v.begin() + static_cast<std::ptrdiff_t>(i50), v.begin() + static_cast<std::ptrdiff_t>(i99),
+                   v.end());
+  return {p50, static_cast<double>(v[i99])};
 }
 
 // A state JSON ends with "finished":false}; the run's end turns it to true.
@@ -202,18 +209,33 @@ std::string LiveView::state_of(const Snapshot& s, int64_t seq) const {
   const Windows w =
       windows_of(s.pose, s.has_previous ? &s.previous : nullptr, s.has_before ? &s.before : nullptr);
   const int64_t since = s.t_ns - static_cast<int64_t>(options_.history_s * 1e9);
-  // The trail: positions of the last seconds, oldest first.
+  // The trail: positions of the last seconds, oldest first, at most kTrailPoints of them (every k-th
+  // and the newest: the page draws a line, and a second of 1000 fps frames as text cost 0.4 ms here).
+  const auto trail_at = [&](int k) -> const TrailPoint& {
+    return s.trail.items[static_cast<size_t>((s.trail.head - s.trail.size + k + kHistory) % kHistory)];
+  };
+  int first = s.trail.size;
+  for (int k = 0; k < s.trail.size; ++k)
+    if (trail_at(k).t_ns >= since) {
+      first = k;
+      break;
+    }
+  const int in_window = s.trail.size - first;
+  const int step = std::max(1, (in_window + kTrailPoints - 1) / kTrailPoints);
   std::string trail;
-  for (int k = 0; k < s.trail.size; ++k) {
-    const auto& t =
-        s.trail.items[static_cast<size_t>((s.trail.head - s.trail.size + k + kHistory) % kHistory)];
-    if (t.t_ns < since) continue;
-    trail += fmt::format("{}[{:.1f},{:.1f},{:.1f}]", trail.empty() ? "" : ",", t.x, t.y, t.z);
+  trail.reserve(static_cast<size_t>(std::min(in_window, kTrailPoints + 1)) * 24);
+  for (int k = first; k < s.trail.size; ++k) {
+    if ((k - first) % step != 0 && k != s.trail.size - 1) continue;
+    const TrailPoint& t = trail_at(k);
+    fmt::format_to(std::back_inserter(trail), "{}[{:.1f},{:.1f},{:.1f}]", trail.empty() ? "" : ",", t.x, t.y,
+                   t.z);
   }
   // Latency percentiles per stage and end to end over the same seconds; the frame rate out and the
-  // cameras' rate (from their timestamps).
-  std::vector<std::vector<float>> per_stage(kStageCount);
-  std::vector<float> e2e;
+  // cameras' rate (from their timestamps). The buffers are the encoder's, kept between frames.
+  auto& per_stage = stage_scratch_;
+  auto& e2e = e2e_scratch_;
+  for (auto& v : per_stage) v.clear();
+  e2e.clear();
   int64_t first_t = 0, last_t = 0, first_cam = 0, last_cam = 0, n = 0;
   for (int k = 0; k < s.latency.size; ++k) {
     const auto& l =

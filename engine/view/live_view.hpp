@@ -83,7 +83,8 @@ class LiveView final : public flow::FrameTap, public Backend {
   // Waits until every frame taken so far is published or overwritten (tests, and the end of a run).
   void flush();
 
-  static constexpr int kHistory = 1024;  // frames in the rings
+  static constexpr int kHistory = 1024;     // frames in the rings
+  static constexpr int kTrailPoints = 150;  // positions in a state's trail at most
 
  private:
   struct TrailPoint {
@@ -156,6 +157,10 @@ class LiveView final : public flow::FrameTap, public Backend {
   PublishedFrames published_;  // the last few, so a page's state and its images match
   int64_t published_count_ = 0;
   std::atomic<int64_t> overwritten_{0};  // taken, then replaced in the middle slot before the encoder
+
+  // The encoder's scratch for state_of (its thread only).
+  mutable std::array<std::vector<float>, kStageCount> stage_scratch_;
+  mutable std::vector<float> e2e_scratch_;
 
   std::thread encoder_thread_;
   std::unique_ptr<Server> server_;
