@@ -509,6 +509,17 @@ void bm_pipeline(benchmark::State& state, Case c) {
   state.SetItemsProcessed(frames_done);
 }
 
+// A frame for the view's benchmarks: two flat images of width x height, a located face in the middle.
+engine::flow::FrameWork view_bench_frame(int width, int height) {
+  engine::flow::FrameWork w;
+  w.left.level[0] = cv::Mat(height, width, CV_8U, cv::Scalar(100));
+  w.right.level[0] = cv::Mat(height, width, CV_8U, cv::Scalar(120));
+  w.pose.located = w.pose.valid = true;
+  w.pose.window = {40, 48};
+  w.pose.centre = {static_cast<float>(width) / 2, static_cast<float>(height) / 2};
+  return w;
+}
+
 // The live view's cost on the tracker's thread: one on_frame call, with a frame not due (the counters and
 // rings only) or due every call (the images copied, at 640x480 reduced, into the triple buffer, the
 // encoder woken); the frame's width is the second argument.
@@ -520,12 +531,7 @@ void bm_view_tap(benchmark::State& state) {
   engine::view::SceneInfo scene;
   scene.image = {width, height};
   engine::view::LiveView view(vo, scene);
-  engine::flow::FrameWork w;
-  w.left.level[0] = cv::Mat(height, width, CV_8U, cv::Scalar(100));
-  w.right.level[0] = cv::Mat(height, width, CV_8U, cv::Scalar(120));
-  w.pose.located = w.pose.valid = true;
-  w.pose.window = {40, 48};
-  w.pose.centre = {static_cast<float>(width) / 2, static_cast<float>(height) / 2};
+  engine::flow::FrameWork w = view_bench_frame(width, height);
   int64_t id = 0;
   for (auto _ : state) {
     w.pose.frame_id = w.info.frame_id = id++;
@@ -546,12 +552,7 @@ void bm_view_publish(benchmark::State& state) {
   engine::view::SceneInfo scene;
   scene.image = {width, height};
   engine::view::LiveView view(vo, scene);
-  engine::flow::FrameWork w;
-  w.left.level[0] = cv::Mat(height, width, CV_8U, cv::Scalar(100));
-  w.right.level[0] = cv::Mat(height, width, CV_8U, cv::Scalar(120));
-  w.pose.located = w.pose.valid = true;
-  w.pose.window = {40, 48};
-  w.pose.centre = {static_cast<float>(width) / 2, static_cast<float>(height) / 2};
+  engine::flow::FrameWork w = view_bench_frame(width, height);
   int64_t id = 0;
   const auto frame = [&] {
     const int64_t t = engine::steady_now_ns();
