@@ -27,6 +27,7 @@
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 #include <optional>
+#include <random>
 #include <sstream>
 #include <stdexcept>
 #include <string>
@@ -351,6 +352,9 @@ struct Case {
   bool full_frame = false;
   // > 0: the two-user material (UsersMaterial, tracking mode), this many tracked at once (--max-users).
   int users = 0;
+  // The tracking recording played this many times in a row in one session (its trajectory is a closed
+  // loop: the last frame leads into the first): passes as long as several display periods of the view.
+  int loops = 1;
 };
 
 // A camera at `fps` over a recording in memory: frame k is due at start + k / fps (start: the first
@@ -396,103 +400,145 @@ double percentile_us(const std::vector<int64_t>& sorted, double p) {
   return static_cast<double>(sorted[i]) / 1e3;
 }
 
-void bm_pipeline(benchmark::State& state, Case c) {
+// One pass over the case's recording with a fresh session (tracker, graph, view when the case has one):
+// the recording's last frame does not continue into its first.
+struct Pass {
+  std::vector<int64_t> latency;        // arrival -> output (ns) of each measured frame
+  std::vector<int64_t> track_latency;  // the same, frames in TRACK (several users: every track locked)
+  int64_t frames = 0;                  // frames counted for the throughput, over `seconds`
+  double seconds = 0;
+  int64_t warmup = 0, lost = 0, tracked = 0;
+};
+
+struct Sample {
+  int64_t latency_ns, output_ns;
+  bool track;
+};
+
+struct CaseInputs {
+  Material* m = nullptr;
   UsersMaterial* um = nullptr;
+  engine::flow::MemorySource* frames = nullptr;
+  std::vector<const track::Profile*> users;
+  track::TrackerConfig config;
+};
+
+// The material of a case; false (and the state skipped) when it needs shared data that is missing.
+bool case_inputs(benchmark::State& state, const Case& c, CaseInputs& in) {
   if (c.users > 0) {
-    um = users_material();
-    if (um == nullptr) {
+    in.um = users_material();
+    if (in.um == nullptr) {
       state.SkipWithError("several users need the shared data's ORL faces (HEADTRACK_DATA)");
-      return;
+      return false;
+    }
+    for (const track::Profile& p : in.um->profiles) in.users.push_back(&p);
+  }
+  in.m = &material(c.width);
+  if (c.mode == Mode::recognition) in.config.recognition_threshold = 0.0;
+  in.config.window_front_end = !c.full_frame;
+  in.frames = in.um != nullptr           ? in.um->frames.get()
+              : c.mode == Mode::tracking ? in.m->tracking.get()
+                                         : in.m->frames.get();
+  if (c.loops > 1 && in.um == nullptr && c.mode == Mode::tracking) {
+    static std::map<std::pair<int, int>, std::unique_ptr<engine::flow::MemorySource>> looped;
+    auto& l = looped[{c.width, c.loops}];
+    if (!l) {
+      in.frames->rewind();
+      l = std::make_unique<engine::flow::MemorySource>(*in.frames, -1, c.loops);
+      in.frames->rewind();
+    }
+    in.frames = l.get();
+  }
+  return true;
+}
+
+Pass run_pass(const Case& c, CaseInputs& in, std::vector<Sample>& samples) {
+  engine::flow::MemorySource& frames = *in.frames;
+  frames.rewind();
+  std::optional<PacedSource> paced;
+  if (c.pace_fps > 0) paced.emplace(frames, c.pace_fps);
+  io::FrameSource& src = paced ? static_cast<io::FrameSource&>(*paced) : frames;
+  // A paced source is a camera (no frame count): the graph runs in live mode, a frame that finds no free
+  // token is dropped at the head, and the reading thread sleeps in read() between frames.
+  engine::flow::SessionDescription d;
+  d.tracker = in.config;
+  d.serial = c.runner == Runner::serial;
+  d.graph.tokens = c.tokens;
+  if (c.view) {
+    engine::view::ViewOptions vo;
+    vo.address.port = 0;  // a free port on 127.0.0.1
+    d.tap = engine::view::live_view_tap(vo, nullptr);
+  }
+  d.max_users = std::max(1, c.users);
+  std::optional<engine::flow::Session> session;
+  if (in.um != nullptr)
+    session.emplace(src, *in.um->rig, in.users, std::nullopt, d);
+  else
+    session.emplace(src, *in.m->rig, in.m->profile, std::nullopt, d);
+  samples.clear();
+  // In TRACK: every track (several users: all of them locked).
+  const engine::flow::SessionResult r = session->run([&](const engine::flow::FrameWork& w) {
+    bool track = w.pose.mode == headtrack::Mode::kTrack;
+    for (const track::Pose& p : w.more_poses) track = track && p.mode == headtrack::Mode::kTrack;
+    samples.push_back({w.record.output_ns - w.record.arrival_ns, w.record.output_ns, track});
+  });
+  Pass out;
+  out.lost = r.run.dropped_total() + (paced ? paced->skipped() : 0);
+  // Tracking: from the first frame in TRACK on (the warm-up before it is stated, not measured), and after
+  // the frames that arrived while the warm-up's recognition frames were still in the graph (with more
+  // than one token they queued behind them: part of the warm-up too).
+  size_t first = 0;
+  if (c.mode == Mode::tracking) {
+    while (first < samples.size() && !samples[first].track) ++first;
+    if (first > 0) {
+      const int64_t warm_end = samples[first - 1].output_ns;
+      while (first < samples.size() && samples[first].output_ns - samples[first].latency_ns < warm_end)
+        ++first;
     }
   }
-  Material& m = material(c.width);
-  track::TrackerConfig config;
-  if (c.mode == Mode::recognition) config.recognition_threshold = 0.0;
-  config.window_front_end = !c.full_frame;
-  engine::flow::MemorySource& frames = um != nullptr              ? *um->frames
-                                       : c.mode == Mode::tracking ? *m.tracking
-                                                                  : *m.frames;
-  std::vector<const track::Profile*> users;
-  if (um != nullptr)
-    for (const track::Profile& p : um->profiles) users.push_back(&p);
-  struct Sample {
-    int64_t latency_ns, output_ns;
-    bool track;
-  };
+  out.warmup = static_cast<int64_t>(first);
+  out.latency.reserve(samples.size() - first);
+  for (size_t i = first; i < samples.size(); ++i) {
+    out.latency.push_back(samples[i].latency_ns);
+    if (samples[i].track) out.track_latency.push_back(samples[i].latency_ns);
+    out.tracked += samples[i].track;
+  }
+  if (c.mode == Mode::tracking || c.pace_fps > 0) {
+    // Throughput after the warm-up: frames out between the first tracked frame's output and the last
+    // one's.
+    if (samples.size() > first + 1) {
+      out.frames = static_cast<int64_t>(samples.size() - first - 1);
+      out.seconds = static_cast<double>(samples.back().output_ns - samples[first].output_ns) / 1e9;
+    }
+  } else {
+    out.frames = r.run.frames;
+    out.seconds = r.run.seconds;
+  }
+  return out;
+}
+
+void bm_pipeline(benchmark::State& state, Case c) {
+  CaseInputs in;
+  if (!case_inputs(state, c, in)) return;
   std::vector<Sample> samples;
-  samples.reserve(static_cast<size_t>(frames.loaded()));
+  samples.reserve(static_cast<size_t>(in.frames->loaded()));
   int64_t tracked = 0, total = 0, frames_done = 0, warmup = 0, lost = 0, passes = 0;
   double seconds = 0;
   std::vector<int64_t> all_latency, track_latency;
   for (auto _ : state) {
     double s = 0;
     for (int pass = 0; pass < c.repeat; ++pass) {
-      frames.rewind();
-      std::optional<PacedSource> paced;
-      if (c.pace_fps > 0) paced.emplace(frames, c.pace_fps);
-      io::FrameSource& src = paced ? static_cast<io::FrameSource&>(*paced) : frames;
-      // A fresh session (tracker) per pass: the recording's last frame does not continue into its first.
-      // A paced source is a camera (no frame count): the graph runs in live mode, a frame that finds
-      // no free token is dropped at the head, and the reading thread sleeps in read() between frames.
-      engine::flow::SessionDescription d;
-      d.tracker = config;
-      d.serial = c.runner == Runner::serial;
-      d.graph.tokens = c.tokens;
-      if (c.view) {
-        engine::view::ViewOptions vo;
-        vo.address.port = 0;  // a free port on 127.0.0.1
-        d.tap = engine::view::live_view_tap(vo, nullptr);
-      }
-      d.max_users = std::max(1, c.users);
-      std::optional<engine::flow::Session> session;
-      if (um != nullptr)
-        session.emplace(src, *um->rig, users, std::nullopt, d);
-      else
-        session.emplace(src, *m.rig, m.profile, std::nullopt, d);
-      samples.clear();
-      // In TRACK: every track (several users: all of them locked).
-      const engine::flow::SessionResult r = session->run([&](const engine::flow::FrameWork& w) {
-        bool track = w.pose.mode == headtrack::Mode::kTrack;
-        for (const track::Pose& p : w.more_poses) track = track && p.mode == headtrack::Mode::kTrack;
-        samples.push_back({w.record.output_ns - w.record.arrival_ns, w.record.output_ns, track});
-      });
-      const engine::flow::RunStats& st = r.run;
-      lost += r.run.dropped_total();
-      if (paced) lost += paced->skipped();
-      // Tracking: from the first frame in TRACK on (the warm-up before it is stated, not measured), and
-      // after the frames that arrived while the warm-up's recognition frames were still in the graph
-      // (with more than one token they queued behind them: part of the warm-up too).
-      size_t first = 0;
-      if (c.mode == Mode::tracking) {
-        while (first < samples.size() && !samples[first].track) ++first;
-        if (first > 0) {
-          const int64_t warm_end = samples[first - 1].output_ns;
-          while (first < samples.size() && samples[first].output_ns - samples[first].latency_ns < warm_end)
-            ++first;
-        }
-      }
-      warmup += static_cast<int64_t>(first);
+      const Pass p = run_pass(c, in, samples);
+      lost += p.lost;
+      warmup += p.warmup;
       ++passes;
-      for (size_t i = first; i < samples.size(); ++i) {
-        all_latency.push_back(samples[i].latency_ns);
-        if (samples[i].track) track_latency.push_back(samples[i].latency_ns);
-        tracked += samples[i].track;
-        ++total;
-      }
-      if (c.mode == Mode::tracking || c.pace_fps > 0) {
-        // Throughput after the warm-up: frames out between the first tracked frame's output and the
-        // last one's.
-        if (samples.size() > first + 1) {
-          frames_done += static_cast<int64_t>(samples.size() - first - 1);
-          const double span = static_cast<double>(samples.back().output_ns - samples[first].output_ns) / 1e9;
-          seconds += span;
-          s += span;
-        }
-      } else {
-        frames_done += st.frames;
-        seconds += st.seconds;
-        s += st.seconds;
-      }
+      all_latency.insert(all_latency.end(), p.latency.begin(), p.latency.end());
+      track_latency.insert(track_latency.end(), p.track_latency.begin(), p.track_latency.end());
+      tracked += p.tracked;
+      total += static_cast<int64_t>(p.latency.size());
+      frames_done += p.frames;
+      seconds += p.seconds;
+      s += p.seconds;
     }
     state.SetIterationTime(s);
   }
@@ -507,6 +553,111 @@ void bm_pipeline(benchmark::State& state, Case c) {
   state.counters["warmup"] = passes > 0 ? static_cast<double>(warmup) / static_cast<double>(passes) : 0;
   state.counters["lost"] = passes > 0 ? static_cast<double>(lost) / static_cast<double>(passes) : 0;
   state.SetItemsProcessed(frames_done);
+}
+
+// The live view's cost, paired (issue 16): each iteration runs the case's passes twice over, once
+// without the view's tap and once with it, alternating which goes first, so both see the same
+// machine; then fps (frames / seconds) and p99 of each arm's frames pooled over every pass, their
+// ratios, and a 95 % interval of each ratio by resampling the pairs of passes (bootstrap, fixed seed).
+// A pooled p99 rests on every frame of the call (about 1 % of tens of thousands), not on the median of
+// per-repetition p99s, which vary by 11-24 % from one repetition to the next on this machine. Each pass
+// is one session over the recording played Case::loops times: the view's start-up (its server's threads)
+// is paid once a session, as a user pays it, not once per 200 frames.
+struct ArmStats {
+  double fps = 0, p50 = 0, p99 = 0;
+};
+
+double pooled_quantile_us(const std::vector<const std::vector<int64_t>*>& parts, double p,
+                          std::vector<int64_t>& scratch) {
+  scratch.clear();
+  for (const auto* v : parts) scratch.insert(scratch.end(), v->begin(), v->end());
+  if (scratch.empty()) return 0.0;
+  const size_t i = std::min(scratch.size() - 1,
+                            static_cast<size_t>(std::ceil(p * static_cast<double>(scratch.size()))) - 1);
+  std::nth_element(scratch.begin(), scratch.begin() + static_cast<std::ptrdiff_t>(i), scratch.end());
+  return static_cast<double>(scratch[i]) / 1e3;
+}
+
+void bm_view_paired(benchmark::State& state, Case c) {
+  CaseInputs in;
+  if (!case_inputs(state, c, in)) return;
+  std::vector<Sample> samples;
+  samples.reserve(static_cast<size_t>(in.frames->loaded()));
+  struct Arm {
+    std::vector<std::vector<int64_t>> latency;  // per pass
+    std::vector<int64_t> frames;
+    std::vector<double> seconds;
+  } arms[2];  // [0] without the view, [1] with it
+  int64_t iteration = 0;
+  for (auto _ : state) {
+    double s = 0;
+    for (int pass = 0; pass < c.repeat; ++pass) {
+      const bool view_first = (iteration + pass) % 2 == 1;
+      for (int k = 0; k < 2; ++k) {
+        Case arm = c;
+        arm.view = view_first == (k == 0);
+        Pass p = run_pass(arm, in, samples);
+        Arm& a = arms[arm.view ? 1 : 0];
+        a.latency.push_back(std::move(p.latency));
+        a.frames.push_back(p.frames);
+        a.seconds.push_back(p.seconds);
+        s += p.seconds;
+      }
+    }
+    ++iteration;
+    state.SetIterationTime(s);
+  }
+  const size_t pairs = std::min(arms[0].latency.size(), arms[1].latency.size());
+  if (pairs == 0) return;
+  std::vector<int64_t> scratch;
+  const auto stats = [&](const Arm& a, const std::vector<size_t>& pick) {
+    std::vector<const std::vector<int64_t>*> parts;
+    int64_t frames = 0;
+    double seconds = 0;
+    for (size_t i : pick) {
+      parts.push_back(&a.latency[i]);
+      frames += a.frames[i];
+      seconds += a.seconds[i];
+    }
+    ArmStats st;
+    st.fps = seconds > 0 ? static_cast<double>(frames) / seconds : 0;
+    st.p50 = pooled_quantile_us(parts, 0.50, scratch);
+    st.p99 = pooled_quantile_us(parts, 0.99, scratch);
+    return st;
+  };
+  std::vector<size_t> all(pairs);
+  for (size_t i = 0; i < pairs; ++i) all[i] = i;
+  const ArmStats none = stats(arms[0], all), view = stats(arms[1], all);
+  const auto ratio = [](double a, double b) { return a > 0 ? b / a : 0.0; };
+  constexpr int kResamples = 400;
+  std::vector<double> fps_ratios, p99_ratios;
+  std::mt19937 rng(20261218);
+  std::uniform_int_distribution<size_t> draw(0, pairs - 1);
+  std::vector<size_t> pick(pairs);
+  for (int b = 0; b < kResamples; ++b) {
+    for (size_t& i : pick) i = draw(rng);
+    const ArmStats x = stats(arms[0], pick), y = stats(arms[1], pick);
+    fps_ratios.push_back(ratio(x.fps, y.fps));
+    p99_ratios.push_back(ratio(x.p99, y.p99));
+  }
+  const auto interval = [](std::vector<double>& v, double q) {
+    const size_t i = std::min(v.size() - 1, static_cast<size_t>(q * static_cast<double>(v.size())));
+    std::nth_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(i), v.end());
+    return v[i];
+  };
+  state.counters["pairs"] = static_cast<double>(pairs);
+  state.counters["fps"] = none.fps;
+  state.counters["fps_view"] = view.fps;
+  state.counters["fps_ratio"] = ratio(none.fps, view.fps);
+  state.counters["fps_ratio_lo"] = interval(fps_ratios, 0.025);
+  state.counters["fps_ratio_hi"] = interval(fps_ratios, 0.975);
+  state.counters["p50_us"] = none.p50;
+  state.counters["p50_view_us"] = view.p50;
+  state.counters["p99_us"] = none.p99;
+  state.counters["p99_view_us"] = view.p99;
+  state.counters["p99_ratio"] = ratio(none.p99, view.p99);
+  state.counters["p99_ratio_lo"] = interval(p99_ratios, 0.025);
+  state.counters["p99_ratio_hi"] = interval(p99_ratios, 0.975);
 }
 
 // A frame for the view's benchmarks: two flat images of width x height, a located face in the middle.
@@ -651,11 +802,42 @@ std::vector<Case> cases() {
   return cs;
 }
 
+// The live view's paired cases (bm_view_paired): the view's runs of cases() again, each arm's passes
+// interleaved with the other's; `iterations` pairs of `repeat` passes each.
+struct PairedCase {
+  Case c;
+  int iterations;
+};
+
+std::string paired_name(const Case& c) {
+  Case none = c;
+  none.view = false;
+  return case_name(none) + "/view_paired";
+}
+
+// Each pass one session over the recording played several times (Case::loops): 2000 frames at 320x240
+// (about 0.2 s in replay, six of the view's 33 ms periods), 800 at 640x480; paced, 400 frames (0.4 s at
+// 1000 fps, 0.8 s at 500 fps). 30 pairs of passes each.
+std::vector<PairedCase> paired_cases() {
+  std::vector<PairedCase> ps;
+  for (int width : {320, 640}) {
+    const int loops = width == 320 ? 10 : 4;
+    for (Case c :
+         {Case{width, Mode::tracking, Runner::serial, 0, 1}, Case{width, Mode::tracking, Runner::graph, 2, 1},
+          Case{width, Mode::tracking, Runner::graph, 2, 1, width == 320 ? 1000.0 : 500.0}}) {
+      c.loops = c.pace_fps > 0 ? 2 : loops;
+      ps.push_back({c, 30});
+    }
+  }
+  return ps;
+}
+
 // Keeps the medians of the repetitions (or the single runs) for the results table.
 class CollectingReporter : public benchmark::ConsoleReporter {
  public:
   struct Row {
     double fps = 0, p50 = 0, p99 = 0, p999 = 0, p99_track = 0, track_share = 0, warmup = 0, lost = 0;
+    std::map<std::string, double> counters;  // every counter of the run, by name
   };
   std::map<std::string, Row> rows;
   int repetitions = 1;
@@ -680,6 +862,7 @@ class CollectingReporter : public benchmark::ConsoleReporter {
       row.p999 = get("p999_us");
       row.warmup = get("warmup");
       row.lost = get("lost");
+      for (const auto& [k, v] : r.counters) row.counters[k] = static_cast<double>(v);
       rows[name] = row;
     }
   }
@@ -808,6 +991,50 @@ std::string results_table(const CollectingReporter& rep, int repetitions) {
   return t;
 }
 
+// The live view's cost, paired (issue 16): the bm_view_paired cases.
+std::string view_paired_table(const CollectingReporter& rep, int repetitions) {
+  std::string rows;
+  for (const PairedCase& pc : paired_cases()) {
+    const Case& c = pc.c;
+    auto it = rep.rows.find(paired_name(c));
+    if (it == rep.rows.end()) continue;
+    const auto& k = it->second.counters;
+    const auto get = [&](const char* n) {
+      auto f = k.find(n);
+      return f == k.end() ? 0.0 : f->second;
+    };
+    const auto within = [](double lo, double hi) {
+      return lo >= 0.97 && hi <= 1.03 ? "within 3 %" : hi < 0.97 || lo > 1.03 ? "outside 3 %" : "not shown";
+    };
+    rows += fmt::format(
+        "| {}x{} | {} | {} | {:.0f} | {:.0f} | {:.0f} | {:.3f} [{:.3f}, {:.3f}] {} | {:.0f} | {:.0f} | "
+        "{:.3f} "
+        "[{:.3f}, {:.3f}] {} |\n",
+        c.width, c.width * 3 / 4, c.pace_fps > 0 ? fmt::format("paced {:.0f} fps", c.pace_fps) : "replay",
+        c.runner == Runner::serial ? "serial" : fmt::format("graph, {} tokens", c.tokens), get("pairs"),
+        get("fps"), get("fps_view"), get("fps_ratio"), get("fps_ratio_lo"), get("fps_ratio_hi"),
+        c.pace_fps > 0 ? "(camera rate)" : within(get("fps_ratio_lo"), get("fps_ratio_hi")), get("p99_us"),
+        get("p99_view_us"), get("p99_ratio"), get("p99_ratio_lo"), get("p99_ratio_hi"),
+        within(get("p99_ratio_lo"), get("p99_ratio_hi")));
+  }
+  if (rows.empty()) return {};
+  std::string t = "#### Paired runs (bench/bench_pipeline `/view_paired` cases)\n\n";
+  t += fmt::format("Machine: {}\n\n", profiling::describe_machine());
+  t += fmt::format(
+      "Each case's passes run twice over in turn, without the view's tap and with it (which goes first "
+      "alternates), each pass a fresh session over the 200-frame tracking recording played several times in "
+      "a row (a closed loop: 2000 frames at 320x240, 800 at 640x480, 400 paced); fps (frames over "
+      "seconds) and p99 (arrival -> output) of each arm's frames pooled over all its passes; in brackets the "
+      "95 % interval of the ratio from 400 resamplings of the pairs of passes. Medians of {} repetitions "
+      "(the interval's bounds: the medians of the repetitions' bounds). Goal: within 3 % (the interval "
+      "inside 0.97-1.03).\n\n",
+      repetitions);
+  t += "| size | input | runner | pairs of passes | fps | fps, view | ratio [95 %] | p99 us | p99 us, view | "
+       "ratio [95 %] |\n";
+  t += "|---|---|---|---:|---:|---:|---|---:|---:|---|\n";
+  return t + rows;
+}
+
 // Several users at once (issue 17 item 2): fps and p99 of two users against one, same run, same recording.
 std::string users_table(const CollectingReporter& rep, int repetitions) {
   std::string rows;
@@ -879,6 +1106,12 @@ int main(int argc, char** argv) {
         ->UseManualTime()
         ->Unit(benchmark::kMillisecond);
   }
+  for (const PairedCase& pc : paired_cases()) {
+    benchmark::RegisterBenchmark(paired_name(pc.c).c_str(), bm_view_paired, pc.c)
+        ->Iterations(pc.iterations)
+        ->UseManualTime()
+        ->Unit(benchmark::kMillisecond);
+  }
   benchmark::RegisterBenchmark("view_tap/on_frame/not_due", bm_view_tap)->Args({0, 320});
   benchmark::RegisterBenchmark("view_tap/on_frame/due", bm_view_tap)->Args({1, 320})->Args({1, 640});
   benchmark::RegisterBenchmark("view_tap/publish", bm_view_publish)
@@ -912,6 +1145,8 @@ int main(int argc, char** argv) {
         headtrack::bench::write_results_section(results, "bench-pipeline", results_table(rep, repetitions));
       const std::string users = users_table(rep, repetitions);
       if (!users.empty()) headtrack::bench::write_results_section(results, "bench-pipeline-users", users);
+      const std::string paired = view_paired_table(rep, repetitions);
+      if (!paired.empty()) headtrack::bench::write_results_section(results, "bench-pipeline-view", paired);
       fmt::print("wrote {}\n", results);
     }
   } catch (const std::exception& e) {
