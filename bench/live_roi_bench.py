@@ -15,7 +15,8 @@ A configuration R:locked serves cameras whose offsets are locked while they stre
 --lock-offsets), so every change of region, moves included, restarts them (the path before moves).
 A configuration R:rt (full:rt for the full frame) runs every thread that matters SCHED_FIFO: the fake
 cameras at 20 (fake-cameras --realtime 20), track's stream and reading threads at 30 and its graph
-workers at 29 (track --realtime 30). Needs root, as the namespace does.
+workers at 29 (track --realtime 30). Needs root, as the namespace does. R:apart runs track
+--recognize-apart (recognition beside the frames); variants combine with +, e.g. full:rt+apart.
 
 Usage: bench/live_roi_bench.py --headtrack BIN --recording REC --profiles DIR --user U --out DIR
        [--runs 3] [--frames 2000] [--warmup 200] [--configs full,400,500,500:locked] [--fps 200] [--margin 48]
@@ -68,14 +69,16 @@ def one_run(a, ns, config, k):
     os.makedirs(out, exist_ok=True)
     cams_log = open(os.path.join(out, "cams.log"), "w")
     rate, _, variant = config.partition(":")
+    variants = set(variant.split("+")) - {""}
+    unknown = variants - {"locked", "rt", "apart"}
+    if unknown:
+        sys.exit(f"configuration {config}: unknown variant '{'+'.join(sorted(unknown))}' (locked, rt, apart)")
     cams_argv = [a.headtrack, "fake-cameras", "--recording", a.recording, "--fps", str(a.fps)]
-    realtime = variant == "rt"
-    if variant == "locked":  # cameras that refuse moves while streaming: every change restarts them
+    realtime = "rt" in variants
+    if "locked" in variants:  # cameras that refuse moves while streaming: every change restarts them
         cams_argv.append("--lock-offsets")
-    elif realtime:  # SCHED_FIFO: fake cameras at 20, track's stream and reading threads 30, workers 29
+    if realtime:  # SCHED_FIFO: fake cameras at 20, track's stream and reading threads 30, workers 29
         cams_argv += ["--realtime", "20"]
-    elif variant:
-        sys.exit(f"configuration {config}: unknown variant '{variant}' (locked, rt)")
     cams = in_ns(ns, cams_argv, stdout=cams_log, stderr=subprocess.STDOUT)
     for _ in range(200):
         if "serving until" in open(os.path.join(out, "cams.log")).read():
@@ -89,6 +92,8 @@ def one_run(a, ns, config, k):
         argv += ["--roi-margin", str(a.margin), "--roi-fps", rate]
     if realtime:
         argv += ["--realtime", "30"]
+    if "apart" in variants:  # recognition on a thread of its own beside the frames (issue 13 item 5)
+        argv.append("--recognize-apart")
     before = load()
     track = in_ns(ns, argv, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
     text = track.communicate()[0]
