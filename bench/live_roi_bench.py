@@ -70,15 +70,18 @@ def one_run(a, ns, config, k):
     cams_log = open(os.path.join(out, "cams.log"), "w")
     rate, _, variant = config.partition(":")
     variants = set(variant.split("+")) - {""}
-    unknown = variants - {"locked", "rt", "apart"}
+    unknown = variants - {"locked", "rt", "camhigh", "apart"}
     if unknown:
-        sys.exit(f"configuration {config}: unknown variant '{'+'.join(sorted(unknown))}' (locked, rt, apart)")
+        sys.exit(f"configuration {config}: unknown variant '{'+'.join(sorted(unknown))}' "
+                 "(locked, rt, camhigh, apart)")
     cams_argv = [a.headtrack, "fake-cameras", "--recording", a.recording, "--fps", str(a.fps)]
     realtime = "rt" in variants
     if "locked" in variants:  # cameras that refuse moves while streaming: every change restarts them
         cams_argv.append("--lock-offsets")
     if realtime:  # SCHED_FIFO: fake cameras at 20, track's stream and reading threads 30, workers 29
-        cams_argv += ["--realtime", "20"]
+        # camhigh: the fake cameras at 40, over track's threads, so that a camera sends a whole frame
+        # before the receiving thread it wakes (on the same two cores) can preempt it.
+        cams_argv += ["--realtime", "40" if "camhigh" in variants else "20"]
     cams = in_ns(ns, cams_argv, stdout=cams_log, stderr=subprocess.STDOUT)
     for _ in range(200):
         if "serving until" in open(os.path.join(out, "cams.log")).read():
