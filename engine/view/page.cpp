@@ -215,13 +215,15 @@ async function show(key) {
 }
 
 async function live() {
+  let next = 33;
   try {
     const s = await show(-1);
     $("line").textContent = s ? "" : "waiting for the first frame";
+    if (s && s.finished) next = 1000;  // the run has ended: its last frame stays, a poll a second
   } catch (e) {
     $("line").textContent = "no answer from headtrack (" + e + ")";
   }
-  setTimeout(live, 33);
+  setTimeout(live, next);
 }
 
 async function review() {
@@ -243,6 +245,7 @@ function step() {
 
 // Training (`train --view`): the frames being recorded or trained on, the ellipse, the progress.
 async function training() {
+  let next = 100;
   try {
     const r = await fetch("/api/state", { cache: "no-store" });
     if (r.ok) {
@@ -268,13 +271,16 @@ async function training() {
       $("ptrainbar").style.width = (t.frames ? (0.9 * Math.min(1, t.trained / t.frames) + banks) * 100 : 0) + "%";
       document.body.dataset.phase = t.phase; document.body.dataset.frame = s.seq;
       $("line").textContent = "";
+      // A session that has ended changes no more: a poll a second (the page of a loaded machine's
+      // headtrack, whose server threads run at nice 19, is not kept busy by its own polls).
+      if (t.phase === "done" || t.phase === "failed") next = 1000;
     } else {
       $("line").textContent = "waiting for the cameras";
     }
   } catch (e) {
     $("line").textContent = "no answer from headtrack (" + e + ")";
   }
-  setTimeout(training, 100);
+  setTimeout(training, next);
 }
 
 async function main() {
