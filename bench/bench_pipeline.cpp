@@ -56,7 +56,7 @@ namespace fs = std::filesystem;
 using namespace headtrack;
 
 // Simulates a recording into `dir` (written beside it, then renamed) unless it is there already.
-void simulate_once(const fs::path& dir, sim::SceneFlags flags, const fs::path& data) {
+void simulate_once(const fs::path& dir, const sim::SceneFlags& flags, const fs::path& data) {
   if (fs::exists(dir)) return;
   sim::SimulationOptions so;
   so.out = dir.string() + ".part";
