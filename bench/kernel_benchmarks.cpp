@@ -35,8 +35,11 @@ struct Data {
   size_t len = k::span_pixels(spans);
   std::vector<uint8_t> bank;  // kBankSize vectors of len bytes
   std::vector<uint32_t> sums;
+  std::vector<uint16_t> block_sums;  // k::sum_blocks(len) per vector
   std::vector<uint8_t> query;
-  cv::Mat left, right;       // 320 x 240 with texture
+  std::vector<uint8_t>
+      moved;            // the target's vector 40 bytes on: a window off the face, as on the detector's grid
+  cv::Mat left, right;  // 320 x 240 with texture
   cv::Mat black, corrected;  // shading
   cv::Mat gain;              // CV_16U, Q8.8
 
@@ -52,10 +55,17 @@ struct Data {
         bank[v * len + i] = static_cast<uint8_t>(std::clamp(base[i] + 2 * noise(rng), 0, 255));
     }
     for (int v = 0; v < kBankSize; ++v) sums.push_back(k::byte_sum(bank.data() + v * len, len));
+    block_sums.resize(k::sum_blocks(len) * kBankSize);
+    for (int v = 0; v < kBankSize; ++v) {
+      k::variants_of(k::CpuLevel::kScalar)
+          .block_sums(bank.data() + v * len, len, block_sums.data() + v * k::sum_blocks(len));
+    }
     query.resize(len);
     const int target = 3 * kBankSize / 4;
     for (size_t i = 0; i < len; ++i)
       query[i] = static_cast<uint8_t>(std::clamp(bank[target * len + i] + noise(rng) / 4, 0, 255));
+    moved.resize(len);
+    for (size_t i = 0; i < len; ++i) moved[i] = bank[target * len + std::min(len - 1, i + 40)];
     left.create(kImageH, kImageW, CV_8U);
     cv::randu(left, 0, 256);
     cv::GaussianBlur(left, left, cv::Size(5, 5), 1.5);
@@ -70,6 +80,11 @@ struct Data {
 
   k::BankView view(bool with_sums) const {
     return {bank.data(), kBankSize, len, len, with_sums ? sums.data() : nullptr};
+  }
+  k::BankView view_blocks() const {
+    k::BankView v = view(true);
+    v.block_sums = block_sums.data();
+    return v;
   }
 };
 
@@ -139,6 +154,31 @@ void register_bank(k::CpuLevel level) {
           // Nominal bytes: the whole bank, though pruning skips most of it.
           st.SetBytesProcessed(static_cast<int64_t>(st.iterations() * d.bank.size()));
         });
+  }
+  // The same banks with block sums (the SOM banks' view since issue 19), against the byte sums alone in
+  // the same run: the query near a vector (a face found), and the moved window under the near query's
+  // winner SAD as its bound (a grid centre off the face, where nothing wins: the detector's usual call).
+  if (v.bank_winner != nullptr) {
+    for (const bool blocks : {false, true}) {
+      for (const bool moved : {false, true}) {
+        const std::string name = std::string("bank_winner/") + (moved ? "moved/" : "near/") +
+                                 (blocks ? "block_sums/" : "sums/") + variant_name(level);
+        benchmark::RegisterBenchmark(name.c_str(), [fn = v.bank_winner, blocks, moved](benchmark::State& st) {
+          const Data& d = data();
+          const k::BankView bank = blocks ? d.view_blocks() : d.view(true);
+          const auto& ref = k::variants_of(k::CpuLevel::kScalar);
+          const uint32_t bound =
+              moved ? ref.bank_winner(d.query.data(), d.view(false), UINT32_MAX).sad : UINT32_MAX;
+          const uint8_t* q = moved ? d.moved.data() : d.query.data();
+          if (!(fn(q, bank, bound) == ref.bank_winner(q, d.view(false), bound))) {
+            st.SkipWithError("winner differs from the scalar reference");
+            return;
+          }
+          for (auto _ : st) benchmark::DoNotOptimize(fn(q, bank, bound));
+          st.SetBytesProcessed(static_cast<int64_t>(st.iterations() * d.bank.size()));
+        });
+      }
+    }
   }
   if (v.bank_sads != nullptr) {
     benchmark::RegisterBenchmark(

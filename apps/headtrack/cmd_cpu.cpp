@@ -26,9 +26,11 @@ void add_cpu_command(CLI::App& app) {
     fmt::print("kernels:\n");
     fmt::print(
         "  sad          {}\n  bank_winner  {}\n  bank_sads    {}\n  block_sad    {}\n  sad_run      {}\n"
-        "  gather       {}\n  shade_row    {}\n  som_update   {}\n  bank_dot_max {}\n  screen_row   {}\n",
+        "  gather       {}\n  shade_row    {}\n  som_update   {}\n  bank_dot_max {}\n  screen_row   {}\n"
+        "  block_sums   {}\n",
         t.names.sad, t.names.bank_winner, t.names.bank_sads, t.names.block_sad, t.names.sad_run,
-        t.names.gather, t.names.shade_row, t.names.som_update, t.names.bank_dot_max, t.names.screen_row);
+        t.names.gather, t.names.shade_row, t.names.som_update, t.names.bank_dot_max, t.names.screen_row,
+        t.names.block_sums);
   });
 }
 

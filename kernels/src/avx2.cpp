@@ -91,11 +91,33 @@ void sad4_impl(const uint8_t* q, const uint8_t* const v[4], size_t n, uint32_t o
   out[3] = static_cast<uint32_t>(hsum64(acc3)) + sad_impl(q + i, v[3] + i, n - i);
 }
 
+// |a - b| of block sums (at most 16,320: signed 16-bit) summed in 32-bit lanes, 16 at a time.
+inline uint32_t block_bound_impl(const uint16_t* a, const uint16_t* b, size_t n) {
+  const __m256i ones = _mm256_set1_epi16(1);
+  __m256i acc = _mm256_setzero_si256();
+  size_t k = 0;
+  for (; k + 16 <= n; k += 16) {
+    const __m256i x = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(a + k));
+    const __m256i y = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(b + k));
+    acc = _mm256_add_epi32(
+        acc, _mm256_madd_epi16(_mm256_sub_epi16(_mm256_max_epu16(x, y), _mm256_min_epu16(x, y)), ones));
+  }
+  __m128i s4 = _mm_add_epi32(_mm256_castsi256_si128(acc), _mm256_extracti128_si256(acc, 1));
+  s4 = _mm_add_epi32(s4, _mm_shuffle_epi32(s4, 0x4e));
+  s4 = _mm_add_epi32(s4, _mm_shuffle_epi32(s4, 0xb1));
+  auto s = static_cast<uint32_t>(_mm_cvtsi128_si32(s4));
+  return k < n ? s + sse2::block_bound(a + k, b + k, n - k) : s;
+}
+
 struct Ops {
   static uint32_t sad(const uint8_t* a, const uint8_t* b, size_t n) { return sad_impl(a, b, n); }
   static uint32_t sum(const uint8_t* a, size_t n) { return sum_impl(a, n); }
   static void sad4(const uint8_t* q, const uint8_t* const v[4], size_t n, uint32_t out[4]) {
     sad4_impl(q, v, n, out);
+  }
+  static void block_sums(const uint8_t* v, size_t n, uint16_t* out) { sse2::block_sums(v, n, out); }
+  static uint32_t block_bound(const uint16_t* a, const uint16_t* b, size_t n) {
+    return block_bound_impl(a, b, n);
   }
 };
 

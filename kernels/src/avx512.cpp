@@ -75,11 +75,33 @@ void sad4_impl(const uint8_t* q, const uint8_t* const v[4], size_t n, uint32_t o
   out[3] = static_cast<uint32_t>(_mm512_reduce_add_epi64(acc3));
 }
 
+// |a - b| of block sums (at most 16,320: signed 16-bit) summed in 32-bit lanes, 32 at a time; the tail
+// with masked loads (zeros on both sides add nothing).
+inline uint32_t block_bound_impl(const uint16_t* a, const uint16_t* b, size_t n) {
+  const __m512i ones = _mm512_set1_epi16(1);
+  __m512i acc = _mm512_setzero_si512();
+  const auto add = [&](__m512i x, __m512i y) {
+    acc = _mm512_add_epi32(
+        acc, _mm512_madd_epi16(_mm512_sub_epi16(_mm512_max_epu16(x, y), _mm512_min_epu16(x, y)), ones));
+  };
+  size_t k = 0;
+  for (; k + 32 <= n; k += 32) add(_mm512_loadu_si512(a + k), _mm512_loadu_si512(b + k));
+  if (k < n) {
+    const __mmask32 m = (__mmask32{1} << (n - k)) - 1;
+    add(_mm512_maskz_loadu_epi16(m, a + k), _mm512_maskz_loadu_epi16(m, b + k));
+  }
+  return static_cast<uint32_t>(_mm512_reduce_add_epi32(acc));
+}
+
 struct Ops {
   static uint32_t sad(const uint8_t* a, const uint8_t* b, size_t n) { return sad_impl(a, b, n); }
   static uint32_t sum(const uint8_t* a, size_t n) { return sum_impl(a, n); }
   static void sad4(const uint8_t* q, const uint8_t* const v[4], size_t n, uint32_t out[4]) {
     sad4_impl(q, v, n, out);
+  }
+  static void block_sums(const uint8_t* v, size_t n, uint16_t* out) { sse2::block_sums(v, n, out); }
+  static uint32_t block_bound(const uint16_t* a, const uint16_t* b, size_t n) {
+    return block_bound_impl(a, b, n);
   }
 };
 

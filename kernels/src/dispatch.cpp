@@ -11,16 +11,16 @@ namespace {
 #define HEADTRACK_TABLE_NO_GATHER(ns, name)                                                               \
   Table {                                                                                                 \
     ns::sad, ns::bank_winner, ns::bank_sads, ns::block_sad, ns::sad_run, nullptr, ns::shade_row, nullptr, \
-        nullptr, ns::screen_row, {                                                                        \
-      name, name, name, name, name, "", name, "", "", name                                                \
+        nullptr, ns::screen_row, nullptr, {                                                               \
+      name, name, name, name, name, "", name, "", "", name, ""                                            \
     }                                                                                                     \
   }
 
 #define HEADTRACK_TABLE(ns, name)                                                                            \
   Table {                                                                                                    \
     ns::sad, ns::bank_winner, ns::bank_sads, ns::block_sad, ns::sad_run, ns::gather, ns::shade_row, nullptr, \
-        nullptr, ns::screen_row, {                                                                           \
-      name, name, name, name, name, name, name, "", "", name                                                 \
+        nullptr, ns::screen_row, nullptr, {                                                                  \
+      name, name, name, name, name, name, name, "", "", name, ""                                             \
     }                                                                                                        \
   }
 
@@ -56,7 +56,14 @@ Table make_variants_without_dot(CpuLevel level) {
 }
 
 Table make_variants(CpuLevel level) {
-  const Table t = make_variants_without_dot(level);
+  Table t = make_variants_without_dot(level);
+  if (level == CpuLevel::kScalar) {
+    t.block_sums = ref::block_sums;
+    t.names.block_sums = "scalar";
+  } else if (level == CpuLevel::kSse2) {
+    t.block_sums = sse2::block_sums;  // the wider levels keep it (the sums of 64-byte blocks)
+    t.names.block_sums = "sse2";
+  }
   switch (level) {
     case CpuLevel::kScalar:
       return with_bank_dot_max(t, ref::bank_dot_max, "scalar");
@@ -93,6 +100,7 @@ Table make_table(CpuLevel level) {
     take(t.som_update, t.names.som_update, v.som_update, v.names.som_update);
     take(t.bank_dot_max, t.names.bank_dot_max, v.bank_dot_max, v.names.bank_dot_max);
     take(t.screen_row, t.names.screen_row, v.screen_row, v.names.screen_row);
+    take(t.block_sums, t.names.block_sums, v.block_sums, v.names.block_sums);
   }
   return t;
 }

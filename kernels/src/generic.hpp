@@ -7,6 +7,8 @@
 //   static uint32_t sum(const uint8_t* a, size_t n);
 //   static void sad4(const uint8_t* q, const uint8_t* const v[4], size_t n, uint32_t out[4]);
 //     (four SADs against one query: each query load serves four vectors)
+//   static void block_sums(const uint8_t* v, size_t n, uint16_t* out);
+//   static uint32_t block_bound(const uint16_t* a, const uint16_t* b, size_t n);  // sum of |a[k] - b[k]|
 #pragma once
 
 #include <algorithm>
@@ -16,25 +18,37 @@
 namespace headtrack::kernels::generic {
 
 // Candidates go in groups of four, compared chunk by chunk together (one query load serves four
-// vectors). A group stops as soon as every one of its partial sums has reached the best SAD known when
-// the group started: none of them can win. Otherwise the four full SADs replace the best in index order,
-// each only when strictly below it. The result is the exhaustive winner with ties to the lowest index,
-// whatever was pruned.
+// vectors). A group stops as soon as every one of its partial sums, plus its block bound on the bytes
+// still to compare (with block sums), has reached the best SAD known when the group started: none of
+// them can win. Otherwise the four full SADs replace the best in index order, each only when strictly
+// below it. The result is the exhaustive winner with ties to the lowest index, whatever was pruned.
 template <class Ops>
 inline Winner bank_winner(const uint8_t* query, const BankView& bank, uint32_t bound) {
   Winner best{UINT32_MAX, bound};
-  const uint32_t qsum = bank.sums != nullptr ? Ops::sum(query, bank.len) : 0;
+  const size_t nb = sum_blocks(bank.len);
+  const bool blocks = bank.block_sums != nullptr && nb <= kMaxSumBlocks;
+  uint16_t qb[kMaxSumBlocks];
+  if (blocks) Ops::block_sums(query, bank.len, qb);
+  // The byte-sum bound first where both are given: it costs a subtraction, and the block bound, never
+  // looser, only has to rule out what it lets through.
+  const bool sums = bank.sums != nullptr;
+  const uint32_t qsum = sums ? Ops::sum(query, bank.len) : 0;
   size_t group[4];
+  uint32_t rest[4];  // the block bound on the bytes not compared yet (0 without block sums)
   size_t i = 0;
   while (i < bank.count) {
-    // Up to four candidates that the sum bound does not rule out.
+    // Up to four candidates that the bounds do not rule out.
     size_t g = 0;
     for (; i < bank.count && g < 4; ++i) {
-      if (bank.sums != nullptr) {
+      uint32_t lower = 0;
+      if (sums) {
         const uint32_t s = bank.sums[i];
-        const uint32_t lower = s > qsum ? s - qsum : qsum - s;
+        lower = s > qsum ? s - qsum : qsum - s;
         if (lower >= best.sad) continue;
       }
+      if (blocks) lower = Ops::block_bound(qb, bank.block_sums + i * nb, nb);
+      if (lower >= best.sad) continue;
+      rest[g] = blocks ? lower : 0;
       group[g++] = i;
     }
     if (g == 0) break;
@@ -47,10 +61,12 @@ inline Winner bank_winner(const uint8_t* query, const BankView& bank, uint32_t b
       const uint8_t* at[4] = {v[0] + off, v[1] + off, v[2] + off, v[3] + off};
       uint32_t part[4];
       Ops::sad4(query + off, at, chunk, part);
+      const size_t b0 = off / kSumBlock, bn = sum_blocks(off + chunk) - b0;
       bool any_alive = false;
-      for (size_t j = 0; j < 4; ++j) {
+      for (size_t j = 0; j < g; ++j) {
         sum[j] += part[j];
-        any_alive |= j < g && sum[j] < best.sad;
+        if (blocks) rest[j] -= Ops::block_bound(qb + b0, bank.block_sums + group[j] * nb + b0, bn);
+        any_alive |= sum[j] + rest[j] < best.sad;
       }
       off += chunk;
       if (!any_alive) {

@@ -16,7 +16,9 @@
   void shade_row(const uint8_t* in, const uint8_t* black, const uint16_t* gain, uint8_t* out, size_t n);  \
   uint32_t som_update(float* w, const uint8_t* x, float rate, size_t n, uint8_t* bytes);                  \
   void screen_row(const uint8_t* const* rows, size_t n, const uint8_t* mask, const uint8_t* bank,         \
-                  size_t groups, uint16_t* out);
+                  size_t groups, uint16_t* out);                                                          \
+  void block_sums(const uint8_t* v, size_t n, uint16_t* out);                                             \
+  uint32_t block_bound(const uint16_t* a, const uint16_t* b, size_t n);
 
 namespace headtrack::kernels {
 namespace ref {
@@ -33,6 +35,8 @@ HEADTRACK_DECLARE_KERNELS
 }
 
 // Bank vectors are compared in chunks of this many bytes between checks against the best so far.
+// A multiple of kSumBlock: a chunk ends at a block's end (or at the vector's).
 inline constexpr size_t kPdeChunk = 512;
+static_assert(kPdeChunk % kSumBlock == 0);
 
 }  // namespace headtrack::kernels

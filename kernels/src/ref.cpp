@@ -15,16 +15,40 @@ uint32_t sad(const uint8_t* a, const uint8_t* b, size_t n) {
   return sum;
 }
 
+void block_sums(const uint8_t* v, size_t n, uint16_t* out) {
+  for (size_t k = 0; k * kSumBlock < n; ++k) {
+    const size_t end = std::min(n, (k + 1) * kSumBlock);
+    uint32_t s = 0;
+    for (size_t i = k * kSumBlock; i < end; ++i) s += v[i];
+    out[k] = static_cast<uint16_t>(s);
+  }
+}
+
+uint32_t block_bound(const uint16_t* a, const uint16_t* b, size_t n) {
+  uint32_t s = 0;
+  for (size_t k = 0; k < n; ++k) s += static_cast<uint32_t>(std::abs(int{a[k]} - int{b[k]}));
+  return s;
+}
+
 Winner bank_winner(const uint8_t* query, const BankView& bank, uint32_t bound) {
   assert(bank.stride >= bank.len || bank.count <= 1);
   Winner best{UINT32_MAX, bound};
-  const uint32_t qsum = bank.sums != nullptr ? byte_sum(query, bank.len) : 0;
+  const size_t nb = sum_blocks(bank.len);
+  const bool blocks = bank.block_sums != nullptr && nb <= kMaxSumBlocks;
+  uint16_t qb[kMaxSumBlocks];
+  if (blocks) block_sums(query, bank.len, qb);
+  const bool sums = bank.sums != nullptr;  // first: cheaper than the block bound, never tighter
+  const uint32_t qsum = sums ? byte_sum(query, bank.len) : 0;
   for (size_t i = 0; i < bank.count; ++i) {
-    if (bank.sums != nullptr) {
+    if (sums) {
       const uint32_t s = bank.sums[i];
       const uint32_t lower = s > qsum ? s - qsum : qsum - s;
       if (lower >= best.sad) continue;  // cannot beat (ties go to the lower index already held)
     }
+    // rest: the block bound on the SAD of the bytes not compared yet.
+    const uint16_t* vb = blocks ? bank.block_sums + i * nb : nullptr;
+    uint32_t rest = blocks ? block_bound(qb, vb, nb) : 0;
+    if (rest >= best.sad) continue;
     const uint8_t* v = bank.data + i * bank.stride;
     uint32_t partial = 0;
     size_t off = 0;
@@ -32,8 +56,12 @@ Winner bank_winner(const uint8_t* query, const BankView& bank, uint32_t bound) {
     while (off < bank.len) {
       const size_t chunk = std::min(kPdeChunk, bank.len - off);
       partial += sad(query + off, v + off, chunk);
+      if (blocks) {
+        const size_t b0 = off / kSumBlock;
+        rest -= block_bound(qb + b0, vb + b0, sum_blocks(off + chunk) - b0);
+      }
       off += chunk;
-      if (partial >= best.sad) {
+      if (partial + rest >= best.sad) {
         pruned = true;
         break;
       }

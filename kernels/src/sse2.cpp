@@ -79,11 +79,44 @@ void sad4_impl(const uint8_t* q, const uint8_t* const v[4], size_t n, uint32_t o
   out[3] = static_cast<uint32_t>(hsum64(acc3)) + sad_impl(q + i, v[3] + i, n - i);
 }
 
+inline void block_sums_impl(const uint8_t* v, size_t n, uint16_t* out) {
+  const __m128i zero = _mm_setzero_si128();
+  size_t k = 0;
+  for (; (k + 1) * kSumBlock <= n; ++k) {
+    const uint8_t* p = v + k * kSumBlock;
+    const __m128i a = _mm_add_epi64(_mm_sad_epu8(load16(p), zero), _mm_sad_epu8(load16(p + 16), zero));
+    const __m128i b = _mm_add_epi64(_mm_sad_epu8(load16(p + 32), zero), _mm_sad_epu8(load16(p + 48), zero));
+    out[k] = static_cast<uint16_t>(hsum64(_mm_add_epi64(a, b)));
+  }
+  if (k * kSumBlock < n) out[k] = static_cast<uint16_t>(sum_impl(v + k * kSumBlock, n - k * kSumBlock));
+}
+
+// |a - b| of block sums (at most 64 * 255 = 16,320: a signed 16-bit value) summed in 32-bit lanes.
+inline uint32_t block_bound_impl(const uint16_t* a, const uint16_t* b, size_t n) {
+  const __m128i ones = _mm_set1_epi16(1);
+  __m128i acc = _mm_setzero_si128();
+  size_t k = 0;
+  for (; k + 8 <= n; k += 8) {
+    const __m128i x = _mm_loadu_si128(reinterpret_cast<const __m128i*>(a + k));
+    const __m128i y = _mm_loadu_si128(reinterpret_cast<const __m128i*>(b + k));
+    acc = _mm_add_epi32(acc, _mm_madd_epi16(_mm_or_si128(_mm_subs_epu16(x, y), _mm_subs_epu16(y, x)), ones));
+  }
+  acc = _mm_add_epi32(acc, _mm_shuffle_epi32(acc, 0x4e));
+  acc = _mm_add_epi32(acc, _mm_shuffle_epi32(acc, 0xb1));
+  auto s = static_cast<uint32_t>(_mm_cvtsi128_si32(acc));
+  for (; k < n; ++k) s += static_cast<uint32_t>(a[k] > b[k] ? a[k] - b[k] : b[k] - a[k]);
+  return s;
+}
+
 struct Ops {
   static uint32_t sad(const uint8_t* a, const uint8_t* b, size_t n) { return sad_impl(a, b, n); }
   static uint32_t sum(const uint8_t* a, size_t n) { return sum_impl(a, n); }
   static void sad4(const uint8_t* q, const uint8_t* const v[4], size_t n, uint32_t out[4]) {
     sad4_impl(q, v, n, out);
+  }
+  static void block_sums(const uint8_t* v, size_t n, uint16_t* out) { block_sums_impl(v, n, out); }
+  static uint32_t block_bound(const uint16_t* a, const uint16_t* b, size_t n) {
+    return block_bound_impl(a, b, n);
   }
 };
 
@@ -111,6 +144,14 @@ inline void copy_span(const uint8_t* src, uint8_t* dst, size_t len) {
 
 uint32_t sad(const uint8_t* a, const uint8_t* b, size_t n) {
   return sad_impl(a, b, n);
+}
+
+void block_sums(const uint8_t* v, size_t n, uint16_t* out) {
+  block_sums_impl(v, n, out);
+}
+
+uint32_t block_bound(const uint16_t* a, const uint16_t* b, size_t n) {
+  return block_bound_impl(a, b, n);
 }
 
 Winner bank_winner(const uint8_t* query, const BankView& bank, uint32_t bound) {

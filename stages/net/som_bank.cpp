@@ -36,6 +36,7 @@ SomBank::SomBank(int w, int h, size_t reserve)
     : w_(w), h_(h), spans_(kernels::ellipse_spans(w, h)), len_(checked_length(w, h, spans_)) {
   data_.reserve(reserve * len_);
   sums_.reserve(reserve);
+  block_sums_.reserve(reserve * blocks_);
 }
 
 SomBank::SomBank(int w, int h, std::vector<uint8_t> data) : SomBank(w, h) {
@@ -46,17 +47,28 @@ SomBank::SomBank(int w, int h, std::vector<uint8_t> data) : SomBank(w, h) {
   data_ = std::move(data);
   const size_t n = data_.size() / len_;
   sums_.resize(n);
-  for (size_t i = 0; i < n; ++i) sums_[i] = kernels::byte_sum(vector(i), len_);
+  block_sums_.resize(n * blocks_);
+  for (size_t i = 0; i < n; ++i) {
+    sums_[i] = kernels::byte_sum(vector(i), len_);
+    update_blocks(i);
+  }
+}
+
+void SomBank::update_blocks(size_t i) {
+  kernels::active().block_sums(vector(i), len_, block_sums_.data() + i * blocks_);
 }
 
 void SomBank::push_back(const uint8_t* v) {
   data_.insert(data_.end(), v, v + len_);
   sums_.push_back(kernels::byte_sum(v, len_));
+  block_sums_.resize(block_sums_.size() + blocks_);
+  update_blocks(count() - 1);
 }
 
 void SomBank::set(size_t i, const uint8_t* v) {
   std::memcpy(data_.data() + i * len_, v, len_);
   sums_[i] = kernels::byte_sum(v, len_);
+  update_blocks(i);
 }
 
 }  // namespace headtrack::net

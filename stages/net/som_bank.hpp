@@ -2,7 +2,7 @@
 // inscribed in the trained face window w x h (kernels::ellipse_spans order). The recognizer has 256 of
 // them, the detector 64, the tracker 8; a training set (thesis 5.2.2, the "training NN" of 512) is held
 // in the same type. Winner-take-all by SAD through kernels::Table::bank_winner, with each vector's byte
-// sum kept for the kernel's exact lower bound.
+// sum and block sums kept for the kernel's exact lower bounds.
 #pragma once
 
 #include <cstddef>
@@ -53,10 +53,13 @@ class SomBank {
   template <class Write>
   void rewrite(size_t i, Write&& write) {
     sums_[i] = write(data_.data() + i * len_);
+    update_blocks(i);
   }
 
-  // The view the kernels take. Valid until the bank is next modified.
-  kernels::BankView view() const { return {data_.data(), count(), len_, len_, sums_.data()}; }
+  // The view the kernels take, with the byte sums and block sums. Valid until the bank is next modified.
+  kernels::BankView view() const {
+    return {data_.data(), count(), len_, len_, sums_.data(), block_sums_.data()};
+  }
 
   // The closest vector by SAD (lowest index on ties); {UINT32_MAX, UINT32_MAX} for an empty bank.
   kernels::Winner winner(const uint8_t* query, const kernels::Table& k = kernels::active()) const {
@@ -76,6 +79,11 @@ class SomBank {
   size_t len_;
   std::vector<uint8_t> data_;
   std::vector<uint32_t> sums_;
+  // kernels::sum_blocks(len_) block sums per vector (kernels::BankView::block_sums).
+  size_t blocks_ = kernels::sum_blocks(len_);
+  std::vector<uint16_t> block_sums_;
+
+  void update_blocks(size_t i);
 };
 
 }  // namespace headtrack::net

@@ -40,6 +40,7 @@ TEST(Cpu, TablesAreCompleteAndClampedToHardware) {
     EXPECT_NE(t.shade_row, nullptr);
     EXPECT_NE(t.som_update, nullptr);
     EXPECT_NE(t.screen_row, nullptr);
+    EXPECT_NE(t.block_sums, nullptr);
     if (l > hardware_level()) {
       EXPECT_EQ(&t, &table_for(hardware_level()));
     }

@@ -104,20 +104,64 @@ TEST_F(Kernels, SadWorstCaseIsExact) {
 
 // --- Bank winner ---------------------------------------------------------------------------------------
 
+// The block sums of n bytes, by hand.
+std::vector<uint16_t> brute_block_sums(const uint8_t* v, size_t n) {
+  std::vector<uint16_t> out(sum_blocks(n), 0);
+  for (size_t i = 0; i < n; ++i) out[i / kSumBlock] = static_cast<uint16_t>(out[i / kSumBlock] + v[i]);
+  return out;
+}
+
+// The bounds a bank view carries: none, the byte sums, the block sums, or both.
+enum class Bounds { kNone, kSums, kBlocks, kBoth };
+constexpr Bounds kAllBounds[] = {Bounds::kNone, Bounds::kSums, Bounds::kBlocks, Bounds::kBoth};
+
 struct Bank {
   std::vector<uint8_t> data;
   std::vector<uint32_t> sums;
+  std::vector<uint16_t> block_sums;
   size_t count, len, stride;
   BankView view(bool with_sums) const {
     return {data.data(), count, len, stride, with_sums ? sums.data() : nullptr};
   }
+  BankView view(Bounds b) const {
+    BankView v = view(b == Bounds::kSums || b == Bounds::kBoth);
+    if (b == Bounds::kBlocks || b == Bounds::kBoth) v.block_sums = block_sums.data();
+    return v;
+  }
+  // Vector i changed: its sums again.
+  void resum(size_t i) {
+    sums[i] = byte_sum(data.data() + i * stride, len);
+    const std::vector<uint16_t> b = brute_block_sums(data.data() + i * stride, len);
+    std::copy(b.begin(), b.end(), block_sums.begin() + static_cast<ptrdiff_t>(i * sum_blocks(len)));
+  }
 };
 
 Bank make_bank(size_t count, size_t len, size_t stride, std::mt19937_64& rng, Fill f = Fill::kRandom) {
-  Bank b{std::vector<uint8_t>(count == 0 ? 0 : (count - 1) * stride + len), {}, count, len, stride};
+  Bank b{std::vector<uint8_t>(count == 0 ? 0 : (count - 1) * stride + len), {}, {}, count, len, stride};
   for (size_t i = 0; i < count; ++i) fill(b.data.data() + i * stride, len, f, rng);
-  for (size_t i = 0; i < count; ++i) b.sums.push_back(byte_sum(b.data.data() + i * stride, len));
+  b.sums.resize(count);
+  b.block_sums.resize(count * sum_blocks(len));
+  for (size_t i = 0; i < count; ++i) b.resum(i);
   return b;
+}
+
+TEST_F(Kernels, BlockSumsEqualBruteForce) {
+  for (CpuLevel level : levels()) {
+    const BlockSumsFn f = table_for(level).block_sums;
+    ASSERT_NE(f, nullptr) << name(level);
+    for (size_t n : {0, 1, 63, 64, 65, 127, 128, 1436, 5736}) {
+      for (Fill fl : {Fill::kRandom, Fill::kFull}) {
+        std::vector<uint8_t> v(n);
+        fill(v.data(), n, fl, rng);
+        const std::vector<uint16_t> want = brute_block_sums(v.data(), n);
+        std::vector<uint16_t> got(want.size() + 1, 0xBEEF);  // a canary past the end
+        f(v.data(), n, got.data());
+        EXPECT_EQ(got.back(), 0xBEEF) << name(level) << " n=" << n;
+        got.pop_back();
+        EXPECT_EQ(got, want) << name(level) << " n=" << n;
+      }
+    }
+  }
 }
 
 Winner brute_winner(const uint8_t* q, const Bank& b) {
@@ -148,13 +192,13 @@ TEST_F(Kernels, BankWinnerEqualsBruteForceTiesToLowestIndex) {
           }
           for (size_t dup = target + 1; dup < count; dup += 3) {
             std::memcpy(bank.data.data() + dup * bank.stride, bank.data.data() + target * bank.stride, len);
-            bank.sums[dup] = bank.sums[target];
+            bank.resum(dup);
           }
           const Winner want = brute_winner(q.data(), bank);
-          for (bool sums : {false, true}) {
+          for (Bounds sums : kAllBounds) {
             ASSERT_EQ(v.bank_winner(q.data(), bank.view(sums), UINT32_MAX), want)
                 << name(level) << " count=" << count << " len=" << len << " stride=" << bank.stride
-                << " sums=" << sums;
+                << " bounds=" << static_cast<int>(sums);
             ASSERT_EQ(table_for(level).bank_winner(q.data(), bank.view(sums), UINT32_MAX), want)
                 << name(level);
             // Under a bound: the same winner when its SAD is under it, else {none, bound}; the
@@ -163,7 +207,7 @@ TEST_F(Kernels, BankWinnerEqualsBruteForceTiesToLowestIndex) {
               const Winner expect = want.sad < bound ? want : Winner{UINT32_MAX, bound};
               ASSERT_EQ(v.bank_winner(q.data(), bank.view(sums), bound), expect)
                   << name(level) << " count=" << count << " len=" << len << " bound=" << bound
-                  << " sums=" << sums;
+                  << " bounds=" << static_cast<int>(sums);
             }
           }
         }
@@ -178,18 +222,20 @@ TEST_F(Kernels, BankWinnerAllEqualPicksFirstAndWorstCaseIsExact) {
     // Every vector the same: index 0 wins.
     Bank same = make_bank(64, 3016, 3016, rng, Fill::kZero);
     std::vector<uint8_t> q(3016, 255);
-    for (bool sums : {false, true}) {
+    for (Bounds sums : kAllBounds) {
       EXPECT_EQ(v.bank_winner(q.data(), same.view(sums), UINT32_MAX), (Winner{0, 255u * 3016}))
-          << name(level) << " sums=" << sums;
+          << name(level) << " bounds=" << static_cast<int>(sums);
     }
     // Checkerboard against its inverse: maximal SAD everywhere except one planted exact match.
     Bank checker = make_bank(32, 3840, 3840, rng, Fill::kInvChecker);
     std::vector<uint8_t> cq(3840);
     fill(cq.data(), cq.size(), Fill::kChecker, rng);
     std::memcpy(checker.data.data() + 17 * 3840, cq.data(), 3840);
-    checker.sums[17] = byte_sum(cq.data(), 3840);
-    EXPECT_EQ(v.bank_winner(cq.data(), checker.view(true), UINT32_MAX), (Winner{17, 0})) << name(level);
-    EXPECT_EQ(v.bank_winner(cq.data(), checker.view(true), 1), (Winner{17, 0})) << name(level);
+    checker.resum(17);
+    for (Bounds b : {Bounds::kSums, Bounds::kBlocks}) {
+      EXPECT_EQ(v.bank_winner(cq.data(), checker.view(b), UINT32_MAX), (Winner{17, 0})) << name(level);
+      EXPECT_EQ(v.bank_winner(cq.data(), checker.view(b), 1), (Winner{17, 0})) << name(level);
+    }
     // Empty bank.
     const BankView empty{nullptr, 0, 16, 16, nullptr};
     EXPECT_EQ(v.bank_winner(q.data(), empty, UINT32_MAX), Winner{}) << name(level);

@@ -20,15 +20,29 @@ namespace headtrack::kernels {
 // Sum of |a[i] - b[i]| over n bytes.
 using SadFn = uint32_t (*)(const uint8_t* a, const uint8_t* b, size_t n);
 
+// Block sums: the byte sums of a vector's consecutive blocks of kSumBlock bytes, block k over bytes
+// [64 k, min(64 k + 64, len)) (the last one shorter), sum_blocks(len) of them. Summed over the blocks,
+// |block sum of the query - block sum of v| is a lower bound on SAD(query, v), never looser than the byte-sum
+// bound; its part over the blocks not compared yet bounds what a partial SAD has still to add.
+inline constexpr size_t kSumBlock = 64;
+inline constexpr size_t kMaxSumBlocks = 1024;  // vectors up to 65,536 bytes; longer ones ignore block sums
+inline constexpr size_t sum_blocks(size_t len) {
+  return (len + kSumBlock - 1) / kSumBlock;
+}
+
 // A bank of `count` vectors of `len` bytes; vector i starts at data + i * stride (stride >= len).
 // `sums`, when not null, holds each vector's byte sum: |sum(query) - sum(v)| is a lower bound on
-// SAD(query, v) that lets the winner search skip vectors without reading them.
+// SAD(query, v) that lets the winner search skip vectors without reading them. `block_sums`, when not
+// null (and sum_blocks(len) <= kMaxSumBlocks), holds each vector's block sums, vector i's at
+// block_sums + i * sum_blocks(len): the tighter bound, used in place of `sums`, before and during the
+// comparison of each vector.
 struct BankView {
   const uint8_t* data = nullptr;
   size_t count = 0;
   size_t len = 0;
   size_t stride = 0;
   const uint32_t* sums = nullptr;
+  const uint16_t* block_sums = nullptr;
 };
 
 struct Winner {
@@ -43,6 +57,9 @@ struct Winner {
 // starts the pruning at once (a caller that only needs a window better than one it has). When no
 // vector is under the bound: {UINT32_MAX, bound} (an empty bank: Winner{} with UINT32_MAX).
 using BankWinnerFn = Winner (*)(const uint8_t* query, const BankView& bank, uint32_t bound);
+
+// The block sums of n bytes (see kSumBlock) into out, sum_blocks(n) of them.
+using BlockSumsFn = void (*)(const uint8_t* v, size_t n, uint16_t* out);
 
 // Every SAD of the query against the bank, no pruning: out[i] = SAD(query, vector i).
 using BankSadsFn = void (*)(const uint8_t* query, const BankView& bank, uint32_t* out);
@@ -134,6 +151,7 @@ struct Table {
   SomUpdateFn som_update = nullptr;
   BankDotMaxFn bank_dot_max = nullptr;
   ScreenRowFn screen_row = nullptr;
+  BlockSumsFn block_sums = nullptr;
 
   // The variant chosen for each kernel ("scalar", "sse2", "avx2", "avx512"): a level keeps the variant
   // of the level below for a kernel where its own does not beat it.
@@ -148,6 +166,7 @@ struct Table {
     const char* som_update = "";
     const char* bank_dot_max = "";
     const char* screen_row = "";
+    const char* block_sums = "";
   } names;
 };
 
