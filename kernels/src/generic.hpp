@@ -32,14 +32,45 @@ inline Winner bank_winner(const uint8_t* query, const BankView& bank, uint32_t b
   // The byte-sum bound first where both are given: it costs a subtraction, and the block bound, never
   // looser, only has to rule out what it lets through.
   const bool sums = bank.sums != nullptr;
-  const uint32_t qsum = sums ? Ops::sum(query, bank.len) : 0;
+  uint32_t qsum = 0;
+  if (sums && blocks) {
+    for (size_t k = 0; k < nb; ++k) qsum += qb[k];
+  } else if (sums) {
+    qsum = Ops::sum(query, bank.len);
+  }
+  // The byte-sum bound of 64 vectors at once, without a branch per vector, against the best SAD at the
+  // batch's start: a superset of the vectors it lets through later, each checked again when taken.
+  size_t base = 0;
+  uint64_t mask = 0;  // the vectors of [base, base + 64) still to take
+  const auto load_batch = [&] {
+    const size_t n = std::min<size_t>(64, bank.count - base);
+    if (!sums) {
+      mask = n == 64 ? ~uint64_t{0} : (uint64_t{1} << n) - 1;
+      return;
+    }
+    uint64_t m = 0;
+    for (size_t j = 0; j < n; ++j) {
+      const uint32_t s = bank.sums[base + j];
+      const uint32_t lower = s > qsum ? s - qsum : qsum - s;
+      m |= static_cast<uint64_t>(lower < best.sad) << j;
+    }
+    mask = m;
+  };
+  if (bank.count > 0) load_batch();
   size_t group[4];
   uint32_t rest[4];  // the block bound on the bytes not compared yet (0 without block sums)
-  size_t i = 0;
-  while (i < bank.count) {
-    // Up to four candidates that the bounds do not rule out.
+  while (true) {
+    // Up to four candidates, in index order, that the bounds do not rule out.
     size_t g = 0;
-    for (; i < bank.count && g < 4; ++i) {
+    while (g < 4) {
+      if (mask == 0) {
+        if (base + 64 >= bank.count) break;
+        base += 64;
+        load_batch();
+        continue;
+      }
+      const size_t i = base + static_cast<size_t>(__builtin_ctzll(mask));
+      mask &= mask - 1;
       uint32_t lower = 0;
       if (sums) {
         const uint32_t s = bank.sums[i];
