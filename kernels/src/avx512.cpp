@@ -75,6 +75,18 @@ void sad4_impl(const uint8_t* q, const uint8_t* const v[4], size_t n, uint32_t o
   out[3] = static_cast<uint32_t>(_mm512_reduce_add_epi64(acc3));
 }
 
+// One 64-byte load per block; the last block with a masked load (zeros add nothing).
+inline void block_sums_impl(const uint8_t* v, size_t n, uint16_t* out) {
+  const __m512i zero = _mm512_setzero_si512();
+  size_t k = 0;
+  for (; (k + 1) * kSumBlock <= n; ++k)
+    out[k] = static_cast<uint16_t>(_mm512_reduce_add_epi64(_mm512_sad_epu8(load64(v + k * kSumBlock), zero)));
+  if (k * kSumBlock < n) {
+    const __m512i last = load_masked(v + k * kSumBlock, n - k * kSumBlock);
+    out[k] = static_cast<uint16_t>(_mm512_reduce_add_epi64(_mm512_sad_epu8(last, zero)));
+  }
+}
+
 // |a - b| of block sums (at most 16,320: signed 16-bit) summed in 32-bit lanes, 32 at a time; the tail
 // with masked loads (zeros on both sides add nothing).
 inline uint32_t block_bound_impl(const uint16_t* a, const uint16_t* b, size_t n) {
@@ -99,7 +111,7 @@ struct Ops {
   static void sad4(const uint8_t* q, const uint8_t* const v[4], size_t n, uint32_t out[4]) {
     sad4_impl(q, v, n, out);
   }
-  static void block_sums(const uint8_t* v, size_t n, uint16_t* out) { sse2::block_sums(v, n, out); }
+  static void block_sums(const uint8_t* v, size_t n, uint16_t* out) { block_sums_impl(v, n, out); }
   static uint32_t block_bound(const uint16_t* a, const uint16_t* b, size_t n) {
     return block_bound_impl(a, b, n);
   }
@@ -109,6 +121,10 @@ struct Ops {
 
 uint32_t sad(const uint8_t* a, const uint8_t* b, size_t n) {
   return sad_impl(a, b, n);
+}
+
+void block_sums(const uint8_t* v, size_t n, uint16_t* out) {
+  block_sums_impl(v, n, out);
 }
 
 Winner bank_winner(const uint8_t* query, const BankView& bank, uint32_t bound) {

@@ -61,8 +61,11 @@ Table make_variants(CpuLevel level) {
     t.block_sums = ref::block_sums;
     t.names.block_sums = "scalar";
   } else if (level == CpuLevel::kSse2) {
-    t.block_sums = sse2::block_sums;  // the wider levels keep it (the sums of 64-byte blocks)
+    t.block_sums = sse2::block_sums;  // AVX2 keeps it: four 16-byte sums per block, as many as two of 32
     t.names.block_sums = "sse2";
+  } else if (level == CpuLevel::kAvx512) {
+    t.block_sums = avx512::block_sums;
+    t.names.block_sums = "avx512";
   }
   switch (level) {
     case CpuLevel::kScalar:
