@@ -29,6 +29,7 @@ ScanResult make_result(bool found, cv::Point pos, kernels::Winner best, size_t l
 
 RecognitionScan::RecognitionScan(int w, int h, cv::Size max_image, const kernels::Table& kernels)
     : scorer_(w, h, kernels), xo_(offset_x(w)), yo_(offset_y(h)) {
+  scorer_.use_block_sums(false);  // the recognizer's climbs: the byte sums pay, the block sums do not
   prepare(max_image);
   // The screening cells: an 8 x 8 grid of w/8 x h/8 cells centred in the window; a cell counts only
   // when every one of its pixels is inside the ellipse (so its mean compares like with like).

@@ -21,7 +21,7 @@ WindowScorer::WindowScorer(int w, int h, const kernels::Table& kernels)
 
 kernels::Winner WindowScorer::winner_below(const uint8_t* query, const net::SomBank& bank,
                                            uint32_t bound) const {
-  return kernels_->bank_winner(query, bank.view(), bound);
+  return kernels_->bank_winner(query, view(bank), bound);
 }
 
 cv::Rect WindowScorer::centres(cv::Size size) const {

@@ -36,7 +36,7 @@ class WindowScorer {
   kernels::Winner score(const cv::Mat& image, cv::Point centre, const net::SomBank& bank) {
     gather(image, centre, window_.data());
     ++evaluations_;
-    return kernels_->bank_winner(window_.data(), bank.view(), UINT32_MAX);
+    return kernels_->bank_winner(window_.data(), view(bank), UINT32_MAX);
   }
   const uint8_t* last_window() const { return window_.data(); }
 
@@ -55,6 +55,17 @@ class WindowScorer {
   }
   kernels::Winner winner_below(const uint8_t* query, const net::SomBank& bank, uint32_t bound) const;
 
+  // The bank's view for the kernels: with its block sums (the default) or with its byte sums only.
+  // The block bound pays where windows lie off the face (the detector's grid, whose windows mostly
+  // miss the best so far); where windows are near the face in a bank of alike vectors (recognition's
+  // climbs in the recognizer), checking it costs more than it saves (bench/RESULTS.md, issue 19).
+  void use_block_sums(bool on) { block_sums_ = on; }
+  kernels::BankView view(const net::SomBank& bank) const {
+    kernels::BankView v = bank.view();
+    if (!block_sums_) v.block_sums = nullptr;
+    return v;
+  }
+
   uint64_t evaluations() const { return evaluations_; }
   void reset_evaluations() { evaluations_ = 0; }
 
@@ -70,6 +81,7 @@ class WindowScorer {
   const kernels::Table* kernels_;
   std::vector<uint8_t> window_;
   uint64_t evaluations_ = 0;
+  bool block_sums_ = true;
 };
 
 // The outcome of a scan: the best window centre, its winner and confidence, and the evaluations spent.
