@@ -1,6 +1,7 @@
 // SomBank: the winner through every kernel level equals a brute-force search, and the confidence formula.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <random>
 #include <vector>
 
@@ -44,8 +45,26 @@ TEST(SomBank, SumsFollowTheVectors) {
   for (size_t i = 0; i < bank.count(); ++i)
     EXPECT_EQ(bank.sum(i), kernels::byte_sum(bank.vector(i), bank.length()));
   EXPECT_EQ(bank.sum(2), 7u * bank.length());
+  bank.rewrite(4, [&](uint8_t* bytes) {
+    uint32_t s = 0;
+    for (size_t j = 0; j < bank.length(); ++j) s += bytes[j] = static_cast<uint8_t>(j);
+    return s;
+  });
   SomBank copy(20, 24, bank.data());
   EXPECT_EQ(copy, bank);
+  // The block sums the kernels bound SADs with follow every kind of change, and a bank built from bytes.
+  const size_t nb = kernels::sum_blocks(bank.length());
+  std::vector<uint16_t> want(nb);
+  for (const SomBank* b : {&bank, &copy}) {
+    const kernels::BankView view = b->view();
+    ASSERT_NE(view.block_sums, nullptr);
+    for (size_t i = 0; i < b->count(); ++i) {
+      std::fill(want.begin(), want.end(), uint16_t{0});
+      for (size_t j = 0; j < b->length(); ++j)
+        want[j / kernels::kSumBlock] = static_cast<uint16_t>(want[j / kernels::kSumBlock] + b->vector(i)[j]);
+      EXPECT_TRUE(std::equal(want.begin(), want.end(), view.block_sums + i * nb)) << "vector " << i;
+    }
+  }
 }
 
 // Banks built like real ones: vectors near each other (a smooth family), queries near some of them,
