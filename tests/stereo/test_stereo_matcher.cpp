@@ -274,8 +274,11 @@ TEST(StereoMatcher, PlaneRefinementFollowsASlantedSurface) {
   std::printf(
       "[stereo] slanted surface (0.05 px/px), worst |err| at the centre: plane %.4f, equiangular %.4f px\n",
       worst_plane, worst_equi);
-  EXPECT_LT(worst_plane, 0.03);
-  EXPECT_LT(worst_plane, worst_equi);
+  // Over 251 seeds (random textures) the plane's worst error was 0.006-0.064 px (median 0.013; 8 of the
+  // first 60 seeds over the 0.03 this test asked before, e.g. 0.0319 with seed 1574332369) and at most
+  // 0.66 of the equiangular fit's (median 0.12).
+  EXPECT_LT(worst_plane, 0.1) << "seed " << test::seed();
+  EXPECT_LT(worst_plane, worst_equi) << "seed " << test::seed();
 }
 
 // Where the refinement would sample outside the image the equiangular estimate stands.
@@ -297,7 +300,9 @@ TEST(StereoMatcher, PlaneRefinementFallsBackAtTheImageBorder) {
   const Match inside_equi = equi.match(left, right, Side::kLeft, kWindow);
   ASSERT_TRUE(inside.ok() && inside_equi.ok());
   EXPECT_TRUE(inside.plane_fit);
-  EXPECT_LE(std::abs(inside.disparity - 5.3), std::abs(inside_equi.disparity - 5.3) + 1e-3);
+  // Within 0.005 px of it: 1e-3 failed 1 of 41 seeds (24297128: 0.0271 against 0.0259 px).
+  EXPECT_LE(std::abs(inside.disparity - 5.3), std::abs(inside_equi.disparity - 5.3) + 5e-3)
+      << "seed " << test::seed();
   EXPECT_NEAR(inside.disparity, 5.3, 0.05);
 }
 
