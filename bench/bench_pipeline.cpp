@@ -392,12 +392,15 @@ class PacedSource : public io::FrameSource {
   int64_t skipped_ = 0;
 };
 
+// The index of the nearest-rank p-quantile of n > 0 values in order.
+size_t nearest_rank(size_t n, double p) {
+  return std::min(n - 1, static_cast<size_t>(std::ceil(p * static_cast<double>(n))) - 1);
+}
+
 // Nearest rank, in microseconds.
 double percentile_us(const std::vector<int64_t>& sorted, double p) {
   if (sorted.empty()) return 0.0;
-  const size_t i =
-      std::min(sorted.size() - 1, static_cast<size_t>(std::ceil(p * static_cast<double>(sorted.size()))) - 1);
-  return static_cast<double>(sorted[i]) / 1e3;
+  return static_cast<double>(sorted[nearest_rank(sorted.size(), p)]) / 1e3;
 }
 
 // One pass over the case's recording with a fresh session (tracker, graph, view when the case has one):
@@ -567,15 +570,19 @@ struct ArmStats {
   double fps = 0, p50 = 0, p99 = 0;
 };
 
-double pooled_quantile_us(const std::vector<const std::vector<int64_t>*>& parts, double p,
-                          std::vector<int64_t>& scratch) {
+// p50 and p99 (us) of the parts' values pooled: one copy into scratch, two selections (the second over
+// the values from the p50 on).
+void pooled_p50_p99(const std::vector<const std::vector<int64_t>*>& parts, std::vector<int64_t>& scratch,
+                    ArmStats& st) {
   scratch.clear();
   for (const auto* v : parts) scratch.insert(scratch.end(), v->begin(), v->end());
-  if (scratch.empty()) return 0.0;
-  const size_t i = std::min(scratch.size() - 1,
-                            static_cast<size_t>(std::ceil(p * static_cast<double>(scratch.size()))) - 1);
-  std::nth_element(scratch.begin(), scratch.begin() + static_cast<std::ptrdiff_t>(i), scratch.end());
-  return static_cast<double>(scratch[i]) / 1e3;
+  if (scratch.empty()) return;
+  const auto at = [&](size_t i) { return scratch.begin() + static_cast<std::ptrdiff_t>(i); };
+  const size_t i50 = nearest_rank(scratch.size(), 0.50), i99 = nearest_rank(scratch.size(), 0.99);
+  std::nth_element(scratch.begin(), at(i50), scratch.end());
+  std::nth_element(at(i50), at(i99), scratch.end());
+  st.p50 = static_cast<double>(scratch[i50]) / 1e3;
+  st.p99 = static_cast<double>(scratch[i99]) / 1e3;
 }
 
 void bm_view_paired(benchmark::State& state, Case c) {
@@ -621,8 +628,7 @@ void bm_view_paired(benchmark::State& state, Case c) {
     }
     ArmStats st;
     st.fps = seconds > 0 ? static_cast<double>(frames) / seconds : 0;
-    st.p50 = pooled_quantile_us(parts, 0.50, scratch);
-    st.p99 = pooled_quantile_us(parts, 0.99, scratch);
+    pooled_p50_p99(parts, scratch, st);
     return st;
   };
   std::vector<size_t> all(pairs);
@@ -749,6 +755,14 @@ void bm_view_encode(benchmark::State& state, engine::view::ImageFormat format) {
   for (auto _ : state) benchmark::DoNotOptimize(engine::view::encode_image(shown, format, vo.jpeg_quality));
 }
 
+// The tables' words for a case's input and runner.
+std::string input_label(const Case& c) {
+  return c.pace_fps > 0 ? fmt::format("paced {:.0f} fps", c.pace_fps) : "replay";
+}
+std::string runner_label(const Case& c) {
+  return c.runner == Runner::serial ? "serial" : fmt::format("graph, {} tokens", c.tokens);
+}
+
 std::string runner_name(const Case& c) {
   return c.runner == Runner::serial ? "serial" : fmt::format("graph_tokens{}", c.tokens);
 }
@@ -838,6 +852,10 @@ class CollectingReporter : public benchmark::ConsoleReporter {
   struct Row {
     double fps = 0, p50 = 0, p99 = 0, p999 = 0, p99_track = 0, track_share = 0, warmup = 0, lost = 0;
     std::map<std::string, double> counters;  // every counter of the run, by name
+    double counter(const char* name) const {
+      auto it = counters.find(name);
+      return it == counters.end() ? 0.0 : it->second;
+    }
   };
   std::map<std::string, Row> rows;
   int repetitions = 1;
@@ -906,8 +924,7 @@ std::string results_table(const CollectingReporter& rep, int repetitions) {
       window += fmt::format(
           "| {}x{} | {} | {} | {:.0f} | {:.0f} | {:.2f} | {:.0f} | {:.0f} | {:.2f} | {:.0f} ({}) | {:.0f} "
           "({}) |\n",
-          c.width, c.width * 3 / 4, c.pace_fps > 0 ? fmt::format("paced {:.0f} fps", c.pace_fps) : "replay",
-          c.runner == Runner::serial ? "serial" : fmt::format("graph, {} tokens", c.tokens), f.fps, a.fps,
+          c.width, c.width * 3 / 4, input_label(c), runner_label(c), f.fps, a.fps,
           f.fps > 0 ? a.fps / f.fps : 0.0, f.p99_track, a.p99_track,
           f.p99_track > 0 ? a.p99_track / f.p99_track : 0.0, goal_fps,
           a.fps >= goal_fps ? "met" : fmt::format("{:.2f}x", a.fps / goal_fps), goal_p99,
@@ -921,11 +938,9 @@ std::string results_table(const CollectingReporter& rep, int repetitions) {
       if (w == rep.rows.end()) continue;
       const auto& a = w->second;
       const auto& b = it->second;
-      view += fmt::format(
-          "| {}x{} | {} | {} | {:.0f} | {:.0f} | {:.3f} | {:.0f} | {:.0f} | {:.3f} |\n", c.width,
-          c.width * 3 / 4, c.pace_fps > 0 ? fmt::format("paced {:.0f} fps", c.pace_fps) : "replay",
-          c.runner == Runner::serial ? "serial" : fmt::format("graph, {} tokens", c.tokens), a.fps, b.fps,
-          a.fps > 0 ? b.fps / a.fps : 0.0, a.p99, b.p99, a.p99 > 0 ? b.p99 / a.p99 : 0.0);
+      view += fmt::format("| {}x{} | {} | {} | {:.0f} | {:.0f} | {:.3f} | {:.0f} | {:.0f} | {:.3f} |\n",
+                          c.width, c.width * 3 / 4, input_label(c), runner_label(c), a.fps, b.fps,
+                          a.fps > 0 ? b.fps / a.fps : 0.0, a.p99, b.p99, a.p99 > 0 ? b.p99 / a.p99 : 0.0);
       continue;
     }
     Case sc = c;
@@ -934,8 +949,7 @@ std::string results_table(const CollectingReporter& rep, int repetitions) {
     auto s = rep.rows.find(case_name(sc));
     const double serial_fps = s == rep.rows.end() ? 0 : s->second.fps;
     const auto& r = it->second;
-    const std::string runner =
-        c.runner == Runner::serial ? "serial" : fmt::format("graph, {} tokens", c.tokens);
+    const std::string runner = runner_label(c);
     const std::string p99_track = r.track_share > 0 ? fmt::format("{:.0f}", r.p99_track) : std::string("-");
     if (c.pace_fps > 0) {
       paced += fmt::format(
@@ -998,11 +1012,7 @@ std::string view_paired_table(const CollectingReporter& rep, int repetitions) {
     const Case& c = pc.c;
     auto it = rep.rows.find(paired_name(c));
     if (it == rep.rows.end()) continue;
-    const auto& k = it->second.counters;
-    const auto get = [&](const char* n) {
-      auto f = k.find(n);
-      return f == k.end() ? 0.0 : f->second;
-    };
+    const auto get = [&](const char* n) { return it->second.counter(n); };
     const auto within = [](double lo, double hi) {
       return lo >= 0.97 && hi <= 1.03 ? "within 3 %" : hi < 0.97 || lo > 1.03 ? "outside 3 %" : "not shown";
     };
@@ -1010,9 +1020,8 @@ std::string view_paired_table(const CollectingReporter& rep, int repetitions) {
         "| {}x{} | {} | {} | {:.0f} | {:.0f} | {:.0f} | {:.3f} [{:.3f}, {:.3f}] {} | {:.0f} | {:.0f} | "
         "{:.3f} "
         "[{:.3f}, {:.3f}] {} |\n",
-        c.width, c.width * 3 / 4, c.pace_fps > 0 ? fmt::format("paced {:.0f} fps", c.pace_fps) : "replay",
-        c.runner == Runner::serial ? "serial" : fmt::format("graph, {} tokens", c.tokens), get("pairs"),
-        get("fps"), get("fps_view"), get("fps_ratio"), get("fps_ratio_lo"), get("fps_ratio_hi"),
+        c.width, c.width * 3 / 4, input_label(c), runner_label(c), get("pairs"), get("fps"), get("fps_view"),
+        get("fps_ratio"), get("fps_ratio_lo"), get("fps_ratio_hi"),
         c.pace_fps > 0 ? "(camera rate)" : within(get("fps_ratio_lo"), get("fps_ratio_hi")), get("p99_us"),
         get("p99_view_us"), get("p99_ratio"), get("p99_ratio_lo"), get("p99_ratio_hi"),
         within(get("p99_ratio_lo"), get("p99_ratio_hi")));
@@ -1048,9 +1057,9 @@ std::string users_table(const CollectingReporter& rep, int repetitions) {
     const double ratio = x.fps > 0 ? y.fps / x.fps : 0.0;
     rows += fmt::format(
         "| {} | {:.0f} | {:.0f} | {:.2f} ({}) | {:.0f} | {:.0f} | {:.2f} | {:.2f} | {:.1f} | {:.1f} |\n",
-        c.runner == Runner::serial ? "serial" : fmt::format("graph, {} tokens", c.tokens), x.fps, y.fps,
-        ratio, ratio >= 0.5 ? "goal 0.5 met" : "under the 0.5 goal", x.p99_track, y.p99_track,
-        x.p99_track > 0 ? y.p99_track / x.p99_track : 0.0, y.track_share, x.warmup, y.warmup);
+        runner_label(c), x.fps, y.fps, ratio, ratio >= 0.5 ? "goal 0.5 met" : "under the 0.5 goal",
+        x.p99_track, y.p99_track, x.p99_track > 0 ? y.p99_track / x.p99_track : 0.0, y.track_share, x.warmup,
+        y.warmup);
   }
   if (rows.empty()) return {};
   std::string t = "## Several users at once (bench/bench_pipeline `/users` cases, issue 17 item 2)\n\n";
