@@ -20,9 +20,8 @@ namespace {
 
 constexpr int kIndex = 3;
 
-// p50 and p99 (nearest rank) of the values, which it sorts; (-1, -1) when empty.
-// The nearest-rank p50 and p99 of v (reordered): two selections, not a sort (up to kHistory values a
-// stage, every display period, on the encoder's thread).
+// The nearest-rank p50 and p99 of v (reordered); (-1, -1) when empty. Two selections, not a sort (up to
+// kHistory values a stage, every display period, on the encoder's thread).
 std::pair<double, double> p50_p99(std::vector<float>& v) {
   if (v.empty()) return {-1, -1};
   const auto rank = [&](double q) {
