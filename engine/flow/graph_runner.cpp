@@ -306,10 +306,15 @@ GraphStats run_graph(io::FrameSource& source, track::Rig& rig, track::Tracker& t
   oneapi::tbb::task_arena arena(options.threads > 0 ? options.threads
                                                     : oneapi::tbb::info::default_concurrency());
   stats.threads = arena.max_concurrency();
-  // A recognition frame's six scans (two sides, three levels) on the arena's threads; the tracker
-  // combines them in a fixed order, so the poses are the serial runner's. Restored on every way out.
+  // A recognition frame's six scans (two sides, three levels) and a tracking frame's search parts on
+  // the arena's threads; the tracker combines them in a fixed order, so the poses are the serial
+  // runner's. Isolated: while a thread waits for its parts it runs no other frame's work, which would
+  // hold this frame up. Restored on every way out.
   tracker.set_task_runner([](int n, const std::function<void(int)>& task) {
-    oneapi::tbb::parallel_for(0, n, [&](int i) { task(i); });
+    oneapi::tbb::this_task_arena::isolate([&] {
+      oneapi::tbb::parallel_for(
+          0, n, [&](int i) { task(i); }, oneapi::tbb::simple_partitioner());
+    });
   });
   struct RestoreRunner {
     track::Tracker& t;

@@ -1,78 +1,125 @@
 #include "scan/window_search.hpp"
 
+#include <utility>
+
 #include "scan/recognition_scan.hpp"
 
 namespace headtrack::scan {
 
-WindowSearch::WindowSearch(int w, int h, const kernels::Table& kernels) : scorer_(w, h, kernels) {}
+namespace {
+
+template <size_t... I>
+std::array<WindowScorer, sizeof...(I)> make_scorers(int w, int h, const kernels::Table& kernels,
+                                                    std::index_sequence<I...>) {
+  return {((void)I, WindowScorer(w, h, kernels))...};
+}
+
+}  // namespace
+
+WindowSearch::WindowSearch(int w, int h, const kernels::Table& kernels)
+    : scorers_(make_scorers(w, h, kernels, std::make_index_sequence<kParts>())) {}
+
+void WindowSearch::run_parts(const PartRunner& run, const std::function<void(int)>& part) {
+  if (run) {
+    run(kParts, part);
+  } else {
+    for (int p = 0; p < kParts; ++p) part(p);
+  }
+}
 
 SearchResult WindowSearch::search(const cv::Mat& image, cv::Point predicted, const net::SomBank& detector,
-                                  const net::SomBank& tracker, double detection_threshold_percent) {
-  scorer_.check(image, detector, "window search (detector)");
-  scorer_.check(image, tracker, "window search (tracker)");
+                                  const net::SomBank& tracker, double detection_threshold_percent,
+                                  const PartRunner& run) {
+  WindowScorer& first = scorers_[0];
+  first.check(image, detector, "window search (detector)");
+  first.check(image, tracker, "window search (tracker)");
   SearchResult r;
-  const cv::Rect valid = scorer_.centres(image.size());
+  const cv::Rect valid = first.centres(image.size());
   if (valid.empty() || detector.empty() || tracker.empty()) return r;
-  const int w = scorer_.width();
-  const int h = scorer_.height();
+  const int w = first.width();
+  const int h = first.height();
   const int xo = offset_x(w);
   const int yo = offset_y(h);
   const int kx = (w / 2) / xo;
   const int ky = (h / 2) / yo;
+  const auto before = [](cv::Point a, cv::Point b) { return a.y != b.y ? a.y < b.y : a.x < b.x; };
+  // a beats b: the lower SAD, of equal SADs the first in raster order.
+  const auto beats = [&](const Best& a, const Best& b) {
+    if (a.at.x < 0) return false;
+    if (b.at.x < 0) return true;
+    return a.sad != b.sad ? a.sad < b.sad : before(a.at, b.at);
+  };
+  const auto evaluations = [&] {
+    uint64_t n = 0;
+    for (WindowScorer& s : scorers_) n += s.evaluations();
+    return n;
+  };
 
   // 1. Detector grid: the best centre, the first in raster order among equal SADs. The prediction's
   // own centre is scored first, so its SAD bounds the others from the start (the face is usually near
   // it): a centre before the best in raster order wins a tie, so it is scored under best + 1, one
-  // after it under best. The same centre and SAD as scoring every centre in full, in raster order.
-  scorer_.reset_evaluations();
-  kernels::Winner best;
-  const auto before = [](cv::Point a, cv::Point b) { return a.y != b.y ? a.y < b.y : a.x < b.x; };
-  if (valid.contains(predicted)) {
-    best = scorer_.score(image, predicted, detector);
-    r.detected = predicted;
-  }
-  for (int j = -ky; j <= ky; ++j) {
-    for (int i = -kx; i <= kx; ++i) {
-      const cv::Point p{predicted.x + i * xo, predicted.y + j * yo};
-      if (!valid.contains(p) || p == predicted) continue;
-      const bool wins_tie = r.detected.x < 0 || before(p, r.detected);
-      const uint32_t bound = best.sad == UINT32_MAX ? UINT32_MAX : best.sad + (wins_tie ? 1 : 0);
-      const kernels::Winner win = scorer_.score_below(image, p, detector, bound);
-      if (win.index == UINT32_MAX) continue;
-      best = win;
-      r.detected = p;
-    }
-  }
-  r.detector_evaluations = scorer_.evaluations();
-  if (r.detected.x < 0) return r;
-  r.detector_sad = best.sad;
-  r.detector_confidence = net::confidence_percent(best.sad, scorer_.length());
-  r.found = best.sad <= net::sad_for_confidence(detection_threshold_percent, scorer_.length());
-  if (!r.found) return r;
-
-  // 2. Tracker refinement, the detector's best first.
-  scorer_.reset_evaluations();
-  kernels::Winner tbest = scorer_.score(image, r.detected, tracker);
-  r.position = r.detected;
-  for (int dy = -yo; dy <= yo; ++dy) {
-    for (int dx = -xo; dx <= xo; ++dx) {
-      const cv::Point q{r.detected.x + dx, r.detected.y + dy};
-      if ((dx == 0 && dy == 0) || !valid.contains(q)) continue;
-      const kernels::Winner win = scorer_.score_below(image, q, tracker, tbest.sad);  // only a better one
-      if (win.index != UINT32_MAX) {
-        tbest = win;
-        r.position = q;
+  // after it under best. Each part keeps the best of its rows and the prediction's centre; the best
+  // of the parts is the centre and SAD of scoring every centre in full, in raster order.
+  for (WindowScorer& s : scorers_) s.reset_evaluations();
+  Best seed;
+  if (valid.contains(predicted)) seed = {first.score(image, predicted, detector).sad, predicted};
+  run_parts(run, [&](int part) {
+    WindowScorer& scorer = scorers_[static_cast<size_t>(part)];
+    Best best = seed;
+    for (int j = -ky + part; j <= ky; j += kParts) {
+      for (int i = -kx; i <= kx; ++i) {
+        const cv::Point p{predicted.x + i * xo, predicted.y + j * yo};
+        if (!valid.contains(p) || p == predicted) continue;
+        const bool wins_tie = best.at.x < 0 || before(p, best.at);
+        const uint32_t bound = best.sad == UINT32_MAX ? UINT32_MAX : best.sad + (wins_tie ? 1 : 0);
+        const kernels::Winner win = scorer.score_below(image, p, detector, bound);
+        if (win.index != UINT32_MAX) best = {win.sad, p};
       }
     }
+    parts_[static_cast<size_t>(part)] = best;
+  });
+  Best best = seed;
+  for (const Best& b : parts_)
+    if (beats(b, best)) best = b;
+  r.detector_evaluations = evaluations();
+  if (best.at.x < 0) return r;
+  r.detected = best.at;
+  r.detector_sad = best.sad;
+  r.detector_confidence = net::confidence_percent(best.sad, first.length());
+  r.found = best.sad <= net::sad_for_confidence(detection_threshold_percent, first.length());
+  if (!r.found) return r;
+
+  // 2. Tracker refinement, the detector's best first: another position only when strictly better, of
+  // equal ones the first in raster order.
+  for (WindowScorer& s : scorers_) s.reset_evaluations();
+  const Best tseed{first.score(image, r.detected, tracker).sad, r.detected};
+  run_parts(run, [&](int part) {
+    WindowScorer& scorer = scorers_[static_cast<size_t>(part)];
+    Best tbest = tseed;
+    for (int dy = -yo + part; dy <= yo; dy += kParts) {
+      for (int dx = -xo; dx <= xo; ++dx) {
+        const cv::Point q{r.detected.x + dx, r.detected.y + dy};
+        if ((dx == 0 && dy == 0) || !valid.contains(q)) continue;
+        const kernels::Winner win = scorer.score_below(image, q, tracker, tbest.sad);  // only a better one
+        if (win.index != UINT32_MAX) tbest = {win.sad, q};
+      }
+    }
+    parts_[static_cast<size_t>(part)] = tbest;
+  });
+  Best tbest = tseed;
+  for (const Best& b : parts_) {
+    // A part moved off the seed only for a lower SAD; the seed is never beaten on a tie.
+    if (b.at != tseed.at && (tbest.at == tseed.at ? b.sad < tbest.sad : beats(b, tbest))) tbest = b;
   }
-  r.tracker_evaluations = scorer_.evaluations();
+  r.position = tbest.at;
+  r.tracker_evaluations = evaluations();
   r.tracker_sad = tbest.sad;
-  r.tracker_confidence = net::confidence_percent(tbest.sad, scorer_.length());
+  r.tracker_confidence = net::confidence_percent(tbest.sad, first.length());
   return r;
 }
 
 cv::Rect WindowSearch::read_area(cv::Point predicted) const {
-  const int w = scorer_.width(), h = scorer_.height();
+  const int w = scorers_[0].width(), h = scorers_[0].height();
   const int xo = offset_x(w), yo = offset_y(h);
   const int rx = ((w / 2) / xo) * xo + xo, ry = ((h / 2) / yo) * yo + yo;  // centres' reach
   // The window of centre c spans [c - w/2, c - w/2 + w).

@@ -667,8 +667,8 @@ bool Tracker::track_step(Track& t, Pose& pose, const ImagePyramid& left, const I
   const cv::Point2d p = t.position.next();
   const cv::Point predicted(static_cast<int>(std::lround(p.x)), static_cast<int>(std::lround(p.y)));
   (t.tracked == Side::kLeft ? left : right).require(t.level, st.search->read_area(predicted));
-  const scan::SearchResult res =
-      st.search->search(img, predicted, st.nets->detector, st.nets->tracker, config_.detection_threshold);
+  const scan::SearchResult res = st.search->search(img, predicted, st.nets->detector, st.nets->tracker,
+                                                   config_.detection_threshold, run_);
   pose.evaluations += res.detector_evaluations + res.tracker_evaluations;
   if (!res.found) {
     lose(t);

@@ -10,7 +10,8 @@
 //   tracker's TaskRunner (in order by default; the engine runs them on its threads), then combined in level
 //   order, so the result does not depend on how they ran.
 // TRACK (5.2 (8)-(10)): the detector every w/10, h/10 in the 2w x 2h window around the predicted
-//   position on the tracked side and level, then the tracking net pixel by pixel within +-w/10, +-h/10;
+//   position on the tracked side and level, then the tracking net pixel by pixel within +-w/10, +-h/10
+//   (each step's windows in two parts, tasks of the same TaskRunner: scan/window_search.hpp);
 //   above the detection threshold the track is lost and the same frame is recognized again (both sides,
 //   through the same TaskRunner; recognize_on_loss, the thesis waits for the next frame). The prediction
 //   is next = current + (current - previous).
@@ -191,7 +192,8 @@ class Tracker {
   // The recognizer banks of `user` (profile.hpp).
   int bank_count(int user) const;
 
-  // Who runs a frame's recognition scans (see TaskRunner); an empty one restores the default.
+  // Who runs a frame's recognition scans and the parts of a tracking frame's search (see TaskRunner);
+  // an empty one restores the default.
   void set_task_runner(TaskRunner run);
   // Recognition by `r` instead of the profile's SOM recognizers (null: back to those).
   void set_recognizer(std::unique_ptr<Recognizer> r);

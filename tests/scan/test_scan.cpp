@@ -3,6 +3,7 @@
 
 #include <opencv2/imgproc.hpp>
 #include <random>
+#include <thread>
 
 #include "net/som_bank.hpp"
 #include "scan/background_test.hpp"
@@ -425,14 +426,50 @@ TEST(WindowSearch, BoundedSearchEqualsTheFullRasterSearchTiesIncluded) {
       img.setTo(cv::Scalar(128));
       paste_face(img, p + cv::Point(2 * xo, 2 * yo));
     }
+    cv::Point second(-1, -1);
+    if (t % 8 == 4) {
+      // Two equal faces side by side on the detector grid, the first in raster order in a later part
+      // than the other's (row r of the grid from the top is part r mod kParts): the parts combine by
+      // raster order, not by part.
+      const int ky = (kH / 2) / yo;
+      int down = 1;
+      while ((ky + down) % WindowSearch::kParts >= ky % WindowSearch::kParts) ++down;
+      ASSERT_LE(down, ky);
+      img.setTo(cv::Scalar(128));
+      const cv::Point first = p + cv::Point(kW / 2, 0);
+      second = p + cv::Point(-kW / 2, down * yo);
+      paste_face(img, first);
+      // The same window pixels at the second centre (the two windows do not overlap).
+      img(cv::Rect(first.x - kW / 2, first.y - kH / 2, kW, kH))
+          .copyTo(img(cv::Rect(second.x - kW / 2, second.y - kH / 2, kW, kH)));
+    }
     const SearchResult want = reference_search(scorer, img, p, detector, tracker, 100.0);
     const SearchResult got = search.search(img, p, detector, tracker, 100.0);
-    ASSERT_EQ(got.found, want.found) << "trial " << t;
-    EXPECT_EQ(got.detected, want.detected) << "trial " << t;
-    EXPECT_EQ(got.detector_sad, want.detector_sad) << "trial " << t;
-    if (!want.found) continue;
-    EXPECT_EQ(got.position, want.position) << "trial " << t;
-    EXPECT_EQ(got.tracker_sad, want.tracker_sad) << "trial " << t;
+    // The parts run backwards, and on threads of their own: the same result and the same work.
+    const SearchResult backwards =
+        search.search(img, p, detector, tracker, 100.0, [](int n, const std::function<void(int)>& task) {
+          for (int i = n - 1; i >= 0; --i) task(i);
+        });
+    const SearchResult threaded =
+        search.search(img, p, detector, tracker, 100.0, [](int n, const std::function<void(int)>& task) {
+          std::vector<std::thread> threads;
+          for (int i = 0; i < n; ++i) threads.emplace_back(task, i);
+          for (std::thread& th : threads) th.join();
+        });
+    for (const SearchResult* g : {&got, &backwards, &threaded}) {
+      ASSERT_EQ(g->found, want.found) << "trial " << t;
+      EXPECT_EQ(g->detected, want.detected) << "trial " << t;
+      EXPECT_EQ(g->detector_sad, want.detector_sad) << "trial " << t;
+      EXPECT_EQ(g->detector_evaluations, got.detector_evaluations) << "trial " << t;
+      if (!want.found) continue;
+      EXPECT_EQ(g->position, want.position) << "trial " << t;
+      EXPECT_EQ(g->tracker_sad, want.tracker_sad) << "trial " << t;
+      EXPECT_EQ(g->tracker_evaluations, got.tracker_evaluations) << "trial " << t;
+    }
+    if (t % 8 == 4) {
+      EXPECT_EQ(want.detected, p + cv::Point(kW / 2, 0)) << "trial " << t;
+      EXPECT_EQ(want.detector_sad, scorer.score(img, second, detector).sad) << "trial " << t;  // a tie
+    }
   }
 }
 
