@@ -9,7 +9,8 @@
 //   └─► right front end                                ─┤
 //                                                       ▼  join_node, key_matching on the admission number
 //   sequencer_node (admission order) ─► tracker (serial; RECOGNIZE: the six scans of both sides'
-//   levels in parallel) ─► sequencer_node ─► output (serial, in order) ─► the slot back to the pool
+//   levels in parallel; TRACK: the window search's eight parts in parallel, scan/window_search.hpp)
+//   ─► sequencer_node ─► output (serial, in order) ─► the slot back to the pool
 //   (+ the limiter)
 //   live, one track (GraphOptions::defer_recognition): a frame that needs recognition hands it to a
 //   thread of its own, outside the arena and below the frames' priority (deferred_recognition.hpp),
