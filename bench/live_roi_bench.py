@@ -109,7 +109,12 @@ def one_run(a, ns, config, k):
         sys.exit(f"{tag}: headtrack track failed:\n{text}")
     rep = subprocess.run([a.headtrack, "latency-report", lat, "--out", os.path.join(out, "report"), "--warmup",
                           str(a.warmup)], capture_output=True, text=True, check=True).stdout
-    m = re.search(r"\| end to end: camera -> output \| \d+ \| ([\d.]+) \| [\d.]+ \| ([\d.]+) \|", rep)
+    m = re.search(r"\| end to end: camera -> output \| \d+ \| (-?[\d.]+) \| -?[\d.]+ \| (-?[\d.]+) \|", rep)
+    if m is None:
+        sys.exit(f"{tag}: no camera -> output row in the latency report of {lat}")
+    if float(m.group(1)) < 0:
+        sys.exit(f"{tag}: camera -> output is negative ({float(m.group(1)) / 1000:.1f} ms p50) in {lat}: the fake "
+                 "cameras' real-time clock and this run's disagree (is CLOCK_REALTIME being stepped or slewed?)")
     recv = re.search(r"capture: received left (\d+) right (\d+), paired (\d+), dropped (\d+) \(.*unpaired (\d+)",
                      text)
     head = re.search(r"graph: (\d+) pairs read, (\d+) processed, (\d+) dropped", text)
