@@ -17,6 +17,11 @@
 
 namespace headtrack::kernels::generic {
 
+// |sum(query) - sum(v)|: the byte-sum lower bound on SAD(query, v).
+inline uint32_t sum_bound(uint32_t s, uint32_t qsum) {
+  return s > qsum ? s - qsum : qsum - s;
+}
+
 // Candidates go in groups of four, compared chunk by chunk together (one query load serves four
 // vectors). A group stops as soon as every one of its partial sums, plus its block bound on the bytes
 // still to compare (with block sums), has reached the best SAD known when the group started: none of
@@ -71,11 +76,7 @@ inline Winner bank_winner_sums(const uint8_t* query, const BankView& bank, uint3
     // Up to four candidates that the sum bound does not rule out.
     size_t g = 0;
     for (; i < bank.count && g < 4; ++i) {
-      if (bank.sums != nullptr) {
-        const uint32_t s = bank.sums[i];
-        const uint32_t lower = s > qsum ? s - qsum : qsum - s;
-        if (lower >= best.sad) continue;
-      }
+      if (bank.sums != nullptr && sum_bound(bank.sums[i], qsum) >= best.sad) continue;
       group[g++] = i;
     }
     if (g == 0) break;
@@ -109,11 +110,8 @@ inline Winner bank_winner(const uint8_t* query, const BankView& bank, uint32_t b
       return;
     }
     uint64_t m = 0;
-    for (size_t j = 0; j < n; ++j) {
-      const uint32_t s = bank.sums[base + j];
-      const uint32_t lower = s > qsum ? s - qsum : qsum - s;
-      m |= static_cast<uint64_t>(lower < best.sad) << j;
-    }
+    for (size_t j = 0; j < n; ++j)
+      m |= static_cast<uint64_t>(sum_bound(bank.sums[base + j], qsum) < best.sad) << j;
     mask = m;
   };
   if (bank.count > 0) load_batch();
@@ -131,11 +129,7 @@ inline Winner bank_winner(const uint8_t* query, const BankView& bank, uint32_t b
       }
       const size_t i = base + static_cast<size_t>(__builtin_ctzll(mask));
       mask &= mask - 1;
-      if (sums) {
-        const uint32_t s = bank.sums[i];
-        const uint32_t lower = s > qsum ? s - qsum : qsum - s;
-        if (lower >= best.sad) continue;
-      }
+      if (sums && sum_bound(bank.sums[i], qsum) >= best.sad) continue;
       const uint32_t lower = Ops::block_bound(qb, bank.block_sums + i * nb, nb);
       if (lower >= best.sad) continue;
       rest[g] = lower;

@@ -49,6 +49,13 @@ SearchResult WindowSearch::search(const cv::Mat& image, cv::Point predicted, con
     if (b.at.x < 0) return true;
     return a.sad != b.sad ? a.sad < b.sad : before(a.at, b.at);
   };
+  // The best of the seed and the parts' bests (a part that found nothing better holds the seed).
+  const auto best_of = [&](const Best& seed) {
+    Best best = seed;
+    for (const Best& b : parts_)
+      if (beats(b, best)) best = b;
+    return best;
+  };
   const auto evaluations = [&] {
     uint64_t n = 0;
     for (WindowScorer& s : scorers_) n += s.evaluations();
@@ -78,9 +85,7 @@ SearchResult WindowSearch::search(const cv::Mat& image, cv::Point predicted, con
     }
     parts_[static_cast<size_t>(part)] = best;
   });
-  Best best = seed;
-  for (const Best& b : parts_)
-    if (beats(b, best)) best = b;
+  const Best best = best_of(seed);
   r.detector_evaluations = evaluations();
   if (best.at.x < 0) return r;
   r.detected = best.at;
@@ -106,11 +111,8 @@ SearchResult WindowSearch::search(const cv::Mat& image, cv::Point predicted, con
     }
     parts_[static_cast<size_t>(part)] = tbest;
   });
-  Best tbest = tseed;
-  for (const Best& b : parts_) {
-    // A part moved off the seed only for a lower SAD; the seed is never beaten on a tie.
-    if (b.at != tseed.at && (tbest.at == tseed.at ? b.sad < tbest.sad : beats(b, tbest))) tbest = b;
-  }
+  // A part moves off the seed only for a lower SAD, so the seed is never beaten on a tie.
+  const Best tbest = best_of(tseed);
   r.position = tbest.at;
   r.tracker_evaluations = evaluations();
   r.tracker_sad = tbest.sad;
